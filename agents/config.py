@@ -1,0 +1,378 @@
+"""Typed agent configurations, read from rl-baselines3-zoo style YAML (``configs/agents/<algo>.yml``).
+
+One file per algorithm, keyed by Gymnasium env id; each entry holds the run-level fields of
+:class:`TrainConfig` and, flat beside them as in the zoo, the algorithm's hyperparameters
+(:class:`PPOHyperparams` or :class:`SACHyperparams`)::
+
+    propgc_env/HumanoidBalance-v0:
+      n_envs: 2                  # parallel envs (SubprocVecEnv or DummyVecEnv)
+      n_timesteps: 200000        # total env steps, all envs together
+      policy: MlpPolicy
+      normalize: {norm_obs: true, norm_reward: true}   # VecNormalize; `true` = these defaults
+      policy_kwargs: {net_arch: {pi: [64, 64], vf: [64, 64]}, activation_fn: tanh}
+      env_kwargs: {robot: hrp4_class, backbone: proportional, scenario: default}
+      n_steps: 1024              # PPO hyperparameters from here on
+      learning_rate: lin_3.0e-4  # "lin_X": linear decay from X to 0
+
+Every field is type-checked and an unknown field is a ``ValueError`` that names it (with a
+suggestion), so a typo never silently falls back to a default. ``TrainConfig.to_yaml()`` writes
+the same format back, so a run directory's resolved ``config.yml`` loads with the same function.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import yaml
+
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs" / "agents"
+"""Where ``configs/agents/<algo>.yml`` live in the checkout."""
+
+ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu", "silu")
+"""Names accepted for ``policy_kwargs.activation_fn`` (``torch.nn`` classes, case-insensitive)."""
+
+
+@dataclass(frozen=True)
+class NormalizeConfig:
+    """``VecNormalize`` settings (running mean/std of observations and of discounted returns)."""
+
+    norm_obs: bool = True
+    """Normalise observations with their running mean and std."""
+    norm_reward: bool = True
+    """Scale rewards by the running std of the discounted return (training only)."""
+    clip_obs: float = 10.0
+    """Clip normalised observations to ``[-clip_obs, clip_obs]``."""
+    clip_reward: float = 10.0
+    """Clip normalised rewards to ``[-clip_reward, clip_reward]``."""
+
+
+@dataclass(frozen=True)
+class PPOHyperparams:
+    """``stable_baselines3.PPO`` constructor arguments (SB3 defaults)."""
+
+    learning_rate: float | str = 3e-4
+    """Adam step size; ``"lin_X"`` decays linearly from X to 0 over training."""
+    n_steps: int = 2048
+    """Steps per env per rollout (rollout size = ``n_steps * n_envs``)."""
+    batch_size: int = 64
+    """Minibatch size."""
+    n_epochs: int = 10
+    """Passes over each rollout."""
+    gamma: float = 0.99
+    """Discount factor (also VecNormalize's return discount)."""
+    gae_lambda: float = 0.95
+    """GAE lambda."""
+    clip_range: float = 0.2
+    """PPO ratio clip."""
+    ent_coef: float = 0.0
+    """Entropy bonus weight."""
+    vf_coef: float = 0.5
+    """Value loss weight."""
+    max_grad_norm: float = 0.5
+    """Gradient norm clip."""
+    use_sde: bool = False
+    """Generalised state-dependent exploration."""
+    sde_sample_freq: int = -1
+    """Resample the gSDE noise every n steps (-1: once per rollout)."""
+    target_kl: float | None = None
+    """Stop an update early when the approximate KL exceeds this."""
+    normalize_advantage: bool = True
+    """Normalise advantages per minibatch."""
+
+
+@dataclass(frozen=True)
+class SACHyperparams:
+    """``stable_baselines3.SAC`` constructor arguments (SB3 defaults)."""
+
+    learning_rate: float | str = 3e-4
+    """Adam step size; ``"lin_X"`` decays linearly from X to 0 over training."""
+    buffer_size: int = 1_000_000
+    """Replay buffer capacity (transitions)."""
+    learning_starts: int = 100
+    """Random-action steps before the first gradient step."""
+    batch_size: int = 256
+    """Minibatch size."""
+    tau: float = 0.005
+    """Polyak coefficient of the target networks."""
+    gamma: float = 0.99
+    """Discount factor (also VecNormalize's return discount)."""
+    train_freq: int = 1
+    """Env steps between updates."""
+    gradient_steps: int = 1
+    """Gradient steps per update (-1: as many as env steps collected)."""
+    ent_coef: float | str = "auto"
+    """Entropy coefficient; ``"auto"`` or ``"auto_X"`` learns it (starting at X)."""
+    target_update_interval: int = 1
+    """Gradient steps between target updates."""
+    target_entropy: float | str = "auto"
+    """Target entropy for the learned coefficient (``"auto"``: ``-dim(action)``)."""
+    use_sde: bool = False
+    """Generalised state-dependent exploration."""
+    sde_sample_freq: int = -1
+    """Resample the gSDE noise every n steps (-1: once per rollout)."""
+
+
+HYPERPARAMS: dict[str, type] = {"ppo": PPOHyperparams, "sac": SACHyperparams}
+"""The hyperparameter dataclass of each algorithm name."""
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One entry of ``configs/agents/<algo>.yml``: what to train, on what, for how long."""
+
+    env_id: str
+    """Gymnasium id, e.g. ``"propgc_env/HumanoidBalance-v0"`` (the YAML key)."""
+    algo: str
+    """``"ppo"`` or ``"sac"`` (the file's algorithm)."""
+    n_timesteps: int
+    """Total environment steps, all envs together."""
+    hyperparams: PPOHyperparams | SACHyperparams
+    """The algorithm's constructor arguments."""
+    n_envs: int = 1
+    """Parallel environments."""
+    policy: str = "MlpPolicy"
+    """SB3 policy class name."""
+    normalize: NormalizeConfig | None = None
+    """``VecNormalize`` settings; ``None`` (YAML ``false``) for no normalisation."""
+    policy_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Passed to the policy (``net_arch``, ``activation_fn`` by name, ``log_std_init``...)."""
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Passed to ``gym.make(env_id, **env_kwargs)``."""
+
+    # ---- construction -------------------------------------------------------------------------
+    @classmethod
+    def from_entry(cls, env_id: str, algo: str, entry: dict[str, Any], where: str = "") -> TrainConfig:
+        """Build and check a config from one YAML entry (a flat dict, zoo style)."""
+        where = where or env_id
+        if algo not in HYPERPARAMS:
+            raise ValueError(f"{where}: unknown algo {algo!r}; expected one of {sorted(HYPERPARAMS)}")
+        if not isinstance(entry, dict):
+            raise ValueError(f"{where}: expected a mapping of fields, got {type(entry).__name__}")
+        hp_cls = HYPERPARAMS[algo]
+        run_fields = {f.name for f in dataclasses.fields(cls)} - {"env_id", "algo", "hyperparams"}
+        hp_fields = {f.name for f in dataclasses.fields(hp_cls)}
+        _reject_unknown(entry, run_fields | hp_fields, where)
+        hp = _build(hp_cls, {k: v for k, v in entry.items() if k in hp_fields}, where)
+        run = {k: v for k, v in entry.items() if k in run_fields}
+        if "n_timesteps" not in run:
+            raise ValueError(f"{where}: missing required field 'n_timesteps'")
+        normalize = run.pop("normalize", None)
+        if normalize is True:
+            normalize = NormalizeConfig()
+        elif normalize is False or normalize is None:
+            normalize = None
+        elif isinstance(normalize, dict):
+            _reject_unknown(normalize, {f.name for f in dataclasses.fields(NormalizeConfig)}, f"{where}.normalize")
+            normalize = _build(NormalizeConfig, normalize, f"{where}.normalize")
+        else:
+            raise ValueError(f"{where}: field 'normalize' expects a bool or a mapping, got {normalize!r}")
+        checked = {k: _check(v, _hints(cls)[k], f"{where}: field {k!r}") for k, v in run.items()}
+        config = cls(env_id=env_id, algo=algo, hyperparams=hp, normalize=normalize, **checked)
+        config.validate(where)
+        return config
+
+    def validate(self, where: str = "") -> None:
+        """Range checks that the types alone do not catch; ``ValueError`` naming the field."""
+        where = where or self.env_id
+        positive = {"n_envs": self.n_envs, "n_timesteps": self.n_timesteps, "batch_size": self.hyperparams.batch_size}
+        if isinstance(self.hyperparams, PPOHyperparams):
+            positive |= {"n_steps": self.hyperparams.n_steps, "n_epochs": self.hyperparams.n_epochs}
+        for name, value in positive.items():
+            if value < 1:
+                raise ValueError(f"{where}: field {name!r} must be >= 1, got {value}")
+        if not 0.0 < self.hyperparams.gamma <= 1.0:
+            raise ValueError(f"{where}: field 'gamma' must be in (0, 1], got {self.hyperparams.gamma}")
+        lr = self.hyperparams.learning_rate
+        if isinstance(lr, str) and not (lr.startswith("lin_") and _is_float(lr[4:])):
+            raise ValueError(f"{where}: field 'learning_rate' must be a number or 'lin_<number>', got {lr!r}")
+        act = self.policy_kwargs.get("activation_fn")
+        if act is not None and (not isinstance(act, str) or act.lower() not in ACTIVATIONS):
+            raise ValueError(f"{where}: field 'policy_kwargs.activation_fn' must be one of {ACTIVATIONS}, got {act!r}")
+
+    def replace(self, **changes: Any) -> TrainConfig:
+        """A copy with some run-level fields changed (checked again)."""
+        config = dataclasses.replace(self, **changes)
+        for k in changes:
+            if k not in ("hyperparams", "normalize"):
+                _check(getattr(config, k), _hints(TrainConfig)[k], f"override {k!r}")
+        config.validate("override")
+        return config
+
+    # ---- use ----------------------------------------------------------------------------------
+    def algo_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments for ``ALGOS[algo](policy, env, **kwargs)``: hyperparameters with the
+        learning-rate schedule and ``policy_kwargs`` resolved to SB3 objects."""
+        kwargs = dataclasses.asdict(self.hyperparams)
+        kwargs["learning_rate"] = learning_rate_schedule(self.hyperparams.learning_rate)
+        kwargs["policy_kwargs"] = resolve_policy_kwargs(self.policy_kwargs)
+        return kwargs
+
+    def to_entry(self) -> dict[str, Any]:
+        """The flat YAML entry this config was (or could have been) read from."""
+        entry: dict[str, Any] = {
+            "n_envs": self.n_envs,
+            "n_timesteps": self.n_timesteps,
+            "policy": self.policy,
+            "normalize": dataclasses.asdict(self.normalize) if self.normalize else False,
+            "policy_kwargs": dict(self.policy_kwargs),
+            "env_kwargs": dict(self.env_kwargs),
+        }
+        entry.update(dataclasses.asdict(self.hyperparams))
+        return entry
+
+    def to_yaml(self) -> str:
+        """``{env_id: entry}`` as YAML, loadable with :func:`load_train_config`."""
+        return yaml.safe_dump({self.env_id: self.to_entry()}, sort_keys=False)
+
+
+# ---- loading ------------------------------------------------------------------------------------
+def config_path(algo: str) -> Path:
+    """The shipped hyperparameter file of ``algo``: ``configs/agents/<algo>.yml``."""
+    return CONFIG_DIR / f"{algo}.yml"
+
+
+def load_agent_file(path: str | Path, algo: str | None = None) -> dict[str, TrainConfig]:
+    """Every entry of a hyperparameter file, checked; ``algo`` defaults to the file's stem."""
+    path = Path(path)
+    algo = algo or path.stem
+    with open(path) as fh:
+        raw = yaml.safe_load(fh) or {}
+    if not isinstance(raw, dict):
+        raise ValueError(f"{path}: expected a mapping from env id to fields")
+    return {env_id: TrainConfig.from_entry(str(env_id), algo, entry, f"{path} [{env_id}]") for env_id, entry in raw.items()}
+
+
+def load_train_config(path: str | Path, env_id: str, algo: str | None = None) -> TrainConfig:
+    """The entry for ``env_id`` in the hyperparameter file ``path``."""
+    path = Path(path)
+    algo = algo or path.stem
+    with open(path) as fh:
+        raw = yaml.safe_load(fh) or {}
+    if env_id not in raw:
+        raise ValueError(f"{path}: no entry for env id {env_id!r}; entries: {sorted(raw)}")
+    return TrainConfig.from_entry(env_id, algo, raw[env_id], f"{path} [{env_id}]")
+
+
+def parse_overrides(items: list[str]) -> dict[str, Any]:
+    """``["robot=jvrc1", "max_steps=500"]`` -> ``{"robot": "jvrc1", "max_steps": 500}``.
+
+    Values are read as YAML scalars/flow collections, so numbers, booleans, ``null`` and
+    ``[1, 2]`` come out typed; anything else stays a string.
+    """
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"override {item!r} is not of the form key=value")
+        out[key.strip()] = yaml.safe_load(value) if value.strip() else ""
+    return out
+
+
+# ---- SB3 objects from plain data ----------------------------------------------------------------
+def learning_rate_schedule(value: float | str) -> float | Callable[[float], float]:
+    """A constant, or for ``"lin_X"`` the linear schedule ``progress_remaining * X`` (1 -> 0)."""
+    if isinstance(value, str):
+        initial = float(value[4:])
+        return _LinearSchedule(initial)
+    return float(value)
+
+
+@dataclass(frozen=True)
+class _LinearSchedule:
+    """Picklable linear schedule (SB3 saves the schedule in model.zip)."""
+
+    initial: float
+
+    def __call__(self, progress_remaining: float) -> float:
+        return progress_remaining * self.initial
+
+
+def resolve_policy_kwargs(policy_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``policy_kwargs`` with ``activation_fn`` turned from a name into its ``torch.nn`` class."""
+    import torch.nn as nn
+
+    classes = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU, "gelu": nn.GELU, "silu": nn.SiLU}
+    out = dict(policy_kwargs)
+    if "activation_fn" in out:
+        out["activation_fn"] = classes[str(out["activation_fn"]).lower()]
+    return out
+
+
+# ---- type checking ------------------------------------------------------------------------------
+def _hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def _reject_unknown(raw: dict[str, Any], allowed: set[str], where: str) -> None:
+    for key in raw:
+        if key not in allowed:
+            close = difflib.get_close_matches(str(key), sorted(allowed), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ValueError(f"{where}: unknown field {key!r}{hint} (known: {', '.join(sorted(allowed))})")
+
+
+def _build(cls: type, raw: dict[str, Any], where: str) -> Any:
+    hints = _hints(cls)
+    return cls(**{k: _check(v, hints[k], f"{where}: field {k!r}") for k, v in raw.items()})
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _check(value: Any, tp: Any, where: str) -> Any:
+    """``value`` if it has type ``tp`` (ints widen to float), else ``ValueError`` naming ``where``."""
+    origin = typing.get_origin(tp)
+    if tp is Any:
+        return value
+    if origin in (typing.Union, types.UnionType):
+        options = typing.get_args(tp)
+        # Try str last: YAML 1.1 reads `3e-4` (no dot) as a string, which a float field accepts.
+        for option in sorted(options, key=lambda o: o is str):
+            try:
+                return _check(value, option, where)
+            except ValueError:
+                continue
+        raise ValueError(f"{where} expects {_name(tp)}, got {type(value).__name__} {value!r}")
+    if tp is type(None):
+        if value is None:
+            return None
+    elif tp is bool:
+        if isinstance(value, bool):
+            return value
+    elif tp is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+    elif tp is float:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+        if isinstance(value, str) and _is_float(value):
+            return float(value)
+    elif tp is str:
+        if isinstance(value, str):
+            return value
+    elif origin is dict:
+        key_tp, value_tp = typing.get_args(tp)
+        if isinstance(value, dict):
+            return {_check(k, key_tp, f"{where} key"): _check(v, value_tp, f"{where}[{k!r}]") for k, v in value.items()}
+    elif origin is list:
+        (item_tp,) = typing.get_args(tp)
+        if isinstance(value, list):
+            return [_check(v, item_tp, f"{where}[{i}]") for i, v in enumerate(value)]
+    else:
+        raise TypeError(f"{where}: unsupported annotation {tp!r}")
+    raise ValueError(f"{where} expects {_name(tp)}, got {type(value).__name__} {value!r}")
+
+
+def _name(tp: Any) -> str:
+    return getattr(tp, "__name__", None) or str(tp).replace("typing.", "")

@@ -1,0 +1,40 @@
+# PPO hyperparameters, rl-baselines3-zoo style: one entry per Gymnasium env id.
+# Run-level fields (agents.config.TrainConfig): n_envs, n_timesteps, policy, normalize,
+# policy_kwargs, env_kwargs; every other field is a stable_baselines3.PPO argument
+# (agents.config.PPOHyperparams). Unknown fields are an error. Floats need no dot (3e-4 is fine).
+#   python -m agents.train --algo ppo --env-id propgc_env/HumanoidBalance-v0
+
+propgc_env/HumanoidBalance-v0:
+  n_envs: 2                      # 2-core CPU machine: SubprocVecEnv with one env per core
+  n_timesteps: 200000
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0, clip_reward: 10.0}
+  policy_kwargs:
+    net_arch: {pi: [128, 128], vf: [128, 128]}
+    activation_fn: tanh
+    log_std_init: -1.0           # std 0.37 on a [-1, 1] residual: explore without knocking the backbone over
+  env_kwargs: {robot: hrp4_class, backbone: proportional, scenario: default}
+  n_steps: 1024                  # per env: 2048 transitions per rollout
+  batch_size: 128
+  n_epochs: 10
+  learning_rate: 3e-4
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+
+# Tiny entry for tests/test_agents.py: a few hundred steps, seconds on a CPU.
+Pendulum-v1:
+  n_envs: 2
+  n_timesteps: 256
+  policy: MlpPolicy
+  normalize: true
+  policy_kwargs: {net_arch: [32, 32]}
+  env_kwargs: {}
+  n_steps: 64
+  batch_size: 64
+  n_epochs: 2
+  learning_rate: 1e-3
+  gamma: 0.9

@@ -1,0 +1,38 @@
+# SAC hyperparameters, rl-baselines3-zoo style: one entry per Gymnasium env id.
+# Run-level fields (agents.config.TrainConfig): n_envs, n_timesteps, policy, normalize,
+# policy_kwargs, env_kwargs; every other field is a stable_baselines3.SAC argument
+# (agents.config.SACHyperparams). Unknown fields are an error.
+#   python -m agents.train --algo sac --env-id propgc_env/HumanoidBalance-v0
+
+propgc_env/HumanoidBalance-v0:
+  n_envs: 1
+  n_timesteps: 200000
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: false}   # replay buffer holds normalised obs; keep rewards raw
+  policy_kwargs:
+    net_arch: [256, 256]
+    log_std_init: -2.0
+  env_kwargs: {robot: hrp4_class, backbone: proportional, scenario: default}
+  learning_rate: 3e-4
+  buffer_size: 300000
+  learning_starts: 5000
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.99
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: auto
+
+# Tiny entry for tests/test_agents.py.
+Pendulum-v1:
+  n_envs: 1
+  n_timesteps: 300
+  policy: MlpPolicy
+  normalize: false
+  policy_kwargs: {net_arch: [32, 32]}
+  env_kwargs: {}
+  learning_rate: 1e-3
+  buffer_size: 10000
+  learning_starts: 100
+  batch_size: 64
+  gamma: 0.9

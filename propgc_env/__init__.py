@@ -1,0 +1,6 @@
+"""propgc: proportional gravity compensation for compliant humanoids (Wong, Ayusawa, Yoshida).
+
+Importing the package registers the Gymnasium environments (``propgc_env/...``).
+"""
+
+__version__ = "0.1.0"

@@ -1,0 +1,189 @@
+"""Per-joint gravity-compensation torque ``tau_gc`` (Eq. 4 / 15) from contact wrenches.
+
+Pure numpy. The robot's mass data is a :class:`MassModel` (built from a MuJoCo model by
+:func:`propgc_env.sim.mass_model`, or by hand for any kinematic tree); the posture enters as
+world- (or any one-) frame arrays of joint anchors and axes, body centres of mass and sensor
+origins. ``tau_gc`` is frame-invariant, so any single frame works for this module.
+
+Sign (DESIGN.md section 1): ``tau_gc_i`` is the joint torque, in the joint's positive
+direction, that holds the posture statically,
+
+    tau_gc_i = -a_i . [ sum_j ((s_j - p_i) x F_j + T_j) + (c_i_above - p_i) x m_i_above g ]
+
+summed over the in-contact sensors ``j`` distal of joint ``i``; ``(F_j, T_j)`` is the wrench
+the supported part receives through sensor ``j`` at its origin ``s_j``; ``m_i_above``,
+``c_i_above`` are the mass and COM distal of joint ``i`` but not below an in-contact sensor.
+A joint with no in-contact sensor distal of it gets the open-chain gravity torque; joints
+below a sensor (a toe) get zero (they are position-controlled).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+
+@dataclass(frozen=True)
+class MassModel:
+    """Constant mass and topology data of a robot (``n`` joints, ``m`` sensors, ``nb`` bodies).
+
+    Attributes:
+        body_mass: (nb,) kg, the controller's model of each body's mass.
+        joint_subtree: (n, nb) bool, body b is distal of joint i (in the subtree of its body).
+        joint_sensor: (n, m) bool, sensor j is distal of joint i (the sensor body is in the
+            joint body's subtree, the joint's own body included, and the joint is not below it).
+        below: (m, nb) bool, body b is below sensor j (in the sensor body's subtree).
+        compensated: (n,) bool, False for joints below a sensor.
+    """
+
+    body_mass: np.ndarray
+    joint_subtree: np.ndarray
+    joint_sensor: np.ndarray
+    below: np.ndarray
+    compensated: np.ndarray
+
+    def __post_init__(self) -> None:
+        nb = self.body_mass.shape[0]
+        n, m = self.joint_sensor.shape
+        for name, arr, shape in (("joint_subtree", self.joint_subtree, (n, nb)),
+                                 ("below", self.below, (m, nb)), ("compensated", self.compensated, (n,))):
+            if arr.shape != shape:
+                raise ValueError(f"MassModel.{name} must have shape {shape}, got {arr.shape}")
+        if not (np.isfinite(self.body_mass).all() and (self.body_mass >= 0).all()):
+            raise ValueError("MassModel.body_mass must be finite and >= 0")
+        for name in ("joint_subtree", "joint_sensor", "below", "compensated"):
+            object.__setattr__(self, name, np.ascontiguousarray(getattr(self, name), dtype=np.bool_))
+        object.__setattr__(self, "body_mass", np.ascontiguousarray(self.body_mass, dtype=float))
+        object.__setattr__(self, "below_mass", self.below @ self.body_mass)   # (m,) kg
+
+    @property
+    def total_mass(self) -> float:
+        return float(self.body_mass.sum())
+
+    def with_body_mass(self, body_mass: np.ndarray) -> "MassModel":
+        """The same topology with other body masses (e.g. a perturbed controller model)."""
+        return MassModel(np.asarray(body_mass, dtype=float), self.joint_subtree, self.joint_sensor,
+                         self.below, self.compensated)
+
+
+def supported_mass_and_com(mm: MassModel, body_com: np.ndarray, in_contact: np.ndarray) -> tuple[float, np.ndarray]:
+    """Mass M (kg) and COM c (3,) of the supported part: every body not below an in-contact sensor.
+
+    Args:
+        mm: mass model. body_com: (nb, 3) body centres of mass, m. in_contact: (m,) bool.
+    """
+    com = np.empty(3)
+    M = _supported_mass_and_com(mm.body_mass, mm.below, np.asarray(in_contact, dtype=np.bool_),
+                                np.ascontiguousarray(body_com, dtype=float), com)
+    if not M > 0.0:
+        raise ValueError("supported part has no mass: every body is below an in-contact sensor")
+    return M, com
+
+
+@njit(cache=True)
+def _supported_mass_and_com(body_mass, below, in_contact, body_com, com):  # pragma: no cover
+    M = 0.0
+    com[:] = 0.0
+    for b in range(body_mass.shape[0]):
+        carried = False
+        for j in range(below.shape[0]):
+            carried |= in_contact[j] and below[j, b]
+        if not carried:
+            M += body_mass[b]
+            for k in range(3):
+                com[k] += body_mass[b] * body_com[b, k]
+    if M > 0.0:
+        com /= M
+    return M
+
+
+def gravity_torque(mm: MassModel, anchors: np.ndarray, axes: np.ndarray, body_com: np.ndarray,
+                   sensor_pos: np.ndarray, F: np.ndarray, T: np.ndarray, in_contact: np.ndarray,
+                   gravity: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``tau_gc`` (n,), N·m, for every joint (Eq. 4 / 15, sign as in the module docstring).
+
+    Args:
+        mm: the robot's mass model.
+        anchors, axes: (n, 3) joint anchor points (m) and unit axes, one frame.
+        body_com: (nb, 3) body centres of mass, m, same frame.
+        sensor_pos: (m, 3) sensor origins ``s_j``, m, same frame.
+        F, T: (m, 3) estimated wrenches on the supported part at the sensors, same frame.
+        in_contact: (m,) bool; sensors out of contact carry nothing and their below-sensor
+            mass hangs from the joints above (open chain).
+        gravity: (3,) gravity vector, m/s², same frame.
+        out: optional (n,) buffer for the result.
+
+    Returns:
+        (n,) joint torques; zero for joints below a sensor.
+    """
+    if out is None:
+        out = np.empty(mm.joint_sensor.shape[0])
+    _gravity_torque(mm.body_mass, mm.joint_subtree, mm.joint_sensor, mm.below, mm.compensated,
+                    np.ascontiguousarray(anchors, dtype=float), np.ascontiguousarray(axes, dtype=float),
+                    np.ascontiguousarray(body_com, dtype=float), np.ascontiguousarray(sensor_pos, dtype=float),
+                    np.ascontiguousarray(F, dtype=float), np.ascontiguousarray(T, dtype=float),
+                    np.asarray(in_contact, dtype=np.bool_), np.asarray(gravity, dtype=float), out)
+    return out
+
+
+@njit(cache=True)
+def _gravity_torque(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
+                    body_com, sensor_pos, F, T, in_contact, g, out):  # pragma: no cover - compiled
+    n, m = joint_sensor.shape
+    nb = body_mass.shape[0]
+    # Moments of the gravity of all bodies and of the sensor wrenches about the origin, and
+    # the part of each that lies below an in-contact sensor.
+    mc = np.empty((nb, 3))                         # m_b * c_b
+    for b in range(nb):
+        for k in range(3):
+            mc[b, k] = body_mass[b] * body_com[b, k]
+    below_m = np.zeros(m)
+    below_mc = np.zeros((m, 3))
+    wrench_moment = np.zeros((m, 3))               # s_j x F_j + T_j
+    for j in range(m):
+        if in_contact[j]:
+            for b in range(nb):
+                if below[j, b]:
+                    below_m[j] += body_mass[b]
+                    for k in range(3):
+                        below_mc[j, k] += mc[b, k]
+            s, f = sensor_pos[j], F[j]
+            wrench_moment[j, 0] = s[1] * f[2] - s[2] * f[1] + T[j, 0]
+            wrench_moment[j, 1] = s[2] * f[0] - s[0] * f[2] + T[j, 1]
+            wrench_moment[j, 2] = s[0] * f[1] - s[1] * f[0] + T[j, 2]
+    for i in range(n):
+        if not compensated[i]:
+            out[i] = 0.0
+            continue
+        # mass m_above and first moment mc_above distal of joint i, not below a loaded sensor;
+        # F_sum, M_sum: the in-contact sensor wrenches distal of joint i
+        m_above = 0.0
+        c0 = c1 = c2 = 0.0
+        for b in range(nb):
+            if joint_subtree[i, b]:
+                m_above += body_mass[b]
+                c0 += mc[b, 0]
+                c1 += mc[b, 1]
+                c2 += mc[b, 2]
+        f0 = f1 = f2 = n0 = n1 = n2 = 0.0
+        for j in range(m):
+            if in_contact[j] and joint_sensor[i, j]:
+                m_above -= below_m[j]
+                c0 -= below_mc[j, 0]
+                c1 -= below_mc[j, 1]
+                c2 -= below_mc[j, 2]
+                f0 += F[j, 0]
+                f1 += F[j, 1]
+                f2 += F[j, 2]
+                n0 += wrench_moment[j, 0]
+                n1 += wrench_moment[j, 1]
+                n2 += wrench_moment[j, 2]
+        # moment about p: M_sum - p x F_sum + (mc_above - m_above p) x g, projected on a
+        p0, p1, p2 = anchors[i, 0], anchors[i, 1], anchors[i, 2]
+        l0, l1, l2 = c0 - m_above * p0, c1 - m_above * p1, c2 - m_above * p2
+        mom0 = n0 - (p1 * f2 - p2 * f1) + l1 * g[2] - l2 * g[1]
+        mom1 = n1 - (p2 * f0 - p0 * f2) + l2 * g[0] - l0 * g[2]
+        mom2 = n2 - (p0 * f1 - p1 * f0) + l0 * g[1] - l1 * g[0]
+        out[i] = -(axes[i, 0] * mom0 + axes[i, 1] * mom1 + axes[i, 2] * mom2)

@@ -1,0 +1,190 @@
+"""The backbone: impedance + gravity compensation, one control tick at a time.
+
+Data flows one way (DESIGN.md section 5)::
+
+    MuJoCo state -> sim.read -> sensor faults -> hold-last-finite -> contact rule
+                 -> estimator (base frame) -> compensation (world frame) -> impedance -> torque
+
+:class:`Backbone` owns the per-episode state that flows through that chain (fault buffers, the
+contact hysteresis, the last finite sensor reading). The math it calls is pure.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import mujoco
+import numpy as np
+
+from . import estimation
+from .compensation import MassModel, gravity_torque, supported_mass_and_com
+from .faults import Fault, FaultChain
+from .impedance import impedance_torque
+from .robots.base import Robot
+from .sim import Readout, RobotIndex, index, read
+
+ESTIMATORS = ("proportional", "direct", "model_only", "optimisation", "none")
+"""Backbone estimator names: how the contact wrenches in ``tau_gc`` are obtained ("none": no
+gravity compensation at all, impedance only)."""
+
+
+@dataclass
+class Estimate:
+    """One tick's estimate.
+
+    Attributes:
+        F, T: (m, 3) estimated wrenches on the supported part at the sensors, **world** frame.
+        in_contact: (m,) contact mask used.
+        tau_gc: (n,) gravity-compensation torque, N·m.
+        F_s, T_s: (m, 3) the (faulted, held) sensor readings it used, base frame.
+        supported_mass: M used (after the mass scale), kg.
+    """
+
+    F: np.ndarray
+    T: np.ndarray
+    in_contact: np.ndarray
+    tau_gc: np.ndarray
+    F_s: np.ndarray
+    T_s: np.ndarray
+    supported_mass: float
+
+
+class Backbone:
+    """Gravity compensation from (possibly faulted) F/T sensors, plus joint impedance.
+
+    Args:
+        robot: the robot (its model provides the structure).
+        estimator: one of :data:`ESTIMATORS`.
+        faults: sensor fault chain applied to every reading the backbone takes.
+        body_mass: the controller's model of the body masses (nb,), default the model's own
+            (pass the nominal masses when the simulated model's masses are perturbed).
+        contact_on, contact_off: contact hysteresis thresholds, N of load opposing gravity;
+            default 5 % and 2.5 % of the robot's weight.
+        min_ratio: the proportional split's fallback threshold (see :func:`estimation.proportional`).
+        mu: friction coefficient assumed by the optimisation baseline.
+    """
+
+    def __init__(self, robot: Robot, estimator: str = "proportional", faults: Fault | None = None,
+                 body_mass: np.ndarray | None = None, contact_on: float | None = None,
+                 contact_off: float | None = None, min_ratio: float = estimation.DEFAULT_MIN_RATIO,
+                 mu: float = 0.7):
+        if estimator not in ESTIMATORS:
+            raise ValueError(f"unknown estimator {estimator!r}; choose one of {ESTIMATORS}")
+        self.robot = robot
+        self.estimator = estimator
+        self.idx: RobotIndex = index(robot, body_mass)
+        self.mm: MassModel = self.idx.mass_model
+        weight = self.mm.total_mass * float(np.linalg.norm(robot.model.opt.gravity))
+        on = 0.05 * weight if contact_on is None else contact_on
+        off = 0.5 * on if contact_off is None else contact_off
+        self.contacts = estimation.ContactDetector(len(self.idx.site), on, off)
+        self.faults = faults if faults is not None else FaultChain()
+        self.min_ratio = min_ratio
+        self.mu = mu
+        self.mass_scale = 1.0
+        self._half_extent = np.array([c.sole_half_extent for c in robot.config.contacts])
+        self._last_F = np.zeros((len(self.idx.site), 3))
+        self._last_T = np.zeros((len(self.idx.site), 3))
+        self._rng = np.random.default_rng()
+
+    def reset(self, rng: np.random.Generator, data: mujoco.MjData | None = None) -> None:
+        """Start an episode: resample fault randomness, clear buffers; with ``data``, initialise
+        the contact state and the held reading from the current (un-faulted) sensors."""
+        self._rng = rng
+        self.faults.reset(rng)
+        self.mass_scale = 1.0
+        self._last_F[:] = 0.0
+        self._last_T[:] = 0.0
+        self.contacts.reset()
+        if data is not None:
+            r = read(self.robot.model, data, self.idx)
+            self._last_F[:], self._last_T[:] = r.F_s, r.T_s
+            self.contacts.update(r.F_s, r.to_base(r.gravity))
+
+    def sense(self, readout: Readout) -> tuple[np.ndarray, np.ndarray]:
+        """Faulted sensor readings (base frame); a non-finite sensor repeats its last finite value."""
+        F, T = self.faults.apply(readout.F_s, readout.T_s, self._rng)
+        ok = np.isfinite(F).all(axis=1) & np.isfinite(T).all(axis=1)
+        self._last_F[ok] = F[ok]
+        self._last_T[ok] = T[ok]
+        return self._last_F.copy(), self._last_T.copy()
+
+    def estimate(self, readout: Readout, F_s: np.ndarray, T_s: np.ndarray,
+                 estimator: str | None = None, in_contact: np.ndarray | None = None) -> Estimate:
+        """Contact wrenches and ``tau_gc`` from given readings (does not touch the episode state
+        unless ``in_contact`` is None, in which case the contact rule is updated)."""
+        name = self.estimator if estimator is None else estimator
+        g_base = readout.to_base(readout.gravity)
+        if in_contact is None:
+            in_contact = self.contacts.update(F_s, g_base)
+        m = len(F_s)
+        if name == "none":
+            zeros = np.zeros((m, 3))
+            return Estimate(zeros, zeros, in_contact, np.zeros(len(readout.q)), F_s, T_s, 0.0)
+        if name == "direct":
+            F_b, T_b = estimation.direct(F_s, T_s, in_contact)
+            M = float("nan")
+        else:
+            M, com = supported_mass_and_com(self.mm, readout.body_com, in_contact)
+            r = readout.to_base(readout.sensor_pos - com)
+            if name == "proportional":
+                F_b, T_b = estimation.proportional(F_s, T_s, M, g_base, r, in_contact, mass_scale=self.mass_scale,
+                                                   min_ratio=self.min_ratio, validate=False)
+            elif name == "model_only":
+                F_b, T_b = estimation.model_only(self.mass_scale * M, g_base, r, in_contact)
+            else:
+                F_b, T_b = self._optimisation(readout, F_s, T_s, M * self.mass_scale, g_base, r, in_contact)
+            M *= self.mass_scale
+        F_w, T_w = readout.to_world(F_b), readout.to_world(T_b)
+        tau_gc = gravity_torque(self.mm, readout.anchors, readout.axes, readout.body_com,
+                                readout.sensor_pos, F_w, T_w, in_contact, readout.gravity)
+        return Estimate(F_w, T_w, in_contact, tau_gc, F_s, T_s, M)
+
+    def _optimisation(self, readout, F_s, T_s, M, g_base, r, in_contact):
+        from .optimisation import optimisation
+        R_sole = np.einsum("ji,mjk->mik", readout.R_base, readout.sole_rotation)   # base <- sole
+        offset = readout.to_base(readout.sole_pos - readout.sensor_pos)
+        return optimisation(M, g_base, r, offset, R_sole, self._half_extent, in_contact,
+                            F_s=F_s, T_s=T_s, mu=self.mu)
+
+    def step(self, readout: Readout, q_des: np.ndarray, qd_des: np.ndarray, kp: np.ndarray,
+             kd: np.ndarray) -> tuple[np.ndarray, np.ndarray, Estimate]:
+        """One control tick: returns ``(tau_m, tau_imp, estimate)``, ``tau_m = tau_imp + tau_gc``
+        clipped at the robot's torque limits (Eq. 3)."""
+        F_s, T_s = self.sense(readout)
+        est = self.estimate(readout, F_s, T_s)
+        tau_imp = impedance_torque(readout.q, readout.qd, q_des, qd_des, kp, kd)
+        tau_m = np.clip(tau_imp + est.tau_gc, -self.robot.torque_limit, self.robot.torque_limit)
+        return tau_m, tau_imp, est
+
+
+def apply_torque(data: mujoco.MjData, idx: RobotIndex, tau: np.ndarray) -> None:
+    """Write joint torques (n,), N·m, to the motors (``ctrl = tau / gear``)."""
+    data.ctrl[idx.actuator_ids] = tau / idx.gear
+
+
+def settle(robot: Robot, seconds: float = 3.0, estimator: str = "direct",
+           data: mujoco.MjData | None = None) -> mujoco.MjData:
+    """Stand ``robot`` in its nominal posture under stiff PD + ``estimator`` compensation.
+
+    Starts from :meth:`Robot.initial_qpos` (soles just touching the floor) unless ``data`` is
+    given. The direct estimator is the default because it is stable through the touch-down
+    transient without a start-up phase; the proportional one needs either a settled start or
+    the mass ramp of Sec. III-C (see ``propgc_env.experiments``).
+
+    Returns:
+        the ``MjData`` after ``seconds`` of simulation, with ``mj_forward`` applied.
+    """
+    m = robot.model
+    if data is None:
+        data = mujoco.MjData(m)
+        data.qpos[:] = robot.initial_qpos()
+        mujoco.mj_forward(m, data)
+    bb = Backbone(robot, estimator)
+    bb.reset(np.random.default_rng(0), data)
+    qd_des = np.zeros(len(robot.joints))
+    for _ in range(int(round(seconds / m.opt.timestep))):
+        tau, _, _ = bb.step(read(m, data, bb.idx), robot.q_nominal, qd_des, robot.kp, robot.kd)
+        apply_torque(data, bb.idx, tau)
+        mujoco.mj_step(m, data)
+    mujoco.mj_forward(m, data)
+    return data

@@ -1,0 +1,359 @@
+"""Contact-wrench estimators: direct (Eq. 5), proportional (Eqs. 6-14, 16-17), model-only.
+
+Pure numpy: arrays in, arrays out, no MuJoCo. The optimisation baseline lives in
+:mod:`propgc_env.optimisation` (it needs a QP solver and the sole geometry).
+
+Conventions (DESIGN.md section 1), for every function here:
+
+* ``m`` contact limbs, each with a 6-axis F/T sensor. ``F_s``, ``T_s`` are ``(m, 3)`` arrays: the
+  force (N) and torque (N·m, about the sensor origin) that the **supported part** (everything
+  above the sensors) receives through sensor ``j``. In static balance
+  ``sum_j F_j + M g = 0`` (Eq. 8) and ``sum_j (T_j + r_j x F_j) = 0`` (Eq. 11).
+* Every vector is expressed in one frame, the robot's base frame in the paper. The
+  proportional split works per axis, so the frame matters: pass base-frame arrays.
+* ``gravity`` is the gravity acceleration vector (m/s², ``[0, 0, -9.81]`` in the world) in that
+  frame; ``com_to_sensor`` is ``r_j = s_j - c``, m, from the supported part's centre of mass to
+  each sensor origin.
+* ``in_contact`` is an ``(m,)`` bool mask. A limb not in contact gets a zero wrench and its
+  below-sensor mass must be counted in the supported part (see :mod:`compensation`).
+
+Non-finite or wrongly shaped inputs raise ``ValueError``; the outputs are always finite.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+E_HAT = np.full(3, 1.0 / math.sqrt(3.0))
+"""The unit vector [1, 1, 1]/sqrt(3) that Eq. 16 rotates the sensor sums onto."""
+
+DEFAULT_MIN_RATIO = 0.02
+"""Default ``min_ratio`` of :func:`proportional`: below it an axis blends to the load-share split."""
+
+
+def direct(F_s: np.ndarray, T_s: np.ndarray, in_contact: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Direct sensor method (Eq. 5): the estimate is the sensor reading itself.
+
+    Args:
+        F_s, T_s: (m, 3) sensor force (N) and torque (N·m) on the supported part.
+        in_contact: optional (m,) mask; limbs not in contact get a zero wrench.
+
+    Returns:
+        (F, T): (m, 3) copies of the readings (zeroed where not in contact).
+    """
+    F_s, T_s, mask = _check_wrenches(F_s, T_s, in_contact)
+    return F_s * mask[:, None], T_s * mask[:, None]
+
+
+def rotation_onto_e_hat(phi: np.ndarray) -> np.ndarray:
+    """Smallest rotation R with ``R @ phi == |phi| * E_HAT`` (Eqs. 16-17, made unambiguous).
+
+    The axis is along ``phi x e_hat`` as in Eq. 16; the angle is ``atan2(|phi x e|, phi . e)``,
+    which covers angles above 90° without Eq. 16's ``sgn`` device. Eq. 17 as printed is the
+    transpose of the usual axis-angle matrix; this function is defined by what R must do.
+
+    Edge cases: ``phi ~ 0`` (norm <= 1e-12) gives the identity; ``phi`` antiparallel to
+    ``e_hat`` gives the half-turn about the axis ``[1, -1, 0]/sqrt(2)`` (perpendicular to e_hat).
+
+    Args:
+        phi: (3,) finite vector, any unit.
+
+    Returns:
+        (3, 3) rotation matrix.
+    """
+    R = np.empty((3, 3))
+    _rotation_onto_e_hat(_check_array(phi, (3,), "phi"), R)
+    return R
+
+
+@njit(cache=True)
+def _rotation_onto_e_hat(phi, R):  # pragma: no cover - compiled
+    x, y, z = phi[0], phi[1], phi[2]
+    norm = math.sqrt(x * x + y * y + z * z)
+    for a in range(3):
+        for b in range(3):
+            R[a, b] = 1.0 if a == b else 0.0
+    if not norm > 1e-12:
+        return
+    e = 1.0 / math.sqrt(3.0)
+    # k = (phi / |phi|) x e_hat = sin(theta) * axis;  c = cos(theta)
+    kx, ky, kz = (y - z) * e / norm, (z - x) * e / norm, (x - y) * e / norm
+    c = (x + y + z) * e / norm
+    s2 = kx * kx + ky * ky + kz * kz
+    if s2 < 1e-24:
+        if c < 0.0:   # antiparallel: half-turn about n = [1, -1, 0]/sqrt(2), R = 2 n n^T - I
+            R[0, 0], R[0, 1], R[1, 0], R[1, 1], R[2, 2] = 0.0, -1.0, -1.0, 0.0, -1.0
+        return
+    # Rodrigues with the unnormalised axis k: R = I + [k]x + [k]x^2 (1 - c) / s^2
+    f = (1.0 - c) / s2
+    R[0, 0] = 1.0 - f * (ky * ky + kz * kz)
+    R[1, 1] = 1.0 - f * (kx * kx + kz * kz)
+    R[2, 2] = 1.0 - f * (kx * kx + ky * ky)
+    R[0, 1] = -kz + f * kx * ky
+    R[1, 0] = kz + f * kx * ky
+    R[0, 2] = ky + f * kx * kz
+    R[2, 0] = -ky + f * kx * kz
+    R[1, 2] = -kx + f * ky * kz
+    R[2, 1] = kx + f * ky * kz
+
+
+def load_shares(F_s: np.ndarray, gravity: np.ndarray, in_contact: np.ndarray) -> np.ndarray:
+    """Each limb's share of the load opposing gravity: (m,) weights >= 0 summing to 1.
+
+    The share of limb j is ``max(F_j . up, 0) / sum``, ``up = -gravity/|gravity|``, over the limbs
+    in contact; equal shares when none carries load; all zeros when none is in contact.
+    """
+    F_s, _, mask = _check_wrenches(F_s, np.zeros_like(F_s), in_contact)
+    w = np.empty(len(F_s))
+    _load_shares(F_s, _check_vector(gravity, "gravity"), mask, w)
+    return w
+
+
+@njit(cache=True)
+def _load_shares(F_s, gravity, mask, w):  # pragma: no cover - compiled
+    gn = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
+    total, n = 0.0, 0
+    for j in range(F_s.shape[0]):
+        load = -(F_s[j, 0] * gravity[0] + F_s[j, 1] * gravity[1] + F_s[j, 2] * gravity[2]) / gn
+        w[j] = max(load, 0.0) if mask[j] else 0.0
+        total += w[j]
+        n += mask[j]
+    for j in range(F_s.shape[0]):
+        if total > 0.0:
+            w[j] /= total
+        else:
+            w[j] = (1.0 / n) if (mask[j] and n > 0) else 0.0
+
+
+@njit(cache=True)
+def _proportional_split(W_s, total, shares, mask, min_ratio, out):  # pragma: no cover - compiled
+    """Split the resultant ``total`` (3,) over the limbs in proportion to the readings ``W_s``.
+
+    Eq. 6: rotate the readings by R (Eqs. 16-17) so their sum lies along e_hat. Eq. 7:
+    ``alpha_jk = W_jk / sum_j |W_jk|``. Eq. 9: ``W_tot_k = total_k / |sum_j alpha_jk|``.
+    Eq. 10: ``W_j = R^T (alpha_j * W_tot)``. Writes (m, 3) into ``out``.
+
+    Fallback: ``d_k = sum_j alpha_jk`` (Eq. 9's denominator; > 0 after the rotation unless the
+    readings sum to zero). Where ``d_k < min_ratio`` the axis blends linearly towards the
+    ``shares`` split, reaching it at ``d_k <= 0``. Both parts sum to ``total_k``, so the balance
+    holds exactly and ``|W_jk| <= |total_k| (1 + 1/min_ratio)``: never a division by ~0.
+    """
+    m = W_s.shape[0]
+    phi = np.zeros(3)
+    for j in range(m):
+        if mask[j]:
+            for k in range(3):
+                phi[k] += W_s[j, k]
+    R = np.empty((3, 3))
+    _rotation_onto_e_hat(phi, R)
+    W_rot = np.zeros((m, 3))                          # R W_j
+    total_rot = np.zeros(3)                           # R total
+    for a in range(3):
+        for b in range(3):
+            total_rot[a] += R[a, b] * total[b]
+            for j in range(m):
+                if mask[j]:
+                    W_rot[j, a] += R[a, b] * W_s[j, b]
+    split = np.empty((m, 3))
+    for k in range(3):
+        abs_sum = 0.0
+        for j in range(m):
+            abs_sum += abs(W_rot[j, k])
+        d = 0.0
+        if abs_sum > 0.0:
+            for j in range(m):
+                d += W_rot[j, k] / abs_sum
+        lam = min(max(d / min_ratio, 0.0), 1.0)
+        for j in range(m):
+            alpha = W_rot[j, k] / abs_sum if abs_sum > 0.0 else 0.0
+            prop = alpha / d if lam > 0.0 else 0.0
+            split[j, k] = (lam * prop + (1.0 - lam) * shares[j]) * total_rot[k]
+    for j in range(m):                                # R^T split_j
+        for b in range(3):
+            out[j, b] = R[0, b] * split[j, 0] + R[1, b] * split[j, 1] + R[2, b] * split[j, 2]
+
+
+@njit(cache=True)
+def _proportional(F_s, T_s, mass, gravity, r, mask, min_ratio, F_p, T_p):  # pragma: no cover
+    """Eqs. 6-14 for finite inputs, writing (m, 3) ``F_p`` and ``T_p`` (see :func:`proportional`)."""
+    m = F_s.shape[0]
+    shares = np.empty(m)
+    _load_shares(F_s, gravity, mask, shares)
+    _proportional_split(F_s, -mass * gravity, shares, mask, min_ratio, F_p)
+    T_diff = np.zeros(3)                                  # Eq. 12: -sum_j r_j x F_j^p
+    for j in range(m):
+        T_diff[0] -= r[j, 1] * F_p[j, 2] - r[j, 2] * F_p[j, 1]
+        T_diff[1] -= r[j, 2] * F_p[j, 0] - r[j, 0] * F_p[j, 2]
+        T_diff[2] -= r[j, 0] * F_p[j, 1] - r[j, 1] * F_p[j, 0]
+    _proportional_split(T_s, T_diff, shares, mask, min_ratio, T_p)
+
+
+def proportional(F_s: np.ndarray, T_s: np.ndarray, supported_mass: float, gravity: np.ndarray,
+                 com_to_sensor: np.ndarray, in_contact: np.ndarray | None = None,
+                 mass_scale: float = 1.0, min_ratio: float = DEFAULT_MIN_RATIO,
+                 validate: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Proportional method (Eqs. 6-14 with the rotations of Eqs. 16-17).
+
+    Forces: the model's resultant ``-mass_scale * M g`` (Eq. 8) is split over the limbs in the
+    proportions the force sensors show (Eqs. 7, 9, 10, in the frame ``R^f`` that puts the
+    sensor sum along e_hat). Torques: the resultant that Eq. 11 requires,
+    ``-sum_j r_j x F_j^p`` (Eq. 12), is split in the proportions the torque sensors show
+    (Eqs. 13-14, in the frame ``R^t``). A common scale on all sensors cancels out.
+
+    Args:
+        F_s, T_s: (m, 3) sensor readings, N and N·m, on the supported part, base frame.
+        supported_mass: M, kg, the mass above the in-contact sensors (model value).
+        gravity: (3,) gravity vector, m/s², base frame.
+        com_to_sensor: (m, 3) ``r_j = s_j - c``, m, base frame.
+        in_contact: optional (m,) bool; default all in contact. Limbs out of contact get zero.
+        mass_scale: multiplies M (the start-up ramp of Sec. III-C, see :func:`startup_mass_scale`).
+        min_ratio: per-axis denominator ``|sum_j alpha_jk|`` below which the split blends towards
+            the load shares (:func:`load_shares`) instead of dividing by a vanishing number.
+        validate: False skips the input checks (the backbone's hot path, whose inputs are float
+            arrays of the right shapes, finite by construction, with a given ``in_contact``).
+
+    Returns:
+        (F_p, T_p): (m, 3) estimated wrenches on the supported part, base frame, satisfying
+        Eq. 8 and Eq. 11 exactly. All zeros when no limb is in contact.
+    """
+    if not validate:
+        F_p, T_p = np.empty_like(F_s), np.empty_like(T_s)
+        _proportional(F_s, T_s, mass_scale * supported_mass, gravity, com_to_sensor, in_contact,
+                      min_ratio, F_p, T_p)
+        return F_p, T_p
+    F_s, T_s, mask = _check_wrenches(F_s, T_s, in_contact)
+    gravity = _check_vector(gravity, "gravity")
+    r = _check_array(com_to_sensor, F_s.shape, "com_to_sensor")
+    if not (math.isfinite(supported_mass) and supported_mass >= 0.0):
+        raise ValueError(f"supported_mass must be finite and >= 0, got {supported_mass}")
+    if not (math.isfinite(mass_scale) and mass_scale >= 0.0):
+        raise ValueError(f"mass_scale must be finite and >= 0, got {mass_scale}")
+    if not min_ratio > 0.0:
+        raise ValueError(f"min_ratio must be > 0, got {min_ratio}")
+    F_p, T_p = np.zeros_like(F_s), np.zeros_like(T_s)
+    _proportional(F_s, T_s, float(mass_scale * supported_mass), gravity, r, mask, float(min_ratio), F_p, T_p)
+    return F_p, T_p
+
+
+def model_only(supported_mass: float, gravity: np.ndarray, com_to_sensor: np.ndarray,
+               in_contact: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Open-loop model split (Sec. II-A): the weight shared by the lever rule, no sensors.
+
+    The vertical load share ``w_j`` of each limb in contact is the least-squares solution of
+    ``sum_j w_j = 1`` and ``sum_j w_j r_j_perp = 0`` (the COM's projection on the ground lies at
+    the load-weighted mean of the sensor positions), clipped at 0 and renormalised; for two
+    feet this is the lever rule along the line between them. ``F_j = -w_j M g``;
+    ``T_j = -w_j sum_k r_k x F_k`` closes Eq. 11. Internal forces are zero by construction,
+    which is why the paper found this insufficient in double support.
+
+    Args:
+        supported_mass: M, kg. gravity: (3,), m/s². com_to_sensor: (m, 3) ``r_j``, m.
+        in_contact: optional (m,) bool mask, default all.
+
+    Returns:
+        (F, T): (m, 3) wrenches on the supported part satisfying Eq. 8 and Eq. 11.
+    """
+    gravity = _check_vector(gravity, "gravity")
+    r = np.asarray(com_to_sensor, dtype=float)
+    if r.ndim != 2 or r.shape[1] != 3:
+        raise ValueError(f"com_to_sensor must have shape (m, 3), got {r.shape}")
+    r = _check_array(r, r.shape, "com_to_sensor")
+    mask = _check_mask(in_contact, len(r))
+    if not (math.isfinite(supported_mass) and supported_mass >= 0.0):
+        raise ValueError(f"supported_mass must be finite and >= 0, got {supported_mass}")
+    F = np.zeros_like(r)
+    T = np.zeros_like(r)
+    idx = np.flatnonzero(mask)
+    if idx.size == 0:
+        return F, T
+    up = -gravity / np.linalg.norm(gravity)
+    r_perp = r[idx] - np.outer(r[idx] @ up, up)
+    A = np.vstack([np.ones(idx.size), r_perp.T])
+    b = np.array([1.0, 0.0, 0.0, 0.0])
+    w = np.maximum(np.linalg.lstsq(A, b, rcond=None)[0], 0.0)
+    w = w / w.sum() if w.sum() > 0.0 else np.full(idx.size, 1.0 / idx.size)
+    F[idx] = -np.outer(w, supported_mass * gravity)
+    T[idx] = -np.outer(w, np.cross(r[idx], F[idx]).sum(axis=0))
+    return F, T
+
+
+class ContactDetector:
+    """Pseudo-unilateral contact rule (end of Sec. II-C) with hysteresis.
+
+    A limb is in contact when its sensor force opposing gravity, ``F_j . up`` (N), rises above
+    ``on_force``; it leaves contact when that force falls below ``off_force``. A foot pushing
+    up on something (force along gravity) is never in contact. Non-finite readings keep the
+    previous state.
+    """
+
+    def __init__(self, n_limbs: int, on_force: float = 20.0, off_force: float = 10.0):
+        if not (0.0 <= off_force <= on_force and math.isfinite(on_force)):
+            raise ValueError(f"need 0 <= off_force <= on_force < inf, got {off_force}, {on_force}")
+        self.on_force, self.off_force = float(on_force), float(off_force)
+        self.state = np.zeros(n_limbs, dtype=bool)
+
+    def reset(self, in_contact: np.ndarray | None = None) -> None:
+        """Clear the state (no contact) or set it to ``in_contact``."""
+        self.state = np.zeros_like(self.state) if in_contact is None else np.array(in_contact, dtype=bool)
+
+    def update(self, F_s: np.ndarray, gravity: np.ndarray) -> np.ndarray:
+        """New (m,) contact mask from (m, 3) sensor forces and the (3,) gravity vector."""
+        up = -gravity / np.linalg.norm(gravity)
+        load = F_s @ up
+        finite = np.isfinite(load)
+        on = finite & (load > self.on_force)
+        off = finite & (load < self.off_force)
+        self.state = on | (self.state & ~off)
+        return self.state.copy()
+
+
+def startup_mass_scale(t: float, t_start: float, t_end: float, initial: float = 0.4,
+                       final: float = 1.0) -> float:
+    """Model-mass scale of the start-up phase (Sec. III-C): ``initial`` before ``t_start``,
+    ``final`` after ``t_end``, a smoothstep between (C1-continuous, no torque jump).
+
+    The paper lowers HRP-4 onto its feet with 40 % of the model mass in the proportional
+    estimate so the legs collapse onto the ground instead of pushing against the scaffold,
+    then moves slowly to 100 %.
+    """
+    if not t_end > t_start:
+        raise ValueError(f"need t_end > t_start, got {t_start}, {t_end}")
+    u = min(max((t - t_start) / (t_end - t_start), 0.0), 1.0)
+    return initial + (final - initial) * u * u * (3.0 - 2.0 * u)
+
+
+def _check_array(x: np.ndarray, shape: tuple[int, ...], name: str) -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    if x.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {x.shape}")
+    if not np.isfinite(x).all():
+        raise ValueError(f"{name} has non-finite entries (NaN or inf): {x.tolist()}")
+    return x
+
+
+def _check_vector(v: np.ndarray, name: str) -> np.ndarray:
+    v = _check_array(v, (3,), name)
+    if not np.linalg.norm(v) > 0.0:
+        raise ValueError(f"{name} must be a non-zero vector")
+    return v
+
+
+def _check_mask(in_contact: np.ndarray | None, m: int) -> np.ndarray:
+    if in_contact is None:
+        return np.ones(m, dtype=bool)
+    mask = np.asarray(in_contact, dtype=bool)
+    if mask.shape != (m,):
+        raise ValueError(f"in_contact must have shape ({m},), got {mask.shape}")
+    return mask
+
+
+def _check_wrenches(F_s, T_s, in_contact) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    F_s = np.asarray(F_s, dtype=float)
+    if F_s.ndim != 2 or F_s.shape[1] != 3 or F_s.shape[0] == 0:
+        raise ValueError(f"F_s must have shape (m, 3) with m >= 1, got {F_s.shape}")
+    F_s = _check_array(F_s, F_s.shape, "F_s")
+    T_s = _check_array(T_s, F_s.shape, "T_s")
+    return F_s, T_s, _check_mask(in_contact, len(F_s))

@@ -1,0 +1,189 @@
+"""The shared simulation loop of the paper's experiments, and what it records.
+
+One physics step (1 ms on both robots) runs, in this order:
+
+1. ``external(t, data)`` writes the external forces of this step (hung loads, a crane);
+2. :func:`propgc_env.sim.read` reads the state; the in-loop :class:`~propgc_env.controller.Backbone`
+   senses (applies its faults), estimates ``tau_gc`` and adds the joint impedance
+   ``tau_imp = -K (q - q_des) - D qd`` (Eq. 1 with the sign of :mod:`propgc_env.impedance`);
+3. ``tau_m = clip(tau_imp + tau_gc)`` (Eq. 3) goes to the motors and MuJoCo steps.
+
+The in-loop estimator runs every physics step. Every ``sample_every`` steps (5: 200 Hz, the
+paper's sampling) the loop also records the state and evaluates other estimators **side by side**
+from the same faulted readings the loop used (``side``), or from the readings of separate
+observer backbones with their own faults (``observers``, Table I); neither touches the loop.
+
+Signs and units: joint angles rad, torques N·m in MuJoCo's positive joint direction (a bent knee
+has q > 0 and holds gravity with a negative torque), forces N, world frame z up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
+
+import mujoco
+import numpy as np
+from tqdm import tqdm
+
+from ..controller import Backbone, apply_torque, settle
+from ..robots.base import Robot
+from ..sim import read
+
+SAMPLE_EVERY = 5
+"""Physics steps per recorded sample: 5 x 1 ms = 200 Hz, the paper's sampling rate."""
+
+SETTLE_SECONDS = 6.0
+"""Stiff PD + direct compensation before an experiment starts, s. JVRC-1 rocks slowly: its base
+residual is 0.2 N after 3 s, 8e-4 N after 5 s, 1e-5 N after 8 s (HRP-4-class: 2e-6 N after 3 s)."""
+
+
+@dataclass
+class Trace:
+    """What one run recorded, at the sample times ``t`` (``k`` samples, ``n`` joints, ``m`` limbs).
+
+    Attributes:
+        t: (k,) time since the start of the run, s.
+        q, qd: (k, n) joint angles (rad) and velocities (rad/s), actuator order.
+        tau_m: (k, n) motor torque commanded after the limits, N·m.
+        tau_act: (k, n) torque the joints actually received in the step (``qfrc_actuator``), N·m:
+            the paper's "joint torque readout".
+        tau_imp: (k, n) impedance part of the command, N·m.
+        tau_gc: (k, n) in-loop gravity compensation, N·m.
+        side: estimator name -> (k, n) ``tau_gc`` computed side by side from the loop's readings.
+        observed: observer label -> estimator name -> (k, n) ``tau_gc`` from that observer's readings.
+        F_s: (k, m, 3) the (faulted) sensor forces the loop used, base frame, N.
+        F_true: (k, m, 3) the fault-free sensor forces, base frame, N.
+        in_contact: (k, m) the loop's contact mask.
+        base_pos: (k, 3) base origin, world, m. base_tilt: (k,) angle of the base z axis from
+            the vertical, rad.
+        mass_scale: (k,) the model-mass scale used by the loop's estimator.
+        external: (k,) total external vertical force on the robot (loads < 0, a crane > 0), N.
+        joints: joint names, actuator order.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    tau_m: np.ndarray
+    tau_act: np.ndarray
+    tau_imp: np.ndarray
+    tau_gc: np.ndarray
+    side: dict[str, np.ndarray]
+    observed: dict[str, dict[str, np.ndarray]]
+    F_s: np.ndarray
+    F_true: np.ndarray
+    in_contact: np.ndarray
+    base_pos: np.ndarray
+    base_tilt: np.ndarray
+    mass_scale: np.ndarray
+    external: np.ndarray
+    joints: tuple[str, ...] = field(default=())
+
+    def col(self, joint: str) -> int:
+        """Column of ``joint`` in the (k, n) arrays."""
+        return self.joints.index(joint)
+
+
+def settled(robot: Robot, seconds: float = SETTLE_SECONDS) -> mujoco.MjData:
+    """The robot standing still in its nominal posture: ``seconds`` of stiff PD with the direct
+    estimator (stable through touch-down, unlike the proportional one without its start-up ramp)."""
+    return settle(robot, seconds, estimator="direct")
+
+
+def run(robot: Robot, data: mujoco.MjData, loop: Backbone, duration: float, kp: np.ndarray,
+        kd: np.ndarray, q_des: np.ndarray | None = None, side: tuple[str, ...] = (),
+        observers: Mapping[str, tuple[Backbone, tuple[str, ...]]] | None = None,
+        external: Callable[[float, mujoco.MjData], None] | None = None,
+        mass_scale: Callable[[float], float] | None = None, sample_every: int = SAMPLE_EVERY,
+        progress: str | None = None) -> Trace:
+    """Run the loop for ``duration`` s from ``data`` (modified in place) and record a :class:`Trace`.
+
+    Args:
+        robot: the robot. data: its state, e.g. from :func:`settled`.
+        loop: the in-loop backbone (estimator and faults); the caller has reset it.
+        duration: simulated time, s.
+        kp, kd: (n,) joint gains, N·m/rad and N·m·s/rad (stiff or impedance per joint).
+        q_des: (n,) set point, rad; default the nominal posture. qd_des is zero.
+        side: estimators evaluated side by side from the loop's own (faulted) readings.
+        observers: label -> (backbone, estimators): each observer senses the same state through
+            its own faults and evaluates the estimators with the loop's contact mask.
+        external: called before every step with (t, data) to set ``data.xfrc_applied``.
+        mass_scale: t -> model-mass scale for the loop's estimator (start-up ramp); default 1.
+        sample_every: physics steps per sample.
+        progress: tqdm description; None hides the bar.
+    """
+    m = robot.model
+    idx = loop.idx
+    n, nl = len(robot.joints), len(idx.site)
+    q_des = robot.q_nominal.copy() if q_des is None else np.asarray(q_des, dtype=float)
+    qd_des = np.zeros(n)
+    observers = dict(observers or {})
+    steps = int(round(duration / m.opt.timestep))
+    k = (steps + sample_every - 1) // sample_every
+    rec = {name: np.zeros((k, n)) for name in ("q", "qd", "tau_m", "tau_act", "tau_imp", "tau_gc")}
+    side_rec = {e: np.zeros((k, n)) for e in side}
+    obs_rec = {lab: {e: np.zeros((k, n)) for e in ests} for lab, (_, ests) in observers.items()}
+    F_s, F_true = np.zeros((k, nl, 3)), np.zeros((k, nl, 3))
+    contact = np.zeros((k, nl), dtype=bool)
+    base_pos, tilt = np.zeros((k, 3)), np.zeros(k)
+    scale, ext = np.ones(k), np.zeros(k)
+    t_rec = np.zeros(k)
+    base = idx.base_body
+    for i in tqdm(range(steps), desc=progress, disable=progress is None, leave=False, mininterval=0.5):
+        t = i * m.opt.timestep
+        if external is not None:
+            external(t, data)
+        if mass_scale is not None:
+            loop.mass_scale = float(mass_scale(t))
+        r = read(m, data, idx)
+        tau, tau_imp, est = loop.step(r, q_des, qd_des, kp, kd)
+        apply_torque(data, idx, tau)
+        mujoco.mj_step(m, data)
+        if i % sample_every:
+            continue
+        s = i // sample_every
+        t_rec[s] = t
+        rec["q"][s], rec["qd"][s] = r.q, r.qd
+        rec["tau_m"][s], rec["tau_imp"][s], rec["tau_gc"][s] = tau, tau_imp, est.tau_gc
+        rec["tau_act"][s] = data.qfrc_actuator[idx.dof_ids]
+        for e in side:
+            side_rec[e][s] = loop.estimate(r, est.F_s, est.T_s, estimator=e, in_contact=est.in_contact).tau_gc
+        for lab, (obs, ests) in observers.items():
+            Fo, To = obs.sense(r)
+            for e in ests:
+                obs_rec[lab][e][s] = obs.estimate(r, Fo, To, estimator=e, in_contact=est.in_contact).tau_gc
+        F_s[s], F_true[s], contact[s] = est.F_s, r.F_s, est.in_contact
+        base_pos[s] = r.x_base
+        tilt[s] = np.arccos(np.clip(r.R_base[2, 2], -1.0, 1.0))
+        scale[s] = loop.mass_scale
+        ext[s] = data.xfrc_applied[:, 2].sum()
+    mujoco.mj_forward(m, data)
+    return Trace(t=t_rec, side=side_rec, observed=obs_rec, F_s=F_s, F_true=F_true, in_contact=contact,
+                 base_pos=base_pos, base_tilt=tilt, mass_scale=scale, external=ext,
+                 joints=tuple(robot.joints), **rec)
+
+
+def body_ids(robot: Robot, names: tuple[str, ...]) -> np.ndarray:
+    """Body ids of ``names`` in the robot's model (ValueError naming a missing one)."""
+    ids = []
+    for name in names:
+        b = mujoco.mj_name2id(robot.model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if b < 0:
+            raise ValueError(f"robot {robot.config.name!r} has no body {name!r}")
+        ids.append(b)
+    return np.array(ids)
+
+
+def stiff_except(robot: Robot, joints: tuple[str, ...], K: float, D: float) -> tuple[np.ndarray, np.ndarray]:
+    """(kp, kd): the robot's stiff position gains, with impedance ``K`` (N·m/rad), ``D``
+    (N·m·s/rad) on ``joints``."""
+    mask = np.array([j in joints for j in robot.joints])
+    if mask.sum() != len(set(joints)):
+        raise ValueError(f"robot {robot.config.name!r}: unknown joints among {joints}")
+    return np.where(mask, K, robot.kp), np.where(mask, D, robot.kd)
+
+
+def still_window(t: np.ndarray, t0: float, t1: float, skip: float) -> np.ndarray:
+    """(k,) bool: samples in ``[t0 + skip, t1)`` (a phase without its transient)."""
+    return (t >= t0 + skip) & (t < t1)

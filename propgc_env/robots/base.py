@@ -1,0 +1,181 @@
+"""What the rest of the project needs to know about a humanoid, and the compiled model.
+
+A robot is a MuJoCo model (with a floor, F/T sensors on each contact limb and one motor per
+controlled joint) plus a :class:`RobotConfig` that names the parts the method needs: the base
+body whose frame the estimation uses, the contact limbs and their sensors, the standing
+posture, the joint groups and their stiff position gains.
+
+Every robot module (``hrp4.py`` builds one from a parameter table, ``loader.py`` wraps any
+MJCF humanoid described by a YAML file) returns a :class:`Robot`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Mapping
+
+import mujoco
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ContactConfig:
+    """One contact limb and its 6-axis F/T sensor.
+
+    Attributes:
+        name: limb name, e.g. ``"right_foot"``.
+        sensor_body: the body just below the sensor. The sensor measures the wrench across the
+            connection between this body and its parent; everything in this body's subtree is
+            "below the sensor" (its mass is carried by the sensor wrench while in contact).
+            Joints on ``sensor_body`` itself act across the sensor (e.g. JVRC-1's ankle pitch,
+            whose torque the sensor reads); joints deeper in the subtree (a toe) are below it.
+        site: the sensor site (on ``sensor_body``); its origin is the sensor origin ``s_j``.
+        force_sensor, torque_sensor: names of MuJoCo ``force`` / ``torque`` sensors at ``site``.
+        sole_body: body carrying the sole geometry (defaults to ``sensor_body``).
+        sole_center: sole centre on the ground plane, in ``sole_body``'s frame, m.
+        sole_half_extent: half length (x) and half width (y) of the sole rectangle, m.
+    """
+
+    name: str
+    sensor_body: str
+    site: str
+    force_sensor: str
+    torque_sensor: str
+    sole_body: str
+    sole_center: tuple[float, float, float]
+    sole_half_extent: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Stiff position-control gains of one joint group: kp N·m/rad, kd N·m·s/rad."""
+
+    kp: float
+    kd: float
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """The named parts of a humanoid that the method and the experiments refer to.
+
+    Attributes:
+        name: robot name (``"hrp4c"``, ``"jvrc1"``, ...).
+        base_body: the floating base (waist / pelvis); estimation is done in its frame.
+        contacts: the contact limbs, right first by convention (Table I reads the right knee).
+        posture: nominal standing posture, joint name -> rad; joints not named stand at 0.
+        groups: joint groups, group name -> joint names (``legs``, ``torso``, ``arms``,
+            ``head``, ``toes``, ...). Every controlled joint is in exactly one group.
+        gains: stiff position gains per group.
+        torque_limits: |tau| limit per group, N·m, used where the model has no actuator limit.
+        knees: (right, left) knee joint names.
+        hips: the hip joints put under impedance in the paper's Fig. 4 experiment.
+        load_bodies: (right, left) bodies where external arm loads hang (the elbows).
+        base_height: initial height of the base origin, m, for the standing posture.
+    """
+
+    name: str
+    base_body: str
+    contacts: tuple[ContactConfig, ...]
+    posture: Mapping[str, float]
+    groups: Mapping[str, tuple[str, ...]]
+    gains: Mapping[str, Gains]
+    torque_limits: Mapping[str, float]
+    knees: tuple[str, str]
+    hips: tuple[str, ...]
+    load_bodies: tuple[str, str]
+    base_height: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "posture", MappingProxyType(dict(self.posture)))
+        object.__setattr__(self, "groups", MappingProxyType({k: tuple(v) for k, v in self.groups.items()}))
+        object.__setattr__(self, "gains", MappingProxyType(dict(self.gains)))
+        object.__setattr__(self, "torque_limits", MappingProxyType(dict(self.torque_limits)))
+        if not self.contacts:
+            raise ValueError(f"robot {self.name!r}: 'contacts' must name at least one limb")
+        missing = set(self.groups) - set(self.gains)
+        if missing:
+            raise ValueError(f"robot {self.name!r}: 'gains' has no entry for groups {sorted(missing)}")
+
+    def group_of(self, joint: str) -> str:
+        """The group a joint belongs to; KeyError naming the joint if none."""
+        for group, joints in self.groups.items():
+            if joint in joints:
+                return group
+        raise KeyError(f"robot {self.name!r}: joint {joint!r} is in no group")
+
+
+@dataclass
+class Robot:
+    """A compiled robot: the MuJoCo model and its config.
+
+    Attributes:
+        config: the named parts.
+        model: compiled MuJoCo model with a floor, the F/T sensors and one motor per joint.
+        joints: names of the controlled joints, in actuator order (one motor each).
+        q_nominal: (len(joints),) standing posture in actuator order, rad.
+        kp, kd: (len(joints),) stiff position gains in actuator order.
+        torque_limit: (len(joints),) |tau| limit, N·m, in actuator order.
+    """
+
+    config: RobotConfig
+    model: mujoco.MjModel
+    joints: tuple[str, ...] = field(init=False)
+    q_nominal: np.ndarray = field(init=False)
+    kp: np.ndarray = field(init=False)
+    kd: np.ndarray = field(init=False)
+    torque_limit: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        m, cfg = self.model, self.config
+        joints = []
+        for a in range(m.nu):
+            if m.actuator_trntype[a] != int(mujoco.mjtTrn.mjTRN_JOINT):
+                raise ValueError(f"robot {cfg.name!r}: actuator {a} does not drive a joint")
+            joints.append(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, m.actuator_trnid[a, 0]))
+        self.joints = tuple(joints)
+        unknown = set(cfg.posture) - set(joints)
+        if unknown:
+            raise ValueError(f"robot {cfg.name!r}: posture names unknown joints {sorted(unknown)}")
+        groups = [cfg.group_of(j) for j in joints]
+        self.q_nominal = np.array([cfg.posture.get(j, 0.0) for j in joints])
+        self.kp = np.array([cfg.gains[g].kp for g in groups])
+        self.kd = np.array([cfg.gains[g].kd for g in groups])
+        self.torque_limit = np.array([_actuator_torque_limit(m, a, cfg.torque_limits.get(g, np.inf))
+                                      for a, g in enumerate(groups)])
+
+    def joint_mask(self, *groups: str) -> np.ndarray:
+        """(len(joints),) bool: joints in any of the named groups (KeyError on an unknown group)."""
+        names = set()
+        for g in groups:
+            if g not in self.config.groups:
+                raise KeyError(f"robot {self.config.name!r} has no joint group {g!r}; "
+                               f"groups: {sorted(self.config.groups)}")
+            names.update(self.config.groups[g])
+        return np.array([j in names for j in self.joints])
+
+    def initial_qpos(self, base_height: float | None = None) -> np.ndarray:
+        """(nq,) standing state: base upright at ``base_height`` (default the config's), joints
+        at the posture."""
+        m = self.model
+        qpos = m.qpos0.copy()
+        base = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, self.config.base_body)
+        jnt = m.body_jntadr[base]
+        if jnt < 0 or m.jnt_type[jnt] != int(mujoco.mjtJoint.mjJNT_FREE):
+            raise ValueError(f"robot {self.config.name!r}: base body has no free joint")
+        adr = m.jnt_qposadr[jnt]
+        z = self.config.base_height if base_height is None else base_height
+        qpos[adr:adr + 7] = [0.0, 0.0, z, 1.0, 0.0, 0.0, 0.0]
+        for name, value in self.config.posture.items():
+            qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)]] = value
+        return qpos
+
+
+def _actuator_torque_limit(m: mujoco.MjModel, a: int, fallback: float) -> float:
+    """|joint torque| limit of actuator ``a``: forcerange, else ctrlrange x gear, else fallback."""
+    gear = abs(m.actuator_gear[a, 0])
+    if m.actuator_forcelimited[a]:
+        return float(np.max(np.abs(m.actuator_forcerange[a])) * gear)
+    if m.actuator_ctrllimited[a]:
+        return float(np.max(np.abs(m.actuator_ctrlrange[a])) * gear)
+    return float(fallback)
