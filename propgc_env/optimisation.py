@@ -34,9 +34,9 @@ and half width:
 Simplification: the foot mass below the sensor is ignored in these limits (the sensor wrench is
 taken for the ground-reaction wrench).
 
-Solver: DAQP (dual active-set, dense, MIT licence), about 10 µs for the two-foot problem; SciPy's
-SLSQP is the dependency-free fallback (``solver="slsqp"``, or ``"auto"`` without DAQP), some
-hundreds of µs. When the limits cannot be met (COM outside the support polygon, ``min_normal``
+Solver: DAQP (dual active-set, dense, MIT licence): about 7 µs per solve of the two-foot
+problem, about 0.12 ms per call with validation and set-up. SciPy's SLSQP is the
+dependency-free fallback (``solver="slsqp"``, or ``"auto"`` without DAQP): 0.25-0.6 ms per call. When the limits cannot be met (COM outside the support polygon, ``min_normal``
 too high) the function does not fail: it returns the same objective minimised under Eq. 8 and
 Eq. 11 alone (equality-constrained least squares, closed form), with ``feasible=False``.
 """
@@ -72,6 +72,7 @@ STATUSES = ("optimal", "infeasible", "solver_error", "no_contact")
 _FEASIBILITY_TOL = 1e-7
 """Tolerance on the limits and balance, relative to the problem's force scale."""
 
+
 @dataclass(frozen=True)
 class OptimisationResult:
     """Result of :func:`optimisation_result`.
@@ -79,8 +80,9 @@ class OptimisationResult:
     Attributes:
         F, T: (m, 3) wrenches on the supported part at the sensors, N and N·m, base frame; zero
             for limbs not in contact. They satisfy Eq. 8 and Eq. 11 whenever a limb is in contact.
-        feasible: True when ``(F, T)`` also meets every contact limit (within 1e-7 of the
-            weight); False for the least-squares fallback and for ``no_contact``.
+        feasible: True when ``(F, T)`` also meets every contact limit (within 1e-7 of the force
+            scale, the larger of the weight and the readings); False for the least-squares
+            fallback (unless it happens to meet them) and for ``no_contact``.
         status: "optimal" (QP solved), "infeasible" (no wrench meets the limits: least-squares
             fallback), "solver_error" (the solver failed otherwise: least-squares fallback),
             "no_contact" (no limb in contact: zeros).
@@ -100,7 +102,7 @@ def contact_limits(sole_offset: np.ndarray, sole_rotation: np.ndarray, sole_half
     ``(F_j, T_j)`` is the wrench the supported part receives at sensor j (base frame). Rows, in
     the sole frame (see the module docstring): 0 unilateral (``f_n >= min_normal``), 1-4
     friction pyramid, 5-8 CoP in the rectangle, 9-16 yaw friction (only if ``yaw_friction``).
-    Each row is in N (torque rows divided by nothing: ``Y f_n - tau_x`` is N·m).
+    Rows 0-4 are in N, the CoP and yaw rows in N·m (e.g. ``Y f_n - tau_x``).
 
     Args:
         sole_offset: (m, 3) sole centre - sensor origin, m, base frame.
@@ -331,7 +333,7 @@ def _solve_daqp(q, y, A, b, C, d):
 
 def _solve_slsqp(q, y, A, b, C, d):
     """The same QP with SciPy's SLSQP (no extra dependency), then an exact balance polish."""
-    from scipy.optimize import minimize
+    from scipy.optimize import linprog, minimize
 
     if not np.isfinite(q * y).all():
         return None, "solver_error"
@@ -340,8 +342,10 @@ def _solve_slsqp(q, y, A, b, C, d):
                    constraints=[{"type": "eq", "fun": lambda x: A @ x - b, "jac": lambda x: A},
                                 {"type": "ineq", "fun": lambda x: C @ x - d, "jac": lambda x: C}],
                    options={"ftol": 1e-14, "maxiter": 200})
-    if not res.success:
-        return None, "infeasible" if res.status == 4 else "solver_error"
+    if not res.success:                  # SLSQP does not tell infeasible apart: ask an LP
+        lp = linprog(np.zeros(len(q)), A_ub=-C, b_ub=-d, A_eq=A, b_eq=b,
+                     bounds=[(None, None)] * len(q), method="highs")
+        return None, "infeasible" if lp.status == 2 else "solver_error"
     x = res.x
     return x - _project_correction(q, A, A @ x - b), "optimal"
 

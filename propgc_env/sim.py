@@ -212,8 +212,9 @@ def make_static(model: mujoco.MjModel, data: mujoco.MjData) -> None:
 def static_joint_torque(model: mujoco.MjModel, data: mujoco.MjData, idx: RobotIndex) -> np.ndarray:
     """(n,) joint torque that gives ``qacc = 0`` with the current constraint forces, N·m.
 
-    ``qfrc_bias - qfrc_constraint - qfrc_passive - qfrc_applied - J^T xfrc_applied`` on the
-    controlled joints (at ``qvel = 0`` this is the static torque). The six rows of the base
+    ``qfrc_bias - qfrc_constraint - qfrc_applied - J^T xfrc_applied`` on the controlled joints
+    (at ``qvel = 0`` this is the static torque). Passive forces (joint springs, damping) are not
+    gravity and are left out, as a gravity compensator leaves them out. The six rows of the base
     (:func:`base_residual`) say how far from static the state is.
     """
     return _static_generalized_force(model, data)[idx.dof_ids]
@@ -230,7 +231,7 @@ def _static_generalized_force(model: mujoco.MjModel, data: mujoco.MjData) -> np.
     for b in np.flatnonzero(np.any(data.xfrc_applied != 0.0, axis=1)):
         mujoco.mj_applyFT(model, data, data.xfrc_applied[b, :3], data.xfrc_applied[b, 3:],
                           data.xipos[b], b, xfrc)
-    return data.qfrc_bias - data.qfrc_constraint - data.qfrc_passive - data.qfrc_applied - xfrc
+    return data.qfrc_bias - data.qfrc_constraint - data.qfrc_applied - xfrc
 
 
 def apply_body_forces(data: mujoco.MjData, bodies: np.ndarray, forces: np.ndarray) -> None:

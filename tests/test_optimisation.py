@@ -320,6 +320,21 @@ def test_optimisation_daqp_and_slsqp_agree(com):
     np.testing.assert_allclose(a.T, b.T, atol=1e-5 * WEIGHT)
 
 
+def test_optimisation_without_daqp_warns_and_uses_slsqp(monkeypatch):
+    kw = feet(com=(0.03, -0.02, 0.8))
+    F_s = np.array([[60.0, 120.0, 260.0], [-20.0, -40.0, 80.0]])
+    T_s = np.array([[15.0, -20.0, 6.0], [-2.0, 8.0, -5.0]])
+    expected = optimisation_result(**kw, F_s=F_s, T_s=T_s, solver="slsqp")
+    monkeypatch.setattr(opt, "_daqp", None)
+    with pytest.warns(RuntimeWarning, match="daqp"):
+        res = optimisation_result(**kw, F_s=F_s, T_s=T_s)
+    np.testing.assert_array_equal(res.F, expected.F)
+    with pytest.raises(ImportError, match="daqp"):
+        optimisation(**kw, solver="daqp")
+    infeasible = optimisation_result(**feet(com=(0.0, 0.3, 0.8)), solver="slsqp")
+    assert infeasible.status == "infeasible" and not infeasible.feasible
+
+
 def test_optimisation_regularisation_pulls_towards_min_norm():
     kw = feet()
     F_s = np.array([[0.0, 20.0, 186.39], [0.0, -20.0, 186.39]])          # feasible, balanced

@@ -3,7 +3,8 @@
 The YAML file names what the method needs and the MJCF lacks (see ``configs/robots/*.yaml``)::
 
     name: jvrc1
-    mjcf: ../../../shared/robots/jvrc1/xml/jvrc1.xml   # relative to this YAML file
+    mjcf: ../../../shared/robots/jvrc1/xml/jvrc1.xml   # relative to this YAML file, or
+                                                       # pkg:gymnasium/envs/mujoco/assets/humanoid.xml
     base_body: PELVIS_S
     contacts:                       # right first
       - name: right_foot
@@ -30,6 +31,7 @@ Every error names the file and the field.
 
 from __future__ import annotations
 
+import importlib.resources
 import re
 from pathlib import Path
 from typing import Any
@@ -62,6 +64,17 @@ def load_yaml(path: str | Path) -> Robot:
     return _build(path, raw)
 
 
+def _resolve_mjcf(value: str, path: Path) -> Path:
+    """``pkg:NAME/sub/path.xml`` inside an installed package, else relative to the YAML file."""
+    if value.startswith("pkg:"):
+        package, _, rest = value[4:].partition("/")
+        try:
+            return Path(str(importlib.resources.files(package))) / rest
+        except ModuleNotFoundError as e:
+            raise RobotFileError(f"{path}: field 'mjcf': package {package!r} is not installed") from e
+    return (path.parent / value).resolve()
+
+
 def _field(raw: dict, key: str, path: Path, where: str = "") -> Any:
     if key not in raw:
         raise RobotFileError(f"{path}: missing field '{where}{key}'")
@@ -88,7 +101,7 @@ def _floats(value: Any, n: int, path: Path, field: str) -> tuple[float, ...]:
 def _build(path: Path, raw: dict) -> Robot:
     _unknown(raw, _TOP_FIELDS, path)
     name = str(_field(raw, "name", path))
-    mjcf = (path.parent / str(_field(raw, "mjcf", path))).resolve()
+    mjcf = _resolve_mjcf(str(_field(raw, "mjcf", path)), path)
     if not mjcf.is_file():
         raise RobotFileError(f"{path}: field 'mjcf' points to {mjcf}, which does not exist")
     spec = mujoco.MjSpec.from_file(str(mjcf))
@@ -212,13 +225,28 @@ def standing_base_height(robot: Robot) -> float:
         in_limb = any(_is_descendant(m, m.geom_bodyid[g], b) for b in sole_bodies)
         if not in_limb or (m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0):
             continue
-        center, half = m.geom_aabb[g, :3], m.geom_aabb[g, 3:]
-        corners = center + half * np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
-        world = d.geom_xpos[g] + corners @ d.geom_xmat[g].reshape(3, 3).T
-        lowest = min(lowest, world[:, 2].min())
+        lowest = min(lowest, _lowest_point(m, d, g))
     if not np.isfinite(lowest):
         raise ValueError(f"robot {robot.config.name!r}: sole bodies have no collision geoms")
     return float(-lowest)
+
+
+def _lowest_point(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> float:
+    """World z of the lowest point of geom ``g`` (exact for spheres, capsules, boxes, meshes)."""
+    R, pos, size = d.geom_xmat[g].reshape(3, 3), d.geom_xpos[g], m.geom_size[g]
+    kind = m.geom_type[g]
+    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return float(pos[2] - size[0])
+    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        return float(pos[2] - abs(R[2, 2]) * size[1] - size[0])
+    if kind == mujoco.mjtGeom.mjGEOM_MESH:
+        mesh = m.geom_dataid[g]
+        local = m.mesh_vert[m.mesh_vertadr[mesh]:m.mesh_vertadr[mesh] + m.mesh_vertnum[mesh]]
+    else:   # a box, or the bounding box of any other shape
+        half = size if kind == mujoco.mjtGeom.mjGEOM_BOX else m.geom_aabb[g, 3:]
+        centre = np.zeros(3) if kind == mujoco.mjtGeom.mjGEOM_BOX else m.geom_aabb[g, :3]
+        local = centre + half * np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+    return float((pos + local @ R.T)[:, 2].min())
 
 
 def _is_descendant(m: mujoco.MjModel, body: int, root: int) -> bool:
