@@ -1,0 +1,89 @@
+"""Microseconds per call of each estimator and of tau_gc, against one mj_step of the same model.
+
+    python benchmarks/bench_core.py [--robots hrp4_class jvrc1] [--number 2000] [--repeat 7]
+
+Every figure is the median over ``--repeat`` runs of ``--number`` calls, all in one process,
+so the ratio to ``mj_step`` is measured under the same load. Issue #2's target: the
+proportional estimate plus tau_gc for all joints <= 0.25 x one mj_step.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import timeit
+
+import mujoco
+import numpy as np
+
+from propgc_env import compensation, estimation, robots, sim
+from propgc_env.controller import Backbone, settle
+from propgc_env.optimisation import optimisation
+
+
+def median_us(fn, number: int, repeat: int) -> float:
+    fn()  # compile / warm caches
+    return statistics.median(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6
+
+
+def bench(name: str, number: int, repeat: int) -> list[tuple[str, float]]:
+    robot = robots.load(name)
+    m = robot.model
+    data = settle(robot, 1.0)
+    bb = Backbone(robot, "proportional")
+    bb.reset(np.random.default_rng(0), data)
+    r = sim.read(m, data, bb.idx)
+    mask = np.ones(len(r.F_s), dtype=bool)
+    M, com = compensation.supported_mass_and_com(bb.mm, r.body_com, mask)
+    g = r.to_base(r.gravity)
+    r_sc = r.to_base(r.sensor_pos - com)
+    R_sole = np.einsum("ji,mjk->mik", r.R_base, r.sole_rotation)
+    offset = r.to_base(r.sole_pos - r.sensor_pos)
+    half = np.array([c.sole_half_extent for c in robot.config.contacts])
+    F_p, T_p = estimation.proportional(r.F_s, r.T_s, M, g, r_sc, mask)
+    F_w, T_w = r.to_world(F_p), r.to_world(T_p)
+    out = np.empty(len(robot.joints))
+    step_data = mujoco.MjData(m)
+    step_data.qpos[:], step_data.qvel[:] = data.qpos, data.qvel
+
+    def prop_and_tau() -> None:
+        Fp, Tp = estimation.proportional(r.F_s, r.T_s, M, g, r_sc, mask, validate=False)
+        compensation.gravity_torque(bb.mm, r.anchors, r.axes, r.body_com, r.sensor_pos, Fp, Tp, mask, r.gravity, out)
+
+    cases = [
+        ("mj_step", lambda: mujoco.mj_step(m, step_data)),
+        ("direct", lambda: estimation.direct(r.F_s, r.T_s, mask)),
+        ("proportional (validated)", lambda: estimation.proportional(r.F_s, r.T_s, M, g, r_sc, mask)),
+        ("proportional (hot path)", lambda: estimation.proportional(r.F_s, r.T_s, M, g, r_sc, mask, validate=False)),
+        ("model_only", lambda: estimation.model_only(M, g, r_sc, mask)),
+        ("optimisation", lambda: optimisation(M, g, r_sc, offset, R_sole, half, mask, F_s=r.F_s, T_s=r.T_s)),
+        ("tau_gc, all joints", lambda: compensation.gravity_torque(bb.mm, r.anchors, r.axes, r.body_com,
+                                                                    r.sensor_pos, F_w, T_w, mask, r.gravity, out)),
+        ("proportional + tau_gc", prop_and_tau),
+        ("sim.read", lambda: sim.read(m, data, bb.idx)),
+        ("backbone estimate (read -> tau_gc)", lambda: bb.estimate(sim.read(m, data, bb.idx), r.F_s, r.T_s, in_contact=mask)),
+    ]
+    return [(label, median_us(fn, number, repeat)) for label, fn in cases]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--robots", nargs="+", default=["hrp4_class", "jvrc1"])
+    parser.add_argument("--number", type=int, default=2000)
+    parser.add_argument("--repeat", type=int, default=7)
+    args = parser.parse_args()
+    for name in args.robots:
+        try:
+            rows = bench(name, args.number, args.repeat)
+        except (ValueError, OSError) as e:   # e.g. JVRC-1 absent beside the checkout
+            print(f"\n{name}: skipped ({e})")
+            continue
+        step = rows[0][1]
+        print(f"\n{name} (nv = {robots.load(name).model.nv})")
+        print(f"{'':38s} {'us/call':>9s} {'x mj_step':>10s}")
+        for label, us in rows:
+            print(f"{label:38s} {us:9.2f} {us / step:10.3f}")
+
+
+if __name__ == "__main__":
+    main()
