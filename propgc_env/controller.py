@@ -19,6 +19,7 @@ from . import estimation
 from .compensation import MassModel, gravity_torque, supported_mass_and_com
 from .faults import Fault, FaultChain
 from .impedance import impedance_torque
+from .optimisation import optimisation
 from .robots.base import Robot
 from .sim import Readout, RobotIndex, index, read
 
@@ -36,7 +37,8 @@ class Estimate:
         in_contact: (m,) contact mask used.
         tau_gc: (n,) gravity-compensation torque, N·m.
         F_s, T_s: (m, 3) the (faulted, held) sensor readings it used, base frame.
-        supported_mass: M used (after the mass scale), kg.
+        supported_mass: M of the model's supported part, kg (times the mass scale for the
+            model-based estimators; direct does not use it).
     """
 
     F: np.ndarray
@@ -120,11 +122,10 @@ class Backbone:
         if name == "none":
             zeros = np.zeros((m, 3))
             return Estimate(zeros, zeros, in_contact, np.zeros(len(readout.q)), F_s, T_s, 0.0)
+        M, com = supported_mass_and_com(self.mm, readout.body_com, in_contact)
         if name == "direct":
             F_b, T_b = estimation.direct(F_s, T_s, in_contact)
-            M = float("nan")
         else:
-            M, com = supported_mass_and_com(self.mm, readout.body_com, in_contact)
             r = readout.to_base(readout.sensor_pos - com)
             if name == "proportional":
                 F_b, T_b = estimation.proportional(F_s, T_s, M, g_base, r, in_contact, mass_scale=self.mass_scale,
@@ -140,7 +141,6 @@ class Backbone:
         return Estimate(F_w, T_w, in_contact, tau_gc, F_s, T_s, M)
 
     def _optimisation(self, readout, F_s, T_s, M, g_base, r, in_contact):
-        from .optimisation import optimisation
         R_sole = np.einsum("ji,mjk->mik", readout.R_base, readout.sole_rotation)   # base <- sole
         offset = readout.to_base(readout.sole_pos - readout.sensor_pos)
         return optimisation(M, g_base, r, offset, R_sole, self._half_extent, in_contact,

@@ -85,7 +85,7 @@ def test_motor_torque_never_exceeds_the_limit(values, limit):
     tau_m = motor_torque(tau_imp, 0.5 * tau_imp, np.full(tau_imp.shape, limit))
     assert np.all(np.abs(tau_m) <= limit)
     inside = np.abs(1.5 * tau_imp) <= limit
-    np.testing.assert_allclose(tau_m[inside], 1.5 * tau_imp[inside])
+    np.testing.assert_allclose(tau_m[inside], 1.5 * tau_imp[inside], atol=1e-12)
 
 
 def test_gains_for_modes_picks_compliant_gains_where_masked():

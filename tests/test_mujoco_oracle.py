@@ -72,7 +72,7 @@ def single_support_robot(robot: Robot) -> Robot:
         p["R_HIP_R"] = p.get("R_HIP_R", 0.0) - lean - 0.1
         p["R_ANKLE_R"] = p.get("R_ANKLE_R", 0.0) + lean + 0.1
         p["R_HIP_P"] -= 0.3
-        p["R_KNEE_P"] += 0.6
+        p[robot.config.knees[0]] += 0.6
         p["R_ANKLE_P"] -= 0.3
         r = Robot(dataclasses.replace(robot.config, posture=p), m)
         return Robot(dataclasses.replace(r.config, base_height=standing_base_height(r)), m)
@@ -86,16 +86,24 @@ def single_support_robot(robot: Robot) -> Robot:
         return d.subtree_com[0][1] - centre[1]
 
     lo, hi = 0.0, 0.4
+    assert offset(lo) < 0 < offset(hi)
     for _ in range(40):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if offset(mid) < 0 else (lo, mid)
     return make(0.5 * (lo + hi))
 
 
-@pytest.fixture(scope="module")
-def hrp4_single():
-    robot = single_support_robot(robots.load("hrp4_class"))
-    return (robot, *static_state(robot, 3.0, 2.0))
+@pytest.fixture(scope="module", params=["hrp4_class", "jvrc1"])
+def single(request):
+    """HRP-4-class stands on one flat foot indefinitely. JVRC-1's convex foot mesh touches
+    the floor along an edge (2 contacts) and topples after ~1.5 s: taken at 0.8 s it is upright
+    but not static (base residual ~16 N), so there only the direct estimate, which is exact in
+    any state, is held to the oracle tightly; proportional is held to its residual bound."""
+    if request.param == "jvrc1":
+        require_jvrc1()
+    robot = single_support_robot(robots.load(request.param))
+    seconds = (3.0, 2.0) if request.param == "hrp4_class" else (0.8, 0.0)
+    return (robot, *static_state(robot, *seconds))
 
 
 def assert_exact(robot, data, bb, readout, truth, in_contact):
@@ -122,12 +130,14 @@ def test_direct_and_proportional_equal_mujoco_static_torque_jvrc1(jvrc):
     assert residual < 5e-2
 
 
-def test_single_support_matches_mujoco_and_the_swing_leg_is_open_chain(hrp4_single):
-    robot, data, bb, readout, truth = hrp4_single
+def test_single_support_matches_mujoco_and_the_swing_leg_is_open_chain(single):
+    robot, data, bb, readout, truth = single
     assert readout.F_s[0, 2] < 0 < readout.F_s[1, 2]        # right foot hangs, left carries
     contact = bb.contacts.update(readout.F_s, readout.to_base(readout.gravity))
     assert contact.tolist() == [False, True]
-    assert_exact(robot, data, bb, readout, truth, contact)
+    residual = assert_exact(robot, data, bb, readout, truth, contact)
+    if robot.config.name == "hrp4_class":
+        assert residual < 1e-3
 
 
 def test_model_only_misses_the_internal_forces_that_proportional_sees(jvrc):
