@@ -179,3 +179,34 @@ def _actuator_torque_limit(m: mujoco.MjModel, a: int, fallback: float) -> float:
     if m.actuator_ctrllimited[a]:
         return float(np.max(np.abs(m.actuator_ctrlrange[a])) * gear)
     return float(fallback)
+
+
+def lowest_point(model: mujoco.MjModel, qpos: np.ndarray, geoms: list[int] | None = None) -> float:
+    """World z (m) of the lowest point of the floor-colliding ``geoms`` (default: all geoms not
+    on the world body) at ``qpos``; exact for spheres, capsules, boxes and meshes."""
+    d = mujoco.MjData(model)
+    d.qpos[:] = qpos
+    mujoco.mj_kinematics(model, d)
+    if geoms is None:
+        geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0]
+    heights = [_lowest_point(model, d, g) for g in geoms if model.geom_contype[g] or model.geom_conaffinity[g]]
+    if not heights:
+        raise ValueError("no floor-colliding geoms to stand on")
+    return min(heights)
+
+
+def _lowest_point(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> float:
+    R, pos, size = d.geom_xmat[g].reshape(3, 3), d.geom_xpos[g], m.geom_size[g]
+    kind = m.geom_type[g]
+    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return float(pos[2] - size[0])
+    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        return float(pos[2] - abs(R[2, 2]) * size[1] - size[0])
+    if kind == mujoco.mjtGeom.mjGEOM_MESH:
+        mesh = m.geom_dataid[g]
+        local = m.mesh_vert[m.mesh_vertadr[mesh]:m.mesh_vertadr[mesh] + m.mesh_vertnum[mesh]]
+    else:   # a box, or the bounding box of any other shape
+        half = size if kind == mujoco.mjtGeom.mjGEOM_BOX else m.geom_aabb[g, 3:]
+        centre = np.zeros(3) if kind == mujoco.mjtGeom.mjGEOM_BOX else m.geom_aabb[g, :3]
+        local = centre + half * np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+    return float((pos + local @ R.T)[:, 2].min())

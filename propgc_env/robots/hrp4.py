@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .base import ContactConfig, Gains, Robot, RobotConfig
+from .base import ContactConfig, Gains, Robot, RobotConfig, lowest_point
 
 NAME = "hrp4_class"
 
@@ -426,24 +426,6 @@ def _make_spec(base_z: float) -> mujoco.MjSpec:
     return spec
 
 
-def _sole_bottom(model: mujoco.MjModel, posture: dict[str, float]) -> float:
-    """Lowest z of the floor-colliding box corners with the base origin at z = 0, in ``posture``."""
-    data = mujoco.MjData(model)
-    data.qpos[:] = model.qpos0
-    data.qpos[2] = 0.0
-    for name, q in posture.items():
-        data.qpos[model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)]] = q
-    mujoco.mj_kinematics(model, data)
-    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
-    lowest = np.inf
-    for g in range(model.ngeom):
-        if model.geom_contype[g] and model.geom_bodyid[g] != 0:
-            rot = data.geom_xmat[g].reshape(3, 3)
-            pts = data.geom_xpos[g] + (corners * model.geom_size[g]) @ rot.T
-            lowest = min(lowest, pts[:, 2].min())
-    return float(lowest)
-
-
 def _contact(side: str) -> ContactConfig:
     return ContactConfig(
         name="right_foot" if side == "R" else "left_foot",
@@ -466,8 +448,13 @@ def build() -> Robot:
     """
     posture = _posture()
     probe = _make_spec(0.0).compile()
-    straight_height = -_sole_bottom(probe, {})
-    base_height = -_sole_bottom(probe, posture)
+    bent = probe.qpos0.copy()
+    bent[2] = 0.0
+    for name, q in posture.items():
+        bent[probe.jnt_qposadr[mujoco.mj_name2id(probe, mujoco.mjtObj.mjOBJ_JOINT, name)]] = q
+    straight = probe.qpos0.copy()
+    straight[2] = 0.0
+    straight_height, base_height = -lowest_point(probe, straight), -lowest_point(probe, bent)
 
     spec = _make_spec(straight_height)
     model = spec.compile()

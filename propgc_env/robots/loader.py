@@ -40,7 +40,7 @@ import mujoco
 import numpy as np
 import yaml
 
-from .base import ContactConfig, Gains, Robot, RobotConfig
+from .base import ContactConfig, Gains, Robot, RobotConfig, lowest_point
 
 _TOP_FIELDS = {"name", "mjcf", "base_body", "contacts", "posture", "groups", "gains", "torque_limits",
                "knees", "hips", "load_bodies", "base_height", "timestep"}
@@ -216,42 +216,9 @@ def standing_base_height(robot: Robot) -> float:
     """Base height (m) at which the lowest point of the soles' collision geoms touches z = 0,
     with the base upright and the joints at the posture."""
     m = robot.model
-    d = mujoco.MjData(m)
-    d.qpos[:] = robot.initial_qpos(base_height=0.0)
-    mujoco.mj_kinematics(m, d)
-    sole_bodies = {mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, c.sole_body) for c in robot.config.contacts}
-    lowest = np.inf
-    for g in range(m.ngeom):
-        in_limb = any(_is_descendant(m, m.geom_bodyid[g], b) for b in sole_bodies)
-        if not in_limb or (m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0):
-            continue
-        lowest = min(lowest, _lowest_point(m, d, g))
-    if not np.isfinite(lowest):
-        raise ValueError(f"robot {robot.config.name!r}: sole bodies have no collision geoms")
-    return float(-lowest)
-
-
-def _lowest_point(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> float:
-    """World z of the lowest point of geom ``g`` (exact for spheres, capsules, boxes, meshes)."""
-    R, pos, size = d.geom_xmat[g].reshape(3, 3), d.geom_xpos[g], m.geom_size[g]
-    kind = m.geom_type[g]
-    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
-        return float(pos[2] - size[0])
-    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
-        return float(pos[2] - abs(R[2, 2]) * size[1] - size[0])
-    if kind == mujoco.mjtGeom.mjGEOM_MESH:
-        mesh = m.geom_dataid[g]
-        local = m.mesh_vert[m.mesh_vertadr[mesh]:m.mesh_vertadr[mesh] + m.mesh_vertnum[mesh]]
-    else:   # a box, or the bounding box of any other shape
-        half = size if kind == mujoco.mjtGeom.mjGEOM_BOX else m.geom_aabb[g, 3:]
-        centre = np.zeros(3) if kind == mujoco.mjtGeom.mjGEOM_BOX else m.geom_aabb[g, :3]
-        local = centre + half * np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
-    return float((pos + local @ R.T)[:, 2].min())
-
-
-def _is_descendant(m: mujoco.MjModel, body: int, root: int) -> bool:
-    while body > 0:
-        if body == root:
-            return True
-        body = m.body_parentid[body]
-    return body == root
+    sole_bodies = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, c.sole_body) for c in robot.config.contacts]
+    in_limb = np.zeros(m.nbody, dtype=bool)
+    for b in range(m.nbody):
+        in_limb[b] = b in sole_bodies or (b > 0 and in_limb[m.body_parentid[b]])
+    geoms = [g for g in range(m.ngeom) if in_limb[m.geom_bodyid[g]]]
+    return -lowest_point(m, robot.initial_qpos(base_height=0.0), geoms)
