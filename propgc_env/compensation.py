@@ -72,11 +72,10 @@ def supported_mass_and_com(mm: MassModel, body_com: np.ndarray, in_contact: np.n
     """Mass M (kg) and COM c (3,) of the supported part: every body not below an in-contact sensor.
 
     Args:
-        mm: mass model. body_com: (nb, 3) body centres of mass, m. in_contact: (m,) bool.
+        mm: mass model. body_com: (nb, 3) float64 body centres of mass, m. in_contact: (m,) bool.
     """
     com = np.empty(3)
-    M = _supported_mass_and_com(mm.body_mass, mm.below, np.asarray(in_contact, dtype=np.bool_),
-                                np.ascontiguousarray(body_com, dtype=float), com)
+    M = _supported_mass_and_com(mm.body_mass, mm.below, in_contact, body_com, com)
     if not M > 0.0:
         raise ValueError("supported part has no mass: every body is below an in-contact sensor")
     return M, com
@@ -115,16 +114,16 @@ def gravity_torque(mm: MassModel, anchors: np.ndarray, axes: np.ndarray, body_co
         gravity: (3,) gravity vector, m/s², same frame.
         out: optional (n,) buffer for the result.
 
+    Arrays must be float64 (any layout) and ``in_contact`` bool; nothing is converted or
+    checked here: this runs at the backbone rate inside RL loops.
+
     Returns:
         (n,) joint torques; zero for joints below a sensor.
     """
     if out is None:
         out = np.empty(mm.joint_sensor.shape[0])
     _gravity_torque(mm.body_mass, mm.joint_subtree, mm.joint_sensor, mm.below, mm.compensated,
-                    np.ascontiguousarray(anchors, dtype=float), np.ascontiguousarray(axes, dtype=float),
-                    np.ascontiguousarray(body_com, dtype=float), np.ascontiguousarray(sensor_pos, dtype=float),
-                    np.ascontiguousarray(F, dtype=float), np.ascontiguousarray(T, dtype=float),
-                    np.asarray(in_contact, dtype=np.bool_), np.asarray(gravity, dtype=float), out)
+                    anchors, axes, body_com, sensor_pos, F, T, in_contact, gravity, out)
     return out
 
 

@@ -105,6 +105,10 @@ class Backbone:
     def sense(self, readout: Readout) -> tuple[np.ndarray, np.ndarray]:
         """Faulted sensor readings (base frame); a non-finite sensor repeats its last finite value."""
         F, T = self.faults.apply(readout.F_s, readout.T_s, self._rng)
+        if np.isfinite(F).all() and np.isfinite(T).all():      # the common case, fast
+            np.copyto(self._last_F, F)
+            np.copyto(self._last_T, T)
+            return F, T
         ok = np.isfinite(F).all(axis=1) & np.isfinite(T).all(axis=1)
         self._last_F[ok] = F[ok]
         self._last_T[ok] = T[ok]
@@ -118,6 +122,8 @@ class Backbone:
         g_base = readout.to_base(readout.gravity)
         if in_contact is None:
             in_contact = self.contacts.update(F_s, g_base)
+        else:
+            in_contact = np.asarray(in_contact, dtype=bool)
         m = len(F_s)
         if name == "none":
             zeros = np.zeros((m, 3))
@@ -141,6 +147,8 @@ class Backbone:
         return Estimate(F_w, T_w, in_contact, tau_gc, F_s, T_s, M)
 
     def _optimisation(self, readout, F_s, T_s, M, g_base, r, in_contact):
+        if readout.sole_pos is None:
+            raise ValueError("the optimisation estimator needs the sole frames: sim.read(..., soles=True)")
         R_sole = np.einsum("ji,mjk->mik", readout.R_base, readout.sole_rotation)   # base <- sole
         offset = readout.to_base(readout.sole_pos - readout.sensor_pos)
         return optimisation(M, g_base, r, offset, R_sole, self._half_extent, in_contact,

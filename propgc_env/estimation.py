@@ -301,13 +301,20 @@ class ContactDetector:
 
     def update(self, F_s: np.ndarray, gravity: np.ndarray) -> np.ndarray:
         """New (m,) contact mask from (m, 3) sensor forces and the (3,) gravity vector."""
-        up = -gravity / np.linalg.norm(gravity)
-        load = F_s @ up
-        finite = np.isfinite(load)
-        on = finite & (load > self.on_force)
-        off = finite & (load < self.off_force)
-        self.state = on | (self.state & ~off)
+        _contact_update(np.asarray(F_s, dtype=float), np.asarray(gravity, dtype=float), self.state,
+                        self.on_force, self.off_force)
         return self.state.copy()
+
+
+@njit(cache=True)
+def _contact_update(F_s, gravity, state, on_force, off_force):  # pragma: no cover - compiled
+    gn = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
+    for j in range(F_s.shape[0]):
+        load = -(F_s[j, 0] * gravity[0] + F_s[j, 1] * gravity[1] + F_s[j, 2] * gravity[2]) / gn
+        if load > on_force:          # NaN compares False both ways: the state is kept
+            state[j] = True
+        elif load < off_force:
+            state[j] = False
 
 
 def startup_mass_scale(t: float, t_start: float, t_end: float, initial: float = 0.4,

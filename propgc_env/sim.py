@@ -33,6 +33,8 @@ class RobotIndex:
         joint_ids, dof_ids, qpos_ids: (n,) per controlled joint, in actuator order.
         actuator_ids: (n,) motor of each joint; gear: (n,) its gear (torque = gear * ctrl).
         sensor_body, site, force_adr, torque_adr: (m,) per contact limb.
+        joint_sel, dof_sel, qpos_sel: the same as the id arrays, as slices where they are ranges
+            (a slice copies faster than fancy indexing).
         sole_body: (m,) body carrying each sole; sole_center: (m, 3) sole centre in its frame, m.
         mass_model: topology and masses for :mod:`compensation`.
     """
@@ -47,6 +49,9 @@ class RobotIndex:
     site: np.ndarray
     force_adr: np.ndarray
     torque_adr: np.ndarray
+    joint_sel: slice | np.ndarray
+    dof_sel: slice | np.ndarray
+    qpos_sel: slice | np.ndarray
     sole_body: np.ndarray
     sole_center: np.ndarray
     mass_model: MassModel
@@ -61,6 +66,7 @@ class Readout:
         F_s, T_s: (m, 3) sensor wrenches on the supported part, **base frame**, N and N·m.
         sensor_pos: (m, 3) sensor origins, world, m.
         sole_pos: (m, 3) sole centres, world, m. sole_rotation: (m, 3, 3) sole frames, world <- sole.
+            Both None unless read with ``soles=True`` (only the optimisation baseline needs them).
         anchors, axes: (n, 3) joint anchors (m) and unit axes, world.
         body_com: (nb, 3) body centres of mass, world, m.
         gravity: (3,) world gravity, m/s².
@@ -72,8 +78,8 @@ class Readout:
     F_s: np.ndarray
     T_s: np.ndarray
     sensor_pos: np.ndarray
-    sole_pos: np.ndarray
-    sole_rotation: np.ndarray
+    sole_pos: np.ndarray | None
+    sole_rotation: np.ndarray | None
     anchors: np.ndarray
     axes: np.ndarray
     body_com: np.ndarray
@@ -104,6 +110,14 @@ def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, robot: str) -> in
     if i < 0:
         raise ValueError(f"robot {robot!r}: model has no {kind.name[6:].lower()} named {name!r}")
     return i
+
+
+def _as_slice(ids: np.ndarray) -> slice | np.ndarray:
+    """``ids`` as a slice when they are consecutive, else the array itself."""
+    ids = np.asarray(ids)
+    if len(ids) and np.array_equal(ids, np.arange(ids[0], ids[0] + len(ids))):
+        return slice(int(ids[0]), int(ids[0]) + len(ids))
+    return ids.copy()
 
 
 def index(robot: Robot, body_mass: np.ndarray | None = None) -> RobotIndex:
@@ -144,6 +158,8 @@ def index(robot: Robot, body_mass: np.ndarray | None = None) -> RobotIndex:
     return RobotIndex(
         base_body=_id(m, mujoco.mjtObj.mjOBJ_BODY, cfg.base_body, name),
         joint_ids=joint_ids, dof_ids=m.jnt_dofadr[joint_ids].copy(), qpos_ids=m.jnt_qposadr[joint_ids].copy(),
+        joint_sel=_as_slice(joint_ids), dof_sel=_as_slice(m.jnt_dofadr[joint_ids]),
+        qpos_sel=_as_slice(m.jnt_qposadr[joint_ids]),
         actuator_ids=np.arange(m.nu), gear=m.actuator_gear[:, 0].copy(),
         sensor_body=sensor_body, site=site, force_adr=np.array(force_adr), torque_adr=np.array(torque_adr),
         sole_body=np.array([_id(m, mujoco.mjtObj.mjOBJ_BODY, c.sole_body, name) for c in cfg.contacts]),
@@ -177,21 +193,27 @@ def _sensor_wrenches(site_xmat, sensordata, site, force_adr, torque_adr, R_base,
             T[j, k] = -(R_base[0, k] * tw0 + R_base[1, k] * tw1 + R_base[2, k] * tw2)
 
 
-def read(model: mujoco.MjModel, data: mujoco.MjData, idx: RobotIndex) -> Readout:
-    """Read the state after ``mj_forward`` / ``mj_step`` (sensors and kinematics current)."""
+def read(model: mujoco.MjModel, data: mujoco.MjData, idx: RobotIndex, soles: bool = True) -> Readout:
+    """Read the state after ``mj_forward`` / ``mj_step`` (sensors and kinematics current).
+
+    After ``mj_step`` the sensors and poses are those computed at the start of the step while
+    ``q``, ``qd`` are already integrated: they lag by one timestep, as a real robot's sensors
+    lag its encoders by a sample. ``soles=False`` skips the sole frames (see :class:`Readout`).
+    """
     R_base = data.xmat[idx.base_body].reshape(3, 3).copy()
     m = len(idx.site)
     F_s, T_s = np.empty((m, 3)), np.empty((m, 3))
     _sensor_wrenches(data.site_xmat, data.sensordata, idx.site, idx.force_adr, idx.torque_adr, R_base, F_s, T_s)
-    sole_R = data.xmat[idx.sole_body].reshape(-1, 3, 3)
+    sole_pos = sole_R = None
+    if soles:
+        sole_R = data.xmat[idx.sole_body].reshape(-1, 3, 3)
+        sole_pos = data.xpos[idx.sole_body] + (sole_R @ idx.sole_center[:, :, None])[:, :, 0]
     return Readout(
         R_base=R_base, x_base=data.xpos[idx.base_body].copy(), F_s=F_s, T_s=T_s,
-        sensor_pos=data.site_xpos[idx.site],
-        sole_pos=data.xpos[idx.sole_body] + (sole_R @ idx.sole_center[:, :, None])[:, :, 0],
-        sole_rotation=sole_R,
-        anchors=data.xanchor[idx.joint_ids], axes=data.xaxis[idx.joint_ids],
+        sensor_pos=data.site_xpos[idx.site], sole_pos=sole_pos, sole_rotation=sole_R,
+        anchors=data.xanchor[idx.joint_sel].copy(), axes=data.xaxis[idx.joint_sel].copy(),
         body_com=data.xipos.copy(), gravity=model.opt.gravity.copy(),
-        q=data.qpos[idx.qpos_ids], qd=data.qvel[idx.dof_ids],
+        q=data.qpos[idx.qpos_sel].copy(), qd=data.qvel[idx.dof_sel].copy(),
     )
 
 
