@@ -1,0 +1,904 @@
+"""``propgc_env/HumanoidBalance-v0``: learn a residual on top of a compliant, gravity-compensated
+humanoid that stands under loads, pushes, sensor faults and model errors.
+
+The class docstring of :class:`HumanoidBalanceEnv` is the user manual.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import gymnasium
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+
+from .. import robots, sim
+from ..controller import ESTIMATORS, Backbone, settle
+from ..faults import (Bias, Dropout, FaultChain, GaussianNoise, Latency, Rotation, Saturation, Scale,
+                      SensorFault, UniformNoise)
+from ..impedance import impedance_torque
+from ..robots.base import Robot
+from .scenario import Episode, ScenarioConfig, load_scenario, sample_episode
+
+SETTLE_SECONDS = 3.0
+"""Simulated time the standing state is settled for (stiff PD + direct compensation), s."""
+
+VEL_SCALE = 0.1
+"""Joint velocities enter the observation times this (rad/s -> O(1))."""
+
+TORQUE_LENGTH = 0.1
+"""Sensor torques enter the observation divided by weight x this length, m (a foot's size)."""
+
+OBS_CLIP = 100.0
+"""Every observation entry (scaled as in the manual) is clipped to [-OBS_CLIP, OBS_CLIP]."""
+
+LOAD_SCALE, PUSH_SCALE = 10.0, 100.0
+"""Privileged loads (kg) and push forces (N) are divided by these."""
+
+FAULT_PARAMS = ("uniform_force_pp", "uniform_torque_pp", "gaussian_force_std", "gaussian_torque_std",
+                "rotation_roll", "rotation_pitch", "rotation_yaw", "scale", "bias_fx", "bias_fy",
+                "bias_fz", "bias_tx", "bias_ty", "bias_tz", "dropout_probability", "latency_samples",
+                "saturation_force", "saturation_torque")
+"""Per-sensor layout of the privileged fault parameters (see the manual's Observation table)."""
+
+# Reward kernel widths (see the manual's Reward table).
+SIGMA_POSTURE = 0.2     # rad, RMS set-point error of the action joints
+SIGMA_TILT = 0.2        # rad, torso tilt from vertical
+SIGMA_COM = 0.05        # m, horizontal COM distance from the support centre
+SIGMA_FOOT_TILT = 0.1   # rad, sole tilt from the floor
+SIGMA_SLIP = 0.05       # m/s, horizontal sole speed while in contact
+
+_NEVER = 2 ** 62
+"""A physics-step index no episode reaches (no further disturbance event)."""
+
+CONTACT_FRACTION = 0.05
+"""A foot is (truly) in contact when its sensor carries more than this fraction of the weight."""
+
+
+@dataclass(frozen=True)
+class _Standing:
+    """A robot (nominal, shared, never modified) and its settled standing state."""
+
+    robot: Robot
+    qpos: np.ndarray
+    qvel: np.ndarray
+    tau: np.ndarray         # (n,) joint torques holding that state (the settle's last command), N·m
+
+
+_STANDING: dict[str, _Standing] = {}
+
+
+def standing_state(robot: str) -> _Standing:
+    """The robot and its settled standing state, computed once per process and robot (cached).
+
+    ``settle(robot, SETTLE_SECONDS)`` under stiff PD and direct compensation: the proportional
+    backbone is unstable through the touch-down transient but stable from a settled start.
+    """
+    path = Path(str(robot))
+    key = str(path.resolve()) if path.suffix in (".yaml", ".yml") else str(robot)
+    if key not in _STANDING:
+        r = robots.load(robot)
+        d = settle(r, SETTLE_SECONDS)
+        tau = d.actuator_force * r.model.actuator_gear[:, 0]
+        _STANDING[key] = _Standing(r, d.qpos.copy(), d.qvel.copy(), tau.copy())
+    return _STANDING[key]
+
+
+def _positive(name: str, value: float) -> float:
+    value = float(value)
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be finite and > 0, got {value}")
+    return value
+
+
+def _non_negative(name: str, value: float) -> float:
+    value = float(value)
+    if not (math.isfinite(value) and value >= 0):
+        raise ValueError(f"{name} must be finite and >= 0, got {value}")
+    return value
+
+
+class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
+    r"""
+    ## Description
+    A torque-controlled humanoid (default: the built-in 39 kg, 37-DOF HRP-4-class robot) stands
+    on flat ground. Its legs and torso are under **low-stiffness joint impedance** with
+    **gravity compensation** from the two ankle F/T sensors (the *backbone*, by default the
+    paper's proportional method); arms, head, hands and toes are under stiff position control.
+    Each episode draws a *scenario*: loads hung at the elbows or hands on a step schedule, pushes
+    on the torso, faults on the F/T sensors, errors in the simulated link masses and observation
+    noise. The policy adds a residual to the impedance set points to keep the robot upright,
+    its centre of mass over the feet and its feet flat, with little torque. With a zero action
+    the backbone stands alone.
+
+    The motor torque on every joint, held between physics steps of 1 ms, is
+
+    $$\tau = \mathrm{clip}\big(K (q_{nom} + \Delta q_d - q) - D \dot q + \tau_{gc},\ \pm\tau_{max}\big),
+    \qquad \Delta q_d = \texttt{action\_scale} \cdot a$$
+
+    on the action joints ($\Delta q_d = 0$ elsewhere). $\tau_{gc}$ is recomputed from the
+    (faulted) sensor readings at `backbone_hz` and held in between; the impedance part is
+    evaluated by MuJoCo at every physics step (an affine actuator, `ctrl = K q_d + tau_gc`,
+    `forcerange` = torque limit), which is the same explicit law as computing it in Python
+    per step, without the Python cost.
+
+    ### Gains
+    The compliant joints (`compliant_groups`, default the action groups) get 0.1 x the robot's
+    stiff kp (hrp4_class: legs 300, torso 200 N·m/rad, the order of the paper's hip
+    K = 100 N·m/rad) and 3 x its stiff kd (legs 90 N·m·s/rad, D/K = 0.3 s). The damping is high
+    on purpose: with the proportional backbone in the loop and compliant legs, the weight
+    distribution between the feet has a lightly damped (at kd ratio 0.3 to 1: growing) mode
+    that rocks the robot from foot to foot after a small perturbation, at 200 Hz and at 1 kHz
+    alike (direct and model-only backbones do not show it). At kd ratio 3 the zero action stands
+    still through the default scenario. All other joints keep the stiff gains.
+
+    ## Action Space
+    `Box(-1, 1, (n_a,), float32)`, one entry per joint of `action_groups` in actuator order
+    (`env.unwrapped.action_joints`; legs and torso of hrp4_class: 15). Entry $a_i$ moves joint
+    $i$'s set point by `action_scale * a_i` rad from the nominal posture. Out-of-range actions
+    are clipped; non-finite ones raise `ValueError`.
+
+    ## Observation Space
+    With `privileged_obs=False` (default): `Box(-100, 100, (n_obs,), float32)` (every entry,
+    scaled as below, clipped to ±100), in order
+    (`env.unwrapped.observation_structure` gives the sizes; n joints, m = 2 sensors, n_a
+    action joints; hrp4_class: n = 37, n_a = 15, n_obs = 147):
+
+    | Part | Size | Content | Scale |
+    | --- | --- | --- | --- |
+    | `joint_pos` | n | $q - q_{nom}$, every controlled joint | rad |
+    | `joint_vel` | n | $\dot q$ | x 0.1 (rad/s) |
+    | `gravity` | 3 | unit gravity direction in the base frame (from the base orientation) | 1 |
+    | `gyro` | 3 | IMU angular velocity (gyro sensor on the base, else the base's) | rad/s |
+    | `accelerometer` | 3 | IMU specific force (accelerometer on the base) | / 9.81 m/s² |
+    | `force` | 3m | F/T forces on the supported part, base frame, **as faulted** (what the backbone used) | / (M g) |
+    | `torque` | 3m | F/T torques, same | / (M g · 0.1 m) |
+    | `tau_gc` | n | the backbone's gravity compensation torque, held now | / torque limit |
+    | `prev_action` | n_a | the previous action | 1 |
+
+    Observation noise (scenario `obs_noise`) is added to `joint_pos`, `joint_vel`, `gravity`,
+    `gyro` and `accelerometer`; the sensor faults act on `force`/`torque` and the backbone alike.
+
+    With `privileged_obs=True`: `Dict({"policy": <the Box above>, "privileged": Box})` (SB3:
+    `MultiInputPolicy`). `privileged` holds true quantities the policy cannot measure:
+
+    | Part | Size | Content | Scale |
+    | --- | --- | --- | --- |
+    | `load_mass` | 4 | hung mass at right elbow, left elbow, right hand, left hand | / 10 kg |
+    | `push_force` | 3 | push force on the push body, world frame | / 100 N |
+    | `mass_error` | nb - 1 | simulated / nominal mass - 1, per body | 1 |
+    | `faults` | 18 m | per sensor: `FAULT_PARAMS` (uniform pp F, T; gaussian std F, T; rotation roll, pitch, yaw; scale - 1; bias F(3), T(3); dropout probability; latency samples; saturation 1/limit F, T) | forces / (M g), torques / (M g · 0.1 m), rad, samples / 10, limits as weight / limit |
+
+    Repeated faults of one kind add their parameters (scales multiply). The diagnostics below
+    are never part of the observation.
+
+    ## Rewards
+    `reward = sum(info["reward_terms"].values())`; each term is bounded:
+
+    | Term | Formula | Weight kwarg (default) |
+    | --- | --- | --- |
+    | `posture` | $w \exp(-\overline{(q - q_{nom})^2}/0.2^2)$ over the action joints | `posture_weight` (0.5) |
+    | `upright` | $w \exp(-(\theta_{torso}/0.2)^2)$, torso tilt from vertical (rad) | `upright_weight` (1.0) |
+    | `com` | $w \exp(-(d/0.05)^2)$, $d$ = horizontal distance (m) of the COM from the support centre (mean of the in-contact soles) | `com_weight` (1.0) |
+    | `feet` | $-w \cdot \frac1m \sum_j c_j (1 - \exp(-(\theta_j/0.1)^2 - (v_j/0.05)^2))$, sole tilt $\theta_j$ (rad) and horizontal speed $v_j$ (m/s) of the feet in contact ($c_j$) | `feet_weight` (0.5) |
+    | `torque` | $-w \cdot \overline{(\tau/\tau_{max})^2}$, motor torques at the end of the step | `torque_weight` (0.1) |
+    | `action_rate` | $-w \cdot \overline{((a_t - a_{t-1})/2)^2}$ | `action_rate_weight` (0.1) |
+
+    ## Starting State
+    The robot's settled standing state (3 s under stiff PD with direct compensation, computed
+    once per process and robot), then U(±`reset_noise_scale`) added to the positions (rad) and
+    velocities (rad/s) of the joints outside the legs (the feet stay settled on the floor; noise
+    on the leg joints would start the episode with a touch-down transient). The motors start
+    with the settled holding torque, so the first sensor readings are those of a standing robot. Simulated
+    link masses are perturbed per the scenario (the controller keeps the nominal ones). The
+    backbone's contact state and held readings start from the unfaulted sensors.
+
+    ## Episode End
+    ### Termination
+    A fall: the base height below `fall_height_ratio` x its standing height, the base tilted
+    more than `fall_tilt` rad from vertical, or the simulation diverging (MuJoCo's bad-qacc
+    warning).
+    ### Truncation
+    After `max_episode_seconds` (default 10 s = 500 steps at 50 Hz), counted by the env itself
+    (no `TimeLimit` wrapper is registered).
+
+    ## Info
+    `step` and `reset`: `tau_gc`, `tau_imp` (the impedance torque now), `tau_motor` (the last
+    applied torque), `in_contact` (the backbone's contact rule on faulted readings), `contact`
+    (true), `load_mass` (4, kg, as in privileged), `push_force` (3, N), `faults` (active faults,
+    strings), `time`, `base_height`, `tilt`, and in `step` `reward_terms`. With
+    `diagnostics=True`, `info["diagnostics"]` also holds, from the same readings and contact mask
+    as the backbone's last update, the `tau_gc` of every other estimator (`direct`,
+    `proportional`, `model_only`, `optimisation`) and `true`: the torque that holds the current
+    state statically (`sim.static_joint_torque` on a copy of the data, loads included).
+
+    ## Arguments
+    ```python
+    import gymnasium as gym, propgc_env
+    env = gym.make("propgc_env/HumanoidBalance-v0", scenario="hard", backbone="direct")
+    ```
+
+    | Parameter | Type | Default | Description |
+    | --- | --- | --- | --- |
+    | `robot` | **str** | `"hrp4_class"` | robot name (`propgc_env.robots.available()`) or robot YAML path |
+    | `backbone` | **str** | `"proportional"` | estimator in the loop: proportional, direct, model_only, optimisation, none |
+    | `scenario` | **str / dict** | `"default"` | name under `configs/scenarios/`, YAML path, or the YAML's content as a dict |
+    | `backbone_hz` | **int** | `200` | backbone (estimator + tau_gc) rate, Hz, >= 200, divides the physics rate (1 kHz) |
+    | `policy_hz` | **int** | `50` | policy rate, Hz, 25-50, divides `backbone_hz` |
+    | `action_scale` | **float** | `0.15` | set-point offset at a = ±1, rad |
+    | `action_groups` | **tuple[str]** | `("legs", "torso")` | joint groups the policy drives (add `"arms"` for the arms) |
+    | `compliant_groups` | **tuple[str] / None** | `None` | groups under impedance (None: the action groups); the others keep the stiff gains |
+    | `impedance_kp_ratio` | **float** | `0.1` | compliant stiffness = ratio x the robot's stiff kp (hrp4_class legs 300 N·m/rad) |
+    | `impedance_kd_ratio` | **float** | `3.0` | compliant damping = ratio x stiff kd (hrp4_class legs 90 N·m·s/rad; see Gains) |
+    | `posture_weight` ... `action_rate_weight` | **float** | see Rewards | reward weights |
+    | `fall_height_ratio` | **float** | `0.7` | termination below this fraction of the standing base height |
+    | `fall_tilt` | **float** | `0.6` | termination above this base tilt, rad |
+    | `max_episode_seconds` | **float** | `10.0` | truncation time, s |
+    | `reset_noise_scale` | **float** | `0.01` | starting-state noise (see Starting State) |
+    | `diagnostics` | **bool** | `False` | add the other estimators' and the true gravity torques to info |
+    | `privileged_obs` | **bool** | `False` | Dict observation with the privileged part |
+    | `render_mode` | **str / None** | `None` | `"rgb_array"` or `"human"` (headless: `MUJOCO_GL=egl`) |
+    | `width`, `height` | **int** | `480` | render size, px |
+    | `camera` | **str / int / None** | `None` | model camera name or id; None: a camera tracking the base |
+
+    ## Vectorised
+    The env pickles through `EzPickle` (its constructor arguments), so it runs in
+    `gymnasium.vector.SyncVectorEnv`, SB3's `DummyVecEnv` and `SubprocVecEnv`. In worker
+    processes that have not imported `propgc_env`, make it as
+    `gym.make("propgc_env:propgc_env/HumanoidBalance-v0")` (Gymnasium imports the module first).
+    The settled standing state is computed once per process and robot (about 1 s).
+
+    ## Version History
+    * v0: initial version (issue 4).
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
+
+    def __init__(
+        self,
+        robot: str = "hrp4_class",
+        backbone: str = "proportional",
+        scenario: str | Mapping[str, Any] = "default",
+        backbone_hz: int = 200,
+        policy_hz: int = 50,
+        action_scale: float = 0.15,
+        action_groups: tuple[str, ...] = ("legs", "torso"),
+        compliant_groups: tuple[str, ...] | None = None,
+        impedance_kp_ratio: float = 0.1,
+        impedance_kd_ratio: float = 3.0,
+        posture_weight: float = 0.5,
+        upright_weight: float = 1.0,
+        com_weight: float = 1.0,
+        feet_weight: float = 0.5,
+        torque_weight: float = 0.1,
+        action_rate_weight: float = 0.1,
+        fall_height_ratio: float = 0.7,
+        fall_tilt: float = 0.6,
+        max_episode_seconds: float = 10.0,
+        reset_noise_scale: float = 0.01,
+        diagnostics: bool = False,
+        privileged_obs: bool = False,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+        camera: str | int | None = None,
+    ):
+        EzPickle.__init__(
+            self, robot=robot, backbone=backbone, scenario=scenario, backbone_hz=backbone_hz,
+            policy_hz=policy_hz, action_scale=action_scale, action_groups=action_groups,
+            compliant_groups=compliant_groups, impedance_kp_ratio=impedance_kp_ratio,
+            impedance_kd_ratio=impedance_kd_ratio, posture_weight=posture_weight,
+            upright_weight=upright_weight, com_weight=com_weight, feet_weight=feet_weight,
+            torque_weight=torque_weight, action_rate_weight=action_rate_weight,
+            fall_height_ratio=fall_height_ratio, fall_tilt=fall_tilt,
+            max_episode_seconds=max_episode_seconds, reset_noise_scale=reset_noise_scale,
+            diagnostics=diagnostics, privileged_obs=privileged_obs, render_mode=render_mode,
+            width=width, height=height, camera=camera,
+        )
+        # ---- arguments
+        if backbone not in ESTIMATORS:
+            raise ValueError(f"backbone must be one of {ESTIMATORS}, got {backbone!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                             f"got {render_mode!r}")
+        self.action_scale = _positive("action_scale", action_scale)
+        self.weights = {name: float(w) for name, w in (
+            ("posture", posture_weight), ("upright", upright_weight), ("com", com_weight),
+            ("feet", feet_weight), ("torque", torque_weight), ("action_rate", action_rate_weight))}
+        for name, w in self.weights.items():
+            if not math.isfinite(w):
+                raise ValueError(f"{name}_weight must be finite, got {w}")
+        kp_ratio = _non_negative("impedance_kp_ratio", impedance_kp_ratio)
+        kd_ratio = _non_negative("impedance_kd_ratio", impedance_kd_ratio)
+        self.fall_height_ratio = float(fall_height_ratio)
+        if not 0.0 < self.fall_height_ratio < 1.0:
+            raise ValueError(f"fall_height_ratio must be in (0, 1), got {fall_height_ratio}")
+        self.fall_tilt = float(fall_tilt)
+        if not 0.0 < self.fall_tilt <= math.pi:
+            raise ValueError(f"fall_tilt must be in (0, pi], got {fall_tilt}")
+        max_s = _positive("max_episode_seconds", max_episode_seconds)
+        self.reset_noise_scale = _non_negative("reset_noise_scale", reset_noise_scale)
+        for name, v in (("width", width), ("height", height)):
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v <= 0:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        self.scenario: ScenarioConfig = load_scenario(scenario)
+        self.diagnostics = bool(diagnostics)
+        self.privileged_obs = bool(privileged_obs)
+        self.render_mode = render_mode
+
+        # ---- robot, model (a private copy: masses and actuators are changed), standing state
+        std = standing_state(robot)
+        self._standing = std
+        self.model = copy.deepcopy(std.robot.model)
+        self.robot = Robot(std.robot.config, self.model)
+        self.data = mujoco.MjData(self.model)
+        m, rb = self.model, self.robot
+        self._mass0 = m.body_mass.copy()
+        self._inertia0 = m.body_inertia.copy()
+
+        # ---- rates
+        dt = float(m.opt.timestep)
+        physics_hz = 1.0 / dt
+        for name, hz in (("backbone_hz", backbone_hz), ("policy_hz", policy_hz)):
+            if isinstance(hz, bool) or not isinstance(hz, (int, np.integer)):
+                raise ValueError(f"{name} must be an integer, got {hz!r}")
+        if not 200 <= backbone_hz <= physics_hz or abs(physics_hz / backbone_hz - round(physics_hz / backbone_hz)) > 1e-9:
+            raise ValueError(f"backbone_hz must be >= 200 and divide the physics rate {physics_hz:g} Hz, "
+                             f"got {backbone_hz}")
+        if not 25 <= policy_hz <= 50 or backbone_hz % policy_hz:
+            raise ValueError(f"policy_hz must be in [25, 50] and divide backbone_hz={backbone_hz}, got {policy_hz}")
+        self.backbone_hz, self.policy_hz = int(backbone_hz), int(policy_hz)
+        self._substeps_per_tick = int(round(physics_hz / backbone_hz))
+        self._ticks_per_step = self.backbone_hz // self.policy_hz
+        self.frame_skip = self._substeps_per_tick * self._ticks_per_step
+        self.dt = dt * self.frame_skip
+        self.metadata = {**self.metadata, "render_fps": self.policy_hz}
+        self.max_episode_steps = max(1, int(round(max_s * self.policy_hz)))
+
+        # ---- joints, gains, backbone
+        masks = {}
+        for name, groups in (("action_groups", action_groups),
+                             ("compliant_groups", action_groups if compliant_groups is None else compliant_groups)):
+            try:
+                masks[name] = rb.joint_mask(*groups)
+            except KeyError as e:
+                raise ValueError(f"{name}: {e.args[0]}") from None
+        self._act_mask, compliant = masks["action_groups"], masks["compliant_groups"]
+        if not self._act_mask.any():
+            raise ValueError(f"action_groups must name at least one joint group, got {action_groups!r}")
+        self._act_idx = np.flatnonzero(self._act_mask)
+        self.action_joints = tuple(rb.joints[i] for i in self._act_idx)
+        self.kp = np.where(compliant, kp_ratio * rb.kp, rb.kp)
+        self.kd = np.where(compliant, kd_ratio * rb.kd, rb.kd)
+        self.backbone = Backbone(rb, backbone, body_mass=self._mass0.copy())
+        idx = self.backbone.idx
+        self._idx = idx
+        self._configure_actuators()
+        mm = self.backbone.mm
+        self._weight = mm.total_mass * float(np.linalg.norm(m.opt.gravity))
+        self._leg = mm.joint_sensor.any(axis=1) | ~mm.compensated     # joints whose subtree holds a foot
+        limit = rb.torque_limit
+        self._inv_limit = np.where(np.isfinite(limit), 1.0 / np.where(np.isfinite(limit), limit, 1.0), 0.01)
+        self._n, self._m = len(rb.joints), len(idx.site)
+
+        # ---- bodies: base, torso, load attachment points, IMU
+        cfg = rb.config
+        self._base = idx.base_body
+        self._base_qadr = m.jnt_qposadr[m.body_jntadr[self._base]]
+        self._torso = self._torso_body()
+        elbows = tuple(self._body_id(b, "robot load_bodies") for b in cfg.load_bodies)
+        hands = tuple(self._hand_body(e) for e in elbows)
+        self._attach = {"elbows": elbows, "hands": hands, "right_elbow": (elbows[0],),
+                        "left_elbow": (elbows[1],), "right_hand": (hands[0],), "left_hand": (hands[1],)}
+        self._load_rows = np.array([elbows[0], elbows[1], hands[0], hands[1]])
+        pb = self.scenario.pushes.body
+        self._push_body = (self._torso if pb == "torso" else self._base if pb == "base"
+                           else self._body_id(pb, "scenario field 'pushes.body'"))
+        self._gyro_adr, self._acc_adr = self._imu_sensors()
+
+        # ---- spaces
+        n, m_s, n_a = self._n, self._m, len(self._act_idx)
+        self.observation_structure = {"joint_pos": n, "joint_vel": n, "gravity": 3, "gyro": 3,
+                                      "accelerometer": 3, "force": 3 * m_s, "torque": 3 * m_s,
+                                      "tau_gc": n, "prev_action": n_a}
+        self.privileged_structure = {"load_mass": 4, "push_force": 3, "mass_error": m.nbody - 1,
+                                     "faults": len(FAULT_PARAMS) * m_s}
+        n_obs = sum(self.observation_structure.values())
+        policy_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (n_obs,), np.float32)
+        if self.privileged_obs:
+            n_priv = sum(self.privileged_structure.values())
+            self.observation_space = spaces.Dict(
+                {"policy": policy_space, "privileged": spaces.Box(-OBS_CLIP, OBS_CLIP, (n_priv,), np.float32)})
+        else:
+            self.observation_space = policy_space
+        self.action_space = spaces.Box(-1.0, 1.0, (n_a,), np.float32)
+
+        # ---- per-episode state and reusable buffers
+        self._q_nom = rb.q_nominal.copy()
+        self._q_nom_act = self._q_nom[self._act_idx]
+        self._torque_scale = idx.gear * self._inv_limit    # actuator force -> tau / tau_max
+        self._buf_n = np.zeros(n)
+        self._q_des = self._q_nom.copy()
+        self._kpq = self.kp * self._q_des
+        self._tau_gc = np.zeros(n)
+        self._action = np.zeros(n_a)
+        self._prev_action = np.zeros(n_a)
+        self._obs = np.zeros(n_obs, dtype=np.float32)
+        self._noise_std = self._obs_noise_std()
+        self._base_dof = int(m.jnt_dofadr[m.body_jntadr[self._base]])
+        self._load_now, self._push_now = np.zeros(4), np.zeros(3)
+        self._episode: Episode | None = None
+        self._events: list[int] = []
+        self._event_i = 0
+        self._step_i = 0
+        self._steps = 0
+        self._dist_bodies = np.zeros(0, dtype=int)
+        self._noise_rng = np.random.default_rng(0)
+        self._last = None
+        self._scratch = mujoco.MjData(m) if self.diagnostics else None
+        self._base_z0 = float(std.qpos[self._base_qadr + 2])
+        self._sole_prev = np.zeros((m_s, 3))
+        self._contact_prev = np.zeros(m_s, dtype=bool)
+        self._warn_badqacc = 0
+        self._diverged = False
+        self._privileged = np.zeros(sum(self.privileged_structure.values()), dtype=np.float32)
+
+        # ---- rendering
+        self.camera = camera
+        self.mujoco_renderer = None
+        if render_mode is not None:
+            from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
+            m.vis.global_.offwidth = max(int(m.vis.global_.offwidth), int(width))
+            m.vis.global_.offheight = max(int(m.vis.global_.offheight), int(height))
+            cam_id = camera if isinstance(camera, (int, np.integer)) and not isinstance(camera, bool) else None
+            cam_name = camera if isinstance(camera, str) else None
+            if cam_name is not None and mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, cam_name) < 0:
+                raise ValueError(f"camera: the model has no camera named {cam_name!r}")
+            default_cam = {"type": int(mujoco.mjtCamera.mjCAMERA_TRACKING), "trackbodyid": int(self._base),
+                           "distance": 2.6, "elevation": -12.0, "azimuth": 135.0}
+            self.mujoco_renderer = MujocoRenderer(m, self.data, default_cam, int(width), int(height),
+                                                  camera_id=cam_id, camera_name=cam_name)
+
+    # ------------------------------------------------------------------ set-up helpers
+
+    def _configure_actuators(self) -> None:
+        """Motors -> affine actuators: joint torque = ctrl - kp q - kd qd, clipped at the limit.
+
+        With ``ctrl = kp q_des + tau_gc`` this is the impedance law plus the held compensation
+        (Eq. 3), evaluated by MuJoCo at every physics step (explicitly, as in Python).
+        """
+        m, gear = self.model, self._idx.gear
+        a = self._idx.actuator_ids
+        m.actuator_dyntype[a] = int(mujoco.mjtDyn.mjDYN_NONE)
+        m.actuator_gaintype[a] = int(mujoco.mjtGain.mjGAIN_FIXED)
+        m.actuator_biastype[a] = int(mujoco.mjtBias.mjBIAS_AFFINE)
+        m.actuator_gainprm[a] = 0.0
+        m.actuator_biasprm[a] = 0.0
+        m.actuator_gainprm[a, 0] = 1.0 / gear                # force = ctrl / gear + bias
+        m.actuator_biasprm[a, 1] = -self.kp / gear ** 2       # actuator length = gear q
+        m.actuator_biasprm[a, 2] = -self.kd / gear ** 2       # actuator velocity = gear qd
+        m.actuator_ctrllimited[a] = 0
+        limit = self.robot.torque_limit
+        finite = np.isfinite(limit)
+        m.actuator_forcelimited[a] = finite.astype(np.uint8)
+        bound = np.where(finite, limit, 0.0) / np.abs(gear)
+        m.actuator_forcerange[a, 0] = -bound
+        m.actuator_forcerange[a, 1] = bound
+
+    def _body_id(self, name: str, what: str) -> int:
+        i = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if i < 0:
+            raise ValueError(f"{what}: the model has no body named {name!r}")
+        return int(i)
+
+    def _torso_body(self) -> int:
+        """The body of the most distal torso joint (the chest), else the base."""
+        groups = self.robot.config.groups
+        if "torso" not in groups:
+            return self._base
+        bodies = [self.model.jnt_bodyid[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)]
+                  for j in groups["torso"]]
+        return int(max(bodies))
+
+    def _hand_body(self, elbow: int) -> int:
+        """The deepest body below ``elbow`` moved by a joint of the elbow joint's group (the wrist)."""
+        m = self.model
+        inside = np.zeros(m.nbody, dtype=bool)
+        inside[elbow] = True
+        for b in range(elbow + 1, m.nbody):
+            inside[b] = inside[m.body_parentid[b]]
+        joint_bodies = m.jnt_bodyid[self._idx.joint_ids]
+        own = [k for k, b in enumerate(joint_bodies) if b == elbow]
+        group = self.robot.config.group_of(self.robot.joints[own[0]]) if own else None
+        best = elbow
+        for k, b in enumerate(joint_bodies):
+            if inside[b] and (group is None or self.robot.config.group_of(self.robot.joints[k]) == group):
+                best = max(best, int(b))
+        return best
+
+    def _imu_sensors(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """Addresses of a gyro and an accelerometer on a site of the base body (None if absent)."""
+        m = self.model
+        found = {}
+        for s in range(m.nsensor):
+            if m.sensor_objtype[s] != int(mujoco.mjtObj.mjOBJ_SITE) or m.site_bodyid[m.sensor_objid[s]] != self._base:
+                continue
+            for kind in (mujoco.mjtSensor.mjSENS_GYRO, mujoco.mjtSensor.mjSENS_ACCELEROMETER):
+                if m.sensor_type[s] == int(kind) and kind not in found:
+                    found[kind] = m.sensor_adr[s] + np.arange(3)
+        return found.get(mujoco.mjtSensor.mjSENS_GYRO), found.get(mujoco.mjtSensor.mjSENS_ACCELEROMETER)
+
+    # ------------------------------------------------------------------ Gymnasium API
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        rng = self.np_random
+        m, d, std = self.model, self.data, self._standing
+        ep = sample_episode(self.scenario, rng, self._attach, self._push_body, self._m, m.nbody)
+        self._episode = ep
+        m.body_mass[:] = self._mass0 * ep.mass_factor
+        m.body_inertia[:] = self._inertia0 * ep.mass_factor[:, None]
+
+        mujoco.mj_resetData(m, d)
+        d.qpos[:] = std.qpos
+        d.qvel[:] = std.qvel
+        s = self.reset_noise_scale
+        idx = self._idx
+        upper = ~self._leg
+        k = int(upper.sum())
+        d.qpos[idx.qpos_ids[upper]] += rng.uniform(-s, s, size=k)   # U(±s) rad, joints outside the legs
+        d.qvel[idx.dof_ids[upper]] += rng.uniform(-s, s, size=k)    # U(±s) rad/s, same joints
+        # Command the settled holding torque, so that the first sensor readings are those of a
+        # robot standing (not of one with its motors off): ctrl - kp q - kd qd = tau_settled.
+        d.ctrl[:] = std.tau + self.kp * d.qpos[idx.qpos_ids] + self.kd * d.qvel[idx.dof_ids]
+        mujoco.mj_forward(m, d)
+        self._warn_badqacc = int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
+        self._diverged = False
+
+        fault_seed, noise_seed = rng.integers(0, 2 ** 63 - 1, size=2)
+        self.backbone.faults = FaultChain(ep.faults)
+        self.backbone.reset(np.random.default_rng(int(fault_seed)), d)
+        self._noise_rng = np.random.default_rng(int(noise_seed))
+
+        self._setup_disturbances(ep)
+        self._step_i = 0
+        self._steps = 0
+        self._q_des[:] = self._q_nom
+        np.multiply(self.kp, self._q_des, out=self._kpq)
+        self._action[:] = 0.0
+        self._prev_action[:] = 0.0
+        self._privileged_faults(ep.faults)
+        self._tick()
+        self._apply_disturbances_now()            # loads at t = 0 are visible in the first info
+        r = self._last[0]
+        self._contact_prev[:] = self._true_contact(r)
+        self._sole_prev[:] = r.sole_pos
+        obs = self._get_obs()
+        info = self._get_info()
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    def step(self, action):
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self._action.shape:
+            raise ValueError(f"action must have shape {self._action.shape}, got {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError("action must be finite")
+        self._prev_action[:] = self._action
+        np.clip(a, -1.0, 1.0, out=self._action)
+        self._q_des[self._act_idx] = self._q_nom[self._act_idx] + self.action_scale * self._action
+        np.multiply(self.kp, self._q_des, out=self._kpq)
+        np.add(self._kpq, self._tau_gc, out=self.data.ctrl)
+
+        for k in range(self._ticks_per_step):
+            if k:
+                self._tick()
+            self._advance(self._substeps_per_tick)
+        self._steps += 1
+        d = self.data
+        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > self._warn_badqacc:
+            self._diverged = True
+        self._tick()                              # the next block's update; its readout is the obs
+
+        r = self._last[0]
+        contact = self._true_contact(r)
+        terms = self._reward_terms(r, contact)
+        reward = float(sum(terms.values()))
+        self._contact_prev[:] = contact
+        self._sole_prev[:] = r.sole_pos
+        z, tilt = self._base_height_tilt()
+        terminated = bool(self._diverged or z < self.fall_height_ratio * self._base_z0 or tilt > self.fall_tilt)
+        truncated = bool(self._steps >= self.max_episode_steps and not terminated)
+        obs = self._get_obs()
+        info = self._get_info(contact, (z, tilt))
+        info["reward_terms"] = terms
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, terminated, truncated, info
+
+    def render(self):
+        if self.mujoco_renderer is None:
+            gymnasium.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array' or 'human'")
+            return None
+        return self.mujoco_renderer.render(self.render_mode)
+
+    def close(self):
+        if self.mujoco_renderer is not None:
+            self.mujoco_renderer.close()
+            self.mujoco_renderer = None
+
+    # ------------------------------------------------------------------ simulation
+
+    def _tick(self) -> None:
+        """One backbone update: read, fault, estimate ``tau_gc``, hold it in ``ctrl``."""
+        r = sim.read(self.model, self.data, self._idx)
+        bb = self.backbone
+        F, T = bb.sense(r)
+        try:
+            est = bb.estimate(r, F, T)
+        except ValueError:
+            if np.isfinite(self.data.qpos).all() and not self._diverged:
+                raise
+            self._diverged = True                 # a diverged state: hold the previous torque
+            est = None
+        if est is not None:
+            self._tau_gc[:] = est.tau_gc
+        np.add(self._kpq, self._tau_gc, out=self.data.ctrl)
+        self._last = (r, F, T, est if est is not None else (self._last[3] if self._last else None))
+
+    def _advance(self, n: int) -> None:
+        """``n`` physics steps, applying load and push changes at their steps."""
+        m, d = self.model, self.data
+        while n > 0:
+            if self._event_i < len(self._events) and self._step_i >= self._events[self._event_i]:
+                self._apply_disturbances_now()
+            nxt = self._events[self._event_i] if self._event_i < len(self._events) else _NEVER
+            s = int(min(n, nxt - self._step_i))
+            mujoco.mj_step(m, d, s)
+            self._step_i += s
+            n -= s
+
+    def _setup_disturbances(self, ep: Episode) -> None:
+        """Physics-step indices where a load or push changes. A change at time t applies from the
+        first physics step whose midpoint is at or after t."""
+        dt = self.model.opt.timestep
+        times = [] if ep.loads is None else [s.t_start for s in ep.loads.steps]
+        for p in ep.pushes.pushes:
+            times += [p.t_start, p.t_start + p.duration]
+        steps = sorted({max(0, math.ceil(t / dt - 0.5)) for t in times})
+        self._events = steps
+        self._event_i = 0
+        bodies = set(ep.pushes.bodies) | (set(ep.loads.bodies) if ep.loads is not None else set())
+        self._dist_bodies = np.array(sorted(bodies), dtype=int)
+        self._dist_force = np.zeros((len(self._dist_bodies), 3))
+        self._load_now = np.zeros(4)
+        self._push_now = np.zeros(3)
+
+    def _apply_disturbances_now(self) -> None:
+        """Write the loads and pushes acting during the current physics step to ``xfrc_applied``."""
+        ep = self._episode
+        while self._event_i < len(self._events) and self._events[self._event_i] <= self._step_i:
+            self._event_i += 1
+        if not len(self._dist_bodies):
+            return
+        t = (self._step_i + 0.5) * self.model.opt.timestep
+        self._load_now = self._load_masses(t)     # what info / privileged report from now on
+        self._push_now = self._push_force(t)
+        f = self._dist_force
+        f[:] = 0.0
+        rows = {b: i for i, b in enumerate(self._dist_bodies)}
+        if ep.loads is not None:
+            fw = ep.loads.force_world(t, self.model.opt.gravity)
+            for b, fb in zip(ep.loads.bodies, fw):
+                f[rows[b]] += fb
+        if ep.pushes.pushes:
+            for b, fb in zip(ep.pushes.bodies, ep.pushes.force_at(t)):
+                f[rows[b]] += fb
+        sim.apply_body_forces(self.data, self._dist_bodies, f)
+
+    # ------------------------------------------------------------------ observation, reward, info
+
+    def _true_contact(self, r: sim.Readout) -> np.ndarray:
+        up = -r.to_base(r.gravity) / np.linalg.norm(r.gravity)
+        return r.F_s @ up > CONTACT_FRACTION * self._weight
+
+    def _base_height_tilt(self) -> tuple[float, float]:
+        d = self.data
+        z = float(d.qpos[self._base_qadr + 2])
+        w, x, y, _ = d.qpos[self._base_qadr + 3:self._base_qadr + 7]
+        n2 = w * w + x * x + y * y + _ * _
+        cos_tilt = 1.0 - 2.0 * (x * x + y * y) / n2 if n2 > 0 else -1.0    # R[2, 2] of the quaternion
+        return z, float(math.acos(min(1.0, max(-1.0, cos_tilt))))
+
+    def _get_obs(self):
+        r, F, T, _ = self._last
+        d, o, n, k = self.data, self._obs, self._n, 3 * self._m
+        np.subtract(r.q, self._q_nom, out=o[:n])
+        np.multiply(r.qd, VEL_SCALE, out=o[n:2 * n])
+        i = 2 * n
+        np.negative(r.R_base[2], out=o[i:i + 3])   # base-frame unit gravity, R^T [0, 0, -1]
+        i += 3
+        if self._gyro_adr is not None:
+            o[i:i + 3] = d.sensordata[self._gyro_adr]
+        else:                                     # the free joint's angular velocity (base frame)
+            o[i:i + 3] = d.qvel[self._base_dof + 3:self._base_dof + 6]
+        i += 3
+        if self._acc_adr is not None:
+            o[i:i + 3] = d.sensordata[self._acc_adr] / 9.81
+        else:                                     # no accelerometer: the static specific force
+            o[i:i + 3] = -r.to_base(r.gravity) / 9.81
+        i += 3
+        np.multiply(F.ravel(), 1.0 / self._weight, out=o[i:i + k])
+        i += k
+        np.multiply(T.ravel(), 1.0 / (self._weight * TORQUE_LENGTH), out=o[i:i + k])
+        i += k
+        np.multiply(self._tau_gc, self._inv_limit, out=o[i:i + n])
+        o[i + n:] = self._action
+        if self._noise_std is not None:           # scenario obs_noise, Gaussian, one draw
+            o += self._noise_std * self._noise_rng.standard_normal(len(o))
+        np.clip(o, -OBS_CLIP, OBS_CLIP, out=o)
+        if not self.privileged_obs:
+            return o.copy()
+        p = self._privileged
+        p[0:4] = self._load_now / LOAD_SCALE
+        p[4:7] = self._push_now / PUSH_SCALE
+        nb1 = self.model.nbody - 1
+        p[7:7 + nb1] = self._episode.mass_factor[1:] - 1.0
+        p[7 + nb1:] = self._fault_vec
+        np.clip(p, -OBS_CLIP, OBS_CLIP, out=p)
+        return {"policy": o.copy(), "privileged": p.copy()}
+
+    def _obs_noise_std(self) -> np.ndarray | None:
+        """(n_obs,) standard deviation of the observation noise, in observation units (None: off)."""
+        nz, s = self.scenario.obs_noise, self.observation_structure
+        parts = {"joint_pos": nz.joint_pos, "joint_vel": VEL_SCALE * nz.joint_vel, "gravity": nz.gravity,
+                 "gyro": nz.gyro, "accelerometer": nz.accelerometer / 9.81}
+        std = np.concatenate([np.full(size, parts.get(name, 0.0)) for name, size in s.items()])
+        return std if std.any() else None
+
+    def _load_masses(self, t: float) -> np.ndarray:
+        """(4,) kg hung at right elbow, left elbow, right hand, left hand at time ``t``."""
+        ep = self._episode
+        out = np.zeros(4)
+        if ep.loads is not None:
+            mass = ep.loads.mass_at(t) / len(ep.loads.bodies)
+            for b in ep.loads.bodies:
+                out[np.flatnonzero(self._load_rows == b)[:1]] += mass
+        return out
+
+    def _push_force(self, t: float) -> np.ndarray:
+        """(3,) N, world: the total push force at time ``t``."""
+        ep = self._episode
+        if not ep.pushes.pushes:
+            return np.zeros(3)
+        return ep.pushes.force_at(t).sum(axis=0)
+
+    def _privileged_faults(self, faults: list[SensorFault]) -> None:
+        """Per-sensor fault parameters in the layout of :data:`FAULT_PARAMS`, scaled."""
+        W, WL = self._weight, self._weight * TORQUE_LENGTH
+        v = np.zeros((self._m, len(FAULT_PARAMS)))
+        v[:, 7] = 1.0
+        for f in faults:
+            rows = slice(None) if f.sensors is None else list(f.sensors)
+            if isinstance(f, UniformNoise):
+                v[rows, 0] += f.force_pp / W
+                v[rows, 1] += f.torque_pp / WL
+            elif isinstance(f, GaussianNoise):
+                v[rows, 2] += f.force_std / W
+                v[rows, 3] += f.torque_std / WL
+            elif isinstance(f, Rotation):
+                v[rows, 4:7] += (f.roll, f.pitch, f.yaw)
+            elif isinstance(f, Scale):
+                v[rows, 7] *= f.factor
+            elif isinstance(f, Bias):
+                v[rows, 8:11] += f.force / W
+                v[rows, 11:14] += f.torque / WL
+            elif isinstance(f, Dropout):
+                v[rows, 14] += f.probability
+            elif isinstance(f, Latency):
+                v[rows, 15] += f.samples / 10.0
+            elif isinstance(f, Saturation):
+                v[rows, 16] += W / f.force_limit
+                v[rows, 17] += WL / f.torque_limit
+        v[:, 7] -= 1.0
+        self._fault_vec = v.ravel().astype(np.float32)
+        self._fault_names = tuple(_describe(f) for f in faults)
+
+    def _reward_terms(self, r: sim.Readout, contact: np.ndarray) -> dict[str, float]:
+        """The reward terms of the manual's Reward table, from the state at the end of the step."""
+        w, d = self.weights, self.data
+        err = r.q[self._act_idx] - self._q_nom_act
+        posture = w["posture"] * math.exp(-float(err @ err) / len(err) / SIGMA_POSTURE ** 2)
+        tilt = math.acos(min(1.0, max(-1.0, float(d.xmat[self._torso, 8]))))
+        upright = w["upright"] * math.exp(-(tilt / SIGMA_TILT) ** 2)
+        com_x, com_y = d.subtree_com[0, :2]
+        sole, sole_prev = r.sole_pos.tolist(), self._sole_prev.tolist()
+        cz = r.sole_rotation[:, 2, 2].tolist()
+        cx = cy = 0.0
+        n_on, bad = 0, 0.0
+        for j in range(self._m):
+            if not contact[j]:
+                continue
+            n_on += 1
+            cx += sole[j][0]
+            cy += sole[j][1]
+            foot_tilt = math.acos(min(1.0, max(-1.0, cz[j])))
+            slip = (math.hypot(sole[j][0] - sole_prev[j][0], sole[j][1] - sole_prev[j][1]) / self.dt
+                    if self._contact_prev[j] else 0.0)
+            bad += 1.0 - math.exp(-(foot_tilt / SIGMA_FOOT_TILT) ** 2 - (slip / SIGMA_SLIP) ** 2)
+        if n_on:
+            cx, cy = cx / n_on, cy / n_on
+        else:                                     # airborne: the centre of all soles
+            cx, cy = (sum(p[0] for p in sole) / self._m, sum(p[1] for p in sole) / self._m)
+        com = w["com"] * math.exp(-((com_x - cx) ** 2 + (com_y - cy) ** 2) / SIGMA_COM ** 2)
+        feet = -w["feet"] * bad / self._m
+        tau = np.multiply(d.actuator_force, self._torque_scale, out=self._buf_n)
+        torque = -w["torque"] * float(tau @ tau) / self._n
+        da = (self._action - self._prev_action) * 0.5
+        action_rate = -w["action_rate"] * float(da @ da) / len(da)
+        return {"posture": posture, "upright": upright, "com": com, "feet": feet, "torque": torque,
+                "action_rate": action_rate}
+
+    def _get_info(self, contact: np.ndarray | None = None, z_tilt: tuple[float, float] | None = None) -> dict[str, Any]:
+        r, F, T, est = self._last
+        d = self.data
+        z, tilt = self._base_height_tilt() if z_tilt is None else z_tilt
+        info = {
+            "tau_gc": self._tau_gc.copy(),
+            "tau_imp": impedance_torque(r.q, r.qd, self._q_des, 0.0, self.kp, self.kd),
+            "tau_motor": d.actuator_force * self._idx.gear,
+            "in_contact": (est.in_contact.copy() if est is not None else np.zeros(self._m, dtype=bool)),
+            "contact": self._true_contact(r) if contact is None else contact.copy(),
+            "load_mass": self._load_now.copy(),
+            "push_force": self._push_now.copy(),
+            "faults": self._fault_names,
+            "time": self._step_i * self.model.opt.timestep,
+            "base_height": z,
+            "tilt": tilt,
+        }
+        if self.diagnostics:
+            info["diagnostics"] = self._diagnostics(r, F, T, est)
+        return info
+
+    def _diagnostics(self, r, F, T, est) -> dict[str, np.ndarray]:
+        """Every other estimator's ``tau_gc`` from the backbone's readings and contact mask, and
+        the true static torque of the current state (computed on a copy of the data)."""
+        out = {}
+        mask = est.in_contact if est is not None else np.ones(self._m, dtype=bool)
+        for name in ESTIMATORS:
+            if name in ("none", self.backbone.estimator):
+                continue
+            try:
+                out[name] = self.backbone.estimate(r, F, T, estimator=name, in_contact=mask).tau_gc
+            except ValueError:
+                out[name] = np.zeros(self._n)
+        scratch = self._scratch
+        mujoco.mj_copyData(scratch, self.model, self.data)
+        sim.make_static(self.model, scratch)
+        out["true"] = sim.static_joint_torque(self.model, scratch, self._idx)
+        return out
+
+
+def _describe(f: SensorFault) -> str:
+    """A short, deterministic description of a fault: ``kind(param=value, ...)``."""
+    from dataclasses import fields
+    from ..faults import FAULT_KINDS
+    kind = next(k for k, c in FAULT_KINDS.items() if type(f) is c)
+    parts = []
+    for fl in fields(f):
+        if not fl.init:
+            continue
+        v = getattr(f, fl.name)
+        if isinstance(v, np.ndarray):
+            v = "[" + ", ".join(f"{x:.4g}" for x in v) + "]"
+        elif isinstance(v, float):
+            v = f"{v:.4g}"
+        parts.append(f"{fl.name}={v}")
+    return f"{kind}({', '.join(parts)})"

@@ -1,0 +1,557 @@
+"""Scenario suites for the balance env: typed config, YAML loading, per-episode sampling.
+
+A scenario says what happens to the robot in an episode, drawn afresh at every ``reset``:
+external loads hung at the elbows or hands on a step schedule, pushes on the torso, sensor
+faults on the F/T sensors (every kind in :data:`propgc_env.faults.FAULT_KINDS`), errors in the
+simulated link masses (the controller keeps the nominal ones) and noise on the policy's
+observation. Files live in ``configs/scenarios/<name>.yaml``; the format is the dataclasses
+below, field for field (``configs/scenarios/hard.yaml`` uses every field)::
+
+    name: mild
+    loads: {probability: 0.5, attach: [elbows], mass_range: [0.0, 5.0], n_steps: [1, 2]}
+    pushes: {probability: 0.3, force_range: [10.0, 30.0]}
+    faults:
+      - {kind: gaussian_noise, params: {force_std: [0.0, 2.0], torque_std: [0.0, 0.2]}}
+    link_mass: {probability: 1.0, relative: 0.03}
+    obs_noise: {joint_pos: 0.001}
+
+Units SI (kg, N, s, rad). A range ``[lo, hi]`` is drawn uniformly per episode (integers: every
+integer in ``[lo, hi]`` equally likely). Unknown or ill-typed fields raise ``ValueError``
+naming the field (``scenario 'x': field 'loads.mass_range': ...``).
+
+Public API: :class:`ScenarioConfig` (and its parts), :func:`load_scenario`,
+:func:`available_scenarios`, :func:`sample_episode` -> :class:`Episode`.
+"""
+
+from __future__ import annotations
+
+import collections.abc
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Union
+
+import numpy as np
+import yaml
+
+from ..disturbances import LoadSchedule, LoadStep, PushSchedule, sample_pushes
+from ..faults import FAULT_KINDS, SensorFault, make_fault
+
+SCENARIO_DIR = Path(__file__).resolve().parents[2] / "configs" / "scenarios"
+"""Where named scenario files live (the checkout's ``configs/scenarios``)."""
+
+ATTACH_POINTS = ("elbows", "hands", "right_elbow", "left_elbow", "right_hand", "left_hand")
+"""Where a load can hang: both elbows / both hands (weight split equally) or one of them."""
+
+PUSH_BODIES = ("torso", "base")
+"""Symbolic push bodies (any body name of the model is accepted too)."""
+
+SENSOR_SELECTIONS = ("all", "one", "each")
+"""``all``: one fault on every sensor; ``one``: on one sensor drawn per episode; ``each``: an
+independent draw (parameters and ``probability``) per sensor."""
+
+
+def _check_probability(name: str, p: float) -> None:
+    if not 0.0 <= p <= 1.0:
+        raise ValueError(f"field {name!r} must be in [0, 1], got {p}")
+
+
+def _check_range(name: str, r: tuple, low: float = -np.inf) -> None:
+    lo, hi = r
+    if not (np.isfinite(lo) and np.isfinite(hi) and low <= lo <= hi):
+        raise ValueError(f"field {name!r} must be a finite [lo, hi] with {low} <= lo <= hi, got {list(r)}")
+
+
+@dataclass(frozen=True)
+class LoadConfig:
+    """Loads hung on the arms: a piecewise-constant weight at the bodies' centres of mass.
+
+    Attributes:
+        probability: chance per episode that a load schedule is drawn at all.
+        attach: where the load hangs, one of :data:`ATTACH_POINTS` drawn uniformly per episode.
+        mass_range: total hung mass of each step, kg, U(lo, hi) (unless ``levels``).
+        levels: if not empty, each step's mass is drawn uniformly from these, kg.
+        staircase: sort the step masses ascending (the paper's Fig. 4 protocol, NL, L0..L4).
+        n_steps: number of load steps, integer U[lo, hi].
+        t_range: step times, sorted U(lo, hi), s from the episode start.
+    """
+
+    probability: float = 0.0
+    attach: tuple[str, ...] = ("elbows",)
+    mass_range: tuple[float, float] = (0.0, 10.0)
+    levels: tuple[float, ...] = ()
+    staircase: bool = False
+    n_steps: tuple[int, int] = (1, 1)
+    t_range: tuple[float, float] = (1.0, 8.0)
+
+    def __post_init__(self) -> None:
+        _check_probability("probability", self.probability)
+        if not self.attach or any(a not in ATTACH_POINTS for a in self.attach):
+            raise ValueError(f"field 'attach' must list some of {list(ATTACH_POINTS)}, got {list(self.attach)}")
+        _check_range("mass_range", self.mass_range, low=0.0)
+        if any(not (np.isfinite(m) and m >= 0) for m in self.levels):
+            raise ValueError(f"field 'levels' must be finite masses >= 0, got {list(self.levels)}")
+        _check_range("n_steps", self.n_steps, low=0)
+        _check_range("t_range", self.t_range)
+
+
+@dataclass(frozen=True)
+class PushConfig:
+    """Horizontal pushes (constant force during a short interval) on one body.
+
+    Attributes:
+        probability: chance per episode that pushes are drawn.
+        body: ``torso`` (the body of the last torso joint), ``base`` or a body name.
+        n: number of pushes, integer U[lo, hi].
+        force_range: push magnitude, N, U(lo, hi); direction horizontal, azimuth U(0, 2 pi).
+        duration_range: push duration, s, U(lo, hi), lo > 0.
+        t_range: push start times, s, U(lo, hi).
+    """
+
+    probability: float = 0.0
+    body: str = "torso"
+    n: tuple[int, int] = (1, 1)
+    force_range: tuple[float, float] = (0.0, 50.0)
+    duration_range: tuple[float, float] = (0.05, 0.2)
+    t_range: tuple[float, float] = (1.0, 8.0)
+
+    def __post_init__(self) -> None:
+        _check_probability("probability", self.probability)
+        _check_range("n", self.n, low=0)
+        _check_range("force_range", self.force_range, low=0.0)
+        _check_range("duration_range", self.duration_range, low=1e-6)
+        _check_range("t_range", self.t_range)
+
+
+@dataclass(frozen=True)
+class FaultConfig:
+    """One sensor fault (kind and parameter ranges), active with ``probability`` per episode.
+
+    Attributes:
+        kind: one of :data:`propgc_env.faults.FAULT_KINDS`.
+        probability: chance per episode (per sensor with ``sensors: each``) that it is active;
+            with the scenario's ``fault_selection: one``, the weight of this entry instead.
+        sensors: ``all``, ``one``, ``each`` (:data:`SENSOR_SELECTIONS`) or a list of sensor
+            indices (0 is the right foot).
+        params: the fault's parameters (see :mod:`propgc_env.faults`): a value (fixed), a
+            ``[lo, hi]`` pair (uniform; integers for integer parameters), a list of values for
+            a string parameter (one drawn). Vector parameters (``bias`` ``force``/``torque``)
+            take ``[x, y, z]`` (fixed), ``[lo, hi]`` (each component U(lo, hi)) or three
+            ``[lo, hi]`` pairs.
+    """
+
+    kind: str
+    probability: float = 1.0
+    sensors: Union[str, tuple[int, ...]] = "all"
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.kind not in FAULT_KINDS:
+            raise ValueError(f"field 'kind' must be one of {sorted(FAULT_KINDS)}, got {self.kind!r}")
+        _check_probability("probability", self.probability)
+        if isinstance(self.sensors, str) and self.sensors not in SENSOR_SELECTIONS:
+            raise ValueError(f"field 'sensors' must be one of {list(SENSOR_SELECTIONS)} or a list of "
+                             f"indices, got {self.sensors!r}")
+        if not isinstance(self.sensors, str) and (not self.sensors or min(self.sensors) < 0):
+            raise ValueError(f"field 'sensors' must list sensor indices >= 0, got {list(self.sensors)}")
+        object.__setattr__(self, "params", types.MappingProxyType(dict(self.params)))
+        specs = _fault_param_specs(self.kind)
+        for name, value in self.params.items():
+            if name == "sensors" or name not in specs:
+                raise ValueError(f"field 'params.{name}': unknown parameter for fault kind {self.kind!r}; "
+                                 f"known: {sorted(specs)}")
+            _check_param(self.kind, name, specs[name], value)
+        # Build one fault from the lower ends: make_fault names missing or out-of-range params.
+        try:
+            make_fault(self.kind, **{k: _param_low(specs[k], v) for k, v in self.params.items()})
+        except (ValueError, TypeError) as e:
+            raise ValueError(f"field 'params': {e}") from None
+
+    def sample(self, rng: np.random.Generator, sensors: tuple[int, ...] | None) -> SensorFault:
+        """A fault with parameters drawn from the ranges, on ``sensors`` (None: every sensor)."""
+        specs = _fault_param_specs(self.kind)
+        params = {k: _param_draw(specs[k], v, rng) for k, v in self.params.items()}
+        return make_fault(self.kind, sensors=sensors, **params)
+
+
+@dataclass(frozen=True)
+class MassErrorConfig:
+    """Model error: the simulated link masses differ from the controller's nominal ones.
+
+    Attributes:
+        probability: chance per episode that the masses are perturbed.
+        relative: each body's simulated mass (and inertia, same factor) x U(1 - r, 1 + r).
+    """
+
+    probability: float = 0.0
+    relative: float = 0.0
+
+    def __post_init__(self) -> None:
+        _check_probability("probability", self.probability)
+        if not 0.0 <= self.relative < 1.0:
+            raise ValueError(f"field 'relative' must be in [0, 1), got {self.relative}")
+
+
+@dataclass(frozen=True)
+class ObsNoiseConfig:
+    """Gaussian noise (standard deviations) on the policy's observation only; the backbone
+    sees the true joint state and the faulted F/T readings.
+
+    Attributes:
+        joint_pos: rad. joint_vel: rad/s. gyro: rad/s. accelerometer: m/s².
+        gravity: on the unit gravity direction (base frame).
+    """
+
+    joint_pos: float = 0.0
+    joint_vel: float = 0.0
+    gyro: float = 0.0
+    accelerometer: float = 0.0
+    gravity: float = 0.0
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"field {f.name!r} must be finite and >= 0, got {v}")
+
+
+FAULT_SELECTIONS = ("independent", "one")
+"""``independent``: each fault entry is drawn with its own probability; ``one``: at most one
+entry per episode, entry i with probability ``p_i`` (none with ``1 - sum p_i``)."""
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """Everything drawn per episode. Defaults: nothing happens (nominal robot, exact sensors).
+
+    Attributes:
+        name: scenario name (the file stem for named files).
+        description: free text.
+        loads: :class:`LoadConfig`. pushes: :class:`PushConfig`.
+        faults: sensor faults, applied in this order (a :class:`~propgc_env.faults.FaultChain`).
+        fault_selection: one of :data:`FAULT_SELECTIONS`.
+        link_mass: :class:`MassErrorConfig`. obs_noise: :class:`ObsNoiseConfig`.
+    """
+
+    name: str = "custom"
+    description: str = ""
+    loads: LoadConfig = LoadConfig()
+    pushes: PushConfig = PushConfig()
+    faults: tuple[FaultConfig, ...] = ()
+    fault_selection: str = "independent"
+    link_mass: MassErrorConfig = MassErrorConfig()
+    obs_noise: ObsNoiseConfig = ObsNoiseConfig()
+
+    def __post_init__(self) -> None:
+        if self.fault_selection not in FAULT_SELECTIONS:
+            raise ValueError(f"field 'fault_selection' must be one of {list(FAULT_SELECTIONS)}, "
+                             f"got {self.fault_selection!r}")
+        if self.fault_selection == "one" and sum(f.probability for f in self.faults) > 1.0 + 1e-9:
+            raise ValueError("field 'faults': with fault_selection 'one' the probabilities must sum to <= 1")
+
+
+# ------------------------------------------------------------------ fault parameter specs
+
+
+@dataclass(frozen=True)
+class _ParamSpec:
+    kind: str        # "float", "int", "str" or "vector"
+
+
+def _fault_param_specs(kind: str) -> dict[str, _ParamSpec]:
+    cls = FAULT_KINDS[kind]
+    hints = typing.get_type_hints(cls)
+    specs = {}
+    for f in dataclasses.fields(cls):
+        if not f.init or f.name == "sensors":
+            continue
+        t = hints[f.name]
+        if isinstance(f.default, tuple) and len(f.default) == 3:
+            specs[f.name] = _ParamSpec("vector")
+        elif t is int:
+            specs[f.name] = _ParamSpec("int")
+        elif t is str:
+            specs[f.name] = _ParamSpec("str")
+        else:
+            specs[f.name] = _ParamSpec("float")
+    return specs
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _is_pair(v: Any) -> bool:
+    return isinstance(v, (list, tuple)) and len(v) == 2 and all(_is_number(x) for x in v) and v[0] <= v[1]
+
+
+def _check_param(kind: str, name: str, spec: _ParamSpec, value: Any) -> None:
+    where = f"field 'params.{name}'"
+    if spec.kind == "str":
+        ok = isinstance(value, str) or (isinstance(value, (list, tuple)) and value
+                                        and all(isinstance(v, str) for v in value))
+        what = "a string or a list of strings"
+    elif spec.kind == "int":
+        ok = (isinstance(value, int) and not isinstance(value, bool)) or (
+            _is_pair(value) and all(isinstance(v, int) for v in value))
+        what = "an integer or an integer [lo, hi] pair"
+    elif spec.kind == "float":
+        ok = _is_number(value) or _is_pair(value)
+        what = "a number or a [lo, hi] pair"
+    else:
+        ok = _is_pair(value) or (isinstance(value, (list, tuple)) and len(value) == 3 and (
+            all(_is_number(v) for v in value) or all(_is_pair(v) for v in value)))
+        what = "[x, y, z], a [lo, hi] pair or three [lo, hi] pairs"
+    if not ok:
+        raise ValueError(f"{where} of fault kind {kind!r} must be {what}, got {value!r}")
+
+
+def _param_low(spec: _ParamSpec, value: Any) -> Any:
+    """A representative fixed value (the lower ends) used to validate the ranges."""
+    if spec.kind == "str":
+        return value if isinstance(value, str) else value[0]
+    if spec.kind == "vector":
+        if _is_pair(value):
+            return [value[0]] * 3
+        return [v[0] if isinstance(v, (list, tuple)) else v for v in value]
+    return value[0] if isinstance(value, (list, tuple)) else value
+
+
+def _param_draw(spec: _ParamSpec, value: Any, rng: np.random.Generator) -> Any:
+    if spec.kind == "str":
+        return value if isinstance(value, str) else value[int(rng.integers(len(value)))]
+    if spec.kind == "int":
+        return value if isinstance(value, int) else int(rng.integers(value[0], value[1] + 1))
+    if spec.kind == "float":
+        return float(value) if _is_number(value) else float(rng.uniform(value[0], value[1]))
+    if _is_pair(value):
+        return rng.uniform(value[0], value[1], size=3)              # each component U(lo, hi)
+    if all(_is_number(v) for v in value):
+        return np.array(value, dtype=float)
+    return np.array([rng.uniform(lo, hi) for lo, hi in value])    # component k: U(lo_k, hi_k)
+
+
+# --------------------------------------------------------------------------- YAML loading
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be used; the message names the scenario and the field."""
+
+
+def available_scenarios() -> list[str]:
+    """Names :func:`load_scenario` accepts without a path."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def load_scenario(spec: str | Path | Mapping | ScenarioConfig) -> ScenarioConfig:
+    """A :class:`ScenarioConfig` from a name under ``configs/scenarios``, a YAML path, a dict
+    (the YAML's content) or a config (returned as is).
+
+    Raises:
+        ScenarioError (a ValueError): unknown name, unreadable file, unknown or ill-typed field.
+    """
+    if isinstance(spec, ScenarioConfig):
+        return spec
+    if isinstance(spec, Mapping):
+        return _from_dict(dict(spec), str(spec.get("name", "custom")))
+    key = str(spec)
+    path = Path(key)
+    if path.suffix not in (".yaml", ".yml"):
+        path = SCENARIO_DIR / f"{key}.yaml"
+        if not path.is_file():
+            raise ScenarioError(f"unknown scenario {key!r}; available: {available_scenarios()} "
+                                "or a path to a .yaml scenario file")
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as e:
+        raise ScenarioError(f"scenario file {str(path)!r}: cannot read: {e}") from None
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"scenario file {str(path)!r}: expected a mapping at the top level")
+    raw.setdefault("name", path.stem)
+    return _from_dict(raw, str(path))
+
+
+def _from_dict(raw: dict, where: str) -> ScenarioConfig:
+    try:
+        return _build(ScenarioConfig, raw, "")
+    except ScenarioError:
+        raise
+    except _FieldError as e:
+        raise ScenarioError(f"scenario {where!r}: field {e.path!r}: {e.message}") from None
+
+
+class _FieldError(Exception):
+    def __init__(self, path: str, message: str):
+        super().__init__(path, message)
+        self.path, self.message = path, message
+
+
+def _build(cls: type, raw: Any, prefix: str) -> Any:
+    """Instantiate dataclass ``cls`` from a mapping, converting each field by its type hint."""
+    if not isinstance(raw, Mapping):
+        raise _FieldError(prefix.rstrip(".") or "<top>", f"expected a mapping, got {raw!r}")
+    hints = typing.get_type_hints(cls)
+    known = {f.name for f in dataclasses.fields(cls) if f.init}
+    for key in raw:
+        if key not in known:
+            raise _FieldError(prefix + str(key), f"unknown field; known fields: {sorted(known)}")
+    kwargs = {k: _convert(hints[k], v, prefix + k) for k, v in raw.items()}
+    try:
+        return cls(**kwargs)
+    except TypeError as e:                       # a required field is missing
+        raise _FieldError(prefix.rstrip(".") or "<top>", str(e)) from None
+    except ValueError as e:
+        msg = str(e)
+        if msg.startswith("field '"):            # "field 'x' ..." -> full path
+            name, _, rest = msg[len("field '"):].partition("'")
+            raise _FieldError(prefix + name, rest.strip()) from None
+        raise _FieldError(prefix.rstrip(".") or "<top>", msg) from None
+
+
+def _convert(t: Any, v: Any, path: str) -> Any:
+    origin, args = typing.get_origin(t), typing.get_args(t)
+    if dataclasses.is_dataclass(t):
+        return _build(t, v, path + ".")
+    if t is bool:
+        if not isinstance(v, bool):
+            raise _FieldError(path, f"expected true or false, got {v!r}")
+        return v
+    if t is int:
+        if not isinstance(v, int) or isinstance(v, bool):
+            raise _FieldError(path, f"expected an integer, got {v!r}")
+        return v
+    if t is float:
+        if not _is_number(v) or not np.isfinite(v):
+            raise _FieldError(path, f"expected a finite number, got {v!r}")
+        return float(v)
+    if t is str:
+        if not isinstance(v, str):
+            raise _FieldError(path, f"expected a string, got {v!r}")
+        return v
+    if origin is Union or origin is types.UnionType:
+        errors = []
+        for option in args:
+            try:
+                return _convert(option, v, path)
+            except _FieldError as e:
+                errors.append(e.message)
+        raise _FieldError(path, " or ".join(errors))
+    if origin is tuple:
+        if not isinstance(v, (list, tuple)):
+            raise _FieldError(path, f"expected a list, got {v!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(args[0], x, f"{path}[{i}]") for i, x in enumerate(v))
+        if len(v) != len(args):
+            raise _FieldError(path, f"expected a list of {len(args)} values ([lo, hi]), got {v!r}")
+        return tuple(_convert(a, x, f"{path}[{i}]") for i, (a, x) in enumerate(zip(args, v)))
+    if origin in (collections.abc.Mapping, dict):
+        if not isinstance(v, collections.abc.Mapping):
+            raise _FieldError(path, f"expected a mapping, got {v!r}")
+        return dict(v)
+    raise _FieldError(path, f"unsupported field type {t!r}")   # pragma: no cover
+
+
+# ------------------------------------------------------------------------------ sampling
+
+
+@dataclass
+class Episode:
+    """One episode's draw from a scenario.
+
+    Attributes:
+        loads: the load schedule (None: no load). load_attach: where it hangs.
+        pushes: the push schedule (possibly empty).
+        faults: the active sensor faults, in chain order.
+        mass_factor: (nb,) simulated / nominal mass of each body.
+    """
+
+    loads: LoadSchedule | None
+    load_attach: str
+    pushes: PushSchedule
+    faults: list[SensorFault]
+    mass_factor: np.ndarray
+
+
+def sample_episode(cfg: ScenarioConfig, rng: np.random.Generator, attach_bodies: Mapping[str, tuple[int, ...]],
+                   push_body: int, n_sensors: int, n_bodies: int) -> Episode:
+    """Draw one episode from ``cfg``. The draws are made in a fixed order (loads, pushes,
+    faults, masses), so one generator state gives one episode.
+
+    Args:
+        cfg: the scenario. rng: the episode's generator.
+        attach_bodies: body ids for each of :data:`ATTACH_POINTS`.
+        push_body: body id pushed. n_sensors: number of F/T sensors. n_bodies: model nbody.
+    """
+    loads, attach = None, ""
+    lc = cfg.loads
+    if rng.random() < lc.probability:
+        attach = lc.attach[int(rng.integers(len(lc.attach)))]
+        n = int(rng.integers(lc.n_steps[0], lc.n_steps[1] + 1))
+        times = np.sort(rng.uniform(*lc.t_range, size=n))               # step times: sorted U(t_range)
+        if lc.levels:
+            masses = np.asarray(lc.levels)[rng.integers(len(lc.levels), size=n)]   # U{levels}
+        else:
+            masses = rng.uniform(*lc.mass_range, size=n)                 # U(mass_range)
+        if lc.staircase:
+            masses = np.sort(masses)
+        times = _strictly_increasing(times)
+        loads = LoadSchedule(tuple(LoadStep(float(t), float(m)) for t, m in zip(times, masses)),
+                             attach_bodies[attach])
+
+    pc = cfg.pushes
+    if rng.random() < pc.probability:
+        n = int(rng.integers(pc.n[0], pc.n[1] + 1))
+        pushes = sample_pushes(rng, push_body, n, pc.force_range, pc.duration_range, pc.t_range)
+    else:
+        pushes = PushSchedule()
+
+    faults: list[SensorFault] = []
+    if cfg.fault_selection == "one":
+        u, acc = rng.random(), 0.0
+        for fc in cfg.faults:
+            acc += fc.probability
+            if u < acc:
+                faults.extend(_sample_fault(fc, rng, n_sensors, gate=False))
+                break
+    else:
+        for fc in cfg.faults:
+            faults.extend(_sample_fault(fc, rng, n_sensors, gate=True))
+
+    mass_factor = np.ones(n_bodies)
+    mc = cfg.link_mass
+    if rng.random() < mc.probability and mc.relative > 0:
+        mass_factor[1:] = rng.uniform(1 - mc.relative, 1 + mc.relative, size=n_bodies - 1)  # U(1-r, 1+r)
+    return Episode(loads, attach, pushes, faults, mass_factor)
+
+
+def _sample_fault(fc: FaultConfig, rng: np.random.Generator, n_sensors: int, gate: bool) -> list[SensorFault]:
+    if fc.sensors == "each":
+        out = []
+        for s in range(n_sensors):
+            if not gate or rng.random() < fc.probability:
+                out.append(fc.sample(rng, (s,)))
+        return out
+    if gate and not rng.random() < fc.probability:
+        return []
+    if fc.sensors == "all":
+        sensors = None
+    elif fc.sensors == "one":
+        sensors = (int(rng.integers(n_sensors)),)
+    else:
+        sensors = tuple(s for s in fc.sensors if s < n_sensors)
+        if not sensors:
+            return []
+    return [fc.sample(rng, sensors)]
+
+
+def _strictly_increasing(times: np.ndarray) -> np.ndarray:
+    """Nudge equal draws apart by 1 µs (LoadSchedule wants strictly increasing step times)."""
+    out = times.copy()
+    for i in range(1, len(out)):
+        if out[i] <= out[i - 1]:
+            out[i] = out[i - 1] + 1e-6
+    return out
