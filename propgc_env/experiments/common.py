@@ -27,8 +27,9 @@ import numpy as np
 from tqdm import tqdm
 
 from ..controller import Backbone, apply_torque, settle
+from ..disturbances import LoadSchedule
 from ..robots.base import Robot
-from ..sim import read
+from ..sim import apply_body_forces, read
 
 SAMPLE_EVERY = 5
 """Physics steps per recorded sample: 5 x 1 ms = 200 Hz, the paper's sampling rate."""
@@ -59,6 +60,7 @@ class Trace:
             the vertical, rad.
         mass_scale: (k,) the model-mass scale used by the loop's estimator.
         external: (k,) total external vertical force on the robot (loads < 0, a crane > 0), N.
+        weight: the robot's weight (total mass x |g|), N.
         joints: joint names, actuator order.
     """
 
@@ -78,6 +80,7 @@ class Trace:
     base_tilt: np.ndarray
     mass_scale: np.ndarray
     external: np.ndarray
+    weight: float
     joints: tuple[str, ...] = field(default=())
 
     def col(self, joint: str) -> int:
@@ -161,6 +164,7 @@ def run(robot: Robot, data: mujoco.MjData, loop: Backbone, duration: float, kp: 
     mujoco.mj_forward(m, data)
     return Trace(t=t_rec, side=side_rec, observed=obs_rec, F_s=F_s, F_true=F_true, in_contact=contact,
                  base_pos=base_pos, base_tilt=tilt, mass_scale=scale, external=ext,
+                 weight=float(m.body_subtreemass[0] * np.linalg.norm(m.opt.gravity)),
                  joints=tuple(robot.joints), **rec)
 
 
@@ -184,6 +188,75 @@ def stiff_except(robot: Robot, joints: tuple[str, ...], K: float, D: float) -> t
     return np.where(mask, K, robot.kp), np.where(mask, D, robot.kd)
 
 
-def still_window(t: np.ndarray, t0: float, t1: float, skip: float) -> np.ndarray:
-    """(k,) bool: samples in ``[t0 + skip, t1)`` (a phase without its transient)."""
-    return (t >= t0 + skip) & (t < t1)
+def still_window(t: np.ndarray, t0: float, t1: float, skip: float, t_fall: float = float("nan")) -> np.ndarray:
+    """(k,) bool: samples in ``[t0 + skip, t1)`` (a phase without its transient), and before
+    ``t_fall`` when the robot fell (NaN: it did not)."""
+    w = (t >= t0 + skip) & (t < t1)
+    return w & (t < t_fall) if np.isfinite(t_fall) else w
+
+
+def ramped_mass(schedule: LoadSchedule, t: float, ramp: float) -> float:
+    """Hung mass at ``t`` (kg) when every step of ``schedule`` is applied linearly over ``ramp``
+    s from its ``t_start`` (weights placed by hand rather than dropped on); ``ramp = 0`` is the
+    schedule's own piecewise-constant mass."""
+    if ramp <= 0.0:
+        return schedule.mass_at(t)
+    mass = 0.0
+    for step in schedule.steps:
+        if t < step.t_start:
+            break
+        u = min((t - step.t_start) / ramp, 1.0)
+        mass = mass + (step.mass - mass) * u
+    return mass
+
+
+def hang(schedule: LoadSchedule, bodies: np.ndarray, ramp: float, gravity: np.ndarray):
+    """``external`` callback for :func:`run`: the schedule's mass (ramped, :func:`ramped_mass`)
+    hung in equal parts at the COMs of ``bodies``, weight ``mass * gravity`` (world, N)."""
+    def apply(t: float, data: mujoco.MjData) -> None:
+        w = ramped_mass(schedule, t, ramp) / len(bodies) * np.asarray(gravity, dtype=float)
+        apply_body_forces(data, bodies, np.tile(w, (len(bodies), 1)))
+    return apply
+
+
+FALL_TILT = np.deg2rad(30.0)
+"""A run has fallen once the base z axis leans more than this from the vertical, rad."""
+
+
+def fallen(trace: Trace) -> bool:
+    """Whether the base tilted past :data:`FALL_TILT` at any sample."""
+    return bool((trace.base_tilt > FALL_TILT).any())
+
+
+def fall_time(trace: Trace) -> float:
+    """First sample time with the base past :data:`FALL_TILT`, s (NaN if it never fell)."""
+    over = np.flatnonzero(trace.base_tilt > FALL_TILT)
+    return float(trace.t[over[0]]) if over.size else float("nan")
+
+
+def load_asymmetry(trace: Trace) -> np.ndarray:
+    """(k,) foot-load asymmetry ``(Fz_R - Fz_L) / (Fz_R + Fz_L)`` from the fault-free sensor
+    forces (base-frame z, the load each foot carries): 0 balanced, +-1 all on one foot (a foot
+    in the air reads its own small negative weight, so slightly beyond +-1). NaN while no foot
+    is in contact (the loop's contact rule) or the feet carry less than 5 % of the weight (in
+    the air, or fallen over)."""
+    fz = trace.F_true[:, :, 2]
+    total = fz[:, 0] + fz[:, 1]
+    ok = trace.in_contact.any(axis=1) & (total > 0.05 * trace.weight)
+    return np.where(ok, (fz[:, 0] - fz[:, 1]) / np.where(ok, total, 1.0), np.nan)
+
+
+def rocking(trace: Trace, window: np.ndarray) -> dict[str, float]:
+    """Foot-to-foot rocking over the samples in ``window``: the peak-to-peak of
+    :func:`load_asymmetry` (0 still, 2 = the load swings fully from one foot to the other) and
+    the fraction of samples with a foot out of contact (the loop's contact rule)."""
+    asym = load_asymmetry(trace)[window]
+    if not np.isfinite(asym).any():
+        return {"asymmetry_ptp": float("nan"), "single_support_fraction": float("nan")}
+    return {"asymmetry_ptp": float(np.nanmax(asym) - np.nanmin(asym)),
+            "single_support_fraction": float((~trace.in_contact[window].all(axis=1)).mean())}
+
+
+ROCKING_PTP = 0.5
+"""Asymmetry peak-to-peak above which a run is called rocking (the load swings by more than a
+quarter of the weight each way); a still stance reads < 1e-3."""

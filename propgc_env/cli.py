@@ -1,0 +1,113 @@
+"""The ``propgc`` command.
+
+``propgc reproduce EXPERIMENT [--robot NAME] [--seeds N] [--out DIR] [--quick]`` runs one of
+the paper's experiments (or all of them) and writes, under ``DIR/NAME/``, a markdown section
+(``EXPERIMENT.md``), a JSON file with every number (``EXPERIMENT.json``), CSV time series and a
+PNG figure. ``all`` also writes ``report.md`` with every section.
+
+Experiments: ``table1`` (Table I), ``knee-load`` (Fig. 3), ``hip-load`` (Fig. 4), ``startup``
+(Sec. III-C start-up ramp), ``push`` (a lateral-push stability diagnostic of ours), ``all``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+EXPERIMENTS = ("table1", "knee-load", "hip-load", "startup", "push")
+
+
+def _robot(name: str):
+    """Load the robot; None (after a message) when its model files are absent."""
+    from .robots import RobotFileError, load
+    try:
+        return load(name)
+    except RobotFileError as e:
+        if "does not exist" in str(e):
+            print(f"propgc: skipping robot {name!r}: its model files are absent ({e})", file=sys.stderr)
+            return None
+        raise
+
+
+def _run_one(exp: str, robot, args, out: Path) -> str:
+    from .experiments import hip_load, knee_load, plots, push, report, startup, table1
+    q = args.quick
+    if exp == "table1":
+        res = table1.run(robot, seeds=args.seeds, duration=1.0 if q else 3.0, progress=True)
+        md, summary = report.table1_report(res, out)
+        plots.table1_figure(res, out / "table1.png")
+    elif exp == "knee-load":
+        parts, summary = [], {}
+        for tag in ("elbows", "pelvis"):
+            res = knee_load.run(robot, load_at=tag, duration=8.0 if q else 12.0, steady_s=2.0 if q else 4.0,
+                                progress=True)
+            m, s = report.knee_load_report(res, out, tag)
+            parts.append(m)
+            summary[tag] = s
+            plots.knee_load_figure(res, out / f"knee_load_{tag}.png")
+        md = "\n\n".join(parts)
+    elif exp == "hip-load":
+        res = hip_load.run(robot, hold=4.0 if q else 10.0, still_s=2.0 if q else 5.0, progress=True)
+        md, summary = report.hip_load_report(res, out)
+        plots.hip_load_figure(res, out / "hip_load.png")
+    elif exp == "startup":
+        res = startup.run(robot, duration=8.0 if q else 15.0, progress=True)
+        md, summary = report.startup_report(res, out)
+        plots.startup_figure(res, out / "startup.png")
+    elif exp == "push":
+        res = push.run(robot, forces=(5.0, 20.0) if q else push.FORCES, run_s=5.0 if q else 8.0, progress=True)
+        md, summary = report.push_report(res, out)
+        plots.push_figure(res, out / "push.png")
+    else:
+        raise ValueError(exp)
+    report.write_json(out / f"{exp}.json", summary)
+    (out / f"{exp}.md").write_text(md + "\n")
+    return md
+
+
+def reproduce(args: argparse.Namespace) -> int:
+    robot = _robot(args.robot)
+    if robot is None:
+        return 0
+    out = Path(args.out) / robot.config.name
+    out.mkdir(parents=True, exist_ok=True)
+    exps = EXPERIMENTS if args.experiment == "all" else (args.experiment,)
+    sections = []
+    for exp in exps:
+        t0 = time.perf_counter()
+        md = _run_one(exp, robot, args, out)
+        sections.append(md)
+        print(md + "\n")
+        print(f"[{exp} on {robot.config.name}: {time.perf_counter() - t0:.0f} s, files in {out}]\n", flush=True)
+    if args.experiment == "all":
+        cmd = f"propgc reproduce all --robot {args.robot} --seeds {args.seeds}" + (" --quick" if args.quick else "")
+        (out / "report.md").write_text(f"# Reproduction on {robot.config.name}\n\nCommand: `{cmd}`\n\n"
+                                       + "\n\n".join(sections) + "\n")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="propgc", description="Proportional gravity compensation: experiments.")
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("reproduce", help="run the paper's experiments and write tables, data and figures")
+    r.add_argument("experiment", choices=(*EXPERIMENTS, "all"))
+    r.add_argument("--robot", default="hrp4_class", help="robot name or YAML path (default: hrp4_class)")
+    r.add_argument("--seeds", type=int, default=5, help="noise seeds for Table I (default: 5)")
+    r.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")
+    r.add_argument("--quick", action="store_true", help="shorter runs, for a smoke test (not for reporting)")
+    r.set_defaults(func=reproduce)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if getattr(args, "seeds", 1) < 1:
+        print("propgc: --seeds must be >= 1", file=sys.stderr)
+        return 2
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,202 @@
+"""Figures of the experiments (matplotlib, Agg backend: no display needed).
+
+Each function takes an experiment's result and a path, draws one PNG (about 100 dpi, small
+enough to commit) and returns the path. Angles are shown in degrees, torques in N·m.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .hip_load import PHASES, HipLoad, variance_reduction  # noqa: E402
+from .knee_load import KneeLoad  # noqa: E402
+from .push import PushResult  # noqa: E402
+from .startup import Startup  # noqa: E402
+from .table1 import CASES, Table1  # noqa: E402
+
+DPI = 100
+COLORS = {"actual": "k", "direct": "tab:red", "proportional": "tab:blue", "model_only": "tab:gray",
+          "optimisation": "tab:green", "imp": "tab:orange", "sum": "tab:purple"}
+
+
+def _save(fig, path: Path) -> Path:
+    """Save as PNG, then reduce it to a 128-colour palette (a few times smaller, same look)."""
+    from PIL import Image
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    with Image.open(path) as im:
+        small = im.convert("RGB").quantize(colors=128, method=Image.Quantize.MEDIANCUT)
+    small.save(path, optimize=True)
+    return path
+
+
+def table1_figure(res: Table1, path: Path) -> Path:
+    """(a) right-knee torque under noise, first 1 s; (b) mean error vs the actual torque per case."""
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [1.1, 1]})
+    s = res.series["noise"]
+    w = res.t <= res.t[0] + 1.0
+    t = res.t[w] - res.t[0]
+    for name, lw in (("direct", 0.8), ("proportional", 0.8), ("actual", 1.6)):
+        a.plot(t, s[name][w], color=COLORS[name], lw=lw, label={"actual": "actual τ"}.get(name, f"τgc {name}"))
+    a.set(xlabel="t [s]", ylabel="right knee torque [N·m]", title=f"{res.robot}: noise case (seed 0)")
+    a.legend(loc="lower right", fontsize=8)
+    cases = [c for c in CASES if c != "noise"] + ["noise"]
+    x = np.arange(len(cases))
+    ests = [e for e in ("direct", "proportional", "model_only", "optimisation") if e in res.stats["baseline"]]
+    width = 0.8 / len(ests)
+    for i, e in enumerate(ests):
+        err = [res.stats[c][e]["mean"] - res.stats[c]["actual"]["mean"] for c in cases]
+        b.bar(x + (i - (len(ests) - 1) / 2) * width, err, width, color=COLORS[e], label=e)
+    b.axhline(0.0, color="k", lw=0.8)
+    b.set_xticks(x, [c.replace("_", "\n") for c in cases], fontsize=8)
+    b.set(ylabel="mean τgc − actual τ [N·m]", title="mean error per sensor-error case")
+    b.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def knee_load_figure(res: KneeLoad, path: Path) -> Path:
+    """The paper's Fig. 3: (a) right knee angle in both runs, (b) torques of the proportional
+    run with tau_gc^p + tau_imp against tau_gc^s, (c) the same torques of the direct run."""
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8.4), sharex=True)
+    a = axes[0]
+    for est, run in res.runs.items():
+        a.plot(run.t, np.rad2deg(run.q[:, 0] - run.q_des[0]), color=COLORS[est], label=f"{est} in the loop")
+    a.axvline(res.t_load, color="0.6", ls=":")
+    a.set(ylabel="q − q_des, right knee [deg]",
+          title=f"{res.robot}: knees K = {res.K:g} N·m/rad, D = {res.D:g} N·m·s/rad, "
+                f"{res.mass:g} kg at the {res.load_at} at t = {res.t_load:g} s")
+    a.legend(fontsize=8)
+    for ax, est in zip(axes[1:], ("proportional", "direct")):
+        if est not in res.runs:
+            ax.set_visible(False)
+            continue
+        run = res.runs[est]
+        ax.plot(run.t, run.tau_imp[:, 0], color=COLORS["imp"], label="τimp")
+        ax.plot(run.t, run.tau_p[:, 0], color=COLORS["proportional"], label="τgc^p")
+        ax.plot(run.t, run.tau_s[:, 0], color=COLORS["direct"], label="τgc^s")
+        ax.plot(run.t, run.tau_p[:, 0] + run.tau_imp[:, 0], color=COLORS["sum"], ls="--", lw=1.2,
+                label="τgc^p + τimp")
+        ax.axvline(res.t_load, color="0.6", ls=":")
+        ax.set(ylabel="right knee [N·m]", title=f"{est} in the loop (the other side by side)")
+        ax.legend(fontsize=8, ncol=4, loc="best")
+    axes[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _before_fall(t: np.ndarray, fell_at: float) -> np.ndarray:
+    return t < fell_at if np.isfinite(fell_at) else np.ones(len(t), dtype=bool)
+
+
+def hip_load_figure(res: HipLoad, path: Path) -> Path:
+    """The paper's Fig. 4: (a) hip angles, (b) right hip torques of the proportional run,
+    (c) deflection per load step, (d) tau_gc variance under noise per still phase. Runs that
+    fell are drawn up to the fall, marked with an x."""
+    fig = plt.figure(figsize=(11, 8))
+    gs = fig.add_gridspec(3, 2, height_ratios=[1.2, 1.2, 1])
+    a = fig.add_subplot(gs[0, :])
+    style = {"proportional": ("tab:blue", "-"), "direct": ("tab:red", "-"),
+             "proportional_step": ("tab:cyan", "--"), "noise": ("tab:purple", "-")}
+    for name, run in res.runs.items():
+        c, ls = style.get(name, ("k", "-"))
+        w = _before_fall(run.t, run.fell_at)
+        dq = np.rad2deg(run.q[w, 0] - run.q_des[0])
+        lab = name + (f" (fell at {run.fell_at:.1f} s)" if np.isfinite(run.fell_at) else "")
+        a.plot(run.t[w], dq, color=c, ls=ls, lw=1.0, label=lab)
+        if np.isfinite(run.fell_at):
+            a.plot(run.t[w][-1], dq[-1], "x", color=c, ms=9, mew=2)
+    lo, hi = a.get_ylim()
+    for i, ph in enumerate(PHASES):
+        a.axvline(i * res.hold, color="0.8", lw=0.8)
+        a.text(i * res.hold + 0.3, hi, f"{ph}\n{res.phase_mass[i]:g} kg", va="top", fontsize=7)
+    a.set_ylim(lo, hi + 0.25 * (hi - lo))
+    a.set(ylabel="right hip q − q_des [deg]",
+          title=f"{res.robot}: hips K = {res.K:g}, D = {res.D:g}; loads at the elbows")
+    a.legend(fontsize=8, loc="lower left", ncol=2)
+    b = fig.add_subplot(gs[1, :], sharex=a)
+    if "proportional" in res.runs:
+        run = res.runs["proportional"]
+        w = _before_fall(run.t, run.fell_at)
+        b.plot(run.t[w], run.tau_imp[w, 0], color=COLORS["imp"], label="τimp")
+        b.plot(run.t[w], run.tau_gc[w, 0], color=COLORS["proportional"], label="τgc^p (in the loop)")
+        b.plot(run.t[w], run.tau_side[w, 0], color=COLORS["direct"], label="τgc^s (side by side)")
+        if np.isfinite(run.fell_at):
+            b.axvline(run.fell_at, color="k", ls=":", label="fell")
+        b.legend(fontsize=8, ncol=4)
+    b.set(xlabel="t [s]", ylabel="right hip torque [N·m]", title="proportional in the loop, clean sensors")
+    c = fig.add_subplot(gs[2, 0])
+    for name in ("proportional", "direct"):
+        if name in res.runs:
+            run = res.runs[name]
+            c.plot(res.phase_mass[:6], run.deflection_deg[:6, 0], "o-", color=style[name][0], label=name)
+    c.set(xlabel="hung mass [kg]", ylabel="hip deflection [deg]", title="deflection per load step (still windows)")
+    c.legend(fontsize=8)
+    d = fig.add_subplot(gs[2, 1])
+    if "noise" in res.runs:
+        red = 100 * variance_reduction(res.runs["noise"])
+        d.bar(np.arange(7), np.nan_to_num(red), color="tab:purple")
+        for i in np.flatnonzero(~np.isfinite(red)):
+            d.text(i, 0, "fell", ha="center", va="bottom", fontsize=7)
+        d.axhspan(33, 85, color="0.85", zorder=0, label="paper: 33–85 %")
+        d.set_xticks(np.arange(7), PHASES, fontsize=8)
+        d.legend(fontsize=8)
+    d.set(ylabel="1 − var_p / var_s [%]", title="τgc variance reduction, noise, still phases")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def startup_figure(res: Startup, path: Path) -> Path:
+    """Per gain set (columns): foot-load asymmetry, leg deviation, support and mass scale."""
+    gains = sorted({g for g, _ in res.runs}, key=["stiff", "hips"].index)
+    fig, axes = plt.subplots(3, len(gains), figsize=(5 * len(gains), 7.2), sharex=True, squeeze=False)
+    style = {"ramp": "tab:blue", "no_ramp": "tab:red", "direct": "0.4"}
+    for j, g in enumerate(gains):
+        for (gg, v), run in res.runs.items():
+            if gg != g:
+                continue
+            lab = {"ramp": "proportional, 40→100 % ramp", "no_ramp": "proportional, no ramp",
+                   "direct": "direct"}[v]
+            w = _before_fall(run.t, run.fell_at)
+            if np.isfinite(run.fell_at):
+                lab += f" (fell at {run.fell_at:.1f} s)"
+            axes[0, j].plot(run.t[w], run.asymmetry[w].clip(-1.2, 1.2), color=style[v], lw=0.8, label=lab)
+            axes[1, j].plot(run.t[w], run.leg_dev_deg[w].clip(0, 20), color=style[v], lw=0.8, label=lab)
+            if np.isfinite(run.fell_at):
+                axes[1, j].plot(run.t[w][-1], min(run.leg_dev_deg[w][-1], 20), "x", color=style[v], ms=9, mew=2)
+        run = next(r for (gg, _), r in res.runs.items() if gg == g)
+        axes[2, j].plot(run.t, run.support, color="k", label="crane support fraction")
+        ramp = res.runs.get((g, "ramp"))
+        if ramp is not None:
+            axes[2, j].plot(ramp.t, ramp.mass_scale, color="tab:blue", label="model-mass scale (ramp run)")
+        axes[0, j].set(ylabel="load asymmetry", ylim=(-1.25, 1.6),
+                       title=f"{res.robot}, {g} gains: (Fz_R − Fz_L)/(Fz_R + Fz_L)")
+        axes[1, j].set(ylabel="legs max |q − q_des| [deg]", title="largest leg-joint deviation (clipped at 20°)")
+        axes[2, j].set(ylabel="fraction", xlabel="t [s]", ylim=(-0.05, 1.3))
+        axes[0, j].legend(fontsize=7, loc="upper right", ncol=2)
+        axes[2, j].legend(fontsize=7, loc="upper right", ncol=2)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def push_figure(res: PushResult, path: Path) -> Path:
+    """Late foot-load asymmetry after a lateral push, per force and estimator (log scale)."""
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for est, v in res.asymmetry_ptp.items():
+        ax.semilogy(res.forces, np.maximum(v, 1e-12), "o-", color=COLORS.get(est, "k"), label=f"{est} in the loop")
+    ax.axhline(0.5, color="0.6", ls=":", label="rocking threshold")
+    ax.set(xlabel=f"lateral push on the base [N] for {res.duration:g} s",
+           ylabel=f"asymmetry peak-to-peak, last {res.late_s:g} s",
+           title=f"{res.robot}: stiff gains, {res.run_s:g} s runs")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
