@@ -17,13 +17,18 @@ import mujoco
 import numpy as np
 
 from propgc_env import compensation, estimation, robots, sim
-from propgc_env.controller import Backbone, settle
+from propgc_env.controller import Backbone, apply_torque, settle
 from propgc_env.optimisation import optimisation
 
 
-def median_us(fn, number: int, repeat: int) -> float:
+def median_us(fn, number: int, repeat: int, setup=lambda: None) -> float:
+    """Median over ``repeat`` runs of ``number`` calls, ``setup()`` before each run."""
     fn()  # compile / warm caches
-    return statistics.median(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6
+    runs = []
+    for _ in range(repeat):
+        setup()
+        runs.append(timeit.timeit(fn, number=number))
+    return statistics.median(runs) / number * 1e6
 
 
 def bench(name: str, number: int, repeat: int) -> list[tuple[str, float]]:
@@ -43,15 +48,21 @@ def bench(name: str, number: int, repeat: int) -> list[tuple[str, float]]:
     F_p, T_p = estimation.proportional(r.F_s, r.T_s, M, g, r_sc, mask)
     F_w, T_w = r.to_world(F_p), r.to_world(T_p)
     out = np.empty(len(robot.joints))
+    # mj_step baseline: the settled robot holding its standing torques (it stays standing
+    # for the ``number`` steps of one run; each run starts again from the settled state)
     step_data = mujoco.MjData(m)
-    step_data.qpos[:], step_data.qvel[:] = data.qpos, data.qvel
+    tau_hold, _, _ = bb.step(r, robot.q_nominal, np.zeros(len(robot.joints)), robot.kp, robot.kd)
+
+    def restart() -> None:
+        step_data.qpos[:], step_data.qvel[:] = data.qpos, data.qvel
+        apply_torque(step_data, bb.idx, tau_hold)
+        mujoco.mj_forward(m, step_data)
 
     def prop_and_tau() -> None:
         Fp, Tp = estimation.proportional(r.F_s, r.T_s, M, g, r_sc, mask, validate=False)
         compensation.gravity_torque(bb.mm, r.anchors, r.axes, r.body_com, r.sensor_pos, Fp, Tp, mask, r.gravity, out)
 
     cases = [
-        ("mj_step", lambda: mujoco.mj_step(m, step_data)),
         ("direct", lambda: estimation.direct(r.F_s, r.T_s, mask)),
         ("proportional (validated)", lambda: estimation.proportional(r.F_s, r.T_s, M, g, r_sc, mask)),
         ("proportional (hot path)", lambda: estimation.proportional(r.F_s, r.T_s, M, g, r_sc, mask, validate=False)),
@@ -63,7 +74,8 @@ def bench(name: str, number: int, repeat: int) -> list[tuple[str, float]]:
         ("sim.read", lambda: sim.read(m, data, bb.idx)),
         ("backbone estimate (read -> tau_gc)", lambda: bb.estimate(sim.read(m, data, bb.idx), r.F_s, r.T_s, in_contact=mask)),
     ]
-    return [(label, median_us(fn, number, repeat)) for label, fn in cases]
+    step = ("mj_step", median_us(lambda: mujoco.mj_step(m, step_data), number, repeat, restart))
+    return [step] + [(label, median_us(fn, number, repeat)) for label, fn in cases]
 
 
 def main() -> None:
