@@ -12,11 +12,15 @@ contact hysteresis, the last finite sensor reading). The math it calls is pure.
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import mujoco
 import numpy as np
+from numba import njit
 
 from . import estimation
-from .compensation import MassModel, gravity_torque, supported_mass_and_com
+from .compensation import (MassModel, _gravity_torque, _supported_mass_and_com, gravity_torque,
+                           supported_mass_and_com)
+from .estimation import _proportional
 from .faults import Fault, FaultChain
 from .impedance import impedance_torque
 from .optimisation import optimisation
@@ -128,19 +132,22 @@ class Backbone:
         if name == "none":
             zeros = np.zeros((m, 3))
             return Estimate(zeros, zeros, in_contact, np.zeros(len(readout.q)), F_s, T_s, 0.0)
+        if name in ("proportional", "direct"):       # the backbones of RL loops: one compiled call
+            F_w, T_w, tau_gc = np.empty((m, 3)), np.empty((m, 3)), np.empty(len(readout.q))
+            mm = self.mm
+            M = _sensor_based_tau_gc(
+                name == "proportional", mm.body_mass, mm.below, mm.joint_subtree, mm.joint_sensor,
+                mm.compensated, readout.R_base, F_s, T_s, in_contact, readout.anchors, readout.axes,
+                readout.body_com, readout.sensor_pos, readout.gravity, self.mass_scale, self.min_ratio,
+                F_w, T_w, tau_gc)
+            return Estimate(F_w, T_w, in_contact, tau_gc, F_s, T_s, M)
         M, com = supported_mass_and_com(self.mm, readout.body_com, in_contact)
-        if name == "direct":
-            F_b, T_b = estimation.direct(F_s, T_s, in_contact)
+        r = readout.to_base(readout.sensor_pos - com)
+        if name == "model_only":
+            F_b, T_b = estimation.model_only(self.mass_scale * M, g_base, r, in_contact)
         else:
-            r = readout.to_base(readout.sensor_pos - com)
-            if name == "proportional":
-                F_b, T_b = estimation.proportional(F_s, T_s, M, g_base, r, in_contact, mass_scale=self.mass_scale,
-                                                   min_ratio=self.min_ratio, validate=False)
-            elif name == "model_only":
-                F_b, T_b = estimation.model_only(self.mass_scale * M, g_base, r, in_contact)
-            else:
-                F_b, T_b = self._optimisation(readout, F_s, T_s, M * self.mass_scale, g_base, r, in_contact)
-            M *= self.mass_scale
+            F_b, T_b = self._optimisation(readout, F_s, T_s, M * self.mass_scale, g_base, r, in_contact)
+        M *= self.mass_scale
         F_w, T_w = readout.to_world(F_b), readout.to_world(T_b)
         tau_gc = gravity_torque(self.mm, readout.anchors, readout.axes, readout.body_com,
                                 readout.sensor_pos, F_w, T_w, in_contact, readout.gravity)
@@ -163,6 +170,42 @@ class Backbone:
         tau_imp = impedance_torque(readout.q, readout.qd, q_des, qd_des, kp, kd)
         tau_m = np.clip(tau_imp + est.tau_gc, -self.robot.torque_limit, self.robot.torque_limit)
         return tau_m, tau_imp, est
+
+
+@njit(cache=True)
+def _sensor_based_tau_gc(proportional, body_mass, below, joint_subtree, joint_sensor, compensated,
+                         R_base, F_s, T_s, in_contact, anchors, axes, body_com, sensor_pos, gravity,
+                         mass_scale, min_ratio, F_w, T_w, tau_gc):  # pragma: no cover - compiled
+    """:meth:`Backbone.estimate` for the direct and proportional estimators in one compiled call:
+    the same kernels as :func:`estimation.proportional` and :func:`compensation.gravity_torque`,
+    composed without Python in between. Writes world-frame ``F_w``, ``T_w`` and ``tau_gc``;
+    returns the supported mass used (times ``mass_scale`` for proportional)."""
+    m = F_s.shape[0]
+    com = np.empty(3)
+    M = _supported_mass_and_com(body_mass, below, in_contact, body_com, com)
+    F_b, T_b = np.empty((m, 3)), np.empty((m, 3))
+    if proportional:
+        g_base = np.empty(3)
+        r = np.empty((m, 3))
+        for k in range(3):                         # base = R_base^T world
+            g_base[k] = R_base[0, k] * gravity[0] + R_base[1, k] * gravity[1] + R_base[2, k] * gravity[2]
+            for j in range(m):
+                r[j, k] = (R_base[0, k] * (sensor_pos[j, 0] - com[0]) + R_base[1, k] * (sensor_pos[j, 1] - com[1])
+                           + R_base[2, k] * (sensor_pos[j, 2] - com[2]))
+        M *= mass_scale
+        _proportional(F_s, T_s, M, g_base, r, in_contact, min_ratio, F_b, T_b)
+    else:
+        for j in range(m):
+            for k in range(3):
+                F_b[j, k] = F_s[j, k] if in_contact[j] else 0.0
+                T_b[j, k] = T_s[j, k] if in_contact[j] else 0.0
+    for j in range(m):                             # world = R_base base
+        for k in range(3):
+            F_w[j, k] = R_base[k, 0] * F_b[j, 0] + R_base[k, 1] * F_b[j, 1] + R_base[k, 2] * F_b[j, 2]
+            T_w[j, k] = R_base[k, 0] * T_b[j, 0] + R_base[k, 1] * T_b[j, 1] + R_base[k, 2] * T_b[j, 2]
+    _gravity_torque(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
+                    body_com, sensor_pos, F_w, T_w, in_contact, gravity, tau_gc)
+    return M
 
 
 def apply_torque(data: mujoco.MjData, idx: RobotIndex, tau: np.ndarray) -> None:

@@ -204,3 +204,27 @@ def test_sensor_convention_matches_a_welded_body_at_rest():
     weight = 2.0 * m.opt.gravity
     np.testing.assert_allclose(F[0], weight, atol=1e-9)
     np.testing.assert_allclose(T[0], np.cross(d.xipos[2] - d.site_xpos[0], weight), atol=1e-9)
+
+
+@pytest.mark.parametrize("estimator", ["proportional", "direct"])
+def test_backbone_fast_path_equals_the_public_functions(hrp4, estimator):
+    """The backbone's one-call kernel gives what estimation + compensation give step by step,
+    on faulted readings off the static balance, with one foot out of contact too."""
+    from propgc_env import compensation, estimation
+    robot, data, bb, readout, truth = hrp4
+    F, T = paper_case("noise").apply(readout.F_s, readout.T_s, np.random.default_rng(5))
+    for contact in (ALL_IN, np.array([True, False])):
+        fast = bb.estimate(readout, F, T, estimator, contact)
+        M, com = compensation.supported_mass_and_com(bb.mm, readout.body_com, contact)
+        if estimator == "proportional":
+            F_b, T_b = estimation.proportional(F, T, M, readout.to_base(readout.gravity),
+                                               readout.to_base(readout.sensor_pos - com), contact)
+        else:
+            F_b, T_b = estimation.direct(F, T, contact)
+        F_w, T_w = readout.to_world(F_b), readout.to_world(T_b)
+        tau = compensation.gravity_torque(bb.mm, readout.anchors, readout.axes, readout.body_com,
+                                          readout.sensor_pos, F_w, T_w, contact, readout.gravity)
+        np.testing.assert_allclose(fast.F, F_w, atol=1e-10)
+        np.testing.assert_allclose(fast.T, T_w, atol=1e-10)
+        np.testing.assert_allclose(fast.tau_gc, tau, atol=1e-10)
+        assert fast.supported_mass == pytest.approx(M)

@@ -377,6 +377,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self.kp = np.where(compliant, kp_ratio * rb.kp, rb.kp)
         self.kd = np.where(compliant, kd_ratio * rb.kd, rb.kd)
         self.backbone = Backbone(rb, backbone, body_mass=self._mass0.copy())
+        self._needs_soles = backbone == "optimisation" or self.diagnostics
         idx = self.backbone.idx
         self._idx = idx
         self._configure_actuators()
@@ -599,7 +600,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
 
         for k in range(self._ticks_per_step):
             if k:
-                self._tick()
+                self._tick(soles=self._needs_soles)
             self._advance(self._substeps_per_tick)
         self._steps += 1
         d = self.data
@@ -636,9 +637,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
 
     # ------------------------------------------------------------------ simulation
 
-    def _tick(self) -> None:
-        """One backbone update: read, fault, estimate ``tau_gc``, hold it in ``ctrl``."""
-        r = sim.read(self.model, self.data, self._idx)
+    def _tick(self, soles: bool = True) -> None:
+        """One backbone update: read, fault, estimate ``tau_gc``, hold it in ``ctrl``. The sole
+        frames are read only where used: the reward (last update of a step) and the
+        optimisation estimator."""
+        r = sim.read(self.model, self.data, self._idx, soles=soles)
         bb = self.backbone
         F, T = bb.sense(r)
         try:
