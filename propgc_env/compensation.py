@@ -62,11 +62,6 @@ class MassModel:
     def total_mass(self) -> float:
         return float(self.body_mass.sum())
 
-    def with_body_mass(self, body_mass: np.ndarray) -> "MassModel":
-        """The same topology with other body masses (e.g. a perturbed controller model)."""
-        return MassModel(np.asarray(body_mass, dtype=float), self.joint_subtree, self.joint_sensor,
-                         self.below, self.compensated)
-
 
 def supported_mass_and_com(mm: MassModel, body_com: np.ndarray, in_contact: np.ndarray) -> tuple[float, np.ndarray]:
     """Mass M (kg) and COM c (3,) of the supported part: every body not below an in-contact sensor.
