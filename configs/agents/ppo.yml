@@ -6,16 +6,16 @@
 
 propgc_env/HumanoidBalance-v0:
   n_envs: 2                      # 2-core CPU machine: SubprocVecEnv with one env per core
-  n_timesteps: 200000
+  n_timesteps: 400000           # ~15 min at ~450 steps/s on 2 CPU cores
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0, clip_reward: 10.0}
   policy_kwargs:
     net_arch: {pi: [128, 128], vf: [128, 128]}
     activation_fn: tanh
-    log_std_init: -1.0           # std 0.37 on a [-1, 1] residual: explore without knocking the backbone over
+    log_std_init: -1.5           # std 0.22 x action_scale 0.15 rad: explore without knocking the backbone over
   env_kwargs: {robot: hrp4_class, backbone: proportional, scenario: default}
   n_steps: 1024                  # per env: 2048 transitions per rollout
-  batch_size: 128
+  batch_size: 256
   n_epochs: 10
   learning_rate: 3e-4
   gamma: 0.99

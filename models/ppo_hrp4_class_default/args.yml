@@ -1,0 +1,15 @@
+algo: ppo
+env_id: propgc_env/HumanoidBalance-v0
+config: null
+seed: 0
+n_timesteps: null
+env_kwargs: []
+out: runs/ppo_hrp4_class_default
+vec: subproc
+eval_freq: 20000
+n_eval_episodes: 5
+final_eval_episodes: 20
+progress_bar: true
+torch_threads: 1
+device: cpu
+verbose: 1
