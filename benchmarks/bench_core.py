@@ -58,21 +58,17 @@ def bench(name: str, number: int, repeat: int) -> list[tuple[str, float]]:
         apply_torque(step_data, bb.idx, tau_hold)
         mujoco.mj_forward(m, step_data)
 
-    def prop_and_tau() -> None:
-        Fp, Tp = estimation.proportional(r.F_s, r.T_s, M, g, r_sc, mask, validate=False)
-        compensation.gravity_torque(bb.mm, r.anchors, r.axes, r.body_com, r.sensor_pos, Fp, Tp, mask, r.gravity, out)
-
     cases = [
         ("direct", lambda: estimation.direct(r.F_s, r.T_s, mask)),
-        ("proportional (validated)", lambda: estimation.proportional(r.F_s, r.T_s, M, g, r_sc, mask)),
-        ("proportional (hot path)", lambda: estimation.proportional(r.F_s, r.T_s, M, g, r_sc, mask, validate=False)),
+        ("proportional", lambda: estimation.proportional(r.F_s, r.T_s, M, g, r_sc, mask)),
         ("model_only", lambda: estimation.model_only(M, g, r_sc, mask)),
         ("optimisation", lambda: optimisation(M, g, r_sc, offset, R_sole, half, mask, F_s=r.F_s, T_s=r.T_s)),
         ("tau_gc, all joints", lambda: compensation.gravity_torque(bb.mm, r.anchors, r.axes, r.body_com,
                                                                     r.sensor_pos, F_w, T_w, mask, r.gravity, out)),
-        ("proportional + tau_gc", prop_and_tau),
+        ("proportional + tau_gc (backbone, compiled)", lambda: bb.estimate(r, r.F_s, r.T_s, in_contact=mask)),
         ("sim.read", lambda: sim.read(m, data, bb.idx)),
-        ("backbone estimate (read -> tau_gc)", lambda: bb.estimate(sim.read(m, data, bb.idx), r.F_s, r.T_s, in_contact=mask)),
+        ("backbone update (read -> tau_gc)", lambda: bb.estimate(sim.read(m, data, bb.idx, soles=False),
+                                                                 r.F_s, r.T_s, in_contact=mask)),
     ]
     step = ("mj_step", median_us(lambda: mujoco.mj_step(m, step_data), number, repeat, restart))
     return [step] + [(label, median_us(fn, number, repeat)) for label, fn in cases]
@@ -92,9 +88,9 @@ def main() -> None:
             continue
         step = rows[0][1]
         print(f"\n{name} (nv = {robots.load(name).model.nv})")
-        print(f"{'':38s} {'us/call':>9s} {'x mj_step':>10s}")
+        print(f"{'':44s} {'us/call':>9s} {'x mj_step':>10s}")
         for label, us in rows:
-            print(f"{label:38s} {us:9.2f} {us / step:10.3f}")
+            print(f"{label:44s} {us:9.2f} {us / step:10.3f}")
 
 
 if __name__ == "__main__":

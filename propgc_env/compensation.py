@@ -67,8 +67,11 @@ def supported_mass_and_com(mm: MassModel, body_com: np.ndarray, in_contact: np.n
     """Mass M (kg) and COM c (3,) of the supported part: every body not below an in-contact sensor.
 
     Args:
-        mm: mass model. body_com: (nb, 3) float64 body centres of mass, m. in_contact: (m,) bool.
+        mm: mass model. body_com: (nb, 3) body centres of mass, m. in_contact: (m,) bool.
     """
+    nb, m = len(mm.body_mass), len(mm.below)
+    body_com = _checked(body_com, (nb, 3), "body_com")
+    in_contact = _checked_mask(in_contact, m)
     com = np.empty(3)
     M = _supported_mass_and_com(mm.body_mass, mm.below, in_contact, body_com, com)
     if not M > 0.0:
@@ -109,17 +112,41 @@ def gravity_torque(mm: MassModel, anchors: np.ndarray, axes: np.ndarray, body_co
         gravity: (3,) gravity vector, m/s², same frame.
         out: optional (n,) buffer for the result.
 
-    Arrays must be float64 (any layout) and ``in_contact`` bool; nothing is converted or
-    checked here: this runs at the backbone rate inside RL loops.
+    Wrong shapes or non-finite values raise ``ValueError`` naming the argument. (The backbone
+    calls the compiled kernel directly, on inputs valid by construction.)
 
     Returns:
         (n,) joint torques; zero for joints below a sensor.
     """
+    n, m = mm.joint_sensor.shape
+    args = [_checked(a, shape, name) for a, shape, name in (
+        (anchors, (n, 3), "anchors"), (axes, (n, 3), "axes"), (body_com, (len(mm.body_mass), 3), "body_com"),
+        (sensor_pos, (m, 3), "sensor_pos"), (F, (m, 3), "F"), (T, (m, 3), "T"))]
+    gravity = _checked(gravity, (3,), "gravity")
+    in_contact = _checked_mask(in_contact, m)
     if out is None:
-        out = np.empty(mm.joint_sensor.shape[0])
+        out = np.empty(n)
+    elif out.shape != (n,):
+        raise ValueError(f"out must have shape ({n},), got {out.shape}")
     _gravity_torque(mm.body_mass, mm.joint_subtree, mm.joint_sensor, mm.below, mm.compensated,
-                    anchors, axes, body_com, sensor_pos, F, T, in_contact, gravity, out)
+                    *args, in_contact, gravity, out)
     return out
+
+
+def _checked(x: np.ndarray, shape: tuple[int, ...], name: str) -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    if x.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {x.shape}")
+    if not np.isfinite(x).all():
+        raise ValueError(f"{name} has non-finite entries (NaN or inf)")
+    return x
+
+
+def _checked_mask(in_contact: np.ndarray, m: int) -> np.ndarray:
+    mask = np.asarray(in_contact, dtype=np.bool_)
+    if mask.shape != (m,):
+        raise ValueError(f"in_contact must have shape ({m},), got {mask.shape}")
+    return mask
 
 
 @njit(cache=True)

@@ -128,7 +128,10 @@ class Backbone:
             in_contact = self.contacts.update(F_s, g_base)
         else:
             in_contact = np.asarray(in_contact, dtype=bool)
-        m = len(F_s)
+        m = len(self.idx.site)
+        if F_s.shape != (m, 3) or T_s.shape != (m, 3) or in_contact.shape != (m,):
+            raise ValueError(f"readings must be ({m}, 3) and in_contact ({m},), got {F_s.shape}, "
+                             f"{T_s.shape}, {in_contact.shape}")
         if name == "none":
             zeros = np.zeros((m, 3))
             return Estimate(zeros, zeros, in_contact, np.zeros(len(readout.q)), F_s, T_s, 0.0)

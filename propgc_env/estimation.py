@@ -194,7 +194,7 @@ def _proportional(F_s, T_s, mass, gravity, r, mask, min_ratio, F_p, T_p):  # pra
 def proportional(F_s: np.ndarray, T_s: np.ndarray, supported_mass: float, gravity: np.ndarray,
                  com_to_sensor: np.ndarray, in_contact: np.ndarray | None = None,
                  mass_scale: float = 1.0, min_ratio: float = DEFAULT_MIN_RATIO,
-                 validate: bool = True) -> tuple[np.ndarray, np.ndarray]:
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """Proportional method (Eqs. 6-14 with the rotations of Eqs. 16-17).
 
     Forces: the model's resultant ``-mass_scale * M g`` (Eq. 8) is split over the limbs in the
@@ -212,18 +212,11 @@ def proportional(F_s: np.ndarray, T_s: np.ndarray, supported_mass: float, gravit
         mass_scale: multiplies M (the start-up ramp of Sec. III-C, see :func:`startup_mass_scale`).
         min_ratio: per-axis denominator ``|sum_j alpha_jk|`` below which the split blends towards
             the load shares (:func:`load_shares`) instead of dividing by a vanishing number.
-        validate: False skips the input checks (the backbone's hot path, whose inputs are float
-            arrays of the right shapes, finite by construction, with a given ``in_contact``).
 
     Returns:
         (F_p, T_p): (m, 3) estimated wrenches on the supported part, base frame, satisfying
         Eq. 8 and Eq. 11 exactly. All zeros when no limb is in contact.
     """
-    if not validate:
-        F_p, T_p = np.empty_like(F_s), np.empty_like(T_s)
-        _proportional(F_s, T_s, mass_scale * supported_mass, gravity, com_to_sensor, in_contact,
-                      min_ratio, F_p, T_p)
-        return F_p, T_p
     F_s, T_s, mask = _check_wrenches(F_s, T_s, in_contact)
     gravity = _check_vector(gravity, "gravity")
     r = _check_array(com_to_sensor, F_s.shape, "com_to_sensor")

@@ -228,3 +228,21 @@ def test_backbone_fast_path_equals_the_public_functions(hrp4, estimator):
         np.testing.assert_allclose(fast.T, T_w, atol=1e-10)
         np.testing.assert_allclose(fast.tau_gc, tau, atol=1e-10)
         assert fast.supported_mass == pytest.approx(M)
+
+
+def test_bad_input_to_compensation_and_backbone_is_a_clear_error(hrp4):
+    from propgc_env import compensation
+    robot, data, bb, readout, truth = hrp4
+    args = [bb.mm, readout.anchors, readout.axes, readout.body_com, readout.sensor_pos,
+            readout.F_s, readout.T_s, ALL_IN, readout.gravity]
+    bad_F = readout.F_s.copy()
+    bad_F[0, 2] = np.nan
+    for i, value, match in ((5, bad_F, "F has non-finite"), (5, readout.F_s[:1], "F must have shape"),
+                            (7, np.ones(3, bool), "in_contact must have shape"),
+                            (3, readout.body_com[:-1], "body_com must have shape")):
+        with pytest.raises(ValueError, match=match):
+            compensation.gravity_torque(*args[:i], value, *args[i + 1:])
+    with pytest.raises(ValueError, match="in_contact"):
+        bb.estimate(readout, readout.F_s, readout.T_s, "proportional", np.ones(3, bool))
+    with pytest.raises(ValueError, match="in_contact must have shape"):
+        compensation.supported_mass_and_com(bb.mm, readout.body_com, [True])
