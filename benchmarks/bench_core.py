@@ -4,7 +4,8 @@
 
 Every figure is the median over ``--repeat`` runs of ``--number`` calls, all in one process,
 so the ratio to ``mj_step`` is measured under the same load. Issue #2's target: the
-proportional estimate plus tau_gc for all joints <= 0.25 x one mj_step.
+proportional estimate plus tau_gc for all joints <= 0.25 x one mj_step. The backbone update is
+the env's 200 Hz tick: sensors read from ``MjData``, faults, contact rule, estimate, tau_gc.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 
 from propgc_env import compensation, estimation, robots, sim
 from propgc_env.controller import Backbone, apply_torque, settle
+from propgc_env.faults import GaussianNoise
 from propgc_env.optimisation import optimisation
 
 
@@ -48,6 +50,8 @@ def bench(name: str, number: int, repeat: int) -> list[tuple[str, float]]:
     F_p, T_p = estimation.proportional(r.F_s, r.T_s, M, g, r_sc, mask)
     F_w, T_w = r.to_world(F_p), r.to_world(T_p)
     out = np.empty(len(robot.joints))
+    noisy = Backbone(robot, "proportional", faults=GaussianNoise(1.0, 0.1))
+    noisy.reset(np.random.default_rng(0), data)
     # mj_step baseline: the settled robot holding its standing torques (it stays standing
     # for the ``number`` steps of one run; each run starts again from the settled state)
     step_data = mujoco.MjData(m)
@@ -67,8 +71,8 @@ def bench(name: str, number: int, repeat: int) -> list[tuple[str, float]]:
                                                                     r.sensor_pos, F_w, T_w, mask, r.gravity, out)),
         ("proportional + tau_gc (backbone, compiled)", lambda: bb.estimate(r, r.F_s, r.T_s, in_contact=mask)),
         ("sim.read", lambda: sim.read(m, data, bb.idx)),
-        ("backbone update (read -> tau_gc)", lambda: bb.estimate(sim.read(m, data, bb.idx, soles=False),
-                                                                 r.F_s, r.T_s, in_contact=mask)),
+        ("backbone update (Backbone.update)", lambda: bb.update(data)),
+        ("  with a Gaussian noise fault", lambda: noisy.update(data)),
     ]
     step = ("mj_step", median_us(lambda: mujoco.mj_step(m, step_data), number, repeat, restart))
     return [step] + [(label, median_us(fn, number, repeat)) for label, fn in cases]

@@ -1,9 +1,10 @@
 """Env throughput: ``propgc_env/HumanoidBalance-v0`` steps/s against the raw physics inside it.
 
 One env step (policy_hz = 50: 20 physics steps of 1 ms, 4 backbone updates at 200 Hz) is timed
-against ``mj_step`` x 20 on the same model (the env's own, with its affine actuators) from the
-same state, interleaved step by step in the same run; the ratio is the env's overhead factor
-(target <= 1.3). Gymnasium's ``Humanoid-v5``
+against the raw physics it contains: its ``mj_step`` calls replayed on a copy of its state with
+the same motor commands and applied forces (the same model, with its affine actuators),
+interleaved step by step in the same run; the ratio is the env's overhead factor (target
+<= 1.3). Gymnasium's ``Humanoid-v5``
 steps/s is printed beside it for scale (it steps 5 ms of physics per env step).
 
     python benchmarks/bench_env.py [--steps 2000] [--robot hrp4_class] [--backbone proportional]
@@ -25,33 +26,60 @@ import numpy as np
 import propgc_env  # noqa: F401  (registers the env)
 
 
-def time_interleaved(env: gym.Env, steps: int, rng: np.random.Generator, zero: bool) -> tuple[float, float]:
-    """Seconds per env step and per its raw physics (``mj_step`` x ``frame_skip`` on the same
-    model from the same state), interleaved step by step so machine load hits both alike.
+class _PhysicsRecorder:
+    """Wraps ``mujoco.mj_step`` to record each call the env makes (its ``ctrl``, its
+    ``xfrc_applied`` and the step count), so that the raw physics can replay exactly the env's
+    physics. The recording (two small copies per call) is timed as part of the env step."""
 
-    Before each physics block the env's state is copied into a second ``MjData`` (untimed),
-    so the raw physics sees the same contacts and the same actuators as the env step did.
+    def __init__(self) -> None:
+        self.calls: list[tuple[np.ndarray, np.ndarray, int]] = []
+        self._mj_step = mujoco.mj_step
+
+    def __enter__(self):
+        def recorded(m, d, nstep=1):
+            self.calls.append((d.ctrl.copy(), d.xfrc_applied.copy(), nstep))
+            self._mj_step(m, d, nstep)
+        mujoco.mj_step = recorded
+        return self
+
+    def __exit__(self, *exc) -> None:
+        mujoco.mj_step = self._mj_step
+
+
+def time_interleaved(env: gym.Env, steps: int, rng: np.random.Generator, zero: bool) -> tuple[float, float, bool]:
+    """Seconds per env step and per the raw physics inside it, interleaved step by step so
+    machine load hits both alike; and whether the raw physics reproduced the env's state.
+
+    Before each env step its state is copied into a second ``MjData`` (untimed); after it, the
+    env's ``mj_step`` calls are replayed on that copy with the same ``ctrl`` and applied forces
+    (set untimed), so the raw physics is exactly the physics the env step contained: the same
+    contacts, solver iterations and end state (checked bit for bit).
     """
     u = env.unwrapped
-    m, skip = u.model, u.frame_skip
+    m = u.model
     d_raw = mujoco.MjData(m)
     env.reset(seed=0)
     shape = env.action_space.shape
     t_env = t_raw = 0.0
-    for _ in range(steps):
-        a = np.zeros(shape, np.float32) if zero else rng.uniform(-1, 1, shape).astype(np.float32)
-        mujoco.mj_copyData(d_raw, m, u.data)
-        t0 = time.perf_counter()
-        _, _, term, trunc, _ = env.step(a)
-        t1 = time.perf_counter()
-        for _ in range(skip):
-            mujoco.mj_step(m, d_raw)
-        t2 = time.perf_counter()
-        t_env += t1 - t0
-        t_raw += t2 - t1
-        if term or trunc:
-            env.reset()
-    return t_env / steps, t_raw / steps
+    same = True
+    with _PhysicsRecorder() as rec:
+        for _ in range(steps):
+            a = np.zeros(shape, np.float32) if zero else rng.uniform(-1, 1, shape).astype(np.float32)
+            mujoco.mj_copyData(d_raw, m, u.data)
+            rec.calls.clear()
+            t0 = time.perf_counter()
+            _, _, term, trunc, _ = env.step(a)
+            t_env += time.perf_counter() - t0
+            for ctrl, xfrc, nstep in rec.calls:
+                d_raw.ctrl[:] = ctrl
+                d_raw.xfrc_applied[:] = xfrc
+                t1 = time.perf_counter()
+                rec._mj_step(m, d_raw, nstep)
+                t_raw += time.perf_counter() - t1
+            same = same and np.array_equal(d_raw.qpos, u.data.qpos) and np.array_equal(d_raw.qvel, u.data.qvel)
+            if term or trunc:
+                env.reset()
+    return t_env / steps, t_raw / steps, same
 
 
 def time_reference(env: gym.Env, steps: int, rng: np.random.Generator) -> float:
@@ -90,7 +118,7 @@ def main() -> None:
     def best(runs):                                # the repeat with the fastest env step
         return min(runs, key=lambda r: r[0])
 
-    (z_env, z_raw), (r_env, r_raw) = best(zero), best(rand)
+    (z_env, z_raw, _), (r_env, r_raw, _) = best(zero), best(rand)
     print(f"robot {args.robot}, backbone {args.backbone}, scenario {args.scenario}: "
           f"{u.frame_skip} physics steps ({u.model.opt.timestep * 1e3:g} ms) and "
           f"{u.backbone_hz // u.policy_hz} backbone updates per env step")
@@ -100,9 +128,10 @@ def main() -> None:
             ("Gymnasium Humanoid-v5, random action", ref_step)]
     for name, s in rows:
         print(f"{name:40s}{1.0 / s:10.0f}{s * 1e6:10.0f}")
-    ratios = lambda runs: ", ".join(f"{e / p:.2f}" for e, p in runs)     # noqa: E731
+    ratios = lambda runs: ", ".join(f"{e / p:.2f}" for e, p, _ in runs)     # noqa: E731
     print(f"ratio env step / raw physics (target <= 1.3): zero action {z_env / z_raw:.2f} "
           f"(repeats: {ratios(zero)}), random {r_env / r_raw:.2f} (repeats: {ratios(rand)})")
+    print(f"raw physics replays the env's state bit for bit: {all(r[2] for r in zero + rand)}")
     print(f"overhead per env step: {(z_env - z_raw) * 1e6:.0f} us "
           f"({(z_env - z_raw) * 1e6 / (u.backbone_hz // u.policy_hz):.0f} us per backbone update)")
 

@@ -79,7 +79,7 @@ def supported_mass_and_com(mm: MassModel, body_com: np.ndarray, in_contact: np.n
     return M, com
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _supported_mass_and_com(body_mass, below, in_contact, body_com, com):  # pragma: no cover
     M = 0.0
     com[:] = 0.0
@@ -149,7 +149,7 @@ def _checked_mask(in_contact: np.ndarray, m: int) -> np.ndarray:
     return mask
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _gravity_torque(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
                     body_com, sensor_pos, F, T, in_contact, g, out):  # pragma: no cover - compiled
     n, m = joint_sensor.shape

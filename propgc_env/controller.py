@@ -7,10 +7,16 @@ Data flows one way (DESIGN.md section 5)::
 
 :class:`Backbone` owns the per-episode state that flows through that chain (fault buffers, the
 contact hysteresis, the last finite sensor reading). The math it calls is pure.
+
+The compiled kernels (here and in the modules they come from) use numba's
+``error_model="numpy"``: a division by zero gives inf or NaN instead of raising, and every
+entry point either validates its inputs first (the public functions) or checks that its result
+is finite (:meth:`Backbone.update`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -20,12 +26,12 @@ from numba import njit
 from . import estimation
 from .compensation import (MassModel, _gravity_torque, _supported_mass_and_com, gravity_torque,
                            supported_mass_and_com)
-from .estimation import _proportional
-from .faults import Fault, FaultChain
+from .estimation import _contact_update, _proportional
+from .faults import Fault, FaultChain, _apply_faults
 from .impedance import impedance_torque
 from .optimisation import optimisation
 from .robots.base import Robot
-from .sim import Readout, RobotIndex, index, read
+from .sim import Readout, RobotIndex, _sensor_wrenches, index, read
 
 ESTIMATORS = ("proportional", "direct", "model_only", "optimisation", "none")
 """Backbone estimator names: how the contact wrenches in ``tau_gc`` are obtained ("none": no
@@ -79,18 +85,39 @@ class Backbone:
         self.estimator = estimator
         self.idx: RobotIndex = index(robot, body_mass)
         self.mm: MassModel = self.idx.mass_model
-        weight = self.mm.total_mass * float(np.linalg.norm(robot.model.opt.gravity))
+        g = float(np.linalg.norm(robot.model.opt.gravity))
+        if not (math.isfinite(g) and g > 0.0):
+            raise ValueError(f"the model's gravity must be finite and non-zero, got {robot.model.opt.gravity}")
+        weight = self.mm.total_mass * g
         on = 0.05 * weight if contact_on is None else contact_on
         off = 0.5 * on if contact_off is None else contact_off
         self.contacts = estimation.ContactDetector(len(self.idx.site), on, off)
-        self.faults = faults if faults is not None else FaultChain()
+        self.faults = faults
         self.min_ratio = min_ratio
         self.mu = mu
         self.mass_scale = 1.0
         self._half_extent = np.array([c.sole_half_extent for c in robot.config.contacts])
-        self._last_F = np.zeros((len(self.idx.site), 3))
-        self._last_T = np.zeros((len(self.idx.site), 3))
+        m, n = len(self.idx.site), len(robot.joints)
+        self._last_F = np.zeros((m, 3))
+        self._last_T = np.zeros((m, 3))
         self._rng = np.random.default_rng()
+        # Buffers of :meth:`update`: the raw readings, and the latest estimate.
+        self._F_raw, self._T_raw = np.zeros((m, 3)), np.zeros((m, 3))
+        self._F_work, self._T_work = np.zeros((m, 3)), np.zeros((m, 3))
+        self._F_w, self._T_w, self._tau_gc = np.zeros((m, 3)), np.zeros((m, 3)), np.zeros(n)
+        self._tau_new = np.zeros(n)
+        self._M = 0.0
+        self._bound: tuple = (None, None, ())    # see _bind
+
+    @property
+    def faults(self) -> FaultChain:
+        """The sensor faults on every reading the backbone takes (a chain; setting a single
+        fault or None wraps it)."""
+        return self._faults
+
+    @faults.setter
+    def faults(self, faults: Fault | None) -> None:
+        self._faults = faults if isinstance(faults, FaultChain) else FaultChain([] if faults is None else [faults])
 
     def reset(self, rng: np.random.Generator, data: mujoco.MjData | None = None) -> None:
         """Start an episode: resample fault randomness, clear buffers; with ``data``, initialise
@@ -98,6 +125,7 @@ class Backbone:
         self._rng = rng
         self.faults.reset(rng)
         self.mass_scale = 1.0
+        self._tau_gc[:] = 0.0
         self._last_F[:] = 0.0
         self._last_T[:] = 0.0
         self.contacts.reset()
@@ -105,6 +133,75 @@ class Backbone:
             r = read(self.robot.model, data, self.idx)
             self._last_F[:], self._last_T[:] = r.F_s, r.T_s
             self.contacts.update(r.F_s, r.to_base(r.gravity))
+
+    def update(self, data: mujoco.MjData) -> np.ndarray:
+        """One control tick straight from ``data`` (after ``mj_forward`` / ``mj_step``): read the
+        sensors, fault them, hold the last finite reading, update the contact rule, estimate.
+
+        The same numbers as :meth:`sense` then :meth:`estimate` on :func:`sim.read` (tested),
+        with the episode state advanced alike. For the proportional and direct estimators the
+        tick is one compiled call (the fault chain's random numbers drawn before it), with no
+        :class:`Readout` built: the env's 200 Hz path. The other estimators go through
+        :meth:`estimate`.
+
+        Returns:
+            ``tau_gc`` (n,), N·m: :attr:`tau_gc`, the backbone's buffer, overwritten by the next
+            update (:meth:`latest` returns the whole estimate as copies).
+
+        Raises:
+            ValueError: the state is not finite (a diverged simulation); :attr:`tau_gc` keeps
+                the last finite value.
+        """
+        if self.estimator not in ("proportional", "direct"):
+            r = read(self.robot.model, data, self.idx, soles=self.estimator == "optimisation")
+            self._F_raw[:], self._T_raw[:] = r.F_s, r.T_s
+            est = self.estimate(r, *self.sense(r))
+            self._F_w[:], self._T_w[:], self._tau_gc[:], self._M = est.F, est.T, est.tau_gc, est.supported_mass
+            return self._tau_gc
+        if data is not self._bound[0] or self._faults is not self._bound[1]:
+            self._bind(data)
+        self._faults.draw(self._rng)
+        self._M = _update_kernel(self.estimator == "proportional", self.mass_scale, self.min_ratio,
+                                 self.contacts.state, *self._bound[2])
+        if not math.isfinite(self._M):
+            raise ValueError("the state is not finite (diverged simulation): no tau_gc")
+        return self._tau_gc
+
+    @property
+    def tau_gc(self) -> np.ndarray:
+        """(n,) N·m: the gravity compensation of the last successful :meth:`update` (zero after
+        :meth:`reset`), a view of a buffer that every update overwrites."""
+        return self._tau_gc
+
+    @property
+    def raw_readings(self) -> tuple[np.ndarray, np.ndarray]:
+        """The last :meth:`update`'s sensor readings before the faults, (m, 3) each, base frame,
+        N and N·m (views of buffers the next update overwrites)."""
+        return self._F_raw, self._T_raw
+
+    @property
+    def held_readings(self) -> tuple[np.ndarray, np.ndarray]:
+        """The faulted, held readings the last :meth:`update` or :meth:`sense` gave, (m, 3)
+        each, base frame (views of buffers the next one overwrites)."""
+        return self._last_F, self._last_T
+
+    def _bind(self, data: mujoco.MjData) -> None:
+        """Gather :meth:`update`'s kernel arguments that stay the same from call to call: the
+        mass model, index arrays, ``data``'s arrays (views that live as long as ``data``), the
+        compiled fault chain and the buffers."""
+        idx, c, mm = self.idx, self.contacts, self.mm
+        args = (mm.body_mass, mm.below, mm.joint_subtree, mm.joint_sensor, mm.compensated, data.xmat,
+                idx.base_body, data.site_xmat, data.sensordata, idx.site, idx.force_adr, idx.torque_adr,
+                data.xanchor, data.xaxis, idx.joint_ids, data.xipos, data.site_xpos, self.robot.model.opt.gravity,
+                *self._faults.program(len(idx.site)), self._F_raw, self._T_raw, self._F_work, self._T_work,
+                self._last_F, self._last_T, c.on_force, c.off_force, self._F_w, self._T_w, self._tau_new,
+                self._tau_gc)
+        self._bound = (data, self._faults, args)
+
+    def latest(self) -> Estimate:
+        """The estimate of the last :meth:`update`, as copies (readings: faulted and held, base frame)."""
+        return Estimate(self._F_w.copy(), self._T_w.copy(), self.contacts.state.copy(), self._tau_gc.copy(),
+                        self._last_F.copy(), self._last_T.copy(), self._M)
 
     def sense(self, readout: Readout) -> tuple[np.ndarray, np.ndarray]:
         """Faulted sensor readings (base frame); a non-finite sensor repeats its last finite value."""
@@ -175,7 +272,7 @@ class Backbone:
         return tau_m, tau_imp, est
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sensor_based_tau_gc(proportional, body_mass, below, joint_subtree, joint_sensor, compensated,
                          R_base, F_s, T_s, in_contact, anchors, axes, body_com, sensor_pos, gravity,
                          mass_scale, min_ratio, F_w, T_w, tau_gc):  # pragma: no cover - compiled
@@ -208,6 +305,53 @@ def _sensor_based_tau_gc(proportional, body_mass, below, joint_subtree, joint_se
             T_w[j, k] = R_base[k, 0] * T_b[j, 0] + R_base[k, 1] * T_b[j, 1] + R_base[k, 2] * T_b[j, 2]
     _gravity_torque(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
                     body_com, sensor_pos, F_w, T_w, in_contact, gravity, tau_gc)
+    return M
+
+
+@njit(cache=True, error_model="numpy")
+def _update_kernel(proportional, mass_scale, min_ratio, state, body_mass, below, joint_subtree, joint_sensor,
+                   compensated, xmat, base, site_xmat, sensordata, site, force_adr, torque_adr, xanchor, xaxis,
+                   joint_ids, xipos, site_xpos, gravity, kinds, rows, params, ring, offset, capacity, count,
+                   normals, uniforms, F_raw, T_raw, F, T, last_F, last_T, on_force, off_force, F_w, T_w,
+                   tau_new, tau_gc):  # pragma: no cover - compiled
+    """:meth:`Backbone.update` on MuJoCo's arrays: read the sensors (``F_raw``, ``T_raw``, base
+    frame), apply the compiled fault chain (into ``F``, ``T``), hold the last finite reading per
+    sensor (``last_F``, ``last_T``), the contact rule (``state``), then
+    :func:`_sensor_based_tau_gc` into ``tau_new``, copied to ``tau_gc`` if finite. Returns the
+    supported mass, NaN (``tau_gc`` kept) if not finite."""
+    R_base = xmat[base].reshape(3, 3)
+    _sensor_wrenches(site_xmat, sensordata, site, force_adr, torque_adr, R_base, F_raw, T_raw)
+    F[:] = F_raw
+    T[:] = T_raw
+    _apply_faults(kinds, rows, params, ring, offset, capacity, count, normals, uniforms, F, T)
+    m, n = F.shape[0], joint_ids.shape[0]
+    for j in range(m):
+        finite = True
+        for k in range(3):
+            finite = finite and math.isfinite(F[j, k]) and math.isfinite(T[j, k])
+        if finite:
+            for k in range(3):
+                last_F[j, k] = F[j, k]
+                last_T[j, k] = T[j, k]
+    g_base = np.empty(3)
+    for k in range(3):
+        g_base[k] = R_base[0, k] * gravity[0] + R_base[1, k] * gravity[1] + R_base[2, k] * gravity[2]
+    _contact_update(last_F, g_base, state, on_force, off_force)
+    anchors, axes, sensor_pos = np.empty((n, 3)), np.empty((n, 3)), np.empty((m, 3))
+    for i in range(n):
+        for k in range(3):
+            anchors[i, k] = xanchor[joint_ids[i], k]
+            axes[i, k] = xaxis[joint_ids[i], k]
+    for j in range(m):
+        for k in range(3):
+            sensor_pos[j, k] = site_xpos[site[j], k]
+    M = _sensor_based_tau_gc(proportional, body_mass, below, joint_subtree, joint_sensor, compensated, R_base,
+                             last_F, last_T, state, anchors, axes, xipos, sensor_pos, gravity, mass_scale,
+                             min_ratio, F_w, T_w, tau_new)
+    for i in range(n):
+        if not math.isfinite(tau_new[i]):
+            return np.nan
+    tau_gc[:] = tau_new
     return M
 
 

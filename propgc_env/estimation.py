@@ -69,7 +69,7 @@ def rotation_onto_e_hat(phi: np.ndarray) -> np.ndarray:
     return R
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rotation_onto_e_hat(phi, R):  # pragma: no cover - compiled
     x, y, z = phi[0], phi[1], phi[2]
     norm = math.sqrt(x * x + y * y + z * z)
@@ -112,7 +112,7 @@ def load_shares(F_s: np.ndarray, gravity: np.ndarray, in_contact: np.ndarray) ->
     return w
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _load_shares(F_s, gravity, mask, w):  # pragma: no cover - compiled
     gn = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
     total, n = 0.0, 0
@@ -128,7 +128,7 @@ def _load_shares(F_s, gravity, mask, w):  # pragma: no cover - compiled
             w[j] = (1.0 / n) if (mask[j] and n > 0) else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _proportional_split(W_s, total, shares, mask, min_ratio, out):  # pragma: no cover - compiled
     """Split the resultant ``total`` (3,) over the limbs in proportion to the readings ``W_s``.
 
@@ -176,7 +176,7 @@ def _proportional_split(W_s, total, shares, mask, min_ratio, out):  # pragma: no
             out[j, b] = R[0, b] * split[j, 0] + R[1, b] * split[j, 1] + R[2, b] * split[j, 2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _proportional(F_s, T_s, mass, gravity, r, mask, min_ratio, F_p, T_p):  # pragma: no cover
     """Eqs. 6-14 for finite inputs, writing (m, 3) ``F_p`` and ``T_p`` (see :func:`proportional`)."""
     m = F_s.shape[0]
@@ -299,7 +299,7 @@ class ContactDetector:
         return self.state.copy()
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _contact_update(F_s, gravity, state, on_force, off_force):  # pragma: no cover - compiled
     gn = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
     for j in range(F_s.shape[0]):

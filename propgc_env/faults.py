@@ -12,20 +12,24 @@ frame (DESIGN.md section 1). A fault maps a reading to a faulty one:
 bit-identical across runs. Every per-sensor fault has a ``sensors`` field: the indices of
 the rows it affects (``None``, the default, means all sensors); other rows pass through.
 
+The fault classes hold and validate parameters; the arithmetic of all kinds is one compiled
+kernel over a chain compiled to arrays (:class:`FaultChain`), which the backbone also runs
+inside its own compiled tick.
+
 The paper's three sensor error cases (Sec. III-B, Table I) are available via
 :func:`paper_case`; :func:`make_fault` builds a fault from a kind string and parameters,
 as they come from YAML. ``apply`` runs at 200-1000 Hz inside RL loops: it does no
-validation (parameters are checked at construction) and works on whole rows at once.
+validation (parameters are checked at construction).
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections import deque
 from dataclasses import MISSING, dataclass, field, fields
 from typing import Sequence
 
 import numpy as np
+from numba import njit
 
 
 def _non_negative(name: str, value) -> float:
@@ -69,37 +73,66 @@ class Fault(ABC):
         """
 
 
+# Kernel codes of the fault kinds (the rows of a compiled chain; see _apply_faults).
+_UNIFORM, _GAUSSIAN, _ROTATION, _SCALE, _BIAS, _DROPOUT, _LATENCY, _SATURATION = range(8)
+_N_PARAMS = 9
+
+
 @dataclass(eq=False, kw_only=True)
 class SensorFault(Fault):
     """A fault acting on the rows ``sensors`` of the reading (``None``: every sensor).
 
-    Subclasses implement :meth:`_transform` on the selected rows only.
+    The arithmetic of every kind is in one compiled kernel (:func:`_apply_faults`); a subclass
+    holds and validates the parameters and says how it is encoded (:meth:`_params`, its
+    ``_kind`` code, how many random numbers a sample draws). ``apply`` on a single fault runs
+    it as a chain of one.
     """
 
     sensors: tuple[int, ...] | None = None
-    _rows: slice | np.ndarray = field(init=False, repr=False)
+    _chain: FaultChain | None = field(init=False, repr=False, default=None)
+
+    _kind = -1
+    _normals_per_row = 0       # standard normals drawn per affected sensor and sample
+    _uniforms_per_row = 0      # U[0, 1) numbers drawn per affected sensor and sample
 
     def __post_init__(self) -> None:
         if self.sensors is None:
-            self._rows = slice(None)
             return
         sensors = tuple(int(s) for s in self.sensors)
         if any(s < 0 for s in sensors) or len(set(sensors)) != len(sensors):
             raise ValueError(f"sensors must be distinct non-negative indices, got {self.sensors}")
         self.sensors = sensors
-        self._rows = np.array(sensors, dtype=int)
+
+    def reset(self, rng):
+        if self._chain is not None:
+            self._chain.reset(rng)
 
     def apply(self, F, T, rng):
-        F = np.array(F, dtype=float)
-        T = np.array(T, dtype=float)
-        F[self._rows], T[self._rows] = self._transform(F[self._rows], T[self._rows], rng)
-        return F, T
+        if self._chain is None:
+            self._chain = FaultChain((self,))
+        return self._chain.apply(F, T, rng)
 
-    @abstractmethod
-    def _transform(
-        self, F: np.ndarray, T: np.ndarray, rng: np.random.Generator
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Faulty ``(F, T)`` of the selected rows, ``(k, 3)`` each; may reuse the inputs."""
+    def rows(self, m: int) -> np.ndarray:
+        """(m,) bool: the sensors this fault acts on, in a reading of ``m`` sensors."""
+        mask = np.zeros(m, dtype=bool)
+        if self.sensors is None:
+            mask[:] = True
+            return mask
+        if any(s >= m for s in self.sensors):
+            raise ValueError(f"sensors {self.sensors} out of range for a reading of {m} sensors")
+        mask[list(self.sensors)] = True
+        return mask
+
+    def _params(self) -> np.ndarray:
+        """(_N_PARAMS,) the parameters as the kernel reads them (see :func:`_apply_faults`)."""
+        return np.zeros(_N_PARAMS)
+
+
+def _packed(*values) -> np.ndarray:
+    out = np.zeros(_N_PARAMS)
+    flat = np.concatenate([np.ravel(v) for v in values])
+    out[:len(flat)] = flat
+    return out
 
 
 @dataclass(eq=False)
@@ -113,16 +146,16 @@ class UniformNoise(SensorFault):
 
     force_pp: float
     torque_pp: float
+    _kind = _UNIFORM
+    _uniforms_per_row = 6
 
     def __post_init__(self) -> None:
         super().__post_init__()
         self.force_pp = _non_negative("force_pp", self.force_pp)
         self.torque_pp = _non_negative("torque_pp", self.torque_pp)
 
-    def _transform(self, F, T, rng):
-        F += rng.uniform(-0.5 * self.force_pp, 0.5 * self.force_pp, size=F.shape)
-        T += rng.uniform(-0.5 * self.torque_pp, 0.5 * self.torque_pp, size=T.shape)
-        return F, T
+    def _params(self):
+        return _packed(self.force_pp, self.torque_pp)
 
 
 @dataclass(eq=False)
@@ -136,16 +169,16 @@ class GaussianNoise(SensorFault):
 
     force_std: float
     torque_std: float
+    _kind = _GAUSSIAN
+    _normals_per_row = 6
 
     def __post_init__(self) -> None:
         super().__post_init__()
         self.force_std = _non_negative("force_std", self.force_std)
         self.torque_std = _non_negative("torque_std", self.torque_std)
 
-    def _transform(self, F, T, rng):
-        F += rng.normal(0.0, self.force_std, size=F.shape)
-        T += rng.normal(0.0, self.torque_std, size=T.shape)
-        return F, T
+    def _params(self):
+        return _packed(self.force_std, self.torque_std)
 
 
 def rotation_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
@@ -163,7 +196,7 @@ def rotation_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
 class Rotation(SensorFault):
     """Fixed rotation offset (mis-mounted or mis-calibrated sensor): ``F' = R F``, ``T' = R T``.
 
-    ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (:func:`rotation_matrix`), precomputed at construction.
+    ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (:func:`rotation_matrix`).
 
     Attributes:
         roll, pitch, yaw: rotation angles about x, y, z, rad.
@@ -172,17 +205,16 @@ class Rotation(SensorFault):
     roll: float
     pitch: float
     yaw: float
-    _rt: np.ndarray = field(init=False, repr=False)
+    _kind = _ROTATION
 
     def __post_init__(self) -> None:
         super().__post_init__()
         self.roll = _finite("roll", self.roll)
         self.pitch = _finite("pitch", self.pitch)
         self.yaw = _finite("yaw", self.yaw)
-        self._rt = rotation_matrix(self.roll, self.pitch, self.yaw).T  # rows @ R.T == R @ each row
 
-    def _transform(self, F, T, rng):
-        return F @ self._rt, T @ self._rt
+    def _params(self):
+        return _packed(rotation_matrix(self.roll, self.pitch, self.yaw))     # row-major
 
 
 @dataclass(eq=False)
@@ -194,15 +226,14 @@ class Scale(SensorFault):
     """
 
     factor: float
+    _kind = _SCALE
 
     def __post_init__(self) -> None:
         super().__post_init__()
         self.factor = _finite("factor", self.factor)
 
-    def _transform(self, F, T, rng):
-        F *= self.factor
-        T *= self.factor
-        return F, T
+    def _params(self):
+        return _packed(self.factor)
 
 
 @dataclass(eq=False)
@@ -216,16 +247,15 @@ class Bias(SensorFault):
 
     force: np.ndarray = (0.0, 0.0, 0.0)
     torque: np.ndarray = (0.0, 0.0, 0.0)
+    _kind = _BIAS
 
     def __post_init__(self) -> None:
         super().__post_init__()
         self.force = _vector3("force", self.force)
         self.torque = _vector3("torque", self.torque)
 
-    def _transform(self, F, T, rng):
-        F += self.force
-        T += self.torque
-        return F, T
+    def _params(self):
+        return _packed(self.force, self.torque)
 
 
 @dataclass(eq=False)
@@ -240,23 +270,19 @@ class Dropout(SensorFault):
 
     probability: float
     value: str = "zero"
-    _fill: float = field(init=False, repr=False)
+    _kind = _DROPOUT
+    _uniforms_per_row = 1
 
     def __post_init__(self) -> None:
         super().__post_init__()
         self.probability = float(self.probability)
         if not 0.0 <= self.probability <= 1.0:
             raise ValueError(f"probability must be in [0, 1], got {self.probability}")
-        fills = {"zero": 0.0, "nan": np.nan}
-        if self.value not in fills:
+        if self.value not in ("zero", "nan"):
             raise ValueError(f"value must be 'zero' or 'nan', got {self.value!r}")
-        self._fill = fills[self.value]
 
-    def _transform(self, F, T, rng):
-        lost = rng.random(F.shape[0]) < self.probability  # per sensor: Bernoulli(probability)
-        F[lost] = self._fill
-        T[lost] = self._fill
-        return F, T
+    def _params(self):
+        return _packed(self.probability, 0.0 if self.value == "zero" else np.nan)
 
 
 @dataclass(eq=False)
@@ -271,7 +297,7 @@ class Latency(SensorFault):
     """
 
     samples: int
-    _buffer: deque = field(init=False, repr=False)
+    _kind = _LATENCY
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -280,14 +306,9 @@ class Latency(SensorFault):
         if self.samples < 0:
             raise ValueError(f"samples must be non-negative, got {self.samples}")
         self.samples = int(self.samples)
-        self._buffer = deque(maxlen=self.samples + 1)
 
-    def reset(self, rng):
-        self._buffer.clear()
-
-    def _transform(self, F, T, rng):
-        self._buffer.append((F.copy(), T.copy()))
-        return self._buffer[0]
+    def _params(self):
+        return _packed(self.samples)
 
 
 @dataclass(eq=False)
@@ -301,6 +322,7 @@ class Saturation(SensorFault):
 
     force_limit: float
     torque_limit: float
+    _kind = _SATURATION
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -310,34 +332,150 @@ class Saturation(SensorFault):
                 raise ValueError(f"{name} must be positive, got {limit}")
             setattr(self, name, limit)
 
-    def _transform(self, F, T, rng):
-        np.clip(F, -self.force_limit, self.force_limit, out=F)
-        np.clip(T, -self.torque_limit, self.torque_limit, out=T)
-        return F, T
+    def _params(self):
+        return _packed(self.force_limit, self.torque_limit)
 
 
 class FaultChain(Fault):
     """Faults applied in order, each to the previous one's output; empty is the identity.
 
-    Every member chooses its own sensors.
+    Every member chooses its own sensors; nested chains are flattened. The chain is compiled,
+    per reading size ``m``, into the arrays of :meth:`program`, and a sample is one call of
+    :func:`_apply_faults` after :meth:`draw` has drawn its random numbers: one standard-normal
+    and one uniform draw from ``rng`` per sample, consumed by the members in order (each
+    member's F rows, then its T rows). The latency buffers live in the chain.
     """
 
     def __init__(self, faults: Sequence[Fault] = ()) -> None:
-        self.faults = tuple(faults)
+        flat: list[SensorFault] = []
+        for f in faults:
+            if isinstance(f, FaultChain):
+                flat.extend(f.faults)
+            elif isinstance(f, SensorFault):
+                flat.append(f)
+            else:
+                raise TypeError(f"a FaultChain holds SensorFaults and FaultChains, got {type(f).__name__}")
+        self.faults: tuple[SensorFault, ...] = tuple(flat)
+        self._program: tuple[np.ndarray, ...] | None = None
+        self._m = -1
 
     def __repr__(self) -> str:
         return f"FaultChain({list(self.faults)!r})"
 
     def reset(self, rng):
-        for fault in self.faults:
-            fault.reset(rng)
+        if self._program is not None:
+            self._program[6][:] = 0               # latency sample counts
+
+    def program(self, m: int) -> tuple[np.ndarray, ...]:
+        """The chain compiled for readings of ``m`` sensors: the leading arguments of
+        :func:`_apply_faults` (built on the first call for this ``m``; the random-number
+        buffers are refilled in place by :meth:`draw`)."""
+        if m == self._m:
+            return self._program
+        k = len(self.faults)
+        kinds = np.array([f._kind for f in self.faults], dtype=np.int64)
+        rows = np.array([f.rows(m) for f in self.faults], dtype=bool).reshape(k, m)
+        params = np.array([f._params() for f in self.faults]).reshape(k, _N_PARAMS)
+        capacity = np.array([f.samples + 1 if f._kind == _LATENCY else 0 for f in self.faults], dtype=np.int64)
+        offset = np.concatenate([[0], np.cumsum(capacity * m * 6)[:-1]]).astype(np.int64)[:k]
+        ring = np.zeros(int(capacity.sum()) * m * 6)
+        count = np.zeros(k, dtype=np.int64)
+        n_rows = rows.sum(axis=1)
+        normals = np.zeros(int(sum(f._normals_per_row * r for f, r in zip(self.faults, n_rows))))
+        uniforms = np.zeros(int(sum(f._uniforms_per_row * r for f, r in zip(self.faults, n_rows))))
+        self._program = (kinds, rows, params, ring, offset, capacity, count, normals, uniforms)
+        self._m = m
+        return self._program
+
+    def draw(self, rng: np.random.Generator) -> None:
+        """Draw the random numbers of one sample into the compiled program's buffers."""
+        normals, uniforms = self._program[7], self._program[8]
+        if normals.size:
+            rng.standard_normal(out=normals)
+        if uniforms.size:
+            rng.random(out=uniforms)
 
     def apply(self, F, T, rng):
         F = np.array(F, dtype=float)
         T = np.array(T, dtype=float)
-        for fault in self.faults:
-            F, T = fault.apply(F, T, rng)
+        prog = self.program(F.shape[0])
+        self.draw(rng)
+        _apply_faults(*prog, F, T)
         return F, T
+
+
+@njit(cache=True, error_model="numpy")
+def _apply_faults(kinds, rows, params, ring, offset, capacity, count, normals, uniforms, F, T):  # pragma: no cover
+    """Apply a compiled chain (:meth:`FaultChain.program`) to ``F``, ``T`` (m, 3) in place.
+
+    ``params`` per kind: uniform (pp_F, pp_T); gaussian (std_F, std_T); rotation (R, 9 entries,
+    row-major); scale (factor); bias (F (3), T (3)); dropout (probability, fill); latency
+    (samples); saturation (limit_F, limit_T). ``ring`` holds, from ``offset[i]``, ``capacity[i]``
+    readings (m x 6) of latency member ``i``; ``count[i]`` readings have entered it.
+    """
+    m = F.shape[0]
+    i_n = i_u = 0
+    for i in range(kinds.shape[0]):
+        kind, p = kinds[i], params[i]
+        if kind == _UNIFORM or kind == _GAUSSIAN:
+            for W, scale in ((F, p[0]), (T, p[1])):
+                for j in range(m):
+                    if rows[i, j]:
+                        for c in range(3):
+                            if kind == _UNIFORM:
+                                W[j, c] += scale * (uniforms[i_u] - 0.5)
+                                i_u += 1
+                            else:
+                                W[j, c] += scale * normals[i_n]
+                                i_n += 1
+        elif kind == _ROTATION:
+            for W in (F, T):
+                for j in range(m):
+                    if rows[i, j]:
+                        x, y, z = W[j, 0], W[j, 1], W[j, 2]
+                        for c in range(3):
+                            W[j, c] = p[3 * c] * x + p[3 * c + 1] * y + p[3 * c + 2] * z
+        elif kind == _SCALE:
+            for j in range(m):
+                if rows[i, j]:
+                    for c in range(3):
+                        F[j, c] *= p[0]
+                        T[j, c] *= p[0]
+        elif kind == _BIAS:
+            for j in range(m):
+                if rows[i, j]:
+                    for c in range(3):
+                        F[j, c] += p[c]
+                        T[j, c] += p[3 + c]
+        elif kind == _DROPOUT:
+            for j in range(m):
+                if rows[i, j]:
+                    if uniforms[i_u] < p[0]:
+                        for c in range(3):
+                            F[j, c] = p[1]
+                            T[j, c] = p[1]
+                    i_u += 1
+        elif kind == _LATENCY:
+            L, n_in = capacity[i], count[i]
+            slot = offset[i] + (n_in % L) * m * 6
+            for j in range(m):
+                for c in range(3):
+                    ring[slot + 6 * j + c] = F[j, c]
+                    ring[slot + 6 * j + 3 + c] = T[j, c]
+            n_in += 1
+            count[i] = n_in
+            oldest = offset[i] + ((n_in - min(n_in, L)) % L) * m * 6
+            for j in range(m):
+                if rows[i, j]:
+                    for c in range(3):
+                        F[j, c] = ring[oldest + 6 * j + c]
+                        T[j, c] = ring[oldest + 6 * j + 3 + c]
+        elif kind == _SATURATION:
+            for j in range(m):
+                if rows[i, j]:
+                    for c in range(3):
+                        F[j, c] = min(max(F[j, c], -p[0]), p[0])
+                        T[j, c] = min(max(T[j, c], -p[1]), p[1])
 
 
 FAULT_KINDS: dict[str, type[SensorFault]] = {

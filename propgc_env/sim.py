@@ -3,7 +3,9 @@
 * :func:`index` resolves a :class:`~propgc_env.robots.base.Robot`'s names into index arrays and
   its :class:`~propgc_env.compensation.MassModel` (topology and masses).
 * :func:`read` turns one ``MjData`` into a :class:`Readout`: sensor wrenches in DESIGN's
-  convention and the base frame, joint anchors and axes, body COMs, sensor origins.
+  convention and the base frame, joint anchors and axes, body COMs, sensor origins. (The
+  backbone's per-tick path, :meth:`~propgc_env.controller.Backbone.update`, runs the same
+  sensor conversion, :func:`_sensor_wrenches`, inside its compiled call.)
 * :func:`static_sensor_readings` and :func:`static_joint_torque` give the truth the tests and
   experiments compare against (the torque that holds the current state statically).
 
@@ -175,7 +177,7 @@ def sensor_wrenches_world(data: mujoco.MjData, idx: RobotIndex) -> tuple[np.ndar
     return F, T
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sensor_wrenches(site_xmat, sensordata, site, force_adr, torque_adr, R_base, F, T):  # pragma: no cover
     """F_j = -R_base^T R_site f_j (and T_j alike): DESIGN's convention, in R_base's frame."""
     for j in range(site.shape[0]):

@@ -139,6 +139,77 @@ def test_reward_is_the_sum_of_its_terms():
             break
 
 
+def _imu(model, base):
+    """Addresses of the base's gyro and accelerometer (None if absent), found independently."""
+    found = {}
+    for s in range(model.nsensor):
+        if model.sensor_objtype[s] == mujoco.mjtObj.mjOBJ_SITE and model.site_bodyid[model.sensor_objid[s]] == base:
+            found.setdefault(int(model.sensor_type[s]), model.sensor_adr[s] + np.arange(3))
+    return found.get(int(mujoco.mjtSensor.mjSENS_GYRO)), found.get(int(mujoco.mjtSensor.mjSENS_ACCELEROMETER))
+
+
+def _numpy_observation(env, r):
+    """The manual's Observation table restated in plain numpy from ``sim.read``."""
+    d, bb = env.data, env.backbone
+    W = bb.mm.total_mass * np.linalg.norm(r.gravity)
+    gyro, acc = _imu(env.model, bb.idx.base_body)
+    limit = env.robot.torque_limit
+    assert np.isfinite(limit).all()
+    F, T = bb.held_readings
+    parts = [r.q - env.robot.q_nominal, 0.1 * r.qd, r.to_base(np.array([0.0, 0.0, -1.0])),
+             d.sensordata[gyro], d.sensordata[acc] / 9.81, F.ravel() / W, T.ravel() / (W * 0.1),
+             bb.tau_gc / limit, env._action]
+    assert sum(map(len, parts)) == env.observation_space.shape[0]
+    return np.clip(np.concatenate(parts), -100, 100)
+
+
+def _numpy_reward_terms(env, r, prev, action, prev_action):
+    """The manual's Reward table restated in plain numpy; ``prev``: (contact, sole centres) of
+    the previous step. Returns the terms and this step's (contact, sole centres)."""
+    w, d, bb = env.weights, env.data, env.backbone
+    W = bb.mm.total_mass * np.linalg.norm(r.gravity)
+    contact = r.F_s @ (-r.to_base(r.gravity) / np.linalg.norm(r.gravity)) > 0.05 * W
+    act = env.robot.joint_mask("legs", "torso")
+    posture = w["posture"] * np.exp(-np.mean((r.q[act] - env.robot.q_nominal[act]) ** 2) / 0.2 ** 2)
+    torso_tilt = np.arccos(np.clip(d.xmat[env._torso][8], -1, 1))
+    support = r.sole_pos[contact, :2].mean(axis=0) if contact.any() else r.sole_pos[:, :2].mean(axis=0)
+    com = w["com"] * np.exp(-np.sum((d.subtree_com[0, :2] - support) ** 2) / 0.05 ** 2)
+    foot_tilt = np.arccos(np.clip(r.sole_rotation[:, 2, 2], -1, 1))
+    slip = np.where(prev[0], np.linalg.norm(r.sole_pos[:, :2] - prev[1][:, :2], axis=1) / env.dt, 0.0)
+    bad = contact * (1 - np.exp(-(foot_tilt / 0.1) ** 2 - (slip / 0.05) ** 2))
+    tau = d.actuator_force * bb.idx.gear / env.robot.torque_limit
+    terms = {"posture": posture, "upright": w["upright"] * np.exp(-(torso_tilt / 0.2) ** 2), "com": com,
+             "feet": -w["feet"] * bad.mean(), "torque": -w["torque"] * np.mean(tau ** 2),
+             "action_rate": -w["action_rate"] * np.mean(((action - prev_action) / 2) ** 2)}
+    return terms, (contact, r.sole_pos.copy())
+
+
+def test_compiled_observation_and_reward_match_the_manuals_formulas():
+    """The env builds its observation and reward in compiled kernels; here they are held
+    against the manual's tables restated in numpy, through faults, loads, pushes and falls."""
+    from propgc_env import sim
+    quiet = {**EVERY_FAULT, "name": "no_obs_noise", "obs_noise": {}}
+    env = HumanoidBalanceEnv(scenario=quiet)
+    rng = np.random.default_rng(5)
+    for seed in range(2):
+        obs, info = env.reset(seed=seed)
+        r = sim.read(env.model, env.data, env.backbone.idx)
+        np.testing.assert_allclose(obs, _numpy_observation(env, r), rtol=1e-6, atol=1e-6)
+        prev, prev_a = (info["contact"], r.sole_pos.copy()), np.zeros(env.action_space.shape)
+        for _ in range(120):
+            a = np.clip(rng.normal(0, 0.7, env.action_space.shape), -1, 1)
+            obs, reward, term, trunc, info = env.step(a)
+            r = sim.read(env.model, env.data, env.backbone.idx)
+            np.testing.assert_allclose(obs, _numpy_observation(env, r), rtol=1e-6, atol=1e-6)
+            expect, prev = _numpy_reward_terms(env, r, prev, a, prev_a)
+            np.testing.assert_array_equal(info["contact"], prev[0])
+            for name, value in expect.items():
+                assert info["reward_terms"][name] == pytest.approx(value, rel=1e-9, abs=1e-12), name
+            prev_a = a
+            if term or trunc:
+                break
+
+
 def test_pickles_and_runs_in_vector_envs():
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
     env = HumanoidBalanceEnv(scenario="paper", action_scale=0.1)
@@ -214,7 +285,7 @@ def test_zero_action_commands_impedance_about_nominal_plus_held_tau_gc():
     mujoco.mj_forward(m, d)
     q, qd = d.qpos[idx.qpos_ids], d.qvel[idx.dof_ids]
     tau = motor_torque(impedance_torque(q, qd, env.robot.q_nominal, 0.0, env.kp, env.kd),
-                       env._last[3].tau_gc, env.robot.torque_limit)
+                       env._tau_gc, env.robot.torque_limit)
     np.testing.assert_allclose(d.actuator_force * idx.gear, tau, atol=1e-9)
 
 

@@ -324,3 +324,31 @@ def test_make_fault_rejects_unknown_and_missing_parameters_by_name():
 def test_make_fault_rejects_out_of_range_parameters_naming_them(kind, params, field):
     with pytest.raises(ValueError, match=field):
         make_fault(kind, **params)
+
+
+def test_chain_rejects_what_is_not_a_sensor_fault():
+    with pytest.raises(TypeError, match="SensorFault"):
+        FaultChain([lambda F, T, rng: (F, T)])
+
+
+def test_sensors_beyond_the_reading_are_named():
+    with pytest.raises(ValueError, match="out of range"):
+        Scale(2.0, sensors=(2,)).apply(np.ones((2, 3)), np.ones((2, 3)), np.random.default_rng(0))
+
+
+def test_nested_chains_flatten_and_keep_their_order():
+    F, T = np.ones((1, 3)), np.ones((1, 3))
+    inner = FaultChain([Scale(3.0), Bias(force=[1.0, 1.0, 1.0])])
+    F1, _ = FaultChain([inner, Scale(2.0)]).apply(F, T, np.random.default_rng(0))
+    np.testing.assert_array_equal(F1, [[8.0, 8.0, 8.0]])
+
+
+def test_a_chain_draws_its_noise_from_the_generator_in_member_order():
+    """One standard-normal draw per sample, each member's F rows then its T rows."""
+    F, T = np.zeros((2, 3)), np.zeros((2, 3))
+    chain = FaultChain([GaussianNoise(2.0, 0.5, sensors=(1,)), GaussianNoise(1.0, 3.0)])
+    F1, T1 = chain.apply(F, T, np.random.default_rng(3))
+    z = np.random.default_rng(3).standard_normal(3 + 3 + 6 + 6)
+    np.testing.assert_array_equal(F1[1], 2.0 * z[0:3] + 1.0 * z[9:12])
+    np.testing.assert_array_equal(T1[1], 0.5 * z[3:6] + 3.0 * z[15:18])
+    np.testing.assert_array_equal(F1[0], 1.0 * z[6:9])

@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
+from numba import njit
 
 from .. import robots, sim
 from ..controller import ESTIMATORS, Backbone, settle
@@ -24,19 +25,12 @@ from ..faults import (Bias, Dropout, FaultChain, GaussianNoise, Latency, Rotatio
                       SensorFault, UniformNoise)
 from ..impedance import impedance_torque
 from ..robots.base import Robot
+from .observation import OBS_CLIP, TORQUE_LENGTH, VEL_SCALE, observation
+from .reward import REWARD_TERMS, reward_terms, sole_centres, true_contact
 from .scenario import Episode, ScenarioConfig, load_scenario, sample_episode
 
 SETTLE_SECONDS = 3.0
 """Simulated time the standing state is settled for (stiff PD + direct compensation), s."""
-
-VEL_SCALE = 0.1
-"""Joint velocities enter the observation times this (rad/s -> O(1))."""
-
-TORQUE_LENGTH = 0.1
-"""Sensor torques enter the observation divided by weight x this length, m (a foot's size)."""
-
-OBS_CLIP = 100.0
-"""Every observation entry (scaled as in the manual) is clipped to [-OBS_CLIP, OBS_CLIP]."""
 
 LOAD_SCALE, PUSH_SCALE = 10.0, 100.0
 """Privileged loads (kg) and push forces (N) are divided by these."""
@@ -47,18 +41,8 @@ FAULT_PARAMS = ("uniform_force_pp", "uniform_torque_pp", "gaussian_force_std", "
                 "saturation_force", "saturation_torque")
 """Per-sensor layout of the privileged fault parameters (see the manual's Observation table)."""
 
-# Reward kernel widths (see the manual's Reward table).
-SIGMA_POSTURE = 0.2     # rad, RMS set-point error of the action joints
-SIGMA_TILT = 0.2        # rad, torso tilt from vertical
-SIGMA_COM = 0.05        # m, horizontal COM distance from the support centre
-SIGMA_FOOT_TILT = 0.1   # rad, sole tilt from the floor
-SIGMA_SLIP = 0.05       # m/s, horizontal sole speed while in contact
-
 _NEVER = 2 ** 62
 """A physics-step index no episode reaches (no further disturbance event)."""
-
-CONTACT_FRACTION = 0.05
-"""A foot is (truly) in contact when its sensor carries more than this fraction of the weight."""
 
 
 @dataclass(frozen=True)
@@ -377,7 +361,6 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self.kp = np.where(compliant, kp_ratio * rb.kp, rb.kp)
         self.kd = np.where(compliant, kd_ratio * rb.kd, rb.kd)
         self.backbone = Backbone(rb, backbone, body_mass=self._mass0.copy())
-        self._needs_soles = backbone == "optimisation" or self.diagnostics
         idx = self.backbone.idx
         self._idx = idx
         self._configure_actuators()
@@ -401,7 +384,12 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         pb = self.scenario.pushes.body
         self._push_body = (self._torso if pb == "torso" else self._base if pb == "base"
                            else self._body_id(pb, "scenario field 'pushes.body'"))
-        self._gyro_adr, self._acc_adr = self._imu_sensors()
+        gyro_adr, acc_adr = self._imu_sensors()
+        # Where the observation's gyro and accelerometer entries come from (see _get_obs).
+        self._gyro_src = "sensordata" if gyro_adr is not None else "qvel"
+        base_dof = int(m.jnt_dofadr[m.body_jntadr[self._base]])
+        self._gyro_idx = gyro_adr if gyro_adr is not None else base_dof + np.arange(3, 6)
+        self._acc_idx = acc_adr if acc_adr is not None else np.zeros(0, dtype=int)
 
         # ---- spaces
         n, m_s, n_a = self._n, self._m, len(self._act_idx)
@@ -423,16 +411,18 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         # ---- per-episode state and reusable buffers
         self._q_nom = rb.q_nominal.copy()
         self._q_nom_act = self._q_nom[self._act_idx]
+        self._qpos_act = idx.qpos_ids[self._act_idx]
         self._torque_scale = idx.gear * self._inv_limit    # actuator force -> tau / tau_max
-        self._buf_n = np.zeros(n)
+        self._weight_vec = np.array([self.weights[t] for t in REWARD_TERMS])
+        self._terms = np.zeros(len(REWARD_TERMS))
         self._q_des = self._q_nom.copy()
         self._kpq = self.kp * self._q_des
-        self._tau_gc = np.zeros(n)
+        self._tau_gc = self.backbone.tau_gc               # held by the backbone (a view)
         self._action = np.zeros(n_a)
         self._prev_action = np.zeros(n_a)
         self._obs = np.zeros(n_obs, dtype=np.float32)
         self._noise_std = self._obs_noise_std()
-        self._base_dof = int(m.jnt_dofadr[m.body_jntadr[self._base]])
+        self._noise = np.zeros(n_obs if self._noise_std.size else 0)
         self._load_now, self._push_now = np.zeros(4), np.zeros(3)
         self._episode: Episode | None = None
         self._events: list[int] = []
@@ -441,11 +431,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._steps = 0
         self._dist_bodies = np.zeros(0, dtype=int)
         self._noise_rng = np.random.default_rng(0)
-        self._last = None
         self._scratch = mujoco.MjData(m) if self.diagnostics else None
         self._base_z0 = float(std.qpos[self._base_qadr + 2])
-        self._sole_prev = np.zeros((m_s, 3))
-        self._contact_prev = np.zeros(m_s, dtype=bool)
+        self._sole, self._sole_prev = np.zeros((m_s, 3)), np.zeros((m_s, 3))
+        self._contact, self._contact_prev = np.zeros(m_s, dtype=bool), np.zeros(m_s, dtype=bool)
+        self._badqacc = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]    # a live view
         self._warn_badqacc = 0
         self._diverged = False
         self._privileged = np.zeros(sum(self.privileged_structure.values()), dtype=np.float32)
@@ -559,7 +549,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         # robot standing (not of one with its motors off): ctrl - kp q - kd qd = tau_settled.
         d.ctrl[:] = std.tau + self.kp * d.qpos[idx.qpos_ids] + self.kd * d.qvel[idx.dof_ids]
         mujoco.mj_forward(m, d)
-        self._warn_badqacc = int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
+        self._warn_badqacc = int(self._badqacc.number)
         self._diverged = False
 
         fault_seed, noise_seed = rng.integers(0, 2 ** 63 - 1, size=2)
@@ -577,9 +567,9 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._privileged_faults(ep.faults)
         self._tick()
         self._apply_disturbances_now()            # loads at t = 0 are visible in the first info
-        r = self._last[0]
-        self._contact_prev[:] = self._true_contact(r)
-        self._sole_prev[:] = r.sole_pos
+        self._observe_feet()
+        self._contact_prev[:] = self._contact
+        self._sole_prev[:] = self._sole
         obs = self._get_obs()
         info = self._get_info()
         if self.render_mode == "human":
@@ -590,35 +580,29 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self._action.shape:
             raise ValueError(f"action must have shape {self._action.shape}, got {a.shape}")
-        if not np.isfinite(a).all():
+        if not _command(a, self._act_idx, self._q_nom, self.action_scale, self.kp, self._tau_gc, self._action,
+                        self._prev_action, self._q_des, self._kpq, self.data.ctrl):
             raise ValueError("action must be finite")
-        self._prev_action[:] = self._action
-        np.clip(a, -1.0, 1.0, out=self._action)
-        self._q_des[self._act_idx] = self._q_nom[self._act_idx] + self.action_scale * self._action
-        np.multiply(self.kp, self._q_des, out=self._kpq)
-        np.add(self._kpq, self._tau_gc, out=self.data.ctrl)
 
         for k in range(self._ticks_per_step):
             if k:
-                self._tick(soles=self._needs_soles)
+                self._tick()
             self._advance(self._substeps_per_tick)
         self._steps += 1
-        d = self.data
-        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > self._warn_badqacc:
+        if self._badqacc.number > self._warn_badqacc:
             self._diverged = True
-        self._tick()                              # the next block's update; its readout is the obs
+        self._tick()                              # the next block's update; its state is the obs
 
-        r = self._last[0]
-        contact = self._true_contact(r)
-        terms = self._reward_terms(r, contact)
+        self._observe_feet()
+        terms = self._reward_terms()
         reward = float(sum(terms.values()))
-        self._contact_prev[:] = contact
-        self._sole_prev[:] = r.sole_pos
+        self._contact_prev[:] = self._contact
+        self._sole_prev[:] = self._sole
         z, tilt = self._base_height_tilt()
         terminated = bool(self._diverged or z < self.fall_height_ratio * self._base_z0 or tilt > self.fall_tilt)
         truncated = bool(self._steps >= self.max_episode_steps and not terminated)
         obs = self._get_obs()
-        info = self._get_info(contact, (z, tilt))
+        info = self._get_info((z, tilt))
         info["reward_terms"] = terms
         if self.render_mode == "human":
             self.render()
@@ -637,24 +621,22 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
 
     # ------------------------------------------------------------------ simulation
 
-    def _tick(self, soles: bool = True) -> None:
-        """One backbone update: read, fault, estimate ``tau_gc``, hold it in ``ctrl``. The sole
-        frames are read only where used: the reward (last update of a step) and the
-        optimisation estimator."""
-        r = sim.read(self.model, self.data, self._idx, soles=soles)
-        bb = self.backbone
-        F, T = bb.sense(r)
+    def _tick(self) -> None:
+        """One backbone update (read, fault, estimate ``tau_gc``), held in ``ctrl``."""
         try:
-            est = bb.estimate(r, F, T)
+            self.backbone.update(self.data)
         except ValueError:
             if np.isfinite(self.data.qpos).all() and not self._diverged:
                 raise
             self._diverged = True                 # a diverged state: hold the previous torque
-            est = None
-        if est is not None:
-            self._tau_gc[:] = est.tau_gc
         np.add(self._kpq, self._tau_gc, out=self.data.ctrl)
-        self._last = (r, F, T, est if est is not None else (self._last[3] if self._last else None))
+
+    def _observe_feet(self) -> None:
+        """The true contact state and the sole centres now (``_contact``, ``_sole``)."""
+        d, idx = self.data, self._idx
+        true_contact(self.backbone.raw_readings[0], d.xmat, self._base, self.model.opt.gravity,
+                     self._weight, self._contact)
+        sole_centres(d.xpos, d.xmat, idx.sole_body, idx.sole_center, self._sole)
 
     def _advance(self, n: int) -> None:
         """``n`` physics steps, applying load and push changes at their steps."""
@@ -708,10 +690,6 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
 
     # ------------------------------------------------------------------ observation, reward, info
 
-    def _true_contact(self, r: sim.Readout) -> np.ndarray:
-        up = -r.to_base(r.gravity) / np.linalg.norm(r.gravity)
-        return r.F_s @ up > CONTACT_FRACTION * self._weight
-
     def _base_height_tilt(self) -> tuple[float, float]:
         d = self.data
         z = float(d.qpos[self._base_qadr + 2])
@@ -721,32 +699,14 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         return z, float(math.acos(min(1.0, max(-1.0, cos_tilt))))
 
     def _get_obs(self):
-        r, F, T, _ = self._last
-        d, o, n, k = self.data, self._obs, self._n, 3 * self._m
-        np.subtract(r.q, self._q_nom, out=o[:n])
-        np.multiply(r.qd, VEL_SCALE, out=o[n:2 * n])
-        i = 2 * n
-        np.negative(r.R_base[2], out=o[i:i + 3])   # base-frame unit gravity, R^T [0, 0, -1]
-        i += 3
-        if self._gyro_adr is not None:
-            o[i:i + 3] = d.sensordata[self._gyro_adr]
-        else:                                     # the free joint's angular velocity (base frame)
-            o[i:i + 3] = d.qvel[self._base_dof + 3:self._base_dof + 6]
-        i += 3
-        if self._acc_adr is not None:
-            o[i:i + 3] = d.sensordata[self._acc_adr] / 9.81
-        else:                                     # no accelerometer: the static specific force
-            o[i:i + 3] = -r.to_base(r.gravity) / 9.81
-        i += 3
-        np.multiply(F.ravel(), 1.0 / self._weight, out=o[i:i + k])
-        i += k
-        np.multiply(T.ravel(), 1.0 / (self._weight * TORQUE_LENGTH), out=o[i:i + k])
-        i += k
-        np.multiply(self._tau_gc, self._inv_limit, out=o[i:i + n])
-        o[i + n:] = self._action
-        if self._noise_std is not None:           # scenario obs_noise, Gaussian, one draw
-            o += self._noise_std * self._noise_rng.standard_normal(len(o))
-        np.clip(o, -OBS_CLIP, OBS_CLIP, out=o)
+        d, idx, bb, o = self.data, self._idx, self.backbone, self._obs
+        if self._noise.size:                      # scenario obs_noise, Gaussian, one draw
+            self._noise_rng.standard_normal(out=self._noise)
+        F, T = bb.held_readings
+        observation(d.qpos, d.qvel, idx.qpos_ids, idx.dof_ids, self._q_nom, d.xmat, self._base,
+                    self.model.opt.gravity, getattr(d, self._gyro_src), self._gyro_idx, d.sensordata,
+                    self._acc_idx, F, T, self._weight, self._tau_gc, self._inv_limit, self._action,
+                    self._noise_std, self._noise, o)
         if not self.privileged_obs:
             return o.copy()
         p = self._privileged
@@ -758,13 +718,13 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         np.clip(p, -OBS_CLIP, OBS_CLIP, out=p)
         return {"policy": o.copy(), "privileged": p.copy()}
 
-    def _obs_noise_std(self) -> np.ndarray | None:
-        """(n_obs,) standard deviation of the observation noise, in observation units (None: off)."""
+    def _obs_noise_std(self) -> np.ndarray:
+        """(n_obs,) standard deviation of the observation noise, in observation units (empty: off)."""
         nz, s = self.scenario.obs_noise, self.observation_structure
         parts = {"joint_pos": nz.joint_pos, "joint_vel": VEL_SCALE * nz.joint_vel, "gravity": nz.gravity,
                  "gyro": nz.gyro, "accelerometer": nz.accelerometer / 9.81}
         std = np.concatenate([np.full(size, parts.get(name, 0.0)) for name, size in s.items()])
-        return std if std.any() else None
+        return std if std.any() else np.zeros(0)
 
     def _load_masses(self, t: float) -> np.ndarray:
         """(4,) kg hung at right elbow, left elbow, right hand, left hand at time ``t``."""
@@ -814,51 +774,25 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._fault_vec = v.ravel().astype(np.float32)
         self._fault_names = tuple(_describe(f) for f in faults)
 
-    def _reward_terms(self, r: sim.Readout, contact: np.ndarray) -> dict[str, float]:
-        """The reward terms of the manual's Reward table, from the state at the end of the step."""
-        w, d = self.weights, self.data
-        err = r.q[self._act_idx] - self._q_nom_act
-        posture = w["posture"] * math.exp(-float(err @ err) / len(err) / SIGMA_POSTURE ** 2)
-        tilt = math.acos(min(1.0, max(-1.0, float(d.xmat[self._torso, 8]))))
-        upright = w["upright"] * math.exp(-(tilt / SIGMA_TILT) ** 2)
-        com_x, com_y = d.subtree_com[0, :2]
-        sole, sole_prev = r.sole_pos.tolist(), self._sole_prev.tolist()
-        cz = r.sole_rotation[:, 2, 2].tolist()
-        cx = cy = 0.0
-        n_on, bad = 0, 0.0
-        for j in range(self._m):
-            if not contact[j]:
-                continue
-            n_on += 1
-            cx += sole[j][0]
-            cy += sole[j][1]
-            foot_tilt = math.acos(min(1.0, max(-1.0, cz[j])))
-            slip = (math.hypot(sole[j][0] - sole_prev[j][0], sole[j][1] - sole_prev[j][1]) / self.dt
-                    if self._contact_prev[j] else 0.0)
-            bad += 1.0 - math.exp(-(foot_tilt / SIGMA_FOOT_TILT) ** 2 - (slip / SIGMA_SLIP) ** 2)
-        if n_on:
-            cx, cy = cx / n_on, cy / n_on
-        else:                                     # airborne: the centre of all soles
-            cx, cy = (sum(p[0] for p in sole) / self._m, sum(p[1] for p in sole) / self._m)
-        com = w["com"] * math.exp(-((com_x - cx) ** 2 + (com_y - cy) ** 2) / SIGMA_COM ** 2)
-        feet = -w["feet"] * bad / self._m
-        tau = np.multiply(d.actuator_force, self._torque_scale, out=self._buf_n)
-        torque = -w["torque"] * float(tau @ tau) / self._n
-        da = (self._action - self._prev_action) * 0.5
-        action_rate = -w["action_rate"] * float(da @ da) / len(da)
-        return {"posture": posture, "upright": upright, "com": com, "feet": feet, "torque": torque,
-                "action_rate": action_rate}
-
-    def _get_info(self, contact: np.ndarray | None = None, z_tilt: tuple[float, float] | None = None) -> dict[str, Any]:
-        r, F, T, est = self._last
+    def _reward_terms(self) -> dict[str, float]:
+        """The reward terms of the manual's Reward table, from the state at the end of the step
+        (after :meth:`_observe_feet`)."""
         d = self.data
+        reward_terms(d.qpos, self._qpos_act, self._q_nom_act, d.xmat, self._torso, d.subtree_com[0, :2],
+                     self._sole, self._idx.sole_body, self._contact, self._sole_prev, self._contact_prev,
+                     self.dt, d.actuator_force, self._torque_scale, self._action, self._prev_action,
+                     self._weight_vec, self._terms)
+        return dict(zip(REWARD_TERMS, self._terms.tolist()))
+
+    def _get_info(self, z_tilt: tuple[float, float] | None = None) -> dict[str, Any]:
+        d, idx = self.data, self._idx
         z, tilt = self._base_height_tilt() if z_tilt is None else z_tilt
         info = {
             "tau_gc": self._tau_gc.copy(),
-            "tau_imp": impedance_torque(r.q, r.qd, self._q_des, 0.0, self.kp, self.kd),
-            "tau_motor": d.actuator_force * self._idx.gear,
-            "in_contact": (est.in_contact.copy() if est is not None else np.zeros(self._m, dtype=bool)),
-            "contact": self._true_contact(r) if contact is None else contact.copy(),
+            "tau_imp": impedance_torque(d.qpos[idx.qpos_sel], d.qvel[idx.dof_sel], self._q_des, 0.0, self.kp, self.kd),
+            "tau_motor": d.actuator_force * idx.gear,
+            "in_contact": self.backbone.contacts.state.copy(),
+            "contact": self._contact.copy(),
             "load_mass": self._load_now.copy(),
             "push_force": self._push_now.copy(),
             "faults": self._fault_names,
@@ -867,14 +801,16 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             "tilt": tilt,
         }
         if self.diagnostics:
-            info["diagnostics"] = self._diagnostics(r, F, T, est)
+            info["diagnostics"] = self._diagnostics()
         return info
 
-    def _diagnostics(self, r, F, T, est) -> dict[str, np.ndarray]:
+    def _diagnostics(self) -> dict[str, np.ndarray]:
         """Every other estimator's ``tau_gc`` from the backbone's readings and contact mask, and
         the true static torque of the current state (computed on a copy of the data)."""
         out = {}
-        mask = est.in_contact if est is not None else np.ones(self._m, dtype=bool)
+        r = sim.read(self.model, self.data, self._idx)
+        F, T = (x.copy() for x in self.backbone.held_readings)
+        mask = self.backbone.contacts.state.copy()
         for name in ESTIMATORS:
             if name in ("none", self.backbone.estimator):
                 continue
@@ -887,6 +823,27 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         sim.make_static(self.model, scratch)
         out["true"] = sim.static_joint_torque(self.model, scratch, self._idx)
         return out
+
+
+@njit(cache=True, error_model="numpy")
+def _command(a, act_idx, q_nom, scale, kp, tau_gc, action, prev_action, q_des, kpq, ctrl):  # pragma: no cover
+    """A step's new set points and motor command; False (nothing changed) if ``a`` is not finite.
+
+    ``action`` <- clip(a, -1, 1) (the old one into ``prev_action``); the action joints' set
+    points ``q_des = q_nom + scale * action`` (rad); ``kpq = kp q_des`` and
+    ``ctrl = kpq + tau_gc`` (N·m: the affine actuators' input, see ``_configure_actuators``).
+    """
+    for i in range(a.shape[0]):
+        if not math.isfinite(a[i]):
+            return False
+    prev_action[:] = action
+    for i in range(a.shape[0]):
+        action[i] = min(max(a[i], -1.0), 1.0)
+        q_des[act_idx[i]] = q_nom[act_idx[i]] + scale * action[i]
+    for i in range(kp.shape[0]):
+        kpq[i] = kp[i] * q_des[i]
+        ctrl[i] = kpq[i] + tau_gc[i]
+    return True
 
 
 def _describe(f: SensorFault) -> str:

@@ -1,0 +1,110 @@
+"""The reward terms of ``HumanoidBalance-v0``, in one compiled call per env step.
+
+The formulas are the manual's Reward table (the class docstring of
+:class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv`); ``tests/test_envs.py`` holds
+them against a plain numpy restatement. The kernel also gives the true contact state and the
+sole centres that the next step's slip term compares against.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+REWARD_TERMS = ("posture", "upright", "com", "feet", "torque", "action_rate")
+"""The terms, in the order of the kernel's output and of ``info["reward_terms"]``."""
+
+SIGMA_POSTURE = 0.2     # rad, RMS set-point error of the action joints
+SIGMA_TILT = 0.2        # rad, torso tilt from vertical
+SIGMA_COM = 0.05        # m, horizontal COM distance from the support centre
+SIGMA_FOOT_TILT = 0.1   # rad, sole tilt from the floor
+SIGMA_SLIP = 0.05       # m/s, horizontal sole speed while in contact
+
+CONTACT_FRACTION = 0.05
+"""A foot is (truly) in contact when its sensor carries more than this fraction of the weight."""
+
+
+@njit(cache=True, error_model="numpy")
+def true_contact(F_s, xmat, base, gravity, weight, contact):  # pragma: no cover - compiled
+    """(m,) bool into ``contact``: the load each (unfaulted) sensor force ``F_s`` (m, 3, base
+    frame, N) carries against gravity exceeds ``CONTACT_FRACTION`` of ``weight`` (N)."""
+    R = xmat[base].reshape(3, 3)
+    gn = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
+    for j in range(F_s.shape[0]):
+        load = 0.0
+        for k in range(3):                        # up, base frame: -R^T g / |g|
+            up = -(R[0, k] * gravity[0] + R[1, k] * gravity[1] + R[2, k] * gravity[2]) / gn
+            load += F_s[j, k] * up
+        contact[j] = load > CONTACT_FRACTION * weight
+
+
+@njit(cache=True, error_model="numpy")
+def sole_centres(xpos, xmat, sole_body, sole_center, out):  # pragma: no cover - compiled
+    """(m, 3) world sole centres into ``out``: ``x_b + R_b c`` of each sole body ``b``, m."""
+    for j in range(sole_body.shape[0]):
+        b = sole_body[j]
+        R = xmat[b].reshape(3, 3)
+        for k in range(3):
+            out[j, k] = xpos[b, k] + R[k, 0] * sole_center[j, 0] + R[k, 1] * sole_center[j, 1] + R[k, 2] * sole_center[j, 2]
+
+
+@njit(cache=True, error_model="numpy")
+def reward_terms(qpos, qpos_act, q_nom_act, xmat, torso, com, sole, sole_body, contact, sole_prev,
+                 contact_prev, dt, actuator_force, torque_scale, action, prev_action, weights,
+                 out):  # pragma: no cover - compiled
+    """The six terms of :data:`REWARD_TERMS` into ``out`` (6,), from the state at the end of a step.
+
+    Args:
+        qpos: MuJoCo's ``qpos``; ``qpos_act`` (n_a,) the action joints' addresses and
+            ``q_nom_act`` their nominal positions, rad.
+        xmat: MuJoCo's ``xmat``; ``torso``: the torso body id (its tilt is ``acos R[2, 2]``).
+        com: (2,) horizontal whole-body COM, world, m.
+        sole: (m, 3) sole centres now, world, m; ``sole_body`` (m,) their bodies (tilt).
+        contact: (m,) true contact now; ``sole_prev``, ``contact_prev``: the same at the end of
+            the previous step (the slip term needs contact then and now).
+        dt: env step, s.
+        actuator_force, torque_scale: MuJoCo's ``actuator_force`` and gear / torque limit.
+        action, prev_action: (n_a,) this step's and the previous step's actions.
+        weights: (6,) the term weights, in :data:`REWARD_TERMS` order.
+    """
+    na = qpos_act.shape[0]
+    e2 = 0.0
+    for i in range(na):
+        e = qpos[qpos_act[i]] - q_nom_act[i]
+        e2 += e * e
+    out[0] = weights[0] * math.exp(-e2 / na / SIGMA_POSTURE ** 2)
+    tilt = math.acos(min(1.0, max(-1.0, xmat[torso, 8])))
+    out[1] = weights[1] * math.exp(-(tilt / SIGMA_TILT) ** 2)
+    m = sole.shape[0]
+    cx = cy = ax = ay = bad = 0.0
+    n_on = 0
+    for j in range(m):
+        ax += sole[j, 0]
+        ay += sole[j, 1]
+        if not contact[j]:
+            continue
+        n_on += 1
+        cx += sole[j, 0]
+        cy += sole[j, 1]
+        foot_tilt = math.acos(min(1.0, max(-1.0, xmat[sole_body[j], 8])))
+        slip = 0.0
+        if contact_prev[j]:
+            slip = math.hypot(sole[j, 0] - sole_prev[j, 0], sole[j, 1] - sole_prev[j, 1]) / dt
+        bad += 1.0 - math.exp(-(foot_tilt / SIGMA_FOOT_TILT) ** 2 - (slip / SIGMA_SLIP) ** 2)
+    if n_on:
+        cx, cy = cx / n_on, cy / n_on
+    else:                                         # airborne: the centre of all soles
+        cx, cy = ax / m, ay / m
+    out[2] = weights[2] * math.exp(-((com[0] - cx) ** 2 + (com[1] - cy) ** 2) / SIGMA_COM ** 2)
+    out[3] = -weights[3] * bad / m
+    t2 = 0.0
+    for i in range(actuator_force.shape[0]):
+        t = actuator_force[i] * torque_scale[i]
+        t2 += t * t
+    out[4] = -weights[4] * t2 / actuator_force.shape[0]
+    a2 = 0.0
+    for i in range(na):
+        da = (action[i] - prev_action[i]) * 0.5
+        a2 += da * da
+    out[5] = -weights[5] * a2 / na
