@@ -6,6 +6,8 @@ fields document themselves) with a small ``argparse`` bridge, so no extra depend
 Supported field types: ``str``, ``int``, ``float``, ``bool`` (``--flag`` / ``--no-flag``),
 ``X | None`` and ``list[X]`` (space separated, ``nargs="*"``). A field's ``metadata`` may hold
 ``choices`` (a tuple of allowed values) and ``positional=True``. Field ``foo_bar`` is ``--foo-bar``.
+A ``ValueError`` raised by the dataclass's ``__post_init__`` (range or cross-field checks) is
+reported as an argparse usage error (exit status 2).
 """
 
 from __future__ import annotations
@@ -87,5 +89,9 @@ def build_parser(cls: type, description: str | None = None) -> argparse.Argument
 
 def parse_args(cls: type[T], argv: list[str] | None = None, description: str | None = None) -> T:
     """Parse ``argv`` (default ``sys.argv[1:]``) into an instance of the dataclass ``cls``."""
-    namespace = build_parser(cls, description).parse_args(argv)
-    return cls(**vars(namespace))
+    parser = build_parser(cls, description)
+    namespace = parser.parse_args(argv)
+    try:
+        return cls(**vars(namespace))
+    except ValueError as e:
+        parser.error(str(e))

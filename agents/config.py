@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
+import math
 import types
 import typing
 from dataclasses import dataclass, field
@@ -34,8 +36,10 @@ import yaml
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs" / "agents"
 """Where ``configs/agents/<algo>.yml`` live in the checkout."""
 
-ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu", "silu")
-"""Names accepted for ``policy_kwargs.activation_fn`` (``torch.nn`` classes, case-insensitive)."""
+ACTIVATIONS: dict[str, str] = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU", "gelu": "GELU",
+                               "silu": "SiLU"}
+"""``policy_kwargs.activation_fn`` name (case-insensitive) -> its ``torch.nn`` class name (torch is
+imported only when a policy is built)."""
 
 
 @dataclass(frozen=True)
@@ -121,6 +125,29 @@ class SACHyperparams:
 HYPERPARAMS: dict[str, type] = {"ppo": PPOHyperparams, "sac": SACHyperparams}
 """The hyperparameter dataclass of each algorithm name."""
 
+# (predicate, wording) pairs shared by several fields of RANGES
+_POSITIVE_INT = (lambda x: x >= 1, ">= 1")
+_POSITIVE = (lambda x: x > 0, "> 0")
+_NON_NEGATIVE = (lambda x: x >= 0, ">= 0")
+_UNIT = (lambda x: 0 < x <= 1, "in (0, 1]")
+
+RANGES: dict[str, tuple[Callable[[float], bool], str]] = {
+    "n_envs": _POSITIVE_INT, "n_timesteps": _POSITIVE_INT, "batch_size": _POSITIVE_INT, "n_steps": _POSITIVE_INT,
+    "n_epochs": _POSITIVE_INT, "buffer_size": _POSITIVE_INT, "train_freq": _POSITIVE_INT,
+    "target_update_interval": _POSITIVE_INT, "learning_starts": _NON_NEGATIVE,
+    "gradient_steps": (lambda x: x == -1 or x >= 1, "-1 or >= 1"),
+    "gamma": _UNIT, "tau": _UNIT, "gae_lambda": (lambda x: 0 <= x <= 1, "in [0, 1]"),
+    "learning_rate": _POSITIVE, "clip_range": _POSITIVE, "max_grad_norm": _POSITIVE, "target_kl": _POSITIVE,
+    "ent_coef": _NON_NEGATIVE, "vf_coef": _NON_NEGATIVE,
+    "normalize.clip_obs": _POSITIVE, "normalize.clip_reward": _POSITIVE,
+}
+"""Allowed range of each numeric field (by :meth:`TrainConfig.scalar_fields` name): a predicate and
+its wording for the error. A number outside this table only has to be finite."""
+
+_STRING_FORMS = {"learning_rate": "a number or 'lin_<number>'", "ent_coef": "a number, 'auto' or 'auto_<number>'",
+                 "target_entropy": "a number or 'auto'"}
+"""The string values each ``float | str`` field accepts, worded for the error."""
+
 
 @dataclass(frozen=True)
 class TrainConfig:
@@ -172,35 +199,47 @@ class TrainConfig:
             normalize = _build(NormalizeConfig, normalize, f"{where}.normalize")
         else:
             raise ValueError(f"{where}: field 'normalize' expects a bool or a mapping, got {normalize!r}")
-        checked = {k: _check(v, _hints(cls)[k], f"{where}: field {k!r}") for k, v in run.items()}
+        hints = _hints(cls)
+        checked = {k: _check(v, hints[k], f"{where}: field {k!r}") for k, v in run.items()}
         config = cls(env_id=env_id, algo=algo, hyperparams=hp, normalize=normalize, **checked)
         config.validate(where)
         return config
 
     def validate(self, where: str = "") -> None:
-        """Range checks that the types alone do not catch; ``ValueError`` naming the field."""
+        """Range checks that the types alone do not catch; ``ValueError`` naming the field.
+
+        Every number must be finite and, where the field has one, inside the range of
+        :data:`RANGES`; the string forms (``lin_X``, ``auto_X``, ``auto``) are checked the same way.
+        """
         where = where or self.env_id
-        positive = {"n_envs": self.n_envs, "n_timesteps": self.n_timesteps, "batch_size": self.hyperparams.batch_size}
-        if isinstance(self.hyperparams, PPOHyperparams):
-            positive |= {"n_steps": self.hyperparams.n_steps, "n_epochs": self.hyperparams.n_epochs}
-        for name, value in positive.items():
-            if value < 1:
-                raise ValueError(f"{where}: field {name!r} must be >= 1, got {value}")
-        if not 0.0 < self.hyperparams.gamma <= 1.0:
-            raise ValueError(f"{where}: field 'gamma' must be in (0, 1], got {self.hyperparams.gamma}")
-        lr = self.hyperparams.learning_rate
-        if isinstance(lr, str) and not (lr.startswith("lin_") and _is_float(lr[4:])):
-            raise ValueError(f"{where}: field 'learning_rate' must be a number or 'lin_<number>', got {lr!r}")
+        for name, value in self.scalar_fields().items():
+            if isinstance(value, str):
+                value = _string_number(name, value, where)
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ValueError(f"{where}: field {name!r} must be finite, got {value}")
+            if isinstance(value, (int, float)) and not isinstance(value, bool) and name in RANGES:
+                ok, text = RANGES[name]
+                if not ok(value):
+                    raise ValueError(f"{where}: field {name!r} must be {text}, got {value}")
         act = self.policy_kwargs.get("activation_fn")
         if act is not None and (not isinstance(act, str) or act.lower() not in ACTIVATIONS):
-            raise ValueError(f"{where}: field 'policy_kwargs.activation_fn' must be one of {ACTIVATIONS}, got {act!r}")
+            raise ValueError(f"{where}: field 'policy_kwargs.activation_fn' must be one of {tuple(ACTIVATIONS)}, got {act!r}")
+
+    def scalar_fields(self) -> dict[str, Any]:
+        """The run-level numbers, the hyperparameters and the ``normalize.*`` settings, by field name."""
+        fields: dict[str, Any] = {"n_envs": self.n_envs, "n_timesteps": self.n_timesteps}
+        fields.update(dataclasses.asdict(self.hyperparams))
+        if self.normalize is not None:
+            fields.update({f"normalize.{k}": v for k, v in dataclasses.asdict(self.normalize).items()})
+        return fields
 
     def replace(self, **changes: Any) -> TrainConfig:
         """A copy with some run-level fields changed (checked again)."""
         config = dataclasses.replace(self, **changes)
+        hints = _hints(TrainConfig)
         for k in changes:
             if k not in ("hyperparams", "normalize"):
-                _check(getattr(config, k), _hints(TrainConfig)[k], f"override {k!r}")
+                _check(getattr(config, k), hints[k], f"override {k!r}")
         config.validate("override")
         return config
 
@@ -241,10 +280,7 @@ def load_agent_file(path: str | Path, algo: str | None = None) -> dict[str, Trai
     """Every entry of a hyperparameter file, checked; ``algo`` defaults to the file's stem."""
     path = Path(path)
     algo = algo or path.stem
-    with open(path) as fh:
-        raw = yaml.safe_load(fh) or {}
-    if not isinstance(raw, dict):
-        raise ValueError(f"{path}: expected a mapping from env id to fields")
+    raw = _read_mapping(path)
     return {env_id: TrainConfig.from_entry(str(env_id), algo, entry, f"{path} [{env_id}]") for env_id, entry in raw.items()}
 
 
@@ -252,11 +288,19 @@ def load_train_config(path: str | Path, env_id: str, algo: str | None = None) ->
     """The entry for ``env_id`` in the hyperparameter file ``path``."""
     path = Path(path)
     algo = algo or path.stem
-    with open(path) as fh:
-        raw = yaml.safe_load(fh) or {}
+    raw = _read_mapping(path)
     if env_id not in raw:
         raise ValueError(f"{path}: no entry for env id {env_id!r}; entries: {sorted(raw)}")
     return TrainConfig.from_entry(env_id, algo, raw[env_id], f"{path} [{env_id}]")
+
+
+def _read_mapping(path: Path) -> dict[Any, Any]:
+    """The YAML file ``path`` parsed: a mapping from env id to fields (an empty file is ``{}``)."""
+    with open(path) as fh:
+        raw = yaml.safe_load(fh) or {}
+    if not isinstance(raw, dict):
+        raise ValueError(f"{path}: expected a mapping from env id to fields")
+    return raw
 
 
 def parse_overrides(items: list[str]) -> dict[str, Any]:
@@ -297,15 +341,16 @@ def resolve_policy_kwargs(policy_kwargs: dict[str, Any]) -> dict[str, Any]:
     """``policy_kwargs`` with ``activation_fn`` turned from a name into its ``torch.nn`` class."""
     import torch.nn as nn
 
-    classes = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU, "gelu": nn.GELU, "silu": nn.SiLU}
     out = dict(policy_kwargs)
     if "activation_fn" in out:
-        out["activation_fn"] = classes[str(out["activation_fn"]).lower()]
+        out["activation_fn"] = getattr(nn, ACTIVATIONS[str(out["activation_fn"]).lower()])
     return out
 
 
 # ---- type checking ------------------------------------------------------------------------------
+@functools.cache
 def _hints(cls: type) -> dict[str, Any]:
+    """``cls``'s resolved field annotations (computed once per class)."""
     return typing.get_type_hints(cls)
 
 
@@ -320,6 +365,22 @@ def _reject_unknown(raw: dict[str, Any], allowed: set[str], where: str) -> None:
 def _build(cls: type, raw: dict[str, Any], where: str) -> Any:
     hints = _hints(cls)
     return cls(**{k: _check(v, hints[k], f"{where}: field {k!r}") for k, v in raw.items()})
+
+
+def _string_number(name: str, value: str, where: str) -> float | str:
+    """The number a string field value stands for (``lin_X``, ``auto_X`` -> X; checked like the
+    field's plain numbers), ``"auto"`` itself where the field learns its value; otherwise
+    ``ValueError`` naming the field and the forms it accepts (:data:`_STRING_FORMS`)."""
+    if name == "learning_rate" and value.startswith("lin_") and _is_float(value[4:]):
+        return float(value[4:])
+    if name in ("ent_coef", "target_entropy") and value == "auto":
+        return value
+    if name == "ent_coef" and value.startswith("auto_") and _is_float(value[5:]):
+        initial = float(value[5:])
+        if not initial > 0:  # SB3 learns log(ent_coef) from this start
+            raise ValueError(f"{where}: field 'ent_coef' must start its learned value > 0, got {value!r}")
+        return initial
+    raise ValueError(f"{where}: field {name!r} must be {_STRING_FORMS.get(name, 'a number')}, got {value!r}")
 
 
 def _is_float(text: str) -> bool:

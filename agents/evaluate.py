@@ -11,29 +11,31 @@ lengths are the raw ones ``Monitor`` records. Episode ``i`` of every arm (policy
 reset with seed ``seed + i``, so the two arms face the same initial states and disturbances and
 their difference is a paired one.
 
-A fall is an episode that ended by termination (not by the time limit), unless the env's info
-says otherwise with a ``fallen`` flag. The zero-action arm sends the all-zero residual, i.e. the
+A fall is an episode that ended by termination, not by the time limit: ``HumanoidBalance-v0``
+terminates exactly when the robot falls (base too low or too tilted, or the simulation diverging)
+and truncates at ``max_episode_seconds``. The zero-action arm sends the all-zero residual, i.e. the
 backbone controller alone: the policy's gain over it is what learning added.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
-import re
 import sys
 from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
+from urllib.parse import quote
 
 import numpy as np
 import yaml
+from stable_baselines3.common.base_class import BaseAlgorithm
 
 from agents.cli import parse_args
-from agents.config import TrainConfig, load_train_config, parse_overrides
-from agents.train import ALGOS, make_vec_env
+from agents.config import TrainConfig, load_agent_file, parse_overrides
+from agents.jsonio import write_json
+from agents.train import ALGOS, has_module, make_vec_env
 
 Policy = Callable[[np.ndarray], np.ndarray]
 """Batched observation ``(n_envs, *obs_shape)`` -> batched action ``(n_envs, *act_shape)``."""
@@ -49,7 +51,7 @@ class Args:
     run_dir: str = field(default="", metadata={"positional": True})
     """Run directory written by agents.train."""
     episodes: int = 10
-    """Deterministic episodes per arm (and per scenario in --suite)."""
+    """Deterministic episodes per arm (and per scenario in --suite), >= 1."""
     scenario: str | None = None
     """Evaluate on this scenario (env kwarg `scenario`: a name or a YAML path) instead of the training one."""
     backbone: str | None = None
@@ -62,7 +64,7 @@ class Args:
     """Score on several scenarios into one markdown table (always with the zero-action baseline).
     Each item is a scenario name/path, or k=v[,k=v] env kwargs."""
     video: str | None = None
-    """Record the policy's first episode to this file (.mp4; .gif if no mp4 writer is installed)."""
+    """Record the policy's first episode to this file (.mp4; .gif if no mp4 writer is installed); not with --suite."""
     best: bool = False
     """Evaluate best/model.zip (EvalCallback's best) instead of the final model."""
     seed: int = DEFAULT_SEED
@@ -70,40 +72,66 @@ class Args:
     json_out: str | None = None
     """Where to write the JSON result (default: RUN_DIR/eval[_<overrides>].json or eval_suite.json)."""
 
+    def __post_init__(self) -> None:
+        if self.episodes < 1:
+            raise ValueError(f"--episodes must be >= 1, got {self.episodes}")
+        if self.suite and self.video:
+            raise ValueError("--video records one episode of one setting; it cannot be combined with --suite")
+
 
 # ---- loading a run ------------------------------------------------------------------------------
 def load_run_config(run_dir: str | Path) -> TrainConfig:
-    """The resolved ``config.yml`` of a run, with its algorithm from ``run.json`` (or ``args.yml``)."""
+    """The resolved ``config.yml`` of a run, with its algorithm from ``args.yml`` (both written by
+    agents.train before training starts)."""
     run_dir = Path(run_dir)
-    raw = yaml.safe_load((run_dir / "config.yml").read_text())
-    if not isinstance(raw, dict) or len(raw) != 1:
-        raise ValueError(f"{run_dir / 'config.yml'}: expected exactly one env id entry")
-    (env_id,) = raw
-    algo = None
-    if (run_dir / "run.json").is_file():
-        algo = json.loads((run_dir / "run.json").read_text()).get("algo")
-    if algo is None and (run_dir / "args.yml").is_file():
-        algo = yaml.safe_load((run_dir / "args.yml").read_text()).get("algo")
+    algo = (yaml.safe_load((run_dir / "args.yml").read_text()) or {}).get("algo")
     if algo is None:
-        raise ValueError(f"{run_dir}: neither run.json nor args.yml names the algorithm")
-    return load_train_config(run_dir / "config.yml", env_id, algo)
+        raise ValueError(f"{run_dir / 'args.yml'}: no field 'algo'")
+    configs = load_agent_file(run_dir / "config.yml", algo)
+    if len(configs) != 1:
+        raise ValueError(f"{run_dir / 'config.yml'}: expected exactly one env id entry, got {len(configs)}")
+    (config,) = configs.values()
+    return config
 
 
 def warn_if_env_changed(run_dir: Path, env_id: str) -> bool:
-    """Warn (stderr) when the env's source differs from the one the run was trained on; True if so."""
+    """Warn (stderr) when the env's package source differs from the one the run was trained on
+    (``run.json``'s ``env_source.package_sha256``); True if so. Runs without that hash are not checked."""
     from agents.train import env_fingerprint
 
     run_json = run_dir / "run.json"
     saved = json.loads(run_json.read_text()).get("env_source") if run_json.is_file() else None
-    if not saved or not saved.get("source_sha256"):
+    if not saved or not saved.get("package_sha256"):
         return False
-    now = env_fingerprint(env_id)
-    changed = [k for k in ("source_sha256", "package_sha256") if saved.get(k) and saved[k] != now.get(k)]
-    for k in changed:
-        what = saved["entry_point"].split(":")[0] + (" (module)" if k == "source_sha256" else " (its package)")
-        print(f"[evaluate] WARNING: {what} changed since this run was trained "
-              f"(sha256 {saved[k][:12]} -> {str(now.get(k))[:12]}); scores may not be comparable", file=sys.stderr)
-    return bool(changed)
+    now = env_fingerprint(env_id).get("package_sha256")
+    if now == saved["package_sha256"]:
+        return False
+    print(f"[evaluate] WARNING: {saved['entry_point'].split(':')[0]} (its package) changed since this run was trained "
+          f"(sha256 {saved['package_sha256'][:12]} -> {str(now)[:12]}); scores may not be comparable", file=sys.stderr)
+    return True
+
+
+@dataclass(frozen=True)
+class LoadedRun:
+    """A run directory's config and policy, loaded (and its env source checked) once."""
+
+    run_dir: Path
+    """The run directory written by agents.train."""
+    config: TrainConfig
+    """The run's resolved ``config.yml``."""
+    files: Path
+    """Where ``model.zip`` (and ``vecnormalize.pkl``) were read: the run directory or its ``best/``."""
+    model: BaseAlgorithm
+    """The policy, on the CPU."""
+
+
+def load_run(run_dir: str | Path, best: bool = False) -> LoadedRun:
+    """Load a run's config and model (``best/`` with ``best=True``); warns once if the env changed."""
+    run_dir = Path(run_dir)
+    config = load_run_config(run_dir)
+    warn_if_env_changed(run_dir, config.env_id)
+    files = run_dir / "best" if best else run_dir
+    return LoadedRun(run_dir, config, files, ALGOS[config.algo].load(files / "model.zip", device="cpu"))
 
 
 def make_eval_env(config: TrainConfig, stats_path: Path | None, render_mode: str | None = None):
@@ -142,10 +170,13 @@ class EpisodeStats:
 
 
 def fell(info: dict[str, Any]) -> bool:
-    """Whether the episode that just ended was a fall (see module docstring)."""
-    for key in ("fallen", "fell", "fall"):
-        if key in info:
-            return bool(info[key])
+    """Whether the episode that just ended (its VecEnv ``done`` is set) was a fall, i.e. ended by
+    termination (see module docstring).
+
+    SB3's VecEnvs report done = terminated or truncated and, in that step's ``info``,
+    ``"TimeLimit.truncated"`` = truncated and not terminated; so a done episode without it set
+    was terminated.
+    """
     return not info.get("TimeLimit.truncated", False)
 
 
@@ -154,6 +185,8 @@ def run_episodes(venv, policy: Policy, episodes: int, seed: int, frames: list[np
 
     With ``frames`` given, the first episode's rendered frames are appended to it.
     """
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
     stats = EpisodeStats()
     for i in range(episodes):
         venv.seed(seed + i)
@@ -200,14 +233,16 @@ def compare(policy: dict[str, Any], baseline: dict[str, Any]) -> dict[str, Any]:
 def evaluate_run(run_dir: str | Path, episodes: int = 10, env_overrides: dict[str, Any] | None = None, zero_action: bool = False,
                  seed: int = DEFAULT_SEED, video: str | Path | None = None, best: bool = False) -> dict[str, Any]:
     """Score a saved run's policy (and optionally the zero-action backbone) on ``episodes`` episodes."""
-    run_dir = Path(run_dir)
-    config = load_run_config(run_dir)
+    return evaluate_loaded(load_run(run_dir, best), episodes, env_overrides, zero_action, seed, video)
+
+
+def evaluate_loaded(run: LoadedRun, episodes: int = 10, env_overrides: dict[str, Any] | None = None, zero_action: bool = False,
+                    seed: int = DEFAULT_SEED, video: str | Path | None = None) -> dict[str, Any]:
+    """:func:`evaluate_run` on an already loaded run, with the env kwargs ``env_overrides`` applied."""
+    config, files, model = run.config, run.files, run.model
     if env_overrides:
         config = config.replace(env_kwargs={**config.env_kwargs, **env_overrides})
-    warn_if_env_changed(run_dir, config.env_id)
-    files = run_dir / "best" if best else run_dir
     stats_path = files / "vecnormalize.pkl" if config.normalize is not None else None
-    model = ALGOS[config.algo].load(files / "model.zip", device="cpu")
 
     frames: list[np.ndarray] | None = [] if video else None
     venv = make_eval_env(config, stats_path, render_mode="rgb_array" if video else None)
@@ -219,7 +254,7 @@ def evaluate_run(run_dir: str | Path, episodes: int = 10, env_overrides: dict[st
         venv.close()
 
     result: dict[str, Any] = {
-        "run_dir": str(run_dir),
+        "run_dir": str(run.run_dir),
         "model": str(files / "model.zip"),
         "algo": config.algo,
         "env_id": config.env_id,
@@ -242,7 +277,7 @@ def write_video(frames: list[np.ndarray], path: Path, fps: float) -> Path:
 
     path.parent.mkdir(parents=True, exist_ok=True)
     if path.suffix.lower() != ".gif":
-        if any(importlib.util.find_spec(m) for m in ("imageio_ffmpeg", "av")):
+        if any(has_module(m) for m in ("imageio_ffmpeg", "av")):
             imageio.mimsave(path, frames, fps=fps)
             return path
         path = path.with_suffix(".gif")
@@ -265,8 +300,12 @@ def suite_variants(items: list[str]) -> dict[str, dict[str, Any]]:
 
 def evaluate_suite(run_dir: str | Path, variants: dict[str, dict[str, Any]], episodes: int = 10, seed: int = DEFAULT_SEED,
                    best: bool = False) -> tuple[dict[str, Any], str]:
-    """Policy vs zero-action backbone on each variant: (results by label, markdown table)."""
-    results = {label: evaluate_run(run_dir, episodes, overrides, zero_action=True, seed=seed, best=best)
+    """Policy vs zero-action backbone on each variant: (results by label, markdown table).
+
+    The run is loaded (and its env source checked) once for all variants.
+    """
+    run = load_run(run_dir, best)
+    results = {label: evaluate_loaded(run, episodes, overrides, zero_action=True, seed=seed)
                for label, overrides in variants.items()}
     return results, markdown_table(results)
 
@@ -294,14 +333,22 @@ def format_summary(name: str, s: dict[str, Any]) -> str:
 
 
 def _label(overrides: dict[str, Any]) -> str:
-    text = "_".join(f"{k}-{Path(str(v)).stem}" for k, v in overrides.items())
-    return re.sub(r"[^A-Za-z0-9_.-]+", "", text)
+    """File-name part naming env kwarg overrides, e.g. ``{"g": 9.5, "scenario": "s/hard.yaml"}`` ->
+    ``g=9.5,scenario=hard``.
+
+    A value that is a YAML file path stands for its stem, any other value for its ``str``. Every
+    character of a key or value other than letters, digits and ``_.-~`` is percent-encoded (``=``
+    and ``,`` included), so the label is a safe file name and distinct overrides get distinct labels.
+    """
+    def part(value: Any) -> str:
+        text = str(value)
+        return quote(Path(text).stem if text.endswith((".yaml", ".yml")) else text, safe="")
+
+    return ",".join(f"{part(k)}={part(v)}" for k, v in overrides.items())
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     args = parse_args(Args, argv)
-    if not args.run_dir:
-        raise SystemExit("usage: python -m agents.evaluate RUN_DIR [options]  (see --help)")
     if args.video:
         os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede the first mujoco import
     run_dir = Path(args.run_dir)
@@ -315,8 +362,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         variants = {label: {**overrides, **v} for label, v in suite_variants(args.suite).items()}
         results, table = evaluate_suite(run_dir, variants, args.episodes, args.seed, args.best)
         print(table)
-        out = Path(args.json_out) if args.json_out else run_dir / "eval_suite.json"
-        out.write_text(json.dumps(results, indent=2) + "\n")
+        out = write_json(Path(args.json_out) if args.json_out else run_dir / "eval_suite.json", results)
         out.with_suffix(".md").write_text(table)
         print(f"[evaluate] wrote {out} and {out.with_suffix('.md')}")
         return results
@@ -328,8 +374,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         g = result["gain"]
         print(format_summary("zero-action", result["zero_action"]))
         print(f"{'gain':<12} return {g['mean_return']:+.2f} ± {g['sem_return']:.2f} (paired sem) | fall rate {g['fall_rate']:+.0%}")
-    out = Path(args.json_out) if args.json_out else run_dir / (f"eval_{_label(overrides)}.json" if overrides else "eval.json")
-    out.write_text(json.dumps(result, indent=2) + "\n")
+    default = run_dir / (f"eval_{_label(overrides)}.json" if overrides else "eval.json")
+    out = write_json(Path(args.json_out) if args.json_out else default, result)
     print(f"[evaluate] wrote {out}" + (f"; video {result['video']}" if "video" in result else ""))
     return result
 

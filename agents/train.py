@@ -20,7 +20,7 @@ Evaluate with ``python -m agents.evaluate RUN_DIR``.
 from __future__ import annotations
 
 import dataclasses
-import json
+import importlib.util
 import platform
 import subprocess
 import sys
@@ -43,6 +43,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 
 from agents.cli import parse_args
 from agents.config import TrainConfig, config_path, load_train_config, parse_overrides
+from agents.jsonio import write_json
 
 ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC}
 """SB3 class of each ``--algo`` name."""
@@ -74,9 +75,9 @@ class Args:
     eval_freq: int = 10_000
     """Evaluate (deterministic policy, separate env) every this many env steps; <= 0 disables."""
     n_eval_episodes: int = 5
-    """Episodes per periodic evaluation."""
+    """Episodes per periodic evaluation (>= 1)."""
     final_eval_episodes: int = 10
-    """Episodes of the final evaluation of the saved run (policy and zero-action backbone)."""
+    """Episodes of the final evaluation of the saved run (policy and zero-action backbone); 0 skips it."""
     progress_bar: bool = True
     """Show SB3's tqdm/rich progress bar."""
     torch_threads: int = 1
@@ -85,6 +86,12 @@ class Args:
     """Torch device of the policy."""
     verbose: int = 1
     """SB3 verbosity (1: log table each rollout, including time/fps)."""
+
+    def __post_init__(self) -> None:
+        if self.n_eval_episodes < 1:
+            raise ValueError(f"--n-eval-episodes must be >= 1, got {self.n_eval_episodes}")
+        if self.final_eval_episodes < 0:
+            raise ValueError(f"--final-eval-episodes must be >= 0 (0 skips the final evaluation), got {self.final_eval_episodes}")
 
 
 def make_env(env_id: str, rank: int, seed: int, env_kwargs: dict[str, Any], render_mode: str | None = None) -> Callable[[], gym.Env]:
@@ -189,38 +196,29 @@ def git_commit() -> str | None:
 
 
 def env_fingerprint(env_id: str) -> dict[str, str | None]:
-    """The env's entry point, the sha256 of the module defining it and of its package's ``*.py``.
+    """The env's entry point and the sha256 of every ``*.py`` of its top-level package (the module
+    defining the env included: everything the env imports from its package).
 
     Saved in run.json so an evaluation can tell when the env code changed under a saved policy
     (the version in the id should change with the reward or observation, but during development
     it may not).
     """
     import hashlib
-    import importlib.util
 
     import propgc_env  # noqa: F401  registers propgc_env/* ids
 
     entry = gym.spec(env_id).entry_point
     if not isinstance(entry, str):
-        return {"entry_point": getattr(entry, "__qualname__", str(entry)), "source_sha256": None, "package_sha256": None}
-    module = entry.split(":")[0]
-    spec = importlib.util.find_spec(module)
-    origin = Path(spec.origin) if spec is not None and spec.origin else None
-    package = importlib.util.find_spec(module.split(".")[0])
-    root = Path(package.origin).parent if package is not None and package.origin else None
-
-    def sha(paths: list[Path]) -> str:
-        h = hashlib.sha256()
-        for p in paths:
-            h.update((p.relative_to(root) if root else Path(p.name)).as_posix().encode())  # path, then bytes
-            h.update(p.read_bytes())
-        return h.hexdigest()
-
-    return {
-        "entry_point": entry,
-        "source_sha256": sha([origin]) if origin and origin.is_file() else None,
-        "package_sha256": sha(sorted(root.rglob("*.py"))) if root else None,  # everything the env imports from its package
-    }
+        return {"entry_point": getattr(entry, "__qualname__", str(entry)), "package_sha256": None}
+    package = importlib.util.find_spec(entry.split(":")[0].split(".")[0])
+    if package is None or not package.origin:
+        return {"entry_point": entry, "package_sha256": None}
+    root = Path(package.origin).parent
+    h = hashlib.sha256()
+    for p in sorted(root.rglob("*.py")):
+        h.update(p.relative_to(root).as_posix().encode())  # path, then bytes
+        h.update(p.read_bytes())
+    return {"entry_point": entry, "package_sha256": h.hexdigest()}
 
 
 def default_run_dir(args: Args) -> Path:
@@ -264,9 +262,9 @@ def train(args: Args) -> Path:
     # ---- train ----------------------------------------------------------------------------
     print(f"[train] {args.algo} on {config.env_id} {config.env_kwargs} | n_envs={config.n_envs} ({args.vec}) "
           f"| {config.n_timesteps} steps | seed {args.seed} | -> {out}", flush=True)
-    progress_bar = args.progress_bar and _has("tqdm") and _has("rich")  # SB3's bar needs both
+    progress_bar = args.progress_bar and has_module("rich")  # SB3's bar needs rich and tqdm (a core dependency)
     if args.progress_bar and not progress_bar:
-        print("[train] no progress bar: install tqdm and rich (pip install 'stable-baselines3[extra]')", flush=True)
+        print("[train] no progress bar: install rich (pip install 'stable-baselines3[extra]')", flush=True)
     start = time.perf_counter()
     model.learn(total_timesteps=config.n_timesteps, callback=CallbackList(callbacks), progress_bar=progress_bar)
     wall = time.perf_counter() - start
@@ -298,7 +296,7 @@ def train(args: Args) -> Path:
         "command": "python -m agents.train " + " ".join(sys.argv[1:]) if Path(sys.argv[0]).stem == "train" else None,
         "versions": _versions(),
     }
-    _write_json(out / "run.json", run)
+    write_json(out / "run.json", run)
 
     # ---- final evaluation of the saved files (what a user would load) ---------------------
     if args.final_eval_episodes > 0:
@@ -306,14 +304,13 @@ def train(args: Args) -> Path:
 
         result = evaluate_run(out, episodes=args.final_eval_episodes, zero_action=True, seed=args.seed + EVAL_SEED_OFFSET)
         run["final_eval"] = {k: result[k] for k in ("episodes", "seed", "policy", "zero_action", "gain")}
-        _write_json(out / "run.json", run)
+        write_json(out / "run.json", run)
     return out
 
 
-def _has(module: str) -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec(module) is not None
+def has_module(name: str) -> bool:
+    """Whether the optional top-level module ``name`` is installed (without importing it)."""
+    return importlib.util.find_spec(name) is not None
 
 
 def _versions() -> dict[str, str]:
@@ -321,18 +318,6 @@ def _versions() -> dict[str, str]:
 
     return {"python": platform.python_version(), "torch": torch.__version__, "stable_baselines3": stable_baselines3.__version__,
             "gymnasium": gym.__version__, "numpy": np.__version__}
-
-
-def _write_json(path: Path, data: dict[str, Any]) -> None:
-    path.write_text(json.dumps(data, indent=2, default=_json_default) + "\n")
-
-
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    return str(obj)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -21,6 +21,27 @@ from propgc_env import compensation, estimation, robots, sim
 from propgc_env.controller import Backbone, apply_torque, settle
 from propgc_env.faults import GaussianNoise
 from propgc_env.optimisation import optimisation
+from propgc_env.robots import Robot, RobotFileError
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an int >= 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
+    return value
+
+
+def load_robot(name: str) -> Robot | None:
+    """The robot, or None (after a message) when its model files are absent (e.g. JVRC-1 not
+    beside the checkout); any other problem with the robot is an error (as ``propgc reproduce``)."""
+    try:
+        return robots.load(name)
+    except RobotFileError as e:
+        if "does not exist" in str(e):
+            print(f"\n{name}: skipped, its model files are absent ({e})")
+            return None
+        raise
 
 
 def median_us(fn, number: int, repeat: int, setup=lambda: None) -> float:
@@ -33,8 +54,8 @@ def median_us(fn, number: int, repeat: int, setup=lambda: None) -> float:
     return statistics.median(runs) / number * 1e6
 
 
-def bench(name: str, number: int, repeat: int) -> list[tuple[str, float]]:
-    robot = robots.load(name)
+def bench(robot: Robot, number: int, repeat: int) -> list[tuple[str, float]]:
+    """(label, median us per call) of mj_step first, then of each estimator and backbone stage."""
     m = robot.model
     data = settle(robot, 1.0)
     bb = Backbone(robot, "proportional")
@@ -81,17 +102,16 @@ def bench(name: str, number: int, repeat: int) -> list[tuple[str, float]]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--robots", nargs="+", default=["hrp4_class", "jvrc1"])
-    parser.add_argument("--number", type=int, default=2000)
-    parser.add_argument("--repeat", type=int, default=7)
+    parser.add_argument("--number", type=positive_int, default=2000, help="calls per timed run")
+    parser.add_argument("--repeat", type=positive_int, default=7, help="timed runs; the median is reported")
     args = parser.parse_args()
     for name in args.robots:
-        try:
-            rows = bench(name, args.number, args.repeat)
-        except (ValueError, OSError) as e:   # e.g. JVRC-1 absent beside the checkout
-            print(f"\n{name}: skipped ({e})")
+        robot = load_robot(name)
+        if robot is None:
             continue
+        rows = bench(robot, args.number, args.repeat)
         step = rows[0][1]
-        print(f"\n{name} (nv = {robots.load(name).model.nv})")
+        print(f"\n{name} (nv = {robot.model.nv})")
         print(f"{'':44s} {'us/call':>9s} {'x mj_step':>10s}")
         for label, us in rows:
             print(f"{label:44s} {us:9.2f} {us / step:10.3f}")

@@ -11,12 +11,14 @@ steps/s is printed beside it for scale (it steps 5 ms of physics per env step).
                                    [--scenario default] [--repeats 3]
 
 The repeat with the fastest env step is reported (the machine may be shared); the ratio of
-every repeat is printed too.
+every repeat is printed too. The exit status is 1 when the raw physics did not replay the env's
+state bit for bit: the ratio then compares different physics and is not valid.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 
 import gymnasium as gym
@@ -24,6 +26,14 @@ import mujoco
 import numpy as np
 
 import propgc_env  # noqa: F401  (registers the env)
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an int >= 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
+    return value
 
 
 class _PhysicsRecorder:
@@ -83,8 +93,10 @@ def time_interleaved(env: gym.Env, steps: int, rng: np.random.Generator, zero: b
 
 
 def time_reference(env: gym.Env, steps: int, rng: np.random.Generator) -> float:
-    """Seconds per step of a reference env under random actions (resets untimed)."""
+    """Seconds per step of a reference env under random actions (resets untimed); its action
+    space is seeded from ``rng``, so the actions are reproducible."""
     env.reset(seed=0)
+    env.action_space.seed(int(rng.integers(2**32)))
     total = 0.0
     for _ in range(steps):
         a = env.action_space.sample()
@@ -96,13 +108,14 @@ def time_reference(env: gym.Env, steps: int, rng: np.random.Generator) -> float:
     return total / steps
 
 
-def main() -> None:
+def main() -> int:
+    """Print the table; 0, or 1 when the replay check failed (see module docstring)."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--steps", type=int, default=2000)
+    p.add_argument("--steps", type=positive_int, default=2000, help="env steps per timed run")
     p.add_argument("--robot", default="hrp4_class")
     p.add_argument("--backbone", default="proportional")
     p.add_argument("--scenario", default="default")
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--repeats", type=positive_int, default=3, help="timed runs per case; the fastest is reported")
     args = p.parse_args()
 
     env = gym.make("propgc_env/HumanoidBalance-v0", robot=args.robot, backbone=args.backbone,
@@ -131,10 +144,15 @@ def main() -> None:
     ratios = lambda runs: ", ".join(f"{e / p:.2f}" for e, p, _ in runs)     # noqa: E731
     print(f"ratio env step / raw physics (target <= 1.3): zero action {z_env / z_raw:.2f} "
           f"(repeats: {ratios(zero)}), random {r_env / r_raw:.2f} (repeats: {ratios(rand)})")
-    print(f"raw physics replays the env's state bit for bit: {all(r[2] for r in zero + rand)}")
+    same = all(r[2] for r in zero + rand)
+    print(f"raw physics replays the env's state bit for bit: {same}")
     print(f"overhead per env step: {(z_env - z_raw) * 1e6:.0f} us "
           f"({(z_env - z_raw) * 1e6 / (u.backbone_hz // u.policy_hz):.0f} us per backbone update)")
+    if not same:
+        print("error: the raw physics did not reproduce the env's state; the ratio above is not valid", file=sys.stderr)
+        return 1
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -94,18 +94,22 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("reproduce", help="run the paper's experiments and write tables, data and figures")
     r.add_argument("experiment", choices=(*EXPERIMENTS, "all"))
     r.add_argument("--robot", default="hrp4_class", help="robot name or YAML path (default: hrp4_class)")
-    r.add_argument("--seeds", type=int, default=5, help="noise seeds for Table I (default: 5)")
+    r.add_argument("--seeds", type=_positive_int, default=5, help="noise seeds for Table I (default: 5)")
     r.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")
     r.add_argument("--quick", action="store_true", help="shorter runs, for a smoke test (not for reporting)")
     r.set_defaults(func=reproduce)
     return p
 
 
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if getattr(args, "seeds", 1) < 1:
-        print("propgc: --seeds must be >= 1", file=sys.stderr)
-        return 2
     return args.func(args)
 
 

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from .estimation import _check_array, _check_mask
+
 
 @dataclass(frozen=True)
 class MassModel:
@@ -70,8 +72,8 @@ def supported_mass_and_com(mm: MassModel, body_com: np.ndarray, in_contact: np.n
         mm: mass model. body_com: (nb, 3) body centres of mass, m. in_contact: (m,) bool.
     """
     nb, m = len(mm.body_mass), len(mm.below)
-    body_com = _checked(body_com, (nb, 3), "body_com")
-    in_contact = _checked_mask(in_contact, m)
+    body_com = _check_array(body_com, (nb, 3), "body_com")
+    in_contact = _check_mask(in_contact, m, optional=False)
     com = np.empty(3)
     M = _supported_mass_and_com(mm.body_mass, mm.below, in_contact, body_com, com)
     if not M > 0.0:
@@ -119,11 +121,11 @@ def gravity_torque(mm: MassModel, anchors: np.ndarray, axes: np.ndarray, body_co
         (n,) joint torques; zero for joints below a sensor.
     """
     n, m = mm.joint_sensor.shape
-    args = [_checked(a, shape, name) for a, shape, name in (
+    args = [_check_array(a, shape, name) for a, shape, name in (
         (anchors, (n, 3), "anchors"), (axes, (n, 3), "axes"), (body_com, (len(mm.body_mass), 3), "body_com"),
         (sensor_pos, (m, 3), "sensor_pos"), (F, (m, 3), "F"), (T, (m, 3), "T"))]
-    gravity = _checked(gravity, (3,), "gravity")
-    in_contact = _checked_mask(in_contact, m)
+    gravity = _check_array(gravity, (3,), "gravity")
+    in_contact = _check_mask(in_contact, m, optional=False)
     if out is None:
         out = np.empty(n)
     elif out.shape != (n,):
@@ -131,22 +133,6 @@ def gravity_torque(mm: MassModel, anchors: np.ndarray, axes: np.ndarray, body_co
     _gravity_torque(mm.body_mass, mm.joint_subtree, mm.joint_sensor, mm.below, mm.compensated,
                     *args, in_contact, gravity, out)
     return out
-
-
-def _checked(x: np.ndarray, shape: tuple[int, ...], name: str) -> np.ndarray:
-    x = np.asarray(x, dtype=float)
-    if x.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {x.shape}")
-    if not np.isfinite(x).all():
-        raise ValueError(f"{name} has non-finite entries (NaN or inf)")
-    return x
-
-
-def _checked_mask(in_contact: np.ndarray, m: int) -> np.ndarray:
-    mask = np.asarray(in_contact, dtype=np.bool_)
-    if mask.shape != (m,):
-        raise ValueError(f"in_contact must have shape ({m},), got {mask.shape}")
-    return mask
 
 
 @njit(cache=True, error_model="numpy")

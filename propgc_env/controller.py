@@ -188,7 +188,12 @@ class Backbone:
     def _bind(self, data: mujoco.MjData) -> None:
         """Gather :meth:`update`'s kernel arguments that stay the same from call to call: the
         mass model, index arrays, ``data``'s arrays (views that live as long as ``data``), the
-        compiled fault chain and the buffers."""
+        compiled fault chain and the buffers. ``data`` of another model is a ``ValueError``."""
+        m = self.robot.model
+        sizes = (data.xmat.shape[0], data.xanchor.shape[0], data.site_xpos.shape[0], data.sensordata.shape[0])
+        if sizes != (m.nbody, m.njnt, m.nsite, m.nsensordata):      # the kernel does not bound-check
+            raise ValueError(f"data is not an MjData of this backbone's robot model: (nbody, njnt, nsite, "
+                             f"nsensordata) {sizes} vs {(m.nbody, m.njnt, m.nsite, m.nsensordata)}")
         idx, c, mm = self.idx, self.contacts, self.mm
         args = (mm.body_mass, mm.below, mm.joint_subtree, mm.joint_sensor, mm.compensated, data.xmat,
                 idx.base_body, data.site_xmat, data.sensordata, idx.site, idx.force_adr, idx.torque_adr,

@@ -22,24 +22,10 @@ from typing import Sequence
 
 import numpy as np
 
+from . import checks
+
 GRAVITY = (0.0, 0.0, -9.81)
 """World gravity, m/s^2."""
-
-
-def _body_ids(bodies: Sequence[int]) -> tuple[int, ...]:
-    """Return ``bodies`` as a non-empty tuple of distinct non-negative ints, else ValueError."""
-    ids = tuple(int(b) for b in bodies)
-    if not ids or any(b < 0 for b in ids) or len(set(ids)) != len(ids):
-        raise ValueError(f"bodies must be distinct non-negative body ids, got {bodies!r}")
-    return ids
-
-
-def _interval(name: str, value: tuple[float, float], low: float = -np.inf) -> tuple[float, float]:
-    """Return ``value`` as a finite ``(lo, hi)`` with ``low <= lo <= hi``, else ValueError."""
-    lo, hi = (float(v) for v in value)
-    if not (np.isfinite(lo) and np.isfinite(hi) and low <= lo <= hi):
-        raise ValueError(f"{name} must be a finite (lo, hi) with {low} <= lo <= hi, got {value!r}")
-    return lo, hi
 
 
 @dataclass(frozen=True)
@@ -50,10 +36,8 @@ class LoadStep:
     mass: float
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.t_start):
-            raise ValueError(f"t_start must be finite, got {self.t_start}")
-        if not (np.isfinite(self.mass) and self.mass >= 0):
-            raise ValueError(f"mass must be finite and non-negative, got {self.mass}")
+        object.__setattr__(self, "t_start", checks.finite("t_start", self.t_start))
+        object.__setattr__(self, "mass", checks.non_negative("mass", self.mass))
 
 
 @dataclass(frozen=True)
@@ -76,7 +60,7 @@ class LoadSchedule:
         if any(b <= a for a, b in zip(times, times[1:])):
             raise ValueError(f"steps must be sorted by strictly increasing t_start, got {times}")
         object.__setattr__(self, "steps", steps)
-        object.__setattr__(self, "bodies", _body_ids(self.bodies))
+        object.__setattr__(self, "bodies", checks.indices("bodies", self.bodies, nonempty=True))
         object.__setattr__(self, "_times", tuple(times))
 
     def mass_at(self, t: float) -> float:
@@ -125,8 +109,7 @@ def paper_hip_load_schedule(
         hold: duration of each phase, s, > 0.
         levels_include_bar: read L1..L4 as total masses rather than bag masses.
     """
-    if not (np.isfinite(hold) and hold > 0):
-        raise ValueError(f"hold must be finite and positive, got {hold}")
+    hold = checks.positive("hold", hold)
     bar = 0.0 if levels_include_bar else PAPER_BAR_MASS
     masses = (0.0, PAPER_BAR_MASS, *(bar + m for m in PAPER_BAG_LOADS), 0.0)
     return LoadSchedule(tuple(LoadStep(i * hold, m) for i, m in enumerate(masses)), bodies)
@@ -149,10 +132,8 @@ class Push:
     body: int
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.t_start):
-            raise ValueError(f"t_start must be finite, got {self.t_start}")
-        if not (np.isfinite(self.duration) and self.duration > 0):
-            raise ValueError(f"duration must be finite and positive, got {self.duration}")
+        object.__setattr__(self, "t_start", checks.finite("t_start", self.t_start))
+        object.__setattr__(self, "duration", checks.positive("duration", self.duration))
         force = np.array(self.force, dtype=float)
         if force.shape != (3,) or not np.all(np.isfinite(force)):
             raise ValueError(f"force must be a finite vector of shape (3,), got {self.force!r}")
@@ -201,23 +182,38 @@ def sample_load_schedule(
     max_mass: float,
     n_steps: int,
     t_range: tuple[float, float],
+    min_mass: float = 0.0,
+    levels: Sequence[float] = (),
+    staircase: bool = False,
 ) -> LoadSchedule:
     """A random load schedule of ``n_steps`` steps for a randomised episode.
+
+    Draws, in this order: the step times, sorted U(t_range) (equal draws nudged 1 µs apart);
+    the masses, U(min_mass, max_mass) or, with ``levels``, uniformly among the levels.
 
     Args:
         rng: the random generator.
         bodies: body ids the load is split over.
-        max_mass: largest hung mass, kg, >= 0.
+        max_mass: largest hung mass, kg, >= ``min_mass``; min_mass: smallest, kg, >= 0.
         n_steps: number of load steps, >= 0.
         t_range: ``(lo, hi)`` window of the step times, s.
+        levels: masses to choose from, kg (instead of the range).
+        staircase: sort the masses, so the load only grows.
     """
-    if not (np.isfinite(max_mass) and max_mass >= 0):
-        raise ValueError(f"max_mass must be finite and non-negative, got {max_mass}")
+    lo, hi = checks.interval("mass range (min_mass, max_mass)", (checks.non_negative("min_mass", min_mass),
+                             checks.non_negative("max_mass", max_mass)))
     if n_steps < 0:
         raise ValueError(f"n_steps must be non-negative, got {n_steps}")
-    t_lo, t_hi = _interval("t_range", t_range)
+    t_lo, t_hi = checks.interval("t_range", t_range)
     times = np.sort(rng.uniform(t_lo, t_hi, size=n_steps))  # step times: sorted U(t_lo, t_hi)
-    masses = rng.uniform(0.0, max_mass, size=n_steps)  # mass per step: U(0, max_mass)
+    for i in range(1, n_steps):                             # LoadSchedule wants strictly increasing
+        times[i] = max(times[i], times[i - 1] + 1e-6)
+    if levels:
+        masses = np.asarray(levels, dtype=float)[rng.integers(len(levels), size=n_steps)]   # U{levels}
+    else:
+        masses = rng.uniform(lo, hi, size=n_steps)          # mass per step: U(min_mass, max_mass)
+    if staircase:
+        masses = np.sort(masses)
     steps = tuple(LoadStep(float(t), float(m)) for t, m in zip(times, masses))
     return LoadSchedule(steps, bodies)
 
@@ -242,11 +238,11 @@ def sample_pushes(
     """
     if n < 0:
         raise ValueError(f"n must be non-negative, got {n}")
-    f_lo, f_hi = _interval("force_range", force_range, low=0.0)
-    d_lo, d_hi = _interval("duration_range", duration_range)
+    f_lo, f_hi = checks.interval("force_range", force_range, low=0.0)
+    d_lo, d_hi = checks.interval("duration_range", duration_range)
     if d_lo <= 0.0:
         raise ValueError(f"duration_range must have a positive lower bound, got {duration_range!r}")
-    t_lo, t_hi = _interval("t_range", t_range)
+    t_lo, t_hi = checks.interval("t_range", t_range)
     starts = np.sort(rng.uniform(t_lo, t_hi, size=n))  # start times: sorted U(t_lo, t_hi)
     durations = rng.uniform(d_lo, d_hi, size=n)  # duration: U(d_lo, d_hi)
     magnitudes = rng.uniform(f_lo, f_hi, size=n)  # magnitude: U(f_lo, f_hi)

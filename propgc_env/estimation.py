@@ -341,8 +341,11 @@ def _check_vector(v: np.ndarray, name: str) -> np.ndarray:
     return v
 
 
-def _check_mask(in_contact: np.ndarray | None, m: int) -> np.ndarray:
+def _check_mask(in_contact: np.ndarray | None, m: int, optional: bool = True) -> np.ndarray:
+    """(m,) bool mask; None means every limb when ``optional``, else it is an error."""
     if in_contact is None:
+        if not optional:
+            raise ValueError(f"in_contact must be given, a ({m},) bool array")
         return np.ones(m, dtype=bool)
     mask = np.asarray(in_contact, dtype=bool)
     if mask.shape != (m,):

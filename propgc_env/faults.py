@@ -26,26 +26,12 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import MISSING, dataclass, field, fields
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 from numba import njit
 
-
-def _non_negative(name: str, value) -> float:
-    """Return ``value`` as a finite float >= 0, else ValueError naming ``name``."""
-    value = float(value)
-    if not (np.isfinite(value) and value >= 0):
-        raise ValueError(f"{name} must be finite and non-negative, got {value}")
-    return value
-
-
-def _finite(name: str, value) -> float:
-    """Return ``value`` as a finite float, else ValueError naming ``name``."""
-    value = float(value)
-    if not np.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value}")
-    return value
+from . import checks
 
 
 def _vector3(name: str, value) -> np.ndarray:
@@ -98,10 +84,7 @@ class SensorFault(Fault):
     def __post_init__(self) -> None:
         if self.sensors is None:
             return
-        sensors = tuple(int(s) for s in self.sensors)
-        if any(s < 0 for s in sensors) or len(set(sensors)) != len(sensors):
-            raise ValueError(f"sensors must be distinct non-negative indices, got {self.sensors}")
-        self.sensors = sensors
+        self.sensors = checks.indices("sensors", self.sensors)
 
     def reset(self, rng):
         if self._chain is not None:
@@ -151,8 +134,8 @@ class UniformNoise(SensorFault):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        self.force_pp = _non_negative("force_pp", self.force_pp)
-        self.torque_pp = _non_negative("torque_pp", self.torque_pp)
+        self.force_pp = checks.non_negative("force_pp", self.force_pp)
+        self.torque_pp = checks.non_negative("torque_pp", self.torque_pp)
 
     def _params(self):
         return _packed(self.force_pp, self.torque_pp)
@@ -174,8 +157,8 @@ class GaussianNoise(SensorFault):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        self.force_std = _non_negative("force_std", self.force_std)
-        self.torque_std = _non_negative("torque_std", self.torque_std)
+        self.force_std = checks.non_negative("force_std", self.force_std)
+        self.torque_std = checks.non_negative("torque_std", self.torque_std)
 
     def _params(self):
         return _packed(self.force_std, self.torque_std)
@@ -209,9 +192,9 @@ class Rotation(SensorFault):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        self.roll = _finite("roll", self.roll)
-        self.pitch = _finite("pitch", self.pitch)
-        self.yaw = _finite("yaw", self.yaw)
+        self.roll = checks.finite("roll", self.roll)
+        self.pitch = checks.finite("pitch", self.pitch)
+        self.yaw = checks.finite("yaw", self.yaw)
 
     def _params(self):
         return _packed(rotation_matrix(self.roll, self.pitch, self.yaw))     # row-major
@@ -230,7 +213,7 @@ class Scale(SensorFault):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        self.factor = _finite("factor", self.factor)
+        self.factor = checks.finite("factor", self.factor)
 
     def _params(self):
         return _packed(self.factor)
@@ -275,9 +258,7 @@ class Dropout(SensorFault):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        self.probability = float(self.probability)
-        if not 0.0 <= self.probability <= 1.0:
-            raise ValueError(f"probability must be in [0, 1], got {self.probability}")
+        self.probability = checks.probability("probability", self.probability)
         if self.value not in ("zero", "nan"):
             raise ValueError(f"value must be 'zero' or 'nan', got {self.value!r}")
 
@@ -336,6 +317,21 @@ class Saturation(SensorFault):
         return _packed(self.force_limit, self.torque_limit)
 
 
+class ChainProgram(NamedTuple):
+    """A :class:`FaultChain` compiled for readings of ``m`` sensors (``k`` members): the leading
+    arguments of :func:`_apply_faults`, in order."""
+
+    kinds: np.ndarray       # (k,) int64, the members' kind codes
+    rows: np.ndarray        # (k, m) bool, the sensors each member acts on
+    params: np.ndarray      # (k, _N_PARAMS) float, see _apply_faults
+    ring: np.ndarray        # latency buffers, flat: capacity[i] readings of m x 6 from offset[i]
+    offset: np.ndarray      # (k,) int64
+    capacity: np.ndarray    # (k,) int64, samples + 1 for latency members, else 0
+    count: np.ndarray       # (k,) int64, readings that entered each latency buffer since reset
+    normals: np.ndarray     # one sample's standard normals, refilled by FaultChain.draw
+    uniforms: np.ndarray    # one sample's U[0, 1) numbers, refilled by FaultChain.draw
+
+
 class FaultChain(Fault):
     """Faults applied in order, each to the previous one's output; empty is the identity.
 
@@ -356,40 +352,40 @@ class FaultChain(Fault):
             else:
                 raise TypeError(f"a FaultChain holds SensorFaults and FaultChains, got {type(f).__name__}")
         self.faults: tuple[SensorFault, ...] = tuple(flat)
-        self._program: tuple[np.ndarray, ...] | None = None
-        self._m = -1
+        self._program: ChainProgram | None = None
 
     def __repr__(self) -> str:
         return f"FaultChain({list(self.faults)!r})"
 
     def reset(self, rng):
         if self._program is not None:
-            self._program[6][:] = 0               # latency sample counts
+            self._program.count[:] = 0
 
-    def program(self, m: int) -> tuple[np.ndarray, ...]:
-        """The chain compiled for readings of ``m`` sensors: the leading arguments of
-        :func:`_apply_faults` (built on the first call for this ``m``; the random-number
-        buffers are refilled in place by :meth:`draw`)."""
-        if m == self._m:
+    def program(self, m: int) -> ChainProgram:
+        """The chain compiled for readings of ``m`` sensors (built on the first call for this
+        ``m``; :meth:`draw` refills its random-number buffers in place)."""
+        if self._program is not None and self._program.rows.shape[1] == m:
             return self._program
         k = len(self.faults)
         kinds = np.array([f._kind for f in self.faults], dtype=np.int64)
         rows = np.array([f.rows(m) for f in self.faults], dtype=bool).reshape(k, m)
         params = np.array([f._params() for f in self.faults]).reshape(k, _N_PARAMS)
         capacity = np.array([f.samples + 1 if f._kind == _LATENCY else 0 for f in self.faults], dtype=np.int64)
-        offset = np.concatenate([[0], np.cumsum(capacity * m * 6)[:-1]]).astype(np.int64)[:k]
+        offset = np.cumsum(capacity * m * 6) - capacity * m * 6
         ring = np.zeros(int(capacity.sum()) * m * 6)
         count = np.zeros(k, dtype=np.int64)
         n_rows = rows.sum(axis=1)
         normals = np.zeros(int(sum(f._normals_per_row * r for f, r in zip(self.faults, n_rows))))
         uniforms = np.zeros(int(sum(f._uniforms_per_row * r for f, r in zip(self.faults, n_rows))))
-        self._program = (kinds, rows, params, ring, offset, capacity, count, normals, uniforms)
-        self._m = m
+        self._program = ChainProgram(kinds, rows, params, ring, offset, capacity, count, normals, uniforms)
         return self._program
 
     def draw(self, rng: np.random.Generator) -> None:
-        """Draw the random numbers of one sample into the compiled program's buffers."""
-        normals, uniforms = self._program[7], self._program[8]
+        """Draw the random numbers of one sample into the compiled program's buffers (after
+        :meth:`program`)."""
+        if self._program is None:
+            raise RuntimeError("FaultChain.draw before FaultChain.program(m): nothing compiled yet")
+        normals, uniforms = self._program.normals, self._program.uniforms
         if normals.size:
             rng.standard_normal(out=normals)
         if uniforms.size:
@@ -398,6 +394,8 @@ class FaultChain(Fault):
     def apply(self, F, T, rng):
         F = np.array(F, dtype=float)
         T = np.array(T, dtype=float)
+        if F.ndim != 2 or F.shape[1] != 3 or T.shape != F.shape:   # the kernel does not bound-check
+            raise ValueError(f"F and T must both have shape (m, 3), got {F.shape} and {T.shape}")
         prog = self.program(F.shape[0])
         self.draw(rng)
         _apply_faults(*prog, F, T)

@@ -222,7 +222,10 @@ def optimisation_result(supported_mass: float, gravity: np.ndarray, com_to_senso
     if solver == "auto" and backend == "slsqp":
         warnings.warn("daqp is not installed; the optimisation baseline uses SciPy's SLSQP "
                       "(slower). pip install daqp", RuntimeWarning, stacklevel=2)
-    x, status = (_solve_daqp if backend == "daqp" else _solve_slsqp)(q, y, A, b, C, d)
+    if np.isfinite(q * y).all():                      # else the QP's linear term overflows
+        x, status = (_solve_daqp if backend == "daqp" else _solve_slsqp)(q, y, A, b, C, d)
+    else:
+        x, status = None, "solver_error"
 
     if status == "optimal" and not _satisfies(x, A, b, C, d):
         status = "solver_error"
@@ -318,8 +321,6 @@ def _solve_daqp(q, y, A, b, C, d):
     """``min 0.5 (x - y)' Q (x - y)`` s.t. ``A x = b``, ``C x >= d``, with DAQP."""
     H = np.diag(q)
     f = -q * y
-    if not np.isfinite(f).all():
-        return None, "solver_error"
     A_all = np.vstack([A, C])
     upper = np.concatenate([b, np.full(len(d), 1e30)])          # DAQP's infinity
     lower = np.concatenate([b, d])
@@ -335,8 +336,6 @@ def _solve_slsqp(q, y, A, b, C, d):
     """The same QP with SciPy's SLSQP (no extra dependency), then an exact balance polish."""
     from scipy.optimize import linprog, minimize
 
-    if not np.isfinite(q * y).all():
-        return None, "solver_error"
     res = minimize(lambda x: 0.5 * np.dot(q * (x - y), x - y), _equality_least_squares(q, y, A, b),
                    jac=lambda x: q * (x - y), method="SLSQP",
                    constraints=[{"type": "eq", "fun": lambda x: A @ x - b, "jac": lambda x: A},

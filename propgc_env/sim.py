@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from .compensation import MassModel
-from .robots.base import Robot
+from .robots.base import Robot, subtree_mask
 
 
 @dataclass(frozen=True)
@@ -98,15 +98,6 @@ class Readout:
         return v_base @ self.R_base.T
 
 
-def _subtree(model: mujoco.MjModel, root: int) -> np.ndarray:
-    """(nb,) bool: bodies in the subtree of ``root`` (inclusive)."""
-    inside = np.zeros(model.nbody, dtype=bool)
-    inside[root] = True
-    for b in range(root + 1, model.nbody):           # parents precede children in MuJoCo
-        inside[b] = inside[model.body_parentid[b]]
-    return inside
-
-
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, robot: str) -> int:
     i = mujoco.mj_name2id(model, kind, name)
     if i < 0:
@@ -147,9 +138,9 @@ def index(robot: Robot, body_mass: np.ndarray | None = None) -> RobotIndex:
                 raise ValueError(f"robot {name!r}: sensor {sensor!r} is not a {kind.name[9:].lower()} "
                                  f"sensor on site {c.site!r}")
             out.append(m.sensor_adr[k])
-    below = np.array([_subtree(m, b) for b in sensor_body], dtype=float)
+    below = np.array([subtree_mask(m, b) for b in sensor_body], dtype=float)
     joint_body = m.jnt_bodyid[joint_ids]
-    joint_subtree = np.array([_subtree(m, b) for b in joint_body], dtype=float)
+    joint_subtree = np.array([subtree_mask(m, b) for b in joint_body], dtype=float)
     # A joint on the sensor body itself acts across the sensor; deeper ones are below it.
     strictly_below = below.astype(bool)[:, joint_body].T & (joint_body[:, None] != sensor_body[None, :])
     compensated = ~strictly_below.any(axis=1)

@@ -5,6 +5,7 @@ Fast (seconds): the Pendulum-v1 entries of configs/agents/{ppo,sac}.yml train a 
 
 from __future__ import annotations
 
+import json
 import pickle
 from pathlib import Path
 
@@ -23,6 +24,7 @@ from agents.config import (
     load_train_config,
     parse_overrides,
 )
+from agents.jsonio import jsonable, write_json
 from agents.train import Args, train
 
 HUMANOID = "propgc_env/HumanoidBalance-v0"
@@ -74,6 +76,39 @@ def test_ill_typed_or_out_of_range_field_is_named(tmp_path, line, field):
         load_train_config(path, "Pendulum-v1")
 
 
+@pytest.mark.parametrize(
+    "line, field",
+    [("learning_rate: lin_nan", "learning_rate"), ("learning_rate: .inf", "learning_rate"),
+     ("learning_rate: -1.0e-3", "learning_rate"), ("clip_range: .nan", "clip_range"),
+     ("gae_lambda: -3", "gae_lambda"), ("vf_coef: -0.5", "vf_coef"), ("max_grad_norm: 0", "max_grad_norm"),
+     ("normalize: {clip_obs: 0}", "normalize.clip_obs"), ("normalize: {clip_reward: .nan}", "normalize.clip_reward")],
+)
+def test_non_finite_or_out_of_range_float_is_named(tmp_path, line, field):
+    path = write(tmp_path, f"Pendulum-v1:\n  n_timesteps: 100\n  {line}\n")
+    with pytest.raises(ValueError, match=rf"field '{field}' must be"):
+        load_train_config(path, "Pendulum-v1")
+
+
+@pytest.mark.parametrize(
+    "line, field",
+    [("tau: 0", "tau"), ("tau: 1.5", "tau"), ("learning_starts: -1", "learning_starts"), ("gradient_steps: 0", "gradient_steps"),
+     ("ent_coef: autoo", "ent_coef"), ("ent_coef: auto_0", "ent_coef"), ("ent_coef: .nan", "ent_coef"),
+     ("target_entropy: big", "target_entropy")],
+)
+def test_sac_out_of_range_field_is_named(tmp_path, line, field):
+    path = write(tmp_path, f"Pendulum-v1:\n  n_timesteps: 100\n  {line}\n", "sac.yml")
+    with pytest.raises(ValueError, match=rf"field '{field}' must"):
+        load_train_config(path, "Pendulum-v1")
+
+
+def test_in_range_string_forms_are_accepted(tmp_path):
+    path = write(tmp_path, "Pendulum-v1:\n  n_timesteps: 100\n  ent_coef: auto_0.1\n  target_entropy: auto\n  learning_starts: 0\n",
+                 "sac.yml")
+    config = load_train_config(path, "Pendulum-v1")
+    assert (config.hyperparams.ent_coef, config.hyperparams.target_entropy, config.hyperparams.learning_starts) == (
+        "auto_0.1", "auto", 0)
+
+
 def test_missing_env_id_lists_the_entries(tmp_path):
     path = write(tmp_path, "Pendulum-v1:\n  n_timesteps: 100\n")
     with pytest.raises(ValueError, match=r"no entry for env id 'CartPole-v1'.*Pendulum-v1"):
@@ -114,6 +149,41 @@ def test_cli_reads_field_docstrings_and_overrides():
         parse_args(Args, ["--vec", "threads"])
 
 
+@pytest.mark.parametrize("argv", [["--n-eval-episodes", "0"], ["--final-eval-episodes", "-1"]])
+def test_train_cli_rejects_too_few_evaluation_episodes(argv, capsys):
+    with pytest.raises(SystemExit):
+        parse_args(Args, argv)
+    assert "episodes must be >= " in capsys.readouterr().err
+    Args(final_eval_episodes=0)  # 0 skips the final evaluation
+    with pytest.raises(ValueError, match="n-eval-episodes"):
+        Args(n_eval_episodes=0)
+
+
+@pytest.mark.parametrize("argv, message", [(["run", "--episodes", "0"], "--episodes must be >= 1"),
+                                           (["run", "--suite", "default", "--video", "x.mp4"], "cannot be combined with --suite")])
+def test_evaluate_cli_rejects_bad_options(argv, message, capsys):
+    with pytest.raises(SystemExit):
+        ev.main(argv)
+    assert message in capsys.readouterr().err
+
+
+def test_json_output_is_strict_with_numpy_values_and_rejects_unknown_objects(tmp_path):
+    data = {"a": np.float32(1.5), "n": np.int64(3), "ok": np.bool_(True), "x": np.array([1.0, np.nan]), "nan": float("nan"),
+            "inf": -np.inf, "t": (1, "s", None)}
+    path = write_json(tmp_path / "out.json", data)
+    assert json.loads(path.read_text(), parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}")) == {
+        "a": 1.5, "n": 3, "ok": True, "x": [1.0, None], "nan": None, "inf": None, "t": [1, "s", None]}
+    with pytest.raises(TypeError, match="Path"):
+        jsonable({"p": Path("x")})
+
+
+def test_eval_file_labels_keep_numbers_whole_and_stay_file_names():
+    assert ev._label({"g": 9.0}) != ev._label({"g": 9.5})
+    assert ev._label({"g": 9.5, "scenario": "configs/scenarios/hard.yaml"}) == "g=9.5,scenario=hard"
+    assert ev._label({"gains": [1, 2]}) != ev._label({"gains": [12]})
+    assert "/" not in ev._label({"robot": "a/b.xml"}) and ev._label({"a": "1,b=2"}) != ev._label({"a": 1, "b": 2})
+
+
 # ---- a tiny PPO run on Pendulum-v1 ----------------------------------------------------------------
 @pytest.fixture(scope="module")
 def ppo_run(tmp_path_factory) -> Path:
@@ -127,7 +197,7 @@ def test_train_writes_model_vecnormalize_config_and_run_record(ppo_run):
     for name in ("model.zip", "vecnormalize.pkl", "config.yml", "args.yml", "run.json", "evaluations.npz",
                  "best/model.zip", "best/vecnormalize.pkl"):
         assert (ppo_run / name).is_file(), name
-    run = __import__("json").loads((ppo_run / "run.json").read_text())
+    run = json.loads((ppo_run / "run.json").read_text())
     assert (run["algo"], run["env_id"], run["seed"], run["n_envs"]) == ("ppo", "Pendulum-v1", 3, 2)
     assert run["n_timesteps"] >= 256 and run["steps_per_s"] > 0
     final = run["final_eval"]
@@ -172,7 +242,9 @@ def test_evaluate_gives_finite_paired_reproducible_scores(ppo_run):
 
 def test_evaluate_cli_writes_json_and_suite_writes_a_markdown_row_per_setting(ppo_run, capsys):
     result = ev.main([str(ppo_run), "--episodes", "1", "--zero-action", "--env-kwargs", "g=9.0"])
-    assert (ppo_run / "eval_g-9.json").is_file() and result["env_kwargs"] == {"g": 9.0}
+    assert (ppo_run / "eval_g=9.0.json").is_file() and result["env_kwargs"] == {"g": 9.0}
+    saved = json.loads((ppo_run / "eval_g=9.0.json").read_text(), parse_constant=lambda c: pytest.fail(f"non-JSON {c}"))
+    assert saved["gain"]["sem_return"] is None  # one episode: no sem, written as null (not NaN)
     assert "zero-action" in capsys.readouterr().out
     ev.main([str(ppo_run), "--episodes", "1", "--suite", "g=10.0", "g=5.0"])
     table = (ppo_run / "eval_suite.md").read_text().splitlines()
@@ -180,11 +252,34 @@ def test_evaluate_cli_writes_json_and_suite_writes_a_markdown_row_per_setting(pp
     assert [row.split("|")[1].strip() for row in table[2:4]] == ["g=10.0", "g=5.0"]
 
 
+def test_suite_loads_and_checks_the_run_once(ppo_run, monkeypatch):
+    calls = []
+    monkeypatch.setattr(ev, "warn_if_env_changed", lambda run_dir, env_id: calls.append(env_id) or False)
+    results, _ = ev.evaluate_suite(ppo_run, {"a": {"g": 10.0}, "b": {"g": 5.0}}, episodes=1)
+    assert calls == ["Pendulum-v1"] and [r["env_kwargs"] for r in results.values()] == [{"g": 10.0}, {"g": 5.0}]
+
+
 def test_zero_action_policy_is_zero_inside_the_box():
     space = gym.spaces.Box(-1.0, 1.0, (3,), np.float32)
     act = ev.zero_policy(space)(np.zeros((2, 5)))
     assert act.shape == (2, 3) and not act.any()
-    assert ev.fell({"TimeLimit.truncated": True}) is False and ev.fell({}) is True and ev.fell({"fallen": False}) is False
+
+
+@pytest.mark.parametrize("max_steps, falls", [(500, True), (5, False)])
+def test_a_fall_is_a_termination_and_the_time_limit_is_not(max_steps, falls):
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    # CartPole pushed left every step terminates (pole past 12 deg) after ~10 steps: a fall,
+    # unless its time limit truncates it first.
+    venv = DummyVecEnv([lambda: Monitor(gym.make("CartPole-v1", max_episode_steps=max_steps))])
+    try:
+        stats = ev.run_episodes(venv, lambda obs: np.zeros(len(obs), dtype=np.int64), episodes=2, seed=0)
+    finally:
+        venv.close()
+    assert stats.falls == [falls, falls]
+    assert all(n < 50 for n in stats.lengths) if falls else stats.lengths == [5, 5]
+    assert ev.fell({"TimeLimit.truncated": True}) is False and ev.fell({"TimeLimit.truncated": False}) is True
 
 
 def test_write_video_produces_a_file_even_without_an_mp4_writer(tmp_path):
@@ -193,18 +288,21 @@ def test_write_video_produces_a_file_even_without_an_mp4_writer(tmp_path):
     assert path.is_file() and path.stat().st_size > 0 and path.suffix in (".mp4", ".gif")
 
 
-def test_evaluate_warns_when_the_env_source_changed_under_a_run(tmp_path, capsys):
-    import json
-
+def test_evaluate_warns_once_when_the_env_source_changed_under_a_run(tmp_path, capsys):
     from agents.train import env_fingerprint
 
     now = env_fingerprint("Pendulum-v1")
-    assert now["entry_point"] == "gymnasium.envs.classic_control.pendulum:PendulumEnv" and len(now["source_sha256"]) == 64
+    assert now["entry_point"] == "gymnasium.envs.classic_control.pendulum:PendulumEnv" and len(now["package_sha256"]) == 64
+    assert set(now) == {"entry_point", "package_sha256"}
     (tmp_path / "run.json").write_text(json.dumps({"env_source": now}))
     assert ev.warn_if_env_changed(tmp_path, "Pendulum-v1") is False
-    (tmp_path / "run.json").write_text(json.dumps({"env_source": {**now, "source_sha256": "0" * 64}}))
+    # An old run.json also has the module hash: it is ignored, the package hash decides.
+    (tmp_path / "run.json").write_text(json.dumps({"env_source": {**now, "source_sha256": "1" * 64}}))
+    assert ev.warn_if_env_changed(tmp_path, "Pendulum-v1") is False
+    assert capsys.readouterr().err == ""
+    (tmp_path / "run.json").write_text(json.dumps({"env_source": {**now, "package_sha256": "0" * 64}}))
     assert ev.warn_if_env_changed(tmp_path, "Pendulum-v1") is True
-    assert "changed since this run was trained" in capsys.readouterr().err
+    assert capsys.readouterr().err.count("changed since this run was trained") == 1
 
 
 # ---- seeding and SAC ----------------------------------------------------------------------------
@@ -223,6 +321,8 @@ def test_sac_trains_and_evaluates_without_normalisation(tmp_path):
     run = train(Args(algo="sac", env_id="Pendulum-v1", seed=1, out=str(tmp_path / "sac"), vec="dummy", eval_freq=0,
                      final_eval_episodes=1, progress_bar=False, verbose=0))
     assert (run / "model.zip").is_file() and not (run / "vecnormalize.pkl").exists()
+    record = json.loads((run / "run.json").read_text(), parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
+    assert record["final_eval"]["gain"]["sem_return"] is None  # one episode: no sem, written as null (not NaN)
     result = ev.evaluate_run(run, episodes=1)
     assert np.isfinite(result["policy"]["mean_return"])
 

@@ -100,3 +100,10 @@ def test_faults_attribute_is_always_a_chain(standing):
     assert isinstance(bb.faults, FaultChain) and len(bb.faults.faults) == 1
     bb.faults = None
     assert isinstance(bb.faults, FaultChain) and not bb.faults.faults
+
+
+def test_update_rejects_data_of_another_model(standing):
+    robot, _ = standing
+    other = robots.load("gym_humanoid")
+    with pytest.raises(ValueError, match="not an MjData of this backbone's robot model"):
+        Backbone(robot).update(mujoco.MjData(other.model))

@@ -349,6 +349,11 @@ def test_truncates_at_max_episode_seconds():
     ({"width": 0}, "width"),
     ({"robot": "no_such_robot"}, "no_such_robot"),
     ({"scenario": "no_such_scenario"}, "no_such_scenario"),
+    ({"diagnostics": "false"}, "diagnostics"),
+    ({"camera": 1.5}, "camera"),
+    ({"camera": 99}, "camera"),
+    ({"scenario": {"faults": [{"kind": "scale", "sensors": [5], "params": {"factor": 1.2}}]}},
+     r"faults\[0\].sensors"),                        # the robot has 2 F/T sensors
 ])
 def test_bad_arguments_raise_naming_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
@@ -380,6 +385,10 @@ def test_unknown_argument_is_named():
     ({"fault_selection": "several"}, "fault_selection"),
     ({"link_mass": {"relative": 1.5}}, "link_mass.relative"),
     ({"obs_noise": {"gyro": -1.0}}, "obs_noise.gyro"),
+    # the upper ends of the ranges are checked too, and ranges must be finite
+    ({"faults": [{"kind": "dropout", "params": {"probability": [0.5, 1.5]}}]}, r"faults\[0\].params"),
+    ({"faults": [{"kind": "scale", "params": {"factor": [1.0, float("inf")]}}]}, r"faults\[0\].params.factor"),
+    ({"faults": [{"kind": "scale", "sensors": [0, 0], "params": {"factor": 1.2}}]}, r"faults\[0\].sensors"),
 ])
 def test_bad_scenario_raises_naming_the_field(raw, field):
     with pytest.raises(ValueError, match=field):

@@ -115,3 +115,29 @@ def test_cli_skips_a_robot_whose_model_is_absent(tmp_path, capsys):
         "../../../shared/robots/jvrc1/xml/scene.xml", str(tmp_path / "missing.xml")))
     assert main(["reproduce", "table1", "--robot", str(yaml), "--out", str(tmp_path)]) == 0
     assert "skipping" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("kwargs", [{"t_load": 0.5}, {"steady_s": 0.0}, {"duration": 6.0, "steady_s": 4.0},
+                                    {"in_loop": ("model_only",)}])
+def test_knee_load_rejects_windows_it_cannot_measure(robot, kwargs):
+    with pytest.raises(ValueError, match="t_load|in_loop"):
+        knee_load.run(robot, **kwargs)
+
+
+def test_cli_rejects_zero_seeds(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["reproduce", "table1", "--seeds", "0"])
+    assert exit_.value.code == 2 and "--seeds" in capsys.readouterr().err
+
+
+def test_csv_columns_of_unequal_length_are_an_error(tmp_path):
+    from propgc_env.experiments.report import write_csv
+    with pytest.raises(ValueError):
+        write_csv(tmp_path / "x.csv", {"a": np.zeros(3), "b": np.zeros(2)})
+
+
+def test_too_short_a_run_is_an_error(robot):
+    import mujoco
+    from propgc_env.controller import Backbone
+    with pytest.raises(ValueError, match="at least 2"):
+        common.run(robot, mujoco.MjData(robot.model), Backbone(robot, "direct"), 0.001, robot.kp, robot.kd)

@@ -352,3 +352,10 @@ def test_a_chain_draws_its_noise_from_the_generator_in_member_order():
     np.testing.assert_array_equal(F1[1], 2.0 * z[0:3] + 1.0 * z[9:12])
     np.testing.assert_array_equal(T1[1], 0.5 * z[3:6] + 3.0 * z[15:18])
     np.testing.assert_array_equal(F1[0], 1.0 * z[6:9])
+
+
+def test_readings_of_the_wrong_shape_are_an_error():
+    with pytest.raises(ValueError, match=r"\(m, 3\)"):
+        GaussianNoise(1.0, 1.0).apply(np.ones((2, 2)), np.ones((2, 2)), np.random.default_rng(0))
+    with pytest.raises(ValueError, match=r"\(m, 3\)"):
+        FaultChain([]).apply(np.ones((2, 3)), np.ones((1, 3)), np.random.default_rng(0))

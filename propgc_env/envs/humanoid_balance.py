@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -19,15 +19,15 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 from numba import njit
 
-from .. import robots, sim
+from .. import checks, robots, sim
 from ..controller import ESTIMATORS, Backbone, settle
-from ..faults import (Bias, Dropout, FaultChain, GaussianNoise, Latency, Rotation, Saturation, Scale,
+from ..faults import (FAULT_KINDS, Bias, Dropout, FaultChain, GaussianNoise, Latency, Rotation, Saturation, Scale,
                       SensorFault, UniformNoise)
 from ..impedance import impedance_torque
-from ..robots.base import Robot
-from .observation import OBS_CLIP, TORQUE_LENGTH, VEL_SCALE, observation
+from ..robots.base import Robot, subtree_mask
+from .observation import OBS_CLIP, STANDARD_GRAVITY, TORQUE_LENGTH, VEL_SCALE, observation
 from .reward import REWARD_TERMS, reward_terms, sole_centres, true_contact
-from .scenario import Episode, ScenarioConfig, load_scenario, sample_episode
+from .scenario import PUSH_BODIES, Episode, ScenarioConfig, check_sensors, load_scenario, sample_episode
 
 SETTLE_SECONDS = 3.0
 """Simulated time the standing state is settled for (stiff PD + direct compensation), s."""
@@ -72,20 +72,6 @@ def standing_state(robot: str) -> _Standing:
         tau = d.actuator_force * r.model.actuator_gear[:, 0]
         _STANDING[key] = _Standing(r, d.qpos.copy(), d.qvel.copy(), tau.copy())
     return _STANDING[key]
-
-
-def _positive(name: str, value: float) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be finite and > 0, got {value}")
-    return value
-
-
-def _non_negative(name: str, value: float) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and value >= 0):
-        raise ValueError(f"{name} must be finite and >= 0, got {value}")
-    return value
 
 
 class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
@@ -291,26 +277,28 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, "
                              f"got {render_mode!r}")
-        self.action_scale = _positive("action_scale", action_scale)
-        self.weights = {name: float(w) for name, w in (
+        self.action_scale = checks.positive("action_scale", action_scale)
+        self.weights = {name: checks.finite(f"{name}_weight", w) for name, w in (
             ("posture", posture_weight), ("upright", upright_weight), ("com", com_weight),
             ("feet", feet_weight), ("torque", torque_weight), ("action_rate", action_rate_weight))}
-        for name, w in self.weights.items():
-            if not math.isfinite(w):
-                raise ValueError(f"{name}_weight must be finite, got {w}")
-        kp_ratio = _non_negative("impedance_kp_ratio", impedance_kp_ratio)
-        kd_ratio = _non_negative("impedance_kd_ratio", impedance_kd_ratio)
+        kp_ratio = checks.non_negative("impedance_kp_ratio", impedance_kp_ratio)
+        kd_ratio = checks.non_negative("impedance_kd_ratio", impedance_kd_ratio)
         self.fall_height_ratio = float(fall_height_ratio)
         if not 0.0 < self.fall_height_ratio < 1.0:
             raise ValueError(f"fall_height_ratio must be in (0, 1), got {fall_height_ratio}")
         self.fall_tilt = float(fall_tilt)
         if not 0.0 < self.fall_tilt <= math.pi:
             raise ValueError(f"fall_tilt must be in (0, pi], got {fall_tilt}")
-        max_s = _positive("max_episode_seconds", max_episode_seconds)
-        self.reset_noise_scale = _non_negative("reset_noise_scale", reset_noise_scale)
+        max_s = checks.positive("max_episode_seconds", max_episode_seconds)
+        self.reset_noise_scale = checks.non_negative("reset_noise_scale", reset_noise_scale)
         for name, v in (("width", width), ("height", height)):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v <= 0:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        for name, v in (("diagnostics", diagnostics), ("privileged_obs", privileged_obs)):
+            if not isinstance(v, (bool, np.bool_)):
+                raise ValueError(f"{name} must be True or False, got {v!r}")
+        if camera is not None and (isinstance(camera, bool) or not isinstance(camera, (str, int, np.integer))):
+            raise ValueError(f"camera must be None, a camera name or a camera id, got {camera!r}")
         self.scenario: ScenarioConfig = load_scenario(scenario)
         self.diagnostics = bool(diagnostics)
         self.privileged_obs = bool(privileged_obs)
@@ -370,6 +358,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         limit = rb.torque_limit
         self._inv_limit = np.where(np.isfinite(limit), 1.0 / np.where(np.isfinite(limit), limit, 1.0), 0.01)
         self._n, self._m = len(rb.joints), len(idx.site)
+        check_sensors(self.scenario, self._m)
 
         # ---- bodies: base, torso, load attachment points, IMU
         cfg = rb.config
@@ -382,11 +371,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
                         "left_elbow": (elbows[1],), "right_hand": (hands[0],), "left_hand": (hands[1],)}
         self._load_rows = np.array([elbows[0], elbows[1], hands[0], hands[1]])
         pb = self.scenario.pushes.body
-        self._push_body = (self._torso if pb == "torso" else self._base if pb == "base"
-                           else self._body_id(pb, "scenario field 'pushes.body'"))
+        symbolic = dict(zip(PUSH_BODIES, (self._torso, self._base)))
+        self._push_body = symbolic[pb] if pb in symbolic else self._body_id(pb, "scenario field 'pushes.body'")
         gyro_adr, acc_adr = self._imu_sensors()
         # Where the observation's gyro and accelerometer entries come from (see _get_obs).
-        self._gyro_src = "sensordata" if gyro_adr is not None else "qvel"
+        self._gyro_src = self.data.sensordata if gyro_adr is not None else self.data.qvel   # live views
         base_dof = int(m.jnt_dofadr[m.body_jntadr[self._base]])
         self._gyro_idx = gyro_adr if gyro_adr is not None else base_dof + np.arange(3, 6)
         self._acc_idx = acc_adr if acc_adr is not None else np.zeros(0, dtype=int)
@@ -441,16 +430,17 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._privileged = np.zeros(sum(self.privileged_structure.values()), dtype=np.float32)
 
         # ---- rendering
-        self.camera = camera
+        cam_name = camera if isinstance(camera, str) else None
+        cam_id = None if camera is None or cam_name is not None else int(camera)
+        if cam_name is not None and mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, cam_name) < 0:
+            raise ValueError(f"camera: the model has no camera named {cam_name!r}")
+        if cam_id is not None and not 0 <= cam_id < m.ncam:
+            raise ValueError(f"camera: id {cam_id} out of range, the model has {m.ncam} cameras")
         self.mujoco_renderer = None
         if render_mode is not None:
             from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
             m.vis.global_.offwidth = max(int(m.vis.global_.offwidth), int(width))
             m.vis.global_.offheight = max(int(m.vis.global_.offheight), int(height))
-            cam_id = camera if isinstance(camera, (int, np.integer)) and not isinstance(camera, bool) else None
-            cam_name = camera if isinstance(camera, str) else None
-            if cam_name is not None and mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, cam_name) < 0:
-                raise ValueError(f"camera: the model has no camera named {cam_name!r}")
             default_cam = {"type": int(mujoco.mjtCamera.mjCAMERA_TRACKING), "trackbodyid": int(self._base),
                            "distance": 2.6, "elevation": -12.0, "azimuth": 135.0}
             self.mujoco_renderer = MujocoRenderer(m, self.data, default_cam, int(width), int(height),
@@ -490,28 +480,18 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
 
     def _torso_body(self) -> int:
         """The body of the most distal torso joint (the chest), else the base."""
-        groups = self.robot.config.groups
-        if "torso" not in groups:
+        if "torso" not in self.robot.config.groups:
             return self._base
-        bodies = [self.model.jnt_bodyid[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)]
-                  for j in groups["torso"]]
-        return int(max(bodies))
+        return int(self.model.jnt_bodyid[self._idx.joint_ids[self.robot.joint_mask("torso")]].max())
 
     def _hand_body(self, elbow: int) -> int:
         """The deepest body below ``elbow`` moved by a joint of the elbow joint's group (the wrist)."""
-        m = self.model
-        inside = np.zeros(m.nbody, dtype=bool)
-        inside[elbow] = True
-        for b in range(elbow + 1, m.nbody):
-            inside[b] = inside[m.body_parentid[b]]
-        joint_bodies = m.jnt_bodyid[self._idx.joint_ids]
-        own = [k for k, b in enumerate(joint_bodies) if b == elbow]
-        group = self.robot.config.group_of(self.robot.joints[own[0]]) if own else None
-        best = elbow
-        for k, b in enumerate(joint_bodies):
-            if inside[b] and (group is None or self.robot.config.group_of(self.robot.joints[k]) == group):
-                best = max(best, int(b))
-        return best
+        joint_bodies = self.model.jnt_bodyid[self._idx.joint_ids]
+        candidates = subtree_mask(self.model, elbow)[joint_bodies]
+        own = np.flatnonzero(joint_bodies == elbow)
+        if len(own):                              # only joints of the elbow joint's group
+            candidates &= self.robot.joint_mask(self.robot.config.group_of(self.robot.joints[own[0]]))
+        return int(joint_bodies[candidates].max(initial=elbow))
 
     def _imu_sensors(self) -> tuple[np.ndarray | None, np.ndarray | None]:
         """Addresses of a gyro and an accelerometer on a site of the base body (None if absent)."""
@@ -564,7 +544,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         np.multiply(self.kp, self._q_des, out=self._kpq)
         self._action[:] = 0.0
         self._prev_action[:] = 0.0
-        self._privileged_faults(ep.faults)
+        self._episode_constants(ep)
         self._tick()
         self._apply_disturbances_now()            # loads at t = 0 are visible in the first info
         self._observe_feet()
@@ -704,25 +684,22 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             self._noise_rng.standard_normal(out=self._noise)
         F, T = bb.held_readings
         observation(d.qpos, d.qvel, idx.qpos_ids, idx.dof_ids, self._q_nom, d.xmat, self._base,
-                    self.model.opt.gravity, getattr(d, self._gyro_src), self._gyro_idx, d.sensordata,
+                    self.model.opt.gravity, self._gyro_src, self._gyro_idx, d.sensordata,
                     self._acc_idx, F, T, self._weight, self._tau_gc, self._inv_limit, self._action,
                     self._noise_std, self._noise, o)
         if not self.privileged_obs:
             return o.copy()
-        p = self._privileged
+        p = self._privileged                      # p[7:], the episode's constants: set in reset
         p[0:4] = self._load_now / LOAD_SCALE
         p[4:7] = self._push_now / PUSH_SCALE
-        nb1 = self.model.nbody - 1
-        p[7:7 + nb1] = self._episode.mass_factor[1:] - 1.0
-        p[7 + nb1:] = self._fault_vec
-        np.clip(p, -OBS_CLIP, OBS_CLIP, out=p)
+        np.clip(p[:7], -OBS_CLIP, OBS_CLIP, out=p[:7])
         return {"policy": o.copy(), "privileged": p.copy()}
 
     def _obs_noise_std(self) -> np.ndarray:
         """(n_obs,) standard deviation of the observation noise, in observation units (empty: off)."""
         nz, s = self.scenario.obs_noise, self.observation_structure
         parts = {"joint_pos": nz.joint_pos, "joint_vel": VEL_SCALE * nz.joint_vel, "gravity": nz.gravity,
-                 "gyro": nz.gyro, "accelerometer": nz.accelerometer / 9.81}
+                 "gyro": nz.gyro, "accelerometer": nz.accelerometer / STANDARD_GRAVITY}
         std = np.concatenate([np.full(size, parts.get(name, 0.0)) for name, size in s.items()])
         return std if std.any() else np.zeros(0)
 
@@ -743,8 +720,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             return np.zeros(3)
         return ep.pushes.force_at(t).sum(axis=0)
 
-    def _privileged_faults(self, faults: list[SensorFault]) -> None:
-        """Per-sensor fault parameters in the layout of :data:`FAULT_PARAMS`, scaled."""
+    def _episode_constants(self, ep: Episode) -> None:
+        """What stays fixed through the episode: the privileged observation's ``mass_error`` and
+        ``faults`` parts (per sensor in the layout of :data:`FAULT_PARAMS`, scaled) and the
+        fault descriptions of ``info``."""
+        faults = ep.faults
         W, WL = self._weight, self._weight * TORQUE_LENGTH
         v = np.zeros((self._m, len(FAULT_PARAMS)))
         v[:, 7] = 1.0
@@ -771,7 +751,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
                 v[rows, 16] += W / f.force_limit
                 v[rows, 17] += WL / f.torque_limit
         v[:, 7] -= 1.0
-        self._fault_vec = v.ravel().astype(np.float32)
+        nb1 = self.model.nbody - 1
+        p = self._privileged
+        p[7:7 + nb1] = ep.mass_factor[1:] - 1.0
+        p[7 + nb1:] = v.ravel()
+        np.clip(p[7:], -OBS_CLIP, OBS_CLIP, out=p[7:])
         self._fault_names = tuple(_describe(f) for f in faults)
 
     def _reward_terms(self) -> dict[str, float]:
@@ -807,7 +791,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     def _diagnostics(self) -> dict[str, np.ndarray]:
         """Every other estimator's ``tau_gc`` from the backbone's readings and contact mask, and
         the true static torque of the current state (computed on a copy of the data)."""
-        out = {}
+        out = {}                                  # an estimator that cannot run on this state is left out
         r = sim.read(self.model, self.data, self._idx)
         F, T = (x.copy() for x in self.backbone.held_readings)
         mask = self.backbone.contacts.state.copy()
@@ -817,7 +801,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             try:
                 out[name] = self.backbone.estimate(r, F, T, estimator=name, in_contact=mask).tau_gc
             except ValueError:
-                out[name] = np.zeros(self._n)
+                continue
         scratch = self._scratch
         mujoco.mj_copyData(scratch, self.model, self.data)
         sim.make_static(self.model, scratch)
@@ -848,8 +832,6 @@ def _command(a, act_idx, q_nom, scale, kp, tau_gc, action, prev_action, q_des, k
 
 def _describe(f: SensorFault) -> str:
     """A short, deterministic description of a fault: ``kind(param=value, ...)``."""
-    from dataclasses import fields
-    from ..faults import FAULT_KINDS
     kind = next(k for k, c in FAULT_KINDS.items() if type(f) is c)
     parts = []
     for fl in fields(f):

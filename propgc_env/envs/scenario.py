@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import collections.abc
 import dataclasses
+import functools
+import math
 import types
 import typing
 from dataclasses import dataclass, field
@@ -36,7 +38,8 @@ from typing import Any, Mapping, Union
 import numpy as np
 import yaml
 
-from ..disturbances import LoadSchedule, LoadStep, PushSchedule, sample_pushes
+from .. import checks
+from ..disturbances import LoadSchedule, PushSchedule, sample_load_schedule, sample_pushes
 from ..faults import FAULT_KINDS, SensorFault, make_fault
 
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "configs" / "scenarios"
@@ -46,22 +49,11 @@ ATTACH_POINTS = ("elbows", "hands", "right_elbow", "left_elbow", "right_hand", "
 """Where a load can hang: both elbows / both hands (weight split equally) or one of them."""
 
 PUSH_BODIES = ("torso", "base")
-"""Symbolic push bodies (any body name of the model is accepted too)."""
+"""Symbolic push bodies (any body name of the model is accepted too; see the env)."""
 
 SENSOR_SELECTIONS = ("all", "one", "each")
 """``all``: one fault on every sensor; ``one``: on one sensor drawn per episode; ``each``: an
 independent draw (parameters and ``probability``) per sensor."""
-
-
-def _check_probability(name: str, p: float) -> None:
-    if not 0.0 <= p <= 1.0:
-        raise ValueError(f"field {name!r} must be in [0, 1], got {p}")
-
-
-def _check_range(name: str, r: tuple, low: float = -np.inf) -> None:
-    lo, hi = r
-    if not (np.isfinite(lo) and np.isfinite(hi) and low <= lo <= hi):
-        raise ValueError(f"field {name!r} must be a finite [lo, hi] with {low} <= lo <= hi, got {list(r)}")
 
 
 @dataclass(frozen=True)
@@ -87,14 +79,14 @@ class LoadConfig:
     t_range: tuple[float, float] = (1.0, 8.0)
 
     def __post_init__(self) -> None:
-        _check_probability("probability", self.probability)
+        checks.probability("field 'probability'", self.probability)
         if not self.attach or any(a not in ATTACH_POINTS for a in self.attach):
             raise ValueError(f"field 'attach' must list some of {list(ATTACH_POINTS)}, got {list(self.attach)}")
-        _check_range("mass_range", self.mass_range, low=0.0)
-        if any(not (np.isfinite(m) and m >= 0) for m in self.levels):
-            raise ValueError(f"field 'levels' must be finite masses >= 0, got {list(self.levels)}")
-        _check_range("n_steps", self.n_steps, low=0)
-        _check_range("t_range", self.t_range)
+        checks.interval("field 'mass_range'", self.mass_range, low=0.0)
+        for m in self.levels:
+            checks.non_negative("field 'levels' (masses)", m)
+        checks.interval("field 'n_steps'", self.n_steps, low=0)
+        checks.interval("field 't_range'", self.t_range)
 
 
 @dataclass(frozen=True)
@@ -118,11 +110,11 @@ class PushConfig:
     t_range: tuple[float, float] = (1.0, 8.0)
 
     def __post_init__(self) -> None:
-        _check_probability("probability", self.probability)
-        _check_range("n", self.n, low=0)
-        _check_range("force_range", self.force_range, low=0.0)
-        _check_range("duration_range", self.duration_range, low=1e-6)
-        _check_range("t_range", self.t_range)
+        checks.probability("field 'probability'", self.probability)
+        checks.interval("field 'n'", self.n, low=0)
+        checks.interval("field 'force_range'", self.force_range, low=0.0)
+        checks.interval("field 'duration_range'", self.duration_range, low=1e-6)
+        checks.interval("field 't_range'", self.t_range)
 
 
 @dataclass(frozen=True)
@@ -150,24 +142,26 @@ class FaultConfig:
     def __post_init__(self) -> None:
         if self.kind not in FAULT_KINDS:
             raise ValueError(f"field 'kind' must be one of {sorted(FAULT_KINDS)}, got {self.kind!r}")
-        _check_probability("probability", self.probability)
+        checks.probability("field 'probability'", self.probability)
         if isinstance(self.sensors, str) and self.sensors not in SENSOR_SELECTIONS:
             raise ValueError(f"field 'sensors' must be one of {list(SENSOR_SELECTIONS)} or a list of "
                              f"indices, got {self.sensors!r}")
-        if not isinstance(self.sensors, str) and (not self.sensors or min(self.sensors) < 0):
-            raise ValueError(f"field 'sensors' must list sensor indices >= 0, got {list(self.sensors)}")
+        if not isinstance(self.sensors, str):
+            object.__setattr__(self, "sensors", checks.indices("field 'sensors'", self.sensors, nonempty=True))
         object.__setattr__(self, "params", types.MappingProxyType(dict(self.params)))
         specs = _fault_param_specs(self.kind)
         for name, value in self.params.items():
-            if name == "sensors" or name not in specs:
+            if name not in specs:
                 raise ValueError(f"field 'params.{name}': unknown parameter for fault kind {self.kind!r}; "
                                  f"known: {sorted(specs)}")
             _check_param(self.kind, name, specs[name], value)
-        # Build one fault from the lower ends: make_fault names missing or out-of-range params.
-        try:
-            make_fault(self.kind, **{k: _param_low(specs[k], v) for k, v in self.params.items()})
-        except (ValueError, TypeError) as e:
-            raise ValueError(f"field 'params': {e}") from None
+        # Build a fault from the lower ends and one from the upper ends of the ranges: make_fault
+        # names missing or out-of-range parameters.
+        for end in (0, 1):
+            try:
+                make_fault(self.kind, **{k: _param_end(specs[k], v, end) for k, v in self.params.items()})
+            except (ValueError, TypeError) as e:
+                raise ValueError(f"field 'params': {e}") from None
 
     def sample(self, rng: np.random.Generator, sensors: tuple[int, ...] | None) -> SensorFault:
         """A fault with parameters drawn from the ranges, on ``sensors`` (None: every sensor)."""
@@ -189,7 +183,7 @@ class MassErrorConfig:
     relative: float = 0.0
 
     def __post_init__(self) -> None:
-        _check_probability("probability", self.probability)
+        checks.probability("field 'probability'", self.probability)
         if not 0.0 <= self.relative < 1.0:
             raise ValueError(f"field 'relative' must be in [0, 1), got {self.relative}")
 
@@ -212,9 +206,7 @@ class ObsNoiseConfig:
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if not (np.isfinite(v) and v >= 0):
-                raise ValueError(f"field {f.name!r} must be finite and >= 0, got {v}")
+            checks.non_negative(f"field {f.name!r}", getattr(self, f.name))
 
 
 FAULT_SELECTIONS = ("independent", "one")
@@ -260,6 +252,7 @@ class _ParamSpec:
     kind: str        # "float", "int", "str" or "vector"
 
 
+@functools.cache
 def _fault_param_specs(kind: str) -> dict[str, _ParamSpec]:
     cls = FAULT_KINDS[kind]
     hints = typing.get_type_hints(cls)
@@ -284,7 +277,9 @@ def _is_number(v: Any) -> bool:
 
 
 def _is_pair(v: Any) -> bool:
-    return isinstance(v, (list, tuple)) and len(v) == 2 and all(_is_number(x) for x in v) and v[0] <= v[1]
+    """A finite ``[lo, hi]`` with lo <= hi (a range to draw from)."""
+    return (isinstance(v, (list, tuple)) and len(v) == 2 and all(_is_number(x) and math.isfinite(x) for x in v)
+            and v[0] <= v[1])
 
 
 def _check_param(kind: str, name: str, spec: _ParamSpec, value: Any) -> None:
@@ -308,15 +303,17 @@ def _check_param(kind: str, name: str, spec: _ParamSpec, value: Any) -> None:
         raise ValueError(f"{where} of fault kind {kind!r} must be {what}, got {value!r}")
 
 
-def _param_low(spec: _ParamSpec, value: Any) -> Any:
-    """A representative fixed value (the lower ends) used to validate the ranges."""
+def _param_end(spec: _ParamSpec, value: Any, end: int) -> Any:
+    """A fixed value at one end of the ranges (``end`` 0: lower ends, 1: upper ends; for a
+    string list, its first or last entry), used to validate the ranges."""
+    i = -1 if end else 0
     if spec.kind == "str":
-        return value if isinstance(value, str) else value[0]
+        return value if isinstance(value, str) else value[i]
     if spec.kind == "vector":
         if _is_pair(value):
-            return [value[0]] * 3
-        return [v[0] if isinstance(v, (list, tuple)) else v for v in value]
-    return value[0] if isinstance(value, (list, tuple)) else value
+            return [value[i]] * 3
+        return [v[i] if isinstance(v, (list, tuple)) else v for v in value]
+    return value[i] if isinstance(value, (list, tuple)) else value
 
 
 def _param_draw(spec: _ParamSpec, value: Any, rng: np.random.Generator) -> Any:
@@ -378,8 +375,6 @@ def load_scenario(spec: str | Path | Mapping | ScenarioConfig) -> ScenarioConfig
 def _from_dict(raw: dict, where: str) -> ScenarioConfig:
     try:
         return _build(ScenarioConfig, raw, "")
-    except ScenarioError:
-        raise
     except _FieldError as e:
         raise ScenarioError(f"scenario {where!r}: field {e.path!r}: {e.message}") from None
 
@@ -463,17 +458,24 @@ class Episode:
     """One episode's draw from a scenario.
 
     Attributes:
-        loads: the load schedule (None: no load). load_attach: where it hangs.
+        loads: the load schedule (None: no load).
         pushes: the push schedule (possibly empty).
         faults: the active sensor faults, in chain order.
         mass_factor: (nb,) simulated / nominal mass of each body.
     """
 
     loads: LoadSchedule | None
-    load_attach: str
     pushes: PushSchedule
     faults: list[SensorFault]
     mass_factor: np.ndarray
+
+
+def check_sensors(cfg: ScenarioConfig, n_sensors: int) -> None:
+    """Raise ``ScenarioError`` naming the field if a fault lists a sensor the robot lacks."""
+    for i, fc in enumerate(cfg.faults):
+        if not isinstance(fc.sensors, str) and max(fc.sensors) >= n_sensors:
+            raise ScenarioError(f"scenario {cfg.name!r}: field 'faults[{i}].sensors': {list(fc.sensors)} "
+                                f"out of range for a robot with {n_sensors} F/T sensors")
 
 
 def sample_episode(cfg: ScenarioConfig, rng: np.random.Generator, attach_bodies: Mapping[str, tuple[int, ...]],
@@ -486,21 +488,13 @@ def sample_episode(cfg: ScenarioConfig, rng: np.random.Generator, attach_bodies:
         attach_bodies: body ids for each of :data:`ATTACH_POINTS`.
         push_body: body id pushed. n_sensors: number of F/T sensors. n_bodies: model nbody.
     """
-    loads, attach = None, ""
+    loads = None
     lc = cfg.loads
     if rng.random() < lc.probability:
         attach = lc.attach[int(rng.integers(len(lc.attach)))]
         n = int(rng.integers(lc.n_steps[0], lc.n_steps[1] + 1))
-        times = np.sort(rng.uniform(*lc.t_range, size=n))               # step times: sorted U(t_range)
-        if lc.levels:
-            masses = np.asarray(lc.levels)[rng.integers(len(lc.levels), size=n)]   # U{levels}
-        else:
-            masses = rng.uniform(*lc.mass_range, size=n)                 # U(mass_range)
-        if lc.staircase:
-            masses = np.sort(masses)
-        times = _strictly_increasing(times)
-        loads = LoadSchedule(tuple(LoadStep(float(t), float(m)) for t, m in zip(times, masses)),
-                             attach_bodies[attach])
+        loads = sample_load_schedule(rng, attach_bodies[attach], lc.mass_range[1], n, lc.t_range,
+                                     min_mass=lc.mass_range[0], levels=lc.levels, staircase=lc.staircase)
 
     pc = cfg.pushes
     if rng.random() < pc.probability:
@@ -525,7 +519,7 @@ def sample_episode(cfg: ScenarioConfig, rng: np.random.Generator, attach_bodies:
     mc = cfg.link_mass
     if rng.random() < mc.probability and mc.relative > 0:
         mass_factor[1:] = rng.uniform(1 - mc.relative, 1 + mc.relative, size=n_bodies - 1)  # U(1-r, 1+r)
-    return Episode(loads, attach, pushes, faults, mass_factor)
+    return Episode(loads, pushes, faults, mass_factor)
 
 
 def _sample_fault(fc: FaultConfig, rng: np.random.Generator, n_sensors: int, gate: bool) -> list[SensorFault]:
@@ -542,16 +536,6 @@ def _sample_fault(fc: FaultConfig, rng: np.random.Generator, n_sensors: int, gat
     elif fc.sensors == "one":
         sensors = (int(rng.integers(n_sensors)),)
     else:
-        sensors = tuple(s for s in fc.sensors if s < n_sensors)
-        if not sensors:
-            return []
+        sensors = fc.sensors                      # in range: checked against the robot (check_sensors)
     return [fc.sample(rng, sensors)]
 
-
-def _strictly_increasing(times: np.ndarray) -> np.ndarray:
-    """Nudge equal draws apart by 1 µs (LoadSchedule wants strictly increasing step times)."""
-    out = times.copy()
-    for i in range(1, len(out)):
-        if out[i] <= out[i - 1]:
-            out[i] = out[i - 1] + 1e-6
-    return out

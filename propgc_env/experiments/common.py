@@ -122,8 +122,13 @@ def run(robot: Robot, data: mujoco.MjData, loop: Backbone, duration: float, kp: 
     q_des = robot.q_nominal.copy() if q_des is None else np.asarray(q_des, dtype=float)
     qd_des = np.zeros(n)
     observers = dict(observers or {})
+    if not (isinstance(sample_every, int) and sample_every >= 1):
+        raise ValueError(f"sample_every must be an integer >= 1, got {sample_every!r}")
     steps = int(round(duration / m.opt.timestep))
     k = (steps + sample_every - 1) // sample_every
+    if k < 2:
+        raise ValueError(f"duration {duration} s gives {k} sample(s) every {sample_every} physics steps; "
+                         "need at least 2")
     rec = {name: np.zeros((k, n)) for name in ("q", "qd", "tau_m", "tau_act", "tau_imp", "tau_gc")}
     side_rec = {e: np.zeros((k, n)) for e in side}
     obs_rec = {lab: {e: np.zeros((k, n)) for e in ests} for lab, (_, ests) in observers.items()}
@@ -132,7 +137,6 @@ def run(robot: Robot, data: mujoco.MjData, loop: Backbone, duration: float, kp: 
     base_pos, tilt = np.zeros((k, 3)), np.zeros(k)
     scale, ext = np.ones(k), np.zeros(k)
     t_rec = np.zeros(k)
-    base = idx.base_body
     for i in tqdm(range(steps), desc=progress, disable=progress is None, leave=False, mininterval=0.5):
         t = i * m.opt.timestep
         if external is not None:

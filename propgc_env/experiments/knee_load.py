@@ -88,6 +88,7 @@ class KneeLoad:
     load_at: str
     load_bodies: tuple[str, ...]
     t_load: float
+    steady_s: float
     runs: dict[str, KneeRun]
 
 
@@ -112,6 +113,13 @@ def run(robot: Robot, K: float = K_KNEE, D: float = D_KNEE, mass: float = 5.0, l
         in_loop: estimators to put in the loop, one run each.
         progress: tqdm bars.
     """
+    if not (t_load >= 1.0 and steady_s > 0.0 and t_load + steady_s <= duration):
+        raise ValueError(f"need t_load >= 1 s (the second before the load is the reference), steady_s > 0 "
+                         f"and t_load + steady_s <= duration, got t_load={t_load}, steady_s={steady_s}, "
+                         f"duration={duration}")
+    for est in in_loop:
+        if est not in ("proportional", "direct"):
+            raise ValueError(f"in_loop: the knee-load experiment compares 'proportional' and 'direct', got {est!r}")
     names = load_bodies(robot, load_at)
     bodies = common.body_ids(robot, names)
     schedule = LoadSchedule((LoadStep(t_load, mass),), tuple(int(b) for b in bodies))
@@ -127,7 +135,7 @@ def run(robot: Robot, K: float = K_KNEE, D: float = D_KNEE, mass: float = 5.0, l
                         progress=f"knee-load {est}" if progress else None)
         runs[est] = _summarise(robot, tr, est, other, t_load, steady_s)
     return KneeLoad(robot=robot.config.name, K=K, D=D, mass=mass, load_at=load_at, load_bodies=names,
-                    t_load=t_load, runs=runs)
+                    t_load=t_load, steady_s=steady_s, runs=runs)
 
 
 def _summarise(robot: Robot, tr: common.Trace, est: str, other: str, t_load: float,

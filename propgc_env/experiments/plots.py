@@ -14,11 +14,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .common import ROCKING_PTP  # noqa: E402
 from .hip_load import PHASES, HipLoad, variance_reduction  # noqa: E402
 from .knee_load import KneeLoad  # noqa: E402
 from .push import PushResult  # noqa: E402
-from .startup import Startup  # noqa: E402
-from .table1 import CASES, Table1  # noqa: E402
+from .startup import GAIN_SETS, Startup  # noqa: E402
+from .table1 import CASES, ESTIMATORS, Table1  # noqa: E402
 
 DPI = 100
 COLORS = {"actual": "k", "direct": "tab:red", "proportional": "tab:blue", "model_only": "tab:gray",
@@ -51,7 +52,7 @@ def table1_figure(res: Table1, path: Path) -> Path:
     a.legend(loc="lower right", fontsize=8)
     cases = [c for c in CASES if c != "noise"] + ["noise"]
     x = np.arange(len(cases))
-    ests = [e for e in ("direct", "proportional", "model_only", "optimisation") if e in res.stats["baseline"]]
+    ests = [e for e in ESTIMATORS if e in res.stats["baseline"]]
     width = 0.8 / len(ests)
     for i, e in enumerate(ests):
         err = [res.stats[c][e]["mean"] - res.stats[c]["actual"]["mean"] for c in cases]
@@ -144,11 +145,11 @@ def hip_load_figure(res: HipLoad, path: Path) -> Path:
     d = fig.add_subplot(gs[2, 1])
     if "noise" in res.runs:
         red = 100 * variance_reduction(res.runs["noise"])
-        d.bar(np.arange(7), np.nan_to_num(red), color="tab:purple")
+        d.bar(np.arange(len(PHASES)), np.nan_to_num(red), color="tab:purple")
         for i in np.flatnonzero(~np.isfinite(red)):
             d.text(i, 0, "fell", ha="center", va="bottom", fontsize=7)
         d.axhspan(33, 85, color="0.85", zorder=0, label="paper: 33–85 %")
-        d.set_xticks(np.arange(7), PHASES, fontsize=8)
+        d.set_xticks(np.arange(len(PHASES)), PHASES, fontsize=8)
         d.legend(fontsize=8)
     d.set(ylabel="1 − var_p / var_s [%]", title="τgc variance reduction, noise, still phases")
     fig.tight_layout()
@@ -157,7 +158,7 @@ def hip_load_figure(res: HipLoad, path: Path) -> Path:
 
 def startup_figure(res: Startup, path: Path) -> Path:
     """Per gain set (columns): foot-load asymmetry, leg deviation, support and mass scale."""
-    gains = sorted({g for g, _ in res.runs}, key=["stiff", "hips"].index)
+    gains = sorted({g for g, _ in res.runs}, key=GAIN_SETS.index)
     fig, axes = plt.subplots(3, len(gains), figsize=(5 * len(gains), 7.2), sharex=True, squeeze=False)
     style = {"ramp": "tab:blue", "no_ramp": "tab:red", "direct": "0.4"}
     for j, g in enumerate(gains):
@@ -193,7 +194,7 @@ def push_figure(res: PushResult, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(6, 4))
     for est, v in res.asymmetry_ptp.items():
         ax.semilogy(res.forces, np.maximum(v, 1e-12), "o-", color=COLORS.get(est, "k"), label=f"{est} in the loop")
-    ax.axhline(0.5, color="0.6", ls=":", label="rocking threshold")
+    ax.axhline(ROCKING_PTP, color="0.6", ls=":", label="rocking threshold")
     ax.set(xlabel=f"lateral push on the base [N] for {res.duration:g} s",
            ylabel=f"asymmetry peak-to-peak, last {res.late_s:g} s",
            title=f"{res.robot}: stiff gains, {res.run_s:g} s runs")

@@ -57,7 +57,7 @@ def write_json(path: Path, obj) -> Path:
 def write_csv(path: Path, columns: dict[str, np.ndarray]) -> Path:
     """Write equal-length 1-D columns as a CSV with a header row."""
     names = list(columns)
-    rows = zip(*(np.asarray(columns[n]) for n in names))
+    rows = zip(*(np.asarray(columns[n]) for n in names), strict=True)
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(names)
@@ -144,10 +144,11 @@ def knee_load_report(res: KneeLoad, out: Path, tag: str) -> tuple[str, dict]:
     md = "\n\n".join([
         f"### Knee load ({tag}) — {res.robot}: knees K = {res.K:g} N·m/rad, D = {res.D:g} N·m·s/rad, "
         f"{res.mass:g} kg at {', '.join(res.load_bodies)} from t = {res.t_load:g} s",
-        _table(["in the loop", "knee deflection R / L, last 4 s [deg]", "peak |dq| R [deg]",
+        _table(["in the loop", f"knee deflection R / L, last {res.steady_s:g} s [deg]", "peak |dq| R [deg]",
                 "Δτgc^s R [N·m]", "Δτgc^p R [N·m]", "Δ base tilt [deg]", "RMS τs − (τp + τimp), after load [N·m]",
-                "same, last 4 s [N·m]", "foot-load asymmetry p-p, last 4 s", "fell"], rows),
-        "Δ: steady (last 4 s) minus the second before the load. With proportional in the loop, "
+                f"same, last {res.steady_s:g} s [N·m]", f"foot-load asymmetry p-p, last {res.steady_s:g} s",
+                "fell"], rows),
+        f"Δ: steady (last {res.steady_s:g} s) minus the second before the load. With proportional in the loop, "
         "τs − (τp + τimp) is the paper's identity (0 when static); with direct in the loop the same "
         "difference is the load torque that τp leaves out.",
     ])
@@ -218,7 +219,7 @@ def startup_report(res: Startup, out: Path) -> tuple[str, dict]:
         f"{res.t_ramp:g}–{res.t_ramp + res.ramp_s:g} s; {res.duration:g} s runs",
         _table(["gains", "variant", "both feet down [s]", "peak leg |dq| [deg]",
                 f"leg |dq| last {res.late_s:g} s [deg]", "peak tilt [deg]", "base excursion [mm]",
-                f"asymmetry p-p last {res.late_s:g} s", "time on one foot, last 3 s",
+                f"asymmetry p-p last {res.late_s:g} s", f"time on one foot, last {res.late_s:g} s",
                 "peak ankle |τgc − other| [N·m]", "fell at t [s]"], rows),
         "`ankle |τgc − other|`: largest difference at the ankle joints between the estimate in the "
         "loop and the other estimator (direct ↔ proportional) from the same readings.",

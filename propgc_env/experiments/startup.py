@@ -146,6 +146,9 @@ def run(robot: Robot, drop: float = 0.03, t_release: float = 0.5, release_s: flo
     t_ramp = t_release + release_s
     legs = robot.joint_mask("legs")
     ankles = np.array(["ANKLE" in j for j in robot.joints])
+    if not ankles.any():
+        raise ValueError(f"robot {robot.config.name!r}: no joint named *ANKLE*, which the start-up "
+                         "experiment compares the estimators on")
     out = {}
     for gains in gain_sets:
         if gains == "stiff":

@@ -21,11 +21,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..controller import Backbone
-from ..faults import paper_case
+from ..faults import PAPER_CASES, paper_case
 from ..robots.base import Robot
 from . import common
 
-CASES = ("baseline", "noise", "rotation", "rotation_neg", "scaling", "common_scaling")
+CASES = PAPER_CASES
 """Rows of our Table I: the paper's four cases plus the opposite rotation sign and the same
 x1.2 error on both sensors (the paper's "special property")."""
 

@@ -181,6 +181,15 @@ def _actuator_torque_limit(m: mujoco.MjModel, a: int, fallback: float) -> float:
     return float(fallback)
 
 
+def subtree_mask(model: mujoco.MjModel, root: int) -> np.ndarray:
+    """(nb,) bool: the bodies in the subtree of body ``root`` (inclusive)."""
+    inside = np.zeros(model.nbody, dtype=bool)
+    inside[root] = True
+    for b in range(root + 1, model.nbody):           # parents precede children in MuJoCo
+        inside[b] = inside[model.body_parentid[b]]
+    return inside
+
+
 def lowest_point(model: mujoco.MjModel, qpos: np.ndarray, geoms: list[int] | None = None) -> float:
     """World z (m) of the lowest point of the floor-colliding ``geoms`` (default: all geoms not
     on the world body) at ``qpos``; exact for spheres, capsules, boxes and meshes."""

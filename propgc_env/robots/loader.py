@@ -31,6 +31,7 @@ Every error names the file and the field.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.resources
 import re
 from pathlib import Path
@@ -40,7 +41,7 @@ import mujoco
 import numpy as np
 import yaml
 
-from .base import ContactConfig, Gains, Robot, RobotConfig, lowest_point
+from .base import ContactConfig, Gains, Robot, RobotConfig, lowest_point, subtree_mask
 
 _TOP_FIELDS = {"name", "mjcf", "base_body", "contacts", "posture", "groups", "gains", "torque_limits",
                "knees", "hips", "load_bodies", "base_height", "timestep"}
@@ -169,19 +170,15 @@ def _build(path: Path, raw: dict) -> Robot:
     for b in raw.get("load_bodies", []):
         if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, b) < 0:
             raise RobotFileError(f"{path}: field 'load_bodies' names {b!r}, which is not a body")
-    config_args = dict(
-        name=name, base_body=str(_field(raw, "base_body", path)), contacts=tuple(contacts),
-        posture=posture, groups=groups, gains=gains,
-        torque_limits={str(k): float(v) for k, v in dict(raw.get("torque_limits", {})).items()},
-        knees=tuple(_field(raw, "knees", path)), hips=tuple(_field(raw, "hips", path)),
-        load_bodies=tuple(_field(raw, "load_bodies", path)), base_height=0.0)
+    named = dict(base_body=str(_field(raw, "base_body", path)), knees=tuple(_field(raw, "knees", path)),
+                 hips=tuple(_field(raw, "hips", path)), load_bodies=tuple(_field(raw, "load_bodies", path)))
     try:
-        config = RobotConfig(**config_args)
-        if "base_height" in raw:
-            config_args["base_height"] = float(raw["base_height"])
-        else:
-            config_args["base_height"] = standing_base_height(Robot(config, model))
-        return Robot(RobotConfig(**config_args), model)
+        config = RobotConfig(
+            name=name, contacts=tuple(contacts), posture=posture, groups=groups, gains=gains,
+            torque_limits={str(k): float(v) for k, v in dict(raw.get("torque_limits", {})).items()},
+            base_height=0.0, **named)
+        height = float(raw["base_height"]) if "base_height" in raw else standing_base_height(Robot(config, model))
+        return Robot(dataclasses.replace(config, base_height=height), model)
     except (KeyError, ValueError) as e:
         raise RobotFileError(f"{path}: {e}") from e
 
@@ -217,8 +214,6 @@ def standing_base_height(robot: Robot) -> float:
     with the base upright and the joints at the posture."""
     m = robot.model
     sole_bodies = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, c.sole_body) for c in robot.config.contacts]
-    in_limb = np.zeros(m.nbody, dtype=bool)
-    for b in range(m.nbody):
-        in_limb[b] = b in sole_bodies or (b > 0 and in_limb[m.body_parentid[b]])
+    in_limb = np.any([subtree_mask(m, b) for b in sole_bodies], axis=0)
     geoms = [g for g in range(m.ngeom) if in_limb[m.geom_bodyid[g]]]
     return -lowest_point(m, robot.initial_qpos(base_height=0.0), geoms)
