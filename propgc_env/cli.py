@@ -7,6 +7,12 @@ PNG figure. ``all`` also writes ``report.md`` with every section.
 
 Experiments: ``table1`` (Table I), ``knee-load`` (Fig. 3), ``hip-load`` (Fig. 4), ``startup``
 (Sec. III-C start-up ramp), ``push`` (a lateral-push stability diagnostic of ours), ``all``.
+
+``propgc analyse stability [--robot NAME] [--out DIR] [--quick]`` linearises the standing
+closed loop (plant x backbone, sample and hold) for every backbone, maps its stability over the
+compliant gains and joint friction, checks the linear prediction against the nonlinear loop
+and maps the push basin (:mod:`propgc_env.stability`); writes ``DIR/NAME/stability.{md,json}``
+and ``stability_map.png``.
 """
 
 from __future__ import annotations
@@ -88,6 +94,23 @@ def reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def analyse(args: argparse.Namespace) -> int:
+    from .robots import load
+    from .stability import analysis, report
+    robot = load(args.robot)
+    t0 = time.perf_counter()
+    if args.quick:
+        rep = analysis.run(robot, stiffness_ratios=(4.0,), damping_times=(0.05,), frictions=(0.0,),
+                           forces=(10.0,), directions_deg=(90.0,))
+    else:
+        rep = analysis.run(robot, stiffness_ratios=(2.0, 4.0, 8.0), damping_times=(0.02, 0.05, 0.1),
+                           frictions=(0.0, 1.0), basin_variants=analysis.basin_variants())
+    files = report.write(rep, Path(args.out))
+    print(report.markdown(rep))
+    print(f"[stability of {robot.config.name}: {time.perf_counter() - t0:.0f} s, files: {', '.join(map(str, files))}]")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="propgc", description="Proportional gravity compensation: experiments.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -98,6 +121,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")
     r.add_argument("--quick", action="store_true", help="shorter runs, for a smoke test (not for reporting)")
     r.set_defaults(func=reproduce)
+    a = sub.add_parser("analyse", help="closed-loop analyses of the backbone")
+    a.add_argument("analysis", choices=("stability",))
+    a.add_argument("--robot", default="hrp4_class", help="robot name or YAML path (default: hrp4_class)")
+    a.add_argument("--out", default="out/stability", help="output folder (default: out/stability)")
+    a.add_argument("--quick", action="store_true", help="default gains only, one push (a smoke test)")
+    a.set_defaults(func=analyse)
     return p
 
 

@@ -26,16 +26,20 @@ from numba import njit
 from . import estimation
 from .compensation import (MassModel, _gravity_torque, _supported_mass_and_com, gravity_torque,
                            supported_mass_and_com)
-from .estimation import _contact_update, _proportional
+from .estimation import _contact_update, _implausible, _model_only, _proportional_blend
 from .faults import Fault, FaultChain, _apply_faults
 from .impedance import impedance_torque
 from .optimisation import optimisation
 from .robots.base import Robot
 from .sim import Readout, RobotIndex, _sensor_wrenches, index, read
 
-ESTIMATORS = ("proportional", "direct", "model_only", "optimisation", "none")
+ESTIMATORS = ("proportional", "proportional_blend", "direct", "model_only", "optimisation", "none")
 """Backbone estimator names: how the contact wrenches in ``tau_gc`` are obtained ("none": no
-gravity compensation at all, impedance only)."""
+gravity compensation at all, impedance only; "proportional_blend": the stabilised backbone,
+:func:`estimation.proportional_blend`)."""
+
+_COMPILED = ("proportional", "proportional_blend", "direct")
+"""Estimators whose whole tick is one compiled call (:meth:`Backbone.update`)."""
 
 
 @dataclass
@@ -73,12 +77,25 @@ class Backbone:
             default 5 % and 2.5 % of the robot's weight.
         min_ratio: the proportional split's fallback threshold (see :func:`estimation.proportional`).
         mu: friction coefficient assumed by the optimisation baseline.
+        blend_weight: weight of the proportional part in "proportional_blend" (ignored by the
+            other estimators), in [0, 1].
+        force_limit, torque_limit: the F/T sensors' range, N and N·m, scalars or per sensor
+            (inf: not known); a component at the range reads as saturated
+            (:func:`estimation.implausible`). :meth:`set_sensor_limits` changes them.
+        overload: a limb force above ``overload`` x the robot's weight is implausible.
+
+    Implausible readings (:func:`estimation.implausible`: a sensor reading exactly zero,
+    saturated, or beyond ``overload`` weights) are replaced, for that limb, by the model's
+    lever-rule wrench, and the limb counts as in contact; :attr:`implausible` says which limbs
+    the last tick replaced.
     """
 
     def __init__(self, robot: Robot, estimator: str = "proportional", faults: Fault | None = None,
                  body_mass: np.ndarray | None = None, contact_on: float | None = None,
                  contact_off: float | None = None, min_ratio: float = estimation.DEFAULT_MIN_RATIO,
-                 mu: float = 0.7):
+                 mu: float = 0.7, blend_weight: float = estimation.DEFAULT_BLEND_WEIGHT,
+                 force_limit: float = math.inf, torque_limit: float = math.inf,
+                 overload: float = estimation.DEFAULT_OVERLOAD):
         if estimator not in ESTIMATORS:
             raise ValueError(f"unknown estimator {estimator!r}; choose one of {ESTIMATORS}")
         self.robot = robot
@@ -95,11 +112,20 @@ class Backbone:
         self.faults = faults
         self.min_ratio = min_ratio
         self.mu = mu
+        if not (math.isfinite(blend_weight) and 0.0 <= blend_weight <= 1.0):
+            raise ValueError(f"blend_weight must be in [0, 1], got {blend_weight!r}")
+        self.blend_weight = float(blend_weight)
+        if not (isinstance(overload, (int, float)) and math.isfinite(overload) and overload > 0.0):
+            raise ValueError(f"overload must be finite and > 0, got {overload!r}")
+        self._max_force = float(overload) * weight
+        self.set_sensor_limits(force_limit, torque_limit)
         self.mass_scale = 1.0
         self._half_extent = np.array([c.sole_half_extent for c in robot.config.contacts])
         m, n = len(self.idx.site), len(robot.joints)
         self._last_F = np.zeros((m, 3))
         self._last_T = np.zeros((m, 3))
+        self.implausible = np.zeros(m, dtype=bool)
+        """(m,) bool: limbs whose reading the last tick replaced by the model's wrench."""
         self._rng = np.random.default_rng()
         # Buffers of :meth:`update`: the raw readings, and the latest estimate.
         self._F_raw, self._T_raw = np.zeros((m, 3)), np.zeros((m, 3))
@@ -108,6 +134,12 @@ class Backbone:
         self._tau_new = np.zeros(n)
         self._M = 0.0
         self._bound: tuple = (None, None, ())    # see _bind
+
+    def set_sensor_limits(self, force_limit=math.inf, torque_limit=math.inf) -> None:
+        """The F/T sensors' ranges, N and N·m, scalars or (m,) per sensor (inf: unknown)."""
+        m = len(self.idx.site)
+        self.force_limit = estimation.sensor_limits(force_limit, m, "force_limit")
+        self.torque_limit = estimation.sensor_limits(torque_limit, m, "torque_limit")
 
     @property
     def faults(self) -> FaultChain:
@@ -128,6 +160,7 @@ class Backbone:
         self._tau_gc[:] = 0.0
         self._last_F[:] = 0.0
         self._last_T[:] = 0.0
+        self.implausible[:] = False
         self.contacts.reset()
         if data is not None:
             r = read(self.robot.model, data, self.idx)
@@ -152,7 +185,7 @@ class Backbone:
             ValueError: the state is not finite (a diverged simulation); :attr:`tau_gc` keeps
                 the last finite value.
         """
-        if self.estimator not in ("proportional", "direct"):
+        if self.estimator not in _COMPILED:
             r = read(self.robot.model, data, self.idx, soles=self.estimator == "optimisation")
             self._F_raw[:], self._T_raw[:] = r.F_s, r.T_s
             est = self.estimate(r, *self.sense(r))
@@ -161,8 +194,9 @@ class Backbone:
         if data is not self._bound[0] or self._faults is not self._bound[1]:
             self._bind(data)
         self._faults.draw(self._rng)
-        self._M = _update_kernel(self.estimator == "proportional", self.mass_scale, self.min_ratio,
-                                 self.contacts.state, *self._bound[2])
+        self._M = _update_kernel(self.estimator != "direct", self._weight(self.estimator), self.mass_scale,
+                                 self.min_ratio, self.force_limit, self.torque_limit, self._max_force,
+                                 self.contacts.state, self.implausible, *self._bound[2])
         if not math.isfinite(self._M):
             raise ValueError("the state is not finite (diverged simulation): no tau_gc")
         return self._tau_gc
@@ -209,25 +243,33 @@ class Backbone:
                         self._last_F.copy(), self._last_T.copy(), self._M)
 
     def sense(self, readout: Readout) -> tuple[np.ndarray, np.ndarray]:
-        """Faulted sensor readings (base frame); a non-finite sensor repeats its last finite value."""
+        """Faulted sensor readings (base frame); a non-finite sensor repeats its last finite value.
+        Also flags the implausible limbs (:attr:`implausible`) for the next :meth:`estimate`."""
         F, T = self.faults.apply(readout.F_s, readout.T_s, self._rng)
         if np.isfinite(F).all() and np.isfinite(T).all():      # the common case, fast
             np.copyto(self._last_F, F)
             np.copyto(self._last_T, T)
-            return F, T
-        ok = np.isfinite(F).all(axis=1) & np.isfinite(T).all(axis=1)
-        self._last_F[ok] = F[ok]
-        self._last_T[ok] = T[ok]
-        return self._last_F.copy(), self._last_T.copy()
+        else:
+            ok = np.isfinite(F).all(axis=1) & np.isfinite(T).all(axis=1)
+            self._last_F[ok] = F[ok]
+            self._last_T[ok] = T[ok]
+            F, T = self._last_F.copy(), self._last_T.copy()
+        _implausible(self._last_F, self._last_T, self._max_force, self.force_limit, self.torque_limit,
+                     self.implausible)
+        return F, T
 
     def estimate(self, readout: Readout, F_s: np.ndarray, T_s: np.ndarray,
                  estimator: str | None = None, in_contact: np.ndarray | None = None) -> Estimate:
         """Contact wrenches and ``tau_gc`` from given readings (does not touch the episode state
-        unless ``in_contact`` is None, in which case the contact rule is updated)."""
+        unless ``in_contact`` is None, in which case the contact rule is updated). The limbs
+        :meth:`sense` flagged implausible count as in contact and get the model's wrench."""
         name = self.estimator if estimator is None else estimator
         g_base = readout.to_base(readout.gravity)
+        flags = self.implausible
         if in_contact is None:
-            in_contact = self.contacts.update(F_s, g_base)
+            self.contacts.update(F_s, g_base)
+            self.contacts.state |= flags
+            in_contact = self.contacts.state.copy()
         else:
             in_contact = np.asarray(in_contact, dtype=bool)
         m = len(self.idx.site)
@@ -237,17 +279,20 @@ class Backbone:
         if name == "none":
             zeros = np.zeros((m, 3))
             return Estimate(zeros, zeros, in_contact, np.zeros(len(readout.q)), F_s, T_s, 0.0)
-        if name in ("proportional", "direct"):       # the backbones of RL loops: one compiled call
+        if name in _COMPILED:                        # the backbones of RL loops: one compiled call
             F_w, T_w, tau_gc = np.empty((m, 3)), np.empty((m, 3)), np.empty(len(readout.q))
             mm = self.mm
             M = _sensor_based_tau_gc(
-                name == "proportional", mm.body_mass, mm.below, mm.joint_subtree, mm.joint_sensor,
-                mm.compensated, readout.R_base, F_s, T_s, in_contact, readout.anchors, readout.axes,
+                name != "direct", self._weight(name), mm.body_mass, mm.below, mm.joint_subtree, mm.joint_sensor,
+                mm.compensated, readout.R_base, F_s, T_s, in_contact, flags, readout.anchors, readout.axes,
                 readout.body_com, readout.sensor_pos, readout.gravity, self.mass_scale, self.min_ratio,
                 F_w, T_w, tau_gc)
             return Estimate(F_w, T_w, in_contact, tau_gc, F_s, T_s, M)
         M, com = supported_mass_and_com(self.mm, readout.body_com, in_contact)
         r = readout.to_base(readout.sensor_pos - com)
+        if flags.any():                              # implausible limbs: the model's wrench
+            F_m, T_m = estimation.model_only(self.mass_scale * M, g_base, r, in_contact)
+            F_s, T_s = np.where(flags[:, None], F_m, F_s), np.where(flags[:, None], T_m, T_s)
         if name == "model_only":
             F_b, T_b = estimation.model_only(self.mass_scale * M, g_base, r, in_contact)
         else:
@@ -257,6 +302,10 @@ class Backbone:
         tau_gc = gravity_torque(self.mm, readout.anchors, readout.axes, readout.body_com,
                                 readout.sensor_pos, F_w, T_w, in_contact, readout.gravity)
         return Estimate(F_w, T_w, in_contact, tau_gc, F_s, T_s, M)
+
+    def _weight(self, name: str) -> float:
+        """Weight of the proportional part for the compiled kernels (1 for plain proportional)."""
+        return self.blend_weight if name == "proportional_blend" else 1.0
 
     def _optimisation(self, readout, F_s, T_s, M, g_base, r, in_contact):
         if readout.sole_pos is None:
@@ -278,32 +327,42 @@ class Backbone:
 
 
 @njit(cache=True, error_model="numpy")
-def _sensor_based_tau_gc(proportional, body_mass, below, joint_subtree, joint_sensor, compensated,
-                         R_base, F_s, T_s, in_contact, anchors, axes, body_com, sensor_pos, gravity,
+def _sensor_based_tau_gc(proportional, weight, body_mass, below, joint_subtree, joint_sensor, compensated,
+                         R_base, F_s, T_s, in_contact, implausible, anchors, axes, body_com, sensor_pos, gravity,
                          mass_scale, min_ratio, F_w, T_w, tau_gc):  # pragma: no cover - compiled
     """:meth:`Backbone.estimate` for the direct and proportional estimators in one compiled call:
-    the same kernels as :func:`estimation.proportional` and :func:`compensation.gravity_torque`,
-    composed without Python in between. Writes world-frame ``F_w``, ``T_w`` and ``tau_gc``;
-    returns the supported mass used (times ``mass_scale`` for proportional)."""
+    the same kernels as :func:`estimation.proportional_blend` (``weight`` 1: plain proportional)
+    and :func:`compensation.gravity_torque`, composed without Python in between. The readings
+    of the ``implausible`` limbs are replaced by the model's lever-rule wrench
+    (:func:`estimation.model_only`) first. Writes world-frame ``F_w``, ``T_w`` and ``tau_gc``;
+    returns the supported mass used (times ``mass_scale`` for the proportional ones)."""
     m = F_s.shape[0]
     com = np.empty(3)
     M = _supported_mass_and_com(body_mass, below, in_contact, body_com, com)
+    g_base = np.empty(3)
+    r = np.empty((m, 3))
+    for k in range(3):                             # base = R_base^T world
+        g_base[k] = R_base[0, k] * gravity[0] + R_base[1, k] * gravity[1] + R_base[2, k] * gravity[2]
+        for j in range(m):
+            r[j, k] = (R_base[0, k] * (sensor_pos[j, 0] - com[0]) + R_base[1, k] * (sensor_pos[j, 1] - com[1])
+                       + R_base[2, k] * (sensor_pos[j, 2] - com[2]))
+    F_use, T_use = F_s, T_s
+    if implausible.any():
+        F_use, T_use = F_s.copy(), T_s.copy()
+        F_m, T_m = np.empty((m, 3)), np.empty((m, 3))
+        _model_only(M * mass_scale, g_base, r, in_contact, F_m, T_m)
+        for j in range(m):
+            if implausible[j]:
+                F_use[j], T_use[j] = F_m[j], T_m[j]
     F_b, T_b = np.empty((m, 3)), np.empty((m, 3))
     if proportional:
-        g_base = np.empty(3)
-        r = np.empty((m, 3))
-        for k in range(3):                         # base = R_base^T world
-            g_base[k] = R_base[0, k] * gravity[0] + R_base[1, k] * gravity[1] + R_base[2, k] * gravity[2]
-            for j in range(m):
-                r[j, k] = (R_base[0, k] * (sensor_pos[j, 0] - com[0]) + R_base[1, k] * (sensor_pos[j, 1] - com[1])
-                           + R_base[2, k] * (sensor_pos[j, 2] - com[2]))
         M *= mass_scale
-        _proportional(F_s, T_s, M, g_base, r, in_contact, min_ratio, F_b, T_b)
+        _proportional_blend(F_use, T_use, M, g_base, r, in_contact, min_ratio, weight, F_b, T_b)
     else:
         for j in range(m):
             for k in range(3):
-                F_b[j, k] = F_s[j, k] if in_contact[j] else 0.0
-                T_b[j, k] = T_s[j, k] if in_contact[j] else 0.0
+                F_b[j, k] = F_use[j, k] if in_contact[j] else 0.0
+                T_b[j, k] = T_use[j, k] if in_contact[j] else 0.0
     for j in range(m):                             # world = R_base base
         for k in range(3):
             F_w[j, k] = R_base[k, 0] * F_b[j, 0] + R_base[k, 1] * F_b[j, 1] + R_base[k, 2] * F_b[j, 2]
@@ -314,14 +373,16 @@ def _sensor_based_tau_gc(proportional, body_mass, below, joint_subtree, joint_se
 
 
 @njit(cache=True, error_model="numpy")
-def _update_kernel(proportional, mass_scale, min_ratio, state, body_mass, below, joint_subtree, joint_sensor,
+def _update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, torque_limit, max_force, state,
+                   implausible, body_mass, below, joint_subtree, joint_sensor,
                    compensated, xmat, base, site_xmat, sensordata, site, force_adr, torque_adr, xanchor, xaxis,
                    joint_ids, xipos, site_xpos, gravity, kinds, rows, params, ring, offset, capacity, count,
                    normals, uniforms, F_raw, T_raw, F, T, last_F, last_T, on_force, off_force, F_w, T_w,
                    tau_new, tau_gc):  # pragma: no cover - compiled
     """:meth:`Backbone.update` on MuJoCo's arrays: read the sensors (``F_raw``, ``T_raw``, base
     frame), apply the compiled fault chain (into ``F``, ``T``), hold the last finite reading per
-    sensor (``last_F``, ``last_T``), the contact rule (``state``), then
+    sensor (``last_F``, ``last_T``), flag the implausible limbs (``implausible``), the contact
+    rule (``state``, flagged limbs in contact), then
     :func:`_sensor_based_tau_gc` into ``tau_new``, copied to ``tau_gc`` if finite. Returns the
     supported mass, NaN (``tau_gc`` kept) if not finite."""
     R_base = xmat[base].reshape(3, 3)
@@ -341,7 +402,10 @@ def _update_kernel(proportional, mass_scale, min_ratio, state, body_mass, below,
     g_base = np.empty(3)
     for k in range(3):
         g_base[k] = R_base[0, k] * gravity[0] + R_base[1, k] * gravity[1] + R_base[2, k] * gravity[2]
+    _implausible(last_F, last_T, max_force, force_limit, torque_limit, implausible)
     _contact_update(last_F, g_base, state, on_force, off_force)
+    for j in range(m):
+        state[j] = state[j] or implausible[j]
     anchors, axes, sensor_pos = np.empty((n, 3)), np.empty((n, 3)), np.empty((m, 3))
     for i in range(n):
         for k in range(3):
@@ -350,8 +414,8 @@ def _update_kernel(proportional, mass_scale, min_ratio, state, body_mass, below,
     for j in range(m):
         for k in range(3):
             sensor_pos[j, k] = site_xpos[site[j], k]
-    M = _sensor_based_tau_gc(proportional, body_mass, below, joint_subtree, joint_sensor, compensated, R_base,
-                             last_F, last_T, state, anchors, axes, xipos, sensor_pos, gravity, mass_scale,
+    M = _sensor_based_tau_gc(proportional, weight, body_mass, below, joint_subtree, joint_sensor, compensated, R_base,
+                             last_F, last_T, state, implausible, anchors, axes, xipos, sensor_pos, gravity, mass_scale,
                              min_ratio, F_w, T_w, tau_new)
     for i in range(n):
         if not math.isfinite(tau_new[i]):

@@ -231,6 +231,66 @@ def proportional(F_s: np.ndarray, T_s: np.ndarray, supported_mass: float, gravit
     return F_p, T_p
 
 
+DEFAULT_BLEND_WEIGHT = 0.5
+"""Default weight of the proportional part in :func:`proportional_blend` (see
+``docs/reproduction.md``, Stability: chosen from the closed-loop analysis)."""
+
+
+def proportional_blend(F_s: np.ndarray, T_s: np.ndarray, supported_mass: float, gravity: np.ndarray,
+                       com_to_sensor: np.ndarray, in_contact: np.ndarray | None = None,
+                       weight: float = DEFAULT_BLEND_WEIGHT, mass_scale: float = 1.0,
+                       min_ratio: float = DEFAULT_MIN_RATIO) -> tuple[np.ndarray, np.ndarray]:
+    """The proportional estimate blended with the model's lever-rule split, the stabilised
+    backbone: ``weight * proportional + (1 - weight) * model_only`` (both with the model mass
+    ``mass_scale * M``).
+
+    Why: linearised about a standing equilibrium, the proportional estimate passes the
+    foot-to-foot difference of the readings with gain 1 (as the direct one does) while it
+    replaces their common part (the body's measured inertial wrench) by the model's static
+    one; that combination feeds a foot-to-foot rocking mode (``propgc analyse stability``).
+    The lever-rule part follows the model's COM instead of the readings, so the blend scales
+    the sensor-difference feedback down to ``weight``. Both parts satisfy Eq. 8 and Eq. 11, so
+    the blend does too; both ignore a load the sensors see in common (the impedance feels it),
+    and a common scale or rotation on all sensors still cancels. What the model part gives up
+    is the paper's point against the lever rule: internal forces between the feet are seen
+    only with ``weight``.
+
+    Args: as :func:`proportional`, plus ``weight`` in [0, 1] (1: the paper's method, 0: model-only).
+
+    Returns:
+        (F, T): (m, 3) wrenches on the supported part, base frame (Eq. 8 and 11 exact).
+    """
+    F_s, T_s, mask = _check_wrenches(F_s, T_s, in_contact)
+    gravity = _check_vector(gravity, "gravity")
+    r = _check_array(com_to_sensor, F_s.shape, "com_to_sensor")
+    if not (math.isfinite(supported_mass) and supported_mass >= 0.0):
+        raise ValueError(f"supported_mass must be finite and >= 0, got {supported_mass}")
+    if not (math.isfinite(mass_scale) and mass_scale >= 0.0):
+        raise ValueError(f"mass_scale must be finite and >= 0, got {mass_scale}")
+    if not min_ratio > 0.0:
+        raise ValueError(f"min_ratio must be > 0, got {min_ratio}")
+    if not (math.isfinite(weight) and 0.0 <= weight <= 1.0):
+        raise ValueError(f"weight must be in [0, 1], got {weight}")
+    F, T = np.zeros_like(F_s), np.zeros_like(T_s)
+    _proportional_blend(F_s, T_s, float(mass_scale * supported_mass), gravity, r, mask, float(min_ratio),
+                        float(weight), F, T)
+    return F, T
+
+
+@njit(cache=True, error_model="numpy")
+def _proportional_blend(F_s, T_s, mass, gravity, r, mask, min_ratio, weight, F, T):  # pragma: no cover
+    """:func:`proportional_blend` for finite inputs, into (m, 3) ``F``, ``T``."""
+    _proportional(F_s, T_s, mass, gravity, r, mask, min_ratio, F, T)
+    if weight >= 1.0:
+        return
+    F_m, T_m = np.empty_like(F), np.empty_like(T)
+    _model_only(mass, gravity, r, mask, F_m, T_m)
+    for j in range(F.shape[0]):
+        for k in range(3):
+            F[j, k] = weight * F[j, k] + (1.0 - weight) * F_m[j, k]
+            T[j, k] = weight * T[j, k] + (1.0 - weight) * T_m[j, k]
+
+
 def model_only(supported_mass: float, gravity: np.ndarray, com_to_sensor: np.ndarray,
                in_contact: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Open-loop model split (Sec. II-A): the weight shared by the lever rule, no sensors.
@@ -259,18 +319,49 @@ def model_only(supported_mass: float, gravity: np.ndarray, com_to_sensor: np.nda
         raise ValueError(f"supported_mass must be finite and >= 0, got {supported_mass}")
     F = np.zeros_like(r)
     T = np.zeros_like(r)
-    idx = np.flatnonzero(mask)
-    if idx.size == 0:
-        return F, T
-    up = -gravity / np.linalg.norm(gravity)
-    r_perp = r[idx] - np.outer(r[idx] @ up, up)
-    A = np.vstack([np.ones(idx.size), r_perp.T])
-    b = np.array([1.0, 0.0, 0.0, 0.0])
-    w = np.maximum(np.linalg.lstsq(A, b, rcond=None)[0], 0.0)
-    w = w / w.sum() if w.sum() > 0.0 else np.full(idx.size, 1.0 / idx.size)
-    F[idx] = -np.outer(w, supported_mass * gravity)
-    T[idx] = -np.outer(w, np.cross(r[idx], F[idx]).sum(axis=0))
+    _model_only(float(supported_mass), gravity, r, mask, F, T)
     return F, T
+
+
+@njit(cache=True, error_model="numpy")
+def _model_only(mass, gravity, r, mask, F, T):  # pragma: no cover - compiled
+    """The lever-rule split of :func:`model_only` for finite inputs, into (m, 3) ``F``, ``T``
+    (zero where not in contact; all zero when no limb is, or gravity is zero)."""
+    m = r.shape[0]
+    F[:] = 0.0
+    T[:] = 0.0
+    idx = np.flatnonzero(mask)
+    k = idx.shape[0]
+    gn = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
+    if k == 0 or gn == 0.0:
+        return
+    up = -gravity / gn
+    A = np.zeros((4, k))
+    for c in range(k):
+        rj = r[idx[c]]
+        h = rj[0] * up[0] + rj[1] * up[1] + rj[2] * up[2]
+        A[0, c] = 1.0
+        for a in range(3):
+            A[1 + a, c] = rj[a] - h * up[a]
+    b = np.array([1.0, 0.0, 0.0, 0.0])
+    w = np.linalg.pinv(A) @ b
+    total = 0.0
+    for c in range(k):
+        w[c] = max(w[c], 0.0)
+        total += w[c]
+    for c in range(k):
+        w[c] = w[c] / total if total > 0.0 else 1.0 / k
+    moment = np.zeros(3)                               # sum_k r_k x F_k
+    for c in range(k):
+        j = idx[c]
+        for a in range(3):
+            F[j, a] = -w[c] * mass * gravity[a]
+        moment[0] += r[j, 1] * F[j, 2] - r[j, 2] * F[j, 1]
+        moment[1] += r[j, 2] * F[j, 0] - r[j, 0] * F[j, 2]
+        moment[2] += r[j, 0] * F[j, 1] - r[j, 1] * F[j, 0]
+    for c in range(k):
+        for a in range(3):
+            T[idx[c], a] = -w[c] * moment[a]
 
 
 class ContactDetector:
@@ -308,6 +399,61 @@ def _contact_update(F_s, gravity, state, on_force, off_force):  # pragma: no cov
             state[j] = True
         elif load < off_force:
             state[j] = False
+
+
+DEFAULT_OVERLOAD = 2.0
+"""Default ``overload`` of :func:`implausible`: one limb reading more than twice the robot's
+weight is not a reading of this robot standing."""
+
+
+def implausible(F_s: np.ndarray, T_s: np.ndarray, weight: float, force_limit=math.inf,
+                torque_limit=math.inf, overload: float = DEFAULT_OVERLOAD) -> np.ndarray:
+    """(m,) bool: the limbs whose reading cannot be a reading of this robot's load.
+
+    A limb is implausible when its sensor reads exactly zero on all six axes (a dead or
+    disconnected sensor: a lifted foot reads the weight of what hangs below the sensor, never
+    an exact zero), when a component reaches the sensor's range (``force_limit`` N,
+    ``torque_limit`` N·m: saturated), or when its force exceeds ``overload`` times the robot's
+    ``weight`` (N). The backbone replaces such a limb's reading by the model's lever-rule
+    wrench for it (:func:`model_only`) and counts the limb in contact.
+
+    Args:
+        F_s, T_s: (m, 3) readings, N and N·m (any frame). weight: M g of the model, N, > 0.
+        force_limit, torque_limit: the sensors' ranges, scalars or (m,) per sensor (inf:
+            unknown, the rule is off).
+        overload: the force bound as a multiple of ``weight``, > 0.
+    """
+    F_s, T_s, _ = _check_wrenches(F_s, T_s, None)
+    if not (math.isfinite(weight) and weight > 0.0):
+        raise ValueError(f"weight must be finite and > 0, got {weight}")
+    if not (math.isfinite(overload) and overload > 0.0):
+        raise ValueError(f"overload must be finite and > 0, got {overload}")
+    f_lim, t_lim = sensor_limits(force_limit, len(F_s), "force_limit"), sensor_limits(torque_limit, len(F_s), "torque_limit")
+    flags = np.zeros(len(F_s), dtype=bool)
+    _implausible(F_s, T_s, float(overload * weight), f_lim, t_lim, flags)
+    return flags
+
+
+def sensor_limits(value, m: int, name: str) -> np.ndarray:
+    """(m,) float: a sensor range given as a scalar or per sensor, each > 0 (inf allowed)."""
+    out = np.broadcast_to(np.asarray(value, dtype=float), (m,)).copy() if np.ndim(value) <= 1 else None
+    if out is None or np.isnan(out).any() or not (out > 0).all():
+        raise ValueError(f"{name} must be > 0, a scalar or ({m},), got {value!r}")
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _implausible(F_s, T_s, max_force, force_limit, torque_limit, flags):  # pragma: no cover - compiled
+    """:func:`implausible` into ``flags`` (``max_force = overload * weight``)."""
+    for j in range(F_s.shape[0]):
+        zero = True
+        saturated = False
+        norm2 = 0.0
+        for k in range(3):
+            zero = zero and F_s[j, k] == 0.0 and T_s[j, k] == 0.0
+            saturated = saturated or abs(F_s[j, k]) >= force_limit[j] or abs(T_s[j, k]) >= torque_limit[j]
+            norm2 += F_s[j, k] * F_s[j, k]
+        flags[j] = zero or saturated or norm2 > max_force * max_force
 
 
 def startup_mass_scale(t: float, t_start: float, t_end: float, initial: float = 0.4,

@@ -125,7 +125,7 @@ def test_diagnostics_do_not_disturb_the_simulation():
     for x, y in zip(with_diag[1:], without[1:]):
         assert np.array_equal(x[0], y[0]) and x[1] == y[1]
     info = with_diag[-1][-1]
-    assert set(info["diagnostics"]) == {"direct", "model_only", "optimisation", "true"}
+    assert set(info["diagnostics"]) == {"direct", "proportional_blend", "model_only", "optimisation", "true"}
     assert "diagnostics" not in without[-1][-1]
 
 

@@ -1,0 +1,144 @@
+"""The plant the stability analysis linearises: a robot with the env's actuator law, standing.
+
+The analysed closed loop is the one :class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv`
+runs with a zero action: every physics step MuJoCo applies ``tau = ctrl - K q - D qd`` (affine
+actuators, the impedance integrated by MuJoCo) with ``ctrl = K q_nom + tau_gc``, and ``tau_gc``
+is recomputed by the backbone every ``substeps`` physics steps from the sensors (sample and
+hold). This module builds that plant at given gains and joint friction and brings it to rest.
+
+Units: K in N·m/rad, D in N·m·s/rad, friction loss in N·m, time in s.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ..controller import Backbone, settle
+from ..robots.base import Robot
+
+
+@dataclass
+class Plant:
+    """A private copy of a robot's model with the env's actuator law, at one set of gains.
+
+    Attributes:
+        robot: the robot, its model a private copy (actuators rewritten, friction set).
+        kp, kd: (n,) joint stiffness and damping, actuator order.
+        friction: (n,) MuJoCo ``frictionloss`` on the actuated joints, N·m.
+        q_des: (n,) the set point (the nominal posture), rad.
+    """
+
+    robot: Robot
+    kp: np.ndarray
+    kd: np.ndarray
+    friction: np.ndarray
+    q_des: np.ndarray
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        return self.robot.model
+
+
+def make_plant(robot: Robot, kp: np.ndarray, kd: np.ndarray, friction: float | np.ndarray = 0.0,
+               friction_mask: np.ndarray | None = None) -> Plant:
+    """The robot's model copied, its motors turned into the env's affine actuators at (kp, kd),
+    and ``friction`` N·m of joint friction loss on the joints of ``friction_mask`` (default: all
+    actuated joints)."""
+    model = copy.deepcopy(robot.model)
+    r = Robot(robot.config, model)
+    n = len(r.joints)
+    kp, kd = np.broadcast_to(np.asarray(kp, float), (n,)).copy(), np.broadcast_to(np.asarray(kd, float), (n,)).copy()
+    mask = np.ones(n, dtype=bool) if friction_mask is None else np.asarray(friction_mask, dtype=bool)
+    fr = np.where(mask, np.broadcast_to(np.asarray(friction, float), (n,)), 0.0)
+    if not (np.isfinite(fr).all() and (fr >= 0).all()):
+        raise ValueError(f"friction must be finite and >= 0 N·m, got {friction!r}")
+    bb = Backbone(r, "direct")
+    configure_actuators(model, bb.idx, kp, kd, r.torque_limit)
+    model.dof_frictionloss[bb.idx.dof_ids] = fr
+    return Plant(r, kp, kd, fr, r.q_nominal.copy())
+
+
+def configure_actuators(model, idx, kp, kd, limit):  # TEMP until the gains module lands
+    gear = idx.gear
+    a = idx.actuator_ids
+    model.actuator_dyntype[a] = int(mujoco.mjtDyn.mjDYN_NONE)
+    model.actuator_gaintype[a] = int(mujoco.mjtGain.mjGAIN_FIXED)
+    model.actuator_biastype[a] = int(mujoco.mjtBias.mjBIAS_AFFINE)
+    model.actuator_gainprm[a] = 0.0
+    model.actuator_biasprm[a] = 0.0
+    model.actuator_gainprm[a, 0] = 1.0 / gear
+    model.actuator_biasprm[a, 1] = -kp / gear ** 2
+    model.actuator_biasprm[a, 2] = -kd / gear ** 2
+    model.actuator_ctrllimited[a] = 0
+    finite = np.isfinite(limit)
+    model.actuator_forcelimited[a] = finite.astype(np.uint8)
+    bound = np.where(finite, limit, 0.0) / np.abs(gear)
+    model.actuator_forcerange[a, 0] = -bound
+    model.actuator_forcerange[a, 1] = bound
+
+
+def hold(plant: Plant, data: mujoco.MjData, backbone: Backbone, seconds: float, substeps: int,
+         external=None) -> None:
+    """Run the loop for ``seconds``: every ``substeps`` physics steps the backbone updates
+    ``tau_gc`` (after the step that produced the readings), held in ``ctrl`` in between.
+    ``external(step, data)``, if given, sets ``xfrc_applied`` before each physics step."""
+    m = plant.model
+    kpq = plant.kp * plant.q_des
+    steps = int(round(seconds / m.opt.timestep))
+    for i in range(steps):
+        if i % substeps == 0:
+            data.ctrl[:] = kpq + backbone.update(data)
+        if external is not None:
+            external(i, data)
+        mujoco.mj_step(m, data)
+
+
+def equilibrium(plant: Plant, robot: Robot, estimator: str = "direct", seconds: float = 4.0,
+                weight: float = 1.0) -> mujoco.MjData:
+    """The plant at rest: the robot settled under stiff PD + direct compensation
+    (:func:`controller.settle` on ``robot``, the plant's source, 3 s), then ``seconds`` of the plant's own gains with
+    ``estimator`` updated every physics step. The direct, proportional and optimisation
+    estimators are exact in a static state, so they share this equilibrium; an inexact one
+    (model_only, a blend with it: ``weight``) settles to its own, hence ``estimator``.
+
+    Returns the ``MjData`` after the last step with ``mj_forward`` applied (sensors current)
+    and ``ctrl`` holding ``K q_des + tau_gc`` of that state.
+    """
+    base = settle(robot, 3.0)                     # on the robot's own model: plain motors
+    data = mujoco.MjData(plant.model)
+    data.qpos[:], data.qvel[:] = base.qpos, base.qvel
+    mujoco.mj_forward(plant.model, data)
+    bb = Backbone(plant.robot, estimator, blend_weight=weight)
+    bb.reset(np.random.default_rng(0), data)
+    hold(plant, data, bb, seconds, 1)
+    mujoco.mj_forward(plant.model, data)
+    data.ctrl[:] = plant.kp * plant.q_des + bb.update(data)
+    return data
+
+
+STIFFNESS_RATIO = 4.0
+"""Compliant K / gravity moment (``robots.dynamics``): 4 puts hrp4_class's hip pitch at
+K = 104 N·m/rad, the paper's hip K = 100 N·m/rad on HRP-4."""
+
+DAMPING_TIME = 0.05
+"""Compliant D / K, s: the paper's hip ratio (D = 5 N·m·s/rad for K = 100 N·m/rad)."""
+
+DAMPING_LIMIT = 0.5
+"""Largest ``D dt / M_ii`` allowed (explicit damping stays well inside its stability bound 2)."""
+
+
+def compliant_gains(robot: Robot, compliant: np.ndarray, dt: float, stiffness_ratio: float = STIFFNESS_RATIO,
+                    damping_time: float = DAMPING_TIME, damping_limit: float = DAMPING_LIMIT
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """(kp, kd), actuator order: on the ``compliant`` joints ``K = stiffness_ratio * m g l``
+    and ``D = min(damping_time * K, damping_limit * M_ii / dt)`` (``robots.dynamics``); the
+    robot's stiff gains elsewhere."""
+    from ..robots.dynamics import joint_scales
+    s = joint_scales(robot)
+    K = stiffness_ratio * s.gravity_moment
+    D = np.minimum(damping_time * K, damping_limit * s.tree_inertia / dt)
+    return np.where(compliant, K, robot.kp), np.where(compliant, D, robot.kd)

@@ -1,0 +1,75 @@
+"""The closed-loop linearisation (``propgc_env.stability``): the linear model predicts the
+nonlinear loop, and it names the mechanism of the foot-to-foot rocking."""
+
+import copy
+
+import numpy as np
+import pytest
+
+from propgc_env import robots
+from propgc_env.compensation import supported_mass_and_com
+from propgc_env.controller import Backbone
+from propgc_env.stability import analysis, linear
+from propgc_env.stability.plant import compliant_gains, equilibrium, make_plant
+
+
+@pytest.fixture(scope="module")
+def standing():
+    r = robots.load("hrp4_class")
+    kp, kd = compliant_gains(r, analysis.compliant_mask(r), r.model.opt.timestep)
+    plant = make_plant(r, kp, kd)
+    return r, plant, equilibrium(plant, r)
+
+
+def _spectrum(plant, data, lin, hz):
+    n = int(round(1.0 / (lin.dt * hz)))
+    M = linear.tick_map(lin, n)
+    base_dof = int(plant.model.jnt_dofadr[plant.model.body_jntadr[linear._base_body(plant)]])
+    return linear.spectrum(M, linear.neutral_modes(plant, data, M.shape[0], base_dof), n * lin.dt)
+
+
+def test_equilibrium_is_at_rest_and_rigid_motions_are_neutral(standing):
+    r, plant, data = standing
+    assert np.abs(data.qvel).max() < 1e-5
+    sp = _spectrum(plant, data, linear.linearise(plant, data, Backbone(plant.robot, "proportional")), 200)
+    assert sp.neutral_residual < 1e-5          # translation and yaw of the whole robot: lambda = 1
+
+
+@pytest.mark.parametrize("estimator", ["proportional", "direct"])
+def test_linear_growth_rate_matches_a_small_push_in_the_nonlinear_loop(standing, estimator):
+    r, plant, data = standing
+    v = analysis.Variant(estimator, 200)
+    lin = linear.linearise(plant, data, v.backbone(plant.robot))
+    sp = _spectrum(plant, data, lin, 200)
+    measured = analysis.measured_rate(plant, data, v, lin, sp)
+    assert measured == pytest.approx(sp.growth_rate, rel=0.2)
+
+
+def test_proportional_is_linearly_direct_with_the_common_wrench_from_the_model(standing):
+    """The mechanism: about the stance, the proportional estimate equals the direct one with the
+    feet's summed (common-mode) wrench replaced by the model's static one (Eqs. 8 and 12)."""
+    r, plant, data = standing
+
+    class CommonFromModel(Backbone):
+        def estimate(self, readout, F_s, T_s, estimator=None, in_contact=None):
+            M, com = supported_mass_and_com(self.mm, readout.body_com, in_contact)
+            g, rr = readout.to_base(readout.gravity), readout.to_base(readout.sensor_pos - com)
+            F = F_s - F_s.mean(0) - M * g / 2
+            T = T_s - T_s.mean(0) - np.cross(rr, F).sum(0) / 2
+            return super().estimate(readout, F, T, estimator="direct", in_contact=in_contact)
+
+    prop = linear.linearise(plant, data, Backbone(plant.robot, "proportional"))
+    hybrid = linear.linearise(plant, data, CommonFromModel(plant.robot, "direct"))
+    np.testing.assert_allclose(hybrid.J_y, prop.J_y, atol=1e-3 * np.abs(prop.J_y).max())
+    assert _spectrum(plant, data, hybrid, 200).growth_rate == pytest.approx(
+        _spectrum(plant, data, prop, 200).growth_rate, rel=0.05)
+
+
+def test_the_stabilised_backbone_is_stable_where_the_papers_rocks(standing):
+    r, plant, data = standing
+    prop = _spectrum(plant, data, linear.linearise(plant, data, Backbone(plant.robot, "proportional")), 200)
+    v = analysis.Variant("proportional_blend", 200, 0.5)
+    d_v = analysis.own_equilibrium(plant, r, v, data)
+    blend = _spectrum(plant, d_v, linear.linearise(plant, d_v, v.backbone(plant.robot)), 200)
+    assert prop.growth_rate > 0 and 0.5 < prop.frequency < 3.0     # the foot-to-foot rocking mode
+    assert blend.radius < 1.0
