@@ -367,7 +367,8 @@ def apply_torque(data: mujoco.MjData, idx: RobotIndex, tau: np.ndarray) -> None:
 
 def settle(robot: Robot, seconds: float = 3.0, estimator: str = "direct",
            data: mujoco.MjData | None = None) -> mujoco.MjData:
-    """Stand ``robot`` in its nominal posture under stiff PD + ``estimator`` compensation.
+    """Stand ``robot`` in its nominal posture under stiff PD (:func:`propgc_env.gains.stiff`)
+    + ``estimator`` compensation.
 
     Starts from :meth:`Robot.initial_qpos` (soles just touching the floor) unless ``data`` is
     given. The direct estimator is the default because it is stable through the touch-down
@@ -377,6 +378,7 @@ def settle(robot: Robot, seconds: float = 3.0, estimator: str = "direct",
     Returns:
         the ``MjData`` after ``seconds`` of simulation, with ``mj_forward`` applied.
     """
+    from .gains import stiff
     m = robot.model
     if data is None:
         data = mujoco.MjData(m)
@@ -385,8 +387,9 @@ def settle(robot: Robot, seconds: float = 3.0, estimator: str = "direct",
     bb = Backbone(robot, estimator)
     bb.reset(np.random.default_rng(0), data)
     qd_des = np.zeros(len(robot.joints))
+    kp, kd = stiff(robot)
     for _ in range(int(round(seconds / m.opt.timestep))):
-        tau, _, _ = bb.step(read(m, data, bb.idx), robot.q_nominal, qd_des, robot.kp, robot.kd)
+        tau, _, _ = bb.step(read(m, data, bb.idx), robot.q_nominal, qd_des, kp, kd)
         apply_torque(data, bb.idx, tau)
         mujoco.mj_step(m, data)
     mujoco.mj_forward(m, data)

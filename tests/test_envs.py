@@ -171,7 +171,7 @@ def _numpy_reward_terms(env, r, prev, action, prev_action):
     contact = r.F_s @ (-r.to_base(r.gravity) / np.linalg.norm(r.gravity)) > 0.05 * W
     act = env.robot.joint_mask("legs", "torso")
     posture = w["posture"] * np.exp(-np.mean((r.q[act] - env.robot.q_nominal[act]) ** 2) / 0.2 ** 2)
-    torso_tilt = np.arccos(np.clip(d.xmat[env._torso][8], -1, 1))
+    torso_tilt = np.arccos(np.clip(d.xmat[env._bodies.torso][8], -1, 1))
     support = r.sole_pos[contact, :2].mean(axis=0) if contact.any() else r.sole_pos[:, :2].mean(axis=0)
     com = w["com"] * np.exp(-np.sum((d.subtree_com[0, :2] - support) ** 2) / 0.05 ** 2)
     foot_tilt = np.arccos(np.clip(r.sole_rotation[:, 2, 2], -1, 1))

@@ -16,18 +16,21 @@ import gymnasium
 import mujoco
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 from gymnasium.utils import EzPickle
 from numba import njit
 
-from .. import checks, robots, sim
+from .. import gains, robots, sim
 from ..controller import ESTIMATORS, Backbone, settle
 from ..faults import (FAULT_KINDS, Bias, Dropout, FaultChain, GaussianNoise, Latency, Rotation, Saturation, Scale,
                       SensorFault, UniformNoise)
 from ..impedance import impedance_torque
-from ..robots.base import Robot, subtree_mask
+from ..robots.base import Robot
+from .bodies import Bodies
+from .config import RENDER_MODES, EnvConfig, Rates
 from .observation import OBS_CLIP, STANDARD_GRAVITY, TORQUE_LENGTH, VEL_SCALE, observation
 from .reward import REWARD_TERMS, reward_terms, sole_centres, true_contact
-from .scenario import PUSH_BODIES, Episode, ScenarioConfig, check_sensors, load_scenario, sample_episode
+from .scenario import Episode, ScenarioConfig, check_sensors, load_scenario, sample_episode
 
 SETTLE_SECONDS = 3.0
 """Simulated time the standing state is settled for (stiff PD + direct compensation), s."""
@@ -87,7 +90,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     its centre of mass over the feet and its feet flat, with little torque. With a zero action
     the backbone stands alone.
 
-    The motor torque on every joint, held between physics steps of 1 ms, is
+    The motor torque on every joint, held between physics steps (`timestep`, default the
+    robot model's own: 1 ms for hrp4_class and jvrc1), is
 
     $$\tau = \mathrm{clip}\big(K (q_{nom} + \Delta q_d - q) - D \dot q + \tau_{gc},\ \pm\tau_{max}\big),
     \qquad \Delta q_d = \texttt{action\_scale} \cdot a$$
@@ -96,9 +100,14 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     (faulted) sensor readings at `backbone_hz` and held in between; the impedance part is
     evaluated by MuJoCo at every physics step (an affine actuator, `ctrl = K q_d + tau_gc`,
     `forcerange` = torque limit), which is the same explicit law as computing it in Python
-    per step, without the Python cost.
+    per step, without the Python cost (with the Euler integrator; `integrator="implicitfast"`
+    or `"implicit"` integrate the damping term implicitly). MuJoCo's sensors are computed at
+    every physics step; the backbone reads them at its ticks.
 
     ### Gains
+    Set by `propgc_env.gains.compliant` (the one home of the rule; the paper's experiments and
+    the settling take their gains from `propgc_env.gains` too) and written into the affine
+    actuators by `propgc_env.gains.configure_actuators`.
     The compliant joints (`compliant_groups`, default the action groups) get 0.1 x the robot's
     stiff kp (hrp4_class: legs 300, torso 200 N·m/rad, the order of the paper's hip
     K = 100 N·m/rad) and 3 x its stiff kd (legs 90 N·m·s/rad, D/K = 0.3 s). The damping is high
@@ -161,12 +170,13 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `action_rate` | $-w \cdot \overline{((a_t - a_{t-1})/2)^2}$ | `action_rate_weight` (0.1) |
 
     ## Starting State
-    The robot's settled standing state (3 s under stiff PD with direct compensation, computed
-    once per process and robot), then U(±`reset_noise_scale`) added to the positions (rad) and
-    velocities (rad/s) of the joints outside the legs (the feet stay settled on the floor; noise
-    on the leg joints would start the episode with a touch-down transient). The motors start
-    with the settled holding torque, so the first sensor readings are those of a standing robot. Simulated
-    link masses are perturbed per the scenario (the controller keeps the nominal ones). The
+    The robot's settled standing state (3 s under stiff PD with direct compensation on the
+    robot's own model, at its own timestep and integrator; computed once per process and
+    robot), then U(±`reset_noise_scale`) added to the positions (rad) and velocities (rad/s) of
+    the joints outside the legs (the feet stay settled on the floor; noise on the leg joints
+    would start the episode with a touch-down transient). The motors start with the settled
+    holding torque, so the first sensor readings are those of a standing robot. Simulated link
+    masses are perturbed per the scenario (the controller keeps the nominal ones). The
     backbone's contact state and held readings start from the unfaulted sensors.
 
     ## Episode End
@@ -199,14 +209,14 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `robot` | **str** | `"hrp4_class"` | robot name (`propgc_env.robots.available()`) or robot YAML path |
     | `backbone` | **str** | `"proportional"` | estimator in the loop: proportional, direct, model_only, optimisation, none |
     | `scenario` | **str / dict** | `"default"` | name under `configs/scenarios/`, YAML path, or the YAML's content as a dict |
-    | `backbone_hz` | **int** | `200` | backbone (estimator + tau_gc) rate, Hz, >= 200, divides the physics rate (1 kHz) |
+    | `backbone_hz` | **int** | `200` | backbone (estimator + tau_gc) rate, Hz, >= 200, divides the physics rate (1 / `timestep`) |
     | `policy_hz` | **int** | `50` | policy rate, Hz, 25-50, divides `backbone_hz` |
     | `action_scale` | **float** | `0.15` | set-point offset at a = ±1, rad |
-    | `action_groups` | **tuple[str]** | `("legs", "torso")` | joint groups the policy drives (add `"arms"` for the arms) |
+    | `action_groups` | **tuple[str]** | `("legs", "torso")` | joint groups the policy drives (add `"arms"` for the arms); a bare string is an error |
     | `compliant_groups` | **tuple[str] / None** | `None` | groups under impedance (None: the action groups); the others keep the stiff gains |
     | `impedance_kp_ratio` | **float** | `0.1` | compliant stiffness = ratio x the robot's stiff kp (hrp4_class legs 300 N·m/rad) |
     | `impedance_kd_ratio` | **float** | `3.0` | compliant damping = ratio x stiff kd (hrp4_class legs 90 N·m·s/rad; see Gains) |
-    | `posture_weight` ... `action_rate_weight` | **float** | see Rewards | reward weights |
+    | `posture_weight` ... `action_rate_weight` | **float** | see Rewards | reward weights, finite, \|w\| <= 1000 |
     | `fall_height_ratio` | **float** | `0.7` | termination below this fraction of the standing base height |
     | `fall_tilt` | **float** | `0.6` | termination above this base tilt, rad |
     | `max_episode_seconds` | **float** | `10.0` | truncation time, s |
@@ -216,6 +226,12 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `render_mode` | **str / None** | `None` | `"rgb_array"` or `"human"` (headless: `MUJOCO_GL=egl`) |
     | `width`, `height` | **int** | `480` | render size, px |
     | `camera` | **str / int / None** | `None` | model camera name or id; None: a camera tracking the base |
+    | `timestep` | **float / None** | `None` | physics step, s; None: the robot model's own (hrp4_class, jvrc1: 0.001; gym_humanoid: 0.003, which no `backbone_hz` >= 200 divides: give it one) |
+    | `integrator` | **str / None** | `None` | `"euler"`, `"implicitfast"`, `"implicit"` or `"rk4"`; None: the robot model's own (hrp4_class, jvrc1: Euler; gym_humanoid: RK4) |
+
+    The keywords are held, checked, in `env.unwrapped.config` (`propgc_env.envs.config.EnvConfig`);
+    a bad value raises `ValueError` naming the keyword. `step` before the first `reset` raises
+    `gymnasium.error.ResetNeeded` and leaves the simulation untouched.
 
     ## Vectorised
     The env pickles through `EzPickle` (its constructor arguments), so it runs in
@@ -225,10 +241,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     The settled standing state is computed once per process and robot (about 1 s).
 
     ## Version History
-    * v0: initial version (issue 4).
+    * v0: initial version (issue 4). Since: the `timestep` and `integrator` keywords (defaults:
+      the model's own, the behaviour unchanged), keywords checked in `EnvConfig`.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}
 
     def __init__(
         self,
@@ -258,138 +275,94 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         width: int = 480,
         height: int = 480,
         camera: str | int | None = None,
+        timestep: float | None = None,
+        integrator: str | None = None,
     ):
-        EzPickle.__init__(
-            self, robot=robot, backbone=backbone, scenario=scenario, backbone_hz=backbone_hz,
-            policy_hz=policy_hz, action_scale=action_scale, action_groups=action_groups,
-            compliant_groups=compliant_groups, impedance_kp_ratio=impedance_kp_ratio,
-            impedance_kd_ratio=impedance_kd_ratio, posture_weight=posture_weight,
-            upright_weight=upright_weight, com_weight=com_weight, feet_weight=feet_weight,
-            torque_weight=torque_weight, action_rate_weight=action_rate_weight,
-            fall_height_ratio=fall_height_ratio, fall_tilt=fall_tilt,
-            max_episode_seconds=max_episode_seconds, reset_noise_scale=reset_noise_scale,
-            diagnostics=diagnostics, privileged_obs=privileged_obs, render_mode=render_mode,
-            width=width, height=height, camera=camera,
+        kwargs = dict(
+            robot=robot, backbone=backbone, scenario=scenario, backbone_hz=backbone_hz, policy_hz=policy_hz,
+            action_scale=action_scale, action_groups=action_groups, compliant_groups=compliant_groups,
+            impedance_kp_ratio=impedance_kp_ratio, impedance_kd_ratio=impedance_kd_ratio,
+            posture_weight=posture_weight, upright_weight=upright_weight, com_weight=com_weight,
+            feet_weight=feet_weight, torque_weight=torque_weight, action_rate_weight=action_rate_weight,
+            fall_height_ratio=fall_height_ratio, fall_tilt=fall_tilt, max_episode_seconds=max_episode_seconds,
+            reset_noise_scale=reset_noise_scale, diagnostics=diagnostics, privileged_obs=privileged_obs,
+            render_mode=render_mode, width=width, height=height, camera=camera, timestep=timestep,
+            integrator=integrator,
         )
-        # ---- arguments
-        if backbone not in ESTIMATORS:
-            raise ValueError(f"backbone must be one of {ESTIMATORS}, got {backbone!r}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                             f"got {render_mode!r}")
-        self.action_scale = checks.positive("action_scale", action_scale)
-        self.weights = {name: checks.finite(f"{name}_weight", w) for name, w in (
-            ("posture", posture_weight), ("upright", upright_weight), ("com", com_weight),
-            ("feet", feet_weight), ("torque", torque_weight), ("action_rate", action_rate_weight))}
-        kp_ratio = checks.non_negative("impedance_kp_ratio", impedance_kp_ratio)
-        kd_ratio = checks.non_negative("impedance_kd_ratio", impedance_kd_ratio)
-        self.fall_height_ratio = float(fall_height_ratio)
-        if not 0.0 < self.fall_height_ratio < 1.0:
-            raise ValueError(f"fall_height_ratio must be in (0, 1), got {fall_height_ratio}")
-        self.fall_tilt = float(fall_tilt)
-        if not 0.0 < self.fall_tilt <= math.pi:
-            raise ValueError(f"fall_tilt must be in (0, pi], got {fall_tilt}")
-        max_s = checks.positive("max_episode_seconds", max_episode_seconds)
-        self.reset_noise_scale = checks.non_negative("reset_noise_scale", reset_noise_scale)
-        for name, v in (("width", width), ("height", height)):
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v <= 0:
-                raise ValueError(f"{name} must be a positive integer, got {v!r}")
-        for name, v in (("diagnostics", diagnostics), ("privileged_obs", privileged_obs)):
-            if not isinstance(v, (bool, np.bool_)):
-                raise ValueError(f"{name} must be True or False, got {v!r}")
-        if camera is not None and (isinstance(camera, bool) or not isinstance(camera, (str, int, np.integer))):
-            raise ValueError(f"camera must be None, a camera name or a camera id, got {camera!r}")
-        self.scenario: ScenarioConfig = load_scenario(scenario)
-        self.diagnostics = bool(diagnostics)
-        self.privileged_obs = bool(privileged_obs)
-        self.render_mode = render_mode
+        EzPickle.__init__(self, **kwargs)
+        self.config = cfg = EnvConfig(**kwargs)              # every keyword checked here
+        self.render_mode = cfg.render_mode
+        self.scenario: ScenarioConfig = load_scenario(cfg.scenario)
+        self._standing = standing_state(cfg.robot)
+        self.model, self.robot, self.data = _private_model(self._standing.robot, cfg)
+        self.rates = Rates.of(cfg, self.model.opt.timestep)
+        self.metadata = {**self.metadata, "render_fps": cfg.policy_hz}
+        self._set_joints_and_gains()
+        self.backbone = Backbone(self.robot, cfg.backbone, body_mass=self.model.body_mass.copy())
+        self._idx = self.backbone.idx
+        gains.configure_actuators(self.model, self._idx, self.kp, self.kd, self.robot.torque_limit)
+        self._m = len(self._idx.site)
+        check_sensors(self.scenario, self._m)
+        self._bodies = Bodies.find(self.robot, self._idx, self.scenario.pushes.body)
+        self._set_spaces()
+        self._allocate()
+        self.mujoco_renderer = _renderer(self.model, self.data, self._bodies.base, cfg)
 
-        # ---- robot, model (a private copy: masses and actuators are changed), standing state
-        std = standing_state(robot)
-        self._standing = std
-        self.model = copy.deepcopy(std.robot.model)
-        self.robot = Robot(std.robot.config, self.model)
-        self.data = mujoco.MjData(self.model)
-        m, rb = self.model, self.robot
-        self._mass0 = m.body_mass.copy()
-        self._inertia0 = m.body_inertia.copy()
+    # ------------------------------------------------------------------ set-up parts
 
-        # ---- rates
-        dt = float(m.opt.timestep)
-        physics_hz = 1.0 / dt
-        for name, hz in (("backbone_hz", backbone_hz), ("policy_hz", policy_hz)):
-            if isinstance(hz, bool) or not isinstance(hz, (int, np.integer)):
-                raise ValueError(f"{name} must be an integer, got {hz!r}")
-        if not 200 <= backbone_hz <= physics_hz or abs(physics_hz / backbone_hz - round(physics_hz / backbone_hz)) > 1e-9:
-            raise ValueError(f"backbone_hz must be >= 200 and divide the physics rate {physics_hz:g} Hz, "
-                             f"got {backbone_hz}")
-        if not 25 <= policy_hz <= 50 or backbone_hz % policy_hz:
-            raise ValueError(f"policy_hz must be in [25, 50] and divide backbone_hz={backbone_hz}, got {policy_hz}")
-        self.backbone_hz, self.policy_hz = int(backbone_hz), int(policy_hz)
-        self._substeps_per_tick = int(round(physics_hz / backbone_hz))
-        self._ticks_per_step = self.backbone_hz // self.policy_hz
-        self.frame_skip = self._substeps_per_tick * self._ticks_per_step
-        self.dt = dt * self.frame_skip
-        self.metadata = {**self.metadata, "render_fps": self.policy_hz}
-        self.max_episode_steps = max(1, int(round(max_s * self.policy_hz)))
+    @property
+    def dt(self) -> float:
+        """Env step, s."""
+        return self.rates.dt
 
-        # ---- joints, gains, backbone
-        masks = {}
-        for name, groups in (("action_groups", action_groups),
-                             ("compliant_groups", action_groups if compliant_groups is None else compliant_groups)):
-            try:
-                masks[name] = rb.joint_mask(*groups)
-            except KeyError as e:
-                raise ValueError(f"{name}: {e.args[0]}") from None
-        self._act_mask, compliant = masks["action_groups"], masks["compliant_groups"]
-        if not self._act_mask.any():
-            raise ValueError(f"action_groups must name at least one joint group, got {action_groups!r}")
+    @property
+    def frame_skip(self) -> int:
+        """Physics steps per env step."""
+        return self.rates.frame_skip
+
+    @property
+    def max_episode_steps(self) -> int:
+        """Env steps before truncation."""
+        return self.rates.max_episode_steps
+
+    @property
+    def backbone_hz(self) -> int:
+        return self.config.backbone_hz
+
+    @property
+    def policy_hz(self) -> int:
+        return self.config.policy_hz
+
+    @property
+    def action_scale(self) -> float:
+        return self.config.action_scale
+
+    @property
+    def weights(self) -> dict[str, float]:
+        """Reward term -> weight (the manual's Rewards table)."""
+        return self.config.weights
+
+    def _set_joints_and_gains(self) -> None:
+        """The action joints and the gains: compliant on ``compliant_groups``, stiff elsewhere."""
+        cfg, rb = self.config, self.robot
+        self._act_mask = _group_mask(rb, "action_groups", cfg.action_groups)
+        compliant = _group_mask(rb, "compliant_groups",
+                                cfg.action_groups if cfg.compliant_groups is None else cfg.compliant_groups)
         self._act_idx = np.flatnonzero(self._act_mask)
         self.action_joints = tuple(rb.joints[i] for i in self._act_idx)
-        self.kp = np.where(compliant, kp_ratio * rb.kp, rb.kp)
-        self.kd = np.where(compliant, kd_ratio * rb.kd, rb.kd)
-        self.backbone = Backbone(rb, backbone, body_mass=self._mass0.copy())
-        idx = self.backbone.idx
-        self._idx = idx
-        self._configure_actuators()
-        mm = self.backbone.mm
-        self._weight = mm.total_mass * float(np.linalg.norm(m.opt.gravity))
-        self._leg = mm.joint_sensor.any(axis=1) | ~mm.compensated     # joints whose subtree holds a foot
-        limit = rb.torque_limit
-        self._inv_limit = np.where(np.isfinite(limit), 1.0 / np.where(np.isfinite(limit), limit, 1.0), 0.01)
-        self._n, self._m = len(rb.joints), len(idx.site)
-        check_sensors(self.scenario, self._m)
+        self.kp, self.kd = gains.compliant(rb, compliant, cfg.impedance)
+        self._q_nom = rb.q_nominal.copy()
 
-        # ---- bodies: base, torso, load attachment points, IMU
-        cfg = rb.config
-        self._base = idx.base_body
-        self._base_qadr = m.jnt_qposadr[m.body_jntadr[self._base]]
-        self._torso = self._torso_body()
-        elbows = tuple(self._body_id(b, "robot load_bodies") for b in cfg.load_bodies)
-        hands = tuple(self._hand_body(e) for e in elbows)
-        self._attach = {"elbows": elbows, "hands": hands, "right_elbow": (elbows[0],),
-                        "left_elbow": (elbows[1],), "right_hand": (hands[0],), "left_hand": (hands[1],)}
-        self._load_rows = np.array([elbows[0], elbows[1], hands[0], hands[1]])
-        pb = self.scenario.pushes.body
-        symbolic = dict(zip(PUSH_BODIES, (self._torso, self._base)))
-        self._push_body = symbolic[pb] if pb in symbolic else self._body_id(pb, "scenario field 'pushes.body'")
-        gyro_adr, acc_adr = self._imu_sensors()
-        # Where the observation's gyro and accelerometer entries come from (see _get_obs).
-        self._gyro_src = self.data.sensordata if gyro_adr is not None else self.data.qvel   # live views
-        base_dof = int(m.jnt_dofadr[m.body_jntadr[self._base]])
-        self._gyro_idx = gyro_adr if gyro_adr is not None else base_dof + np.arange(3, 6)
-        self._acc_idx = acc_adr if acc_adr is not None else np.zeros(0, dtype=int)
-
-        # ---- spaces
-        n, m_s, n_a = self._n, self._m, len(self._act_idx)
+    def _set_spaces(self) -> None:
+        """Observation and action spaces (the manual's tables) and their layouts."""
+        n, m_s, n_a = len(self.robot.joints), self._m, len(self._act_idx)
         self.observation_structure = {"joint_pos": n, "joint_vel": n, "gravity": 3, "gyro": 3,
                                       "accelerometer": 3, "force": 3 * m_s, "torque": 3 * m_s,
                                       "tau_gc": n, "prev_action": n_a}
-        self.privileged_structure = {"load_mass": 4, "push_force": 3, "mass_error": m.nbody - 1,
+        self.privileged_structure = {"load_mass": 4, "push_force": 3, "mass_error": self.model.nbody - 1,
                                      "faults": len(FAULT_PARAMS) * m_s}
-        n_obs = sum(self.observation_structure.values())
-        policy_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (n_obs,), np.float32)
-        if self.privileged_obs:
+        policy_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (sum(self.observation_structure.values()),), np.float32)
+        if self.config.privileged_obs:
             n_priv = sum(self.privileged_structure.values())
             self.observation_space = spaces.Dict(
                 {"policy": policy_space, "privileged": spaces.Box(-OBS_CLIP, OBS_CLIP, (n_priv,), np.float32)})
@@ -397,113 +370,52 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             self.observation_space = policy_space
         self.action_space = spaces.Box(-1.0, 1.0, (n_a,), np.float32)
 
-        # ---- per-episode state and reusable buffers
-        self._q_nom = rb.q_nominal.copy()
+    def _allocate(self) -> None:
+        """Constants derived from the robot, the episode state and every reusable buffer."""
+        m, d, rb, idx, bd = self.model, self.data, self.robot, self._idx, self._bodies
+        m_s, n_a = self._m, len(self._act_idx)
+        n_obs = sum(self.observation_structure.values())
+        # constants
+        self._mass0 = m.body_mass.copy()
+        self._inertia0 = m.body_inertia.copy()
+        mm = self.backbone.mm
+        self._weight = mm.total_mass * float(np.linalg.norm(m.opt.gravity))
+        self._leg = mm.joint_sensor.any(axis=1) | ~mm.compensated     # joints whose subtree holds a foot
+        limit = rb.torque_limit
+        self._inv_limit = np.where(np.isfinite(limit), 1.0 / np.where(np.isfinite(limit), limit, 1.0), 0.01)
         self._q_nom_act = self._q_nom[self._act_idx]
         self._qpos_act = idx.qpos_ids[self._act_idx]
         self._torque_scale = idx.gear * self._inv_limit    # actuator force -> tau / tau_max
         self._weight_vec = np.array([self.weights[t] for t in REWARD_TERMS])
-        self._terms = np.zeros(len(REWARD_TERMS))
-        self._q_des = self._q_nom.copy()
-        self._kpq = self.kp * self._q_des
-        self._tau_gc = self.backbone.tau_gc               # held by the backbone (a view)
-        self._action = np.zeros(n_a)
-        self._prev_action = np.zeros(n_a)
-        self._obs = np.zeros(n_obs, dtype=np.float32)
+        self._base_z0 = float(self._standing.qpos[bd.base_qadr + 2])
         self._noise_std = self._obs_noise_std()
-        self._noise = np.zeros(n_obs if self._noise_std.size else 0)
-        self._load_now, self._push_now = np.zeros(4), np.zeros(3)
+        # where the observation's gyro and accelerometer entries come from (live views, see _get_obs)
+        self._gyro_src = d.sensordata if bd.gyro_adr is not None else d.qvel
+        self._gyro_idx = bd.gyro_adr if bd.gyro_adr is not None else bd.base_dof + np.arange(3, 6)
+        self._acc_idx = bd.acc_adr if bd.acc_adr is not None else np.zeros(0, dtype=int)
+        self._badqacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]    # a live view
+        self._tau_gc = self.backbone.tau_gc               # held by the backbone (a view)
+        # episode state (set by reset; None: reset() not called yet)
         self._episode: Episode | None = None
         self._events: list[int] = []
-        self._event_i = 0
-        self._step_i = 0
-        self._steps = 0
+        self._event_i = self._step_i = self._steps = self._warn_badqacc = 0
+        self._diverged = False
         self._dist_bodies = np.zeros(0, dtype=int)
+        self._dist_force = np.zeros((0, 3))
+        self._load_now, self._push_now = np.zeros(4), np.zeros(3)
         self._noise_rng = np.random.default_rng(0)
-        self._scratch = mujoco.MjData(m) if self.diagnostics else None
-        self._base_z0 = float(std.qpos[self._base_qadr + 2])
+        self._fault_names: tuple[str, ...] = ()
+        # buffers, written in place
+        self._q_des = self._q_nom.copy()
+        self._kpq = self.kp * self._q_des
+        self._action, self._prev_action = np.zeros(n_a), np.zeros(n_a)
+        self._terms = np.zeros(len(REWARD_TERMS))
+        self._obs = np.zeros(n_obs, dtype=np.float32)
+        self._noise = np.zeros(n_obs if self._noise_std.size else 0)
+        self._privileged = np.zeros(sum(self.privileged_structure.values()), dtype=np.float32)
         self._sole, self._sole_prev = np.zeros((m_s, 3)), np.zeros((m_s, 3))
         self._contact, self._contact_prev = np.zeros(m_s, dtype=bool), np.zeros(m_s, dtype=bool)
-        self._badqacc = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]    # a live view
-        self._warn_badqacc = 0
-        self._diverged = False
-        self._privileged = np.zeros(sum(self.privileged_structure.values()), dtype=np.float32)
-
-        # ---- rendering
-        cam_name = camera if isinstance(camera, str) else None
-        cam_id = None if camera is None or cam_name is not None else int(camera)
-        if cam_name is not None and mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, cam_name) < 0:
-            raise ValueError(f"camera: the model has no camera named {cam_name!r}")
-        if cam_id is not None and not 0 <= cam_id < m.ncam:
-            raise ValueError(f"camera: id {cam_id} out of range, the model has {m.ncam} cameras")
-        self.mujoco_renderer = None
-        if render_mode is not None:
-            from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
-            m.vis.global_.offwidth = max(int(m.vis.global_.offwidth), int(width))
-            m.vis.global_.offheight = max(int(m.vis.global_.offheight), int(height))
-            default_cam = {"type": int(mujoco.mjtCamera.mjCAMERA_TRACKING), "trackbodyid": int(self._base),
-                           "distance": 2.6, "elevation": -12.0, "azimuth": 135.0}
-            self.mujoco_renderer = MujocoRenderer(m, self.data, default_cam, int(width), int(height),
-                                                  camera_id=cam_id, camera_name=cam_name)
-
-    # ------------------------------------------------------------------ set-up helpers
-
-    def _configure_actuators(self) -> None:
-        """Motors -> affine actuators: joint torque = ctrl - kp q - kd qd, clipped at the limit.
-
-        With ``ctrl = kp q_des + tau_gc`` this is the impedance law plus the held compensation
-        (Eq. 3), evaluated by MuJoCo at every physics step (explicitly, as in Python).
-        """
-        m, gear = self.model, self._idx.gear
-        a = self._idx.actuator_ids
-        m.actuator_dyntype[a] = int(mujoco.mjtDyn.mjDYN_NONE)
-        m.actuator_gaintype[a] = int(mujoco.mjtGain.mjGAIN_FIXED)
-        m.actuator_biastype[a] = int(mujoco.mjtBias.mjBIAS_AFFINE)
-        m.actuator_gainprm[a] = 0.0
-        m.actuator_biasprm[a] = 0.0
-        m.actuator_gainprm[a, 0] = 1.0 / gear                # force = ctrl / gear + bias
-        m.actuator_biasprm[a, 1] = -self.kp / gear ** 2       # actuator length = gear q
-        m.actuator_biasprm[a, 2] = -self.kd / gear ** 2       # actuator velocity = gear qd
-        m.actuator_ctrllimited[a] = 0
-        limit = self.robot.torque_limit
-        finite = np.isfinite(limit)
-        m.actuator_forcelimited[a] = finite.astype(np.uint8)
-        bound = np.where(finite, limit, 0.0) / np.abs(gear)
-        m.actuator_forcerange[a, 0] = -bound
-        m.actuator_forcerange[a, 1] = bound
-
-    def _body_id(self, name: str, what: str) -> int:
-        i = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
-        if i < 0:
-            raise ValueError(f"{what}: the model has no body named {name!r}")
-        return int(i)
-
-    def _torso_body(self) -> int:
-        """The body of the most distal torso joint (the chest), else the base."""
-        if "torso" not in self.robot.config.groups:
-            return self._base
-        return int(self.model.jnt_bodyid[self._idx.joint_ids[self.robot.joint_mask("torso")]].max())
-
-    def _hand_body(self, elbow: int) -> int:
-        """The deepest body below ``elbow`` moved by a joint of the elbow joint's group (the wrist)."""
-        joint_bodies = self.model.jnt_bodyid[self._idx.joint_ids]
-        candidates = subtree_mask(self.model, elbow)[joint_bodies]
-        own = np.flatnonzero(joint_bodies == elbow)
-        if len(own):                              # only joints of the elbow joint's group
-            candidates &= self.robot.joint_mask(self.robot.config.group_of(self.robot.joints[own[0]]))
-        return int(joint_bodies[candidates].max(initial=elbow))
-
-    def _imu_sensors(self) -> tuple[np.ndarray | None, np.ndarray | None]:
-        """Addresses of a gyro and an accelerometer on a site of the base body (None if absent)."""
-        m = self.model
-        found = {}
-        for s in range(m.nsensor):
-            if m.sensor_objtype[s] != int(mujoco.mjtObj.mjOBJ_SITE) or m.site_bodyid[m.sensor_objid[s]] != self._base:
-                continue
-            for kind in (mujoco.mjtSensor.mjSENS_GYRO, mujoco.mjtSensor.mjSENS_ACCELEROMETER):
-                if m.sensor_type[s] == int(kind) and kind not in found:
-                    found[kind] = m.sensor_adr[s] + np.arange(3)
-        return found.get(mujoco.mjtSensor.mjSENS_GYRO), found.get(mujoco.mjtSensor.mjSENS_ACCELEROMETER)
+        self._scratch = mujoco.MjData(m) if self.config.diagnostics else None
 
     # ------------------------------------------------------------------ Gymnasium API
 
@@ -511,7 +423,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         super().reset(seed=seed)
         rng = self.np_random
         m, d, std = self.model, self.data, self._standing
-        ep = sample_episode(self.scenario, rng, self._attach, self._push_body, self._m, m.nbody)
+        ep = sample_episode(self.scenario, rng, self._bodies.attach, self._bodies.push_body, self._m, m.nbody)
         self._episode = ep
         m.body_mass[:] = self._mass0 * ep.mass_factor
         m.body_inertia[:] = self._inertia0 * ep.mass_factor[:, None]
@@ -519,7 +431,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         mujoco.mj_resetData(m, d)
         d.qpos[:] = std.qpos
         d.qvel[:] = std.qvel
-        s = self.reset_noise_scale
+        s = self.config.reset_noise_scale
         idx = self._idx
         upper = ~self._leg
         k = int(upper.sum())
@@ -557,17 +469,19 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         return obs, info
 
     def step(self, action):
+        if self._episode is None:
+            raise ResetNeeded("call reset() before step(): the env has no episode yet")
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self._action.shape:
             raise ValueError(f"action must have shape {self._action.shape}, got {a.shape}")
-        if not _command(a, self._act_idx, self._q_nom, self.action_scale, self.kp, self._tau_gc, self._action,
-                        self._prev_action, self._q_des, self._kpq, self.data.ctrl):
+        if not _command(a, self._act_idx, self._q_nom, self.config.action_scale, self.kp, self._tau_gc,
+                        self._action, self._prev_action, self._q_des, self._kpq, self.data.ctrl):
             raise ValueError("action must be finite")
 
-        for k in range(self._ticks_per_step):
+        for k in range(self.rates.ticks_per_step):
             if k:
                 self._tick()
-            self._advance(self._substeps_per_tick)
+            self._advance(self.rates.substeps_per_tick)
         self._steps += 1
         if self._badqacc.number > self._warn_badqacc:
             self._diverged = True
@@ -579,7 +493,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._contact_prev[:] = self._contact
         self._sole_prev[:] = self._sole
         z, tilt = self._base_height_tilt()
-        terminated = bool(self._diverged or z < self.fall_height_ratio * self._base_z0 or tilt > self.fall_tilt)
+        cfg = self.config
+        terminated = bool(self._diverged or z < cfg.fall_height_ratio * self._base_z0 or tilt > cfg.fall_tilt)
         truncated = bool(self._steps >= self.max_episode_steps and not terminated)
         obs = self._get_obs()
         info = self._get_info((z, tilt))
@@ -614,7 +529,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     def _observe_feet(self) -> None:
         """The true contact state and the sole centres now (``_contact``, ``_sole``)."""
         d, idx = self.data, self._idx
-        true_contact(self.backbone.raw_readings[0], d.xmat, self._base, self.model.opt.gravity,
+        true_contact(self.backbone.raw_readings[0], d.xmat, self._bodies.base, self.model.opt.gravity,
                      self._weight, self._contact)
         sole_centres(d.xpos, d.xmat, idx.sole_body, idx.sole_center, self._sole)
 
@@ -672,8 +587,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
 
     def _base_height_tilt(self) -> tuple[float, float]:
         d = self.data
-        z = float(d.qpos[self._base_qadr + 2])
-        w, x, y, _ = d.qpos[self._base_qadr + 3:self._base_qadr + 7]
+        z = float(d.qpos[self._bodies.base_qadr + 2])
+        w, x, y, _ = d.qpos[self._bodies.base_qadr + 3:self._bodies.base_qadr + 7]
         n2 = w * w + x * x + y * y + _ * _
         cos_tilt = 1.0 - 2.0 * (x * x + y * y) / n2 if n2 > 0 else -1.0    # R[2, 2] of the quaternion
         return z, float(math.acos(min(1.0, max(-1.0, cos_tilt))))
@@ -683,11 +598,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         if self._noise.size:                      # scenario obs_noise, Gaussian, one draw
             self._noise_rng.standard_normal(out=self._noise)
         F, T = bb.held_readings
-        observation(d.qpos, d.qvel, idx.qpos_ids, idx.dof_ids, self._q_nom, d.xmat, self._base,
+        observation(d.qpos, d.qvel, idx.qpos_ids, idx.dof_ids, self._q_nom, d.xmat, self._bodies.base,
                     self.model.opt.gravity, self._gyro_src, self._gyro_idx, d.sensordata,
                     self._acc_idx, F, T, self._weight, self._tau_gc, self._inv_limit, self._action,
                     self._noise_std, self._noise, o)
-        if not self.privileged_obs:
+        if not self.config.privileged_obs:
             return o.copy()
         p = self._privileged                      # p[7:], the episode's constants: set in reset
         p[0:4] = self._load_now / LOAD_SCALE
@@ -710,7 +625,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         if ep.loads is not None:
             mass = ep.loads.mass_at(t) / len(ep.loads.bodies)
             for b in ep.loads.bodies:
-                out[np.flatnonzero(self._load_rows == b)[:1]] += mass
+                out[np.flatnonzero(self._bodies.load_rows == b)[:1]] += mass
         return out
 
     def _push_force(self, t: float) -> np.ndarray:
@@ -762,7 +677,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         """The reward terms of the manual's Reward table, from the state at the end of the step
         (after :meth:`_observe_feet`)."""
         d = self.data
-        reward_terms(d.qpos, self._qpos_act, self._q_nom_act, d.xmat, self._torso, d.subtree_com[0, :2],
+        reward_terms(d.qpos, self._qpos_act, self._q_nom_act, d.xmat, self._bodies.torso, d.subtree_com[0, :2],
                      self._sole, self._idx.sole_body, self._contact, self._sole_prev, self._contact_prev,
                      self.dt, d.actuator_force, self._torque_scale, self._action, self._prev_action,
                      self._weight_vec, self._terms)
@@ -784,7 +699,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             "base_height": z,
             "tilt": tilt,
         }
-        if self.diagnostics:
+        if self.config.diagnostics:
             info["diagnostics"] = self._diagnostics()
         return info
 
@@ -809,13 +724,54 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         return out
 
 
+def _private_model(nominal: Robot, config: EnvConfig) -> tuple[mujoco.MjModel, Robot, mujoco.MjData]:
+    """A private copy of the robot's model (the env changes its masses and actuators) with the
+    config's ``timestep`` and ``integrator``, the robot on it and its data."""
+    model = copy.deepcopy(nominal.model)
+    config.set_physics(model)
+    return model, Robot(nominal.config, model), mujoco.MjData(model)
+
+
+def _group_mask(robot: Robot, name: str, groups: tuple[str, ...]) -> np.ndarray:
+    """(n,) bool: the joints of ``groups``; ValueError naming the keyword ``name`` on an unknown
+    group, or for ``action_groups`` when no joint is selected."""
+    try:
+        mask = robot.joint_mask(*groups)
+    except KeyError as e:
+        raise ValueError(f"{name}: {e.args[0]}") from None
+    if name == "action_groups" and not mask.any():
+        raise ValueError(f"action_groups must name at least one joint group, got {groups!r}")
+    return mask
+
+
+def _renderer(model: mujoco.MjModel, data: mujoco.MjData, base: int, config: EnvConfig):
+    """The MuJoCo renderer for ``render_mode`` (None without one), after checking ``camera``
+    against the model; the default camera tracks the base."""
+    camera = config.camera
+    cam_name = camera if isinstance(camera, str) else None
+    cam_id = None if camera is None or cam_name is not None else int(camera)
+    if cam_name is not None and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, cam_name) < 0:
+        raise ValueError(f"camera: the model has no camera named {cam_name!r}")
+    if cam_id is not None and not 0 <= cam_id < model.ncam:
+        raise ValueError(f"camera: id {cam_id} out of range, the model has {model.ncam} cameras")
+    if config.render_mode is None:
+        return None
+    from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
+    width, height = config.width, config.height
+    model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
+    model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
+    default_cam = {"type": int(mujoco.mjtCamera.mjCAMERA_TRACKING), "trackbodyid": int(base),
+                   "distance": 2.6, "elevation": -12.0, "azimuth": 135.0}
+    return MujocoRenderer(model, data, default_cam, width, height, camera_id=cam_id, camera_name=cam_name)
+
+
 @njit(cache=True, error_model="numpy")
 def _command(a, act_idx, q_nom, scale, kp, tau_gc, action, prev_action, q_des, kpq, ctrl):  # pragma: no cover
     """A step's new set points and motor command; False (nothing changed) if ``a`` is not finite.
 
     ``action`` <- clip(a, -1, 1) (the old one into ``prev_action``); the action joints' set
     points ``q_des = q_nom + scale * action`` (rad); ``kpq = kp q_des`` and
-    ``ctrl = kpq + tau_gc`` (N·m: the affine actuators' input, see ``_configure_actuators``).
+    ``ctrl = kpq + tau_gc`` (N·m: the affine actuators' input, see ``gains.configure_actuators``).
     """
     for i in range(a.shape[0]):
         if not math.isfinite(a[i]):

@@ -183,15 +183,6 @@ def body_ids(robot: Robot, names: tuple[str, ...]) -> np.ndarray:
     return np.array(ids)
 
 
-def stiff_except(robot: Robot, joints: tuple[str, ...], K: float, D: float) -> tuple[np.ndarray, np.ndarray]:
-    """(kp, kd): the robot's stiff position gains, with impedance ``K`` (N·m/rad), ``D``
-    (N·m·s/rad) on ``joints``."""
-    mask = np.array([j in joints for j in robot.joints])
-    if mask.sum() != len(set(joints)):
-        raise ValueError(f"robot {robot.config.name!r}: unknown joints among {joints}")
-    return np.where(mask, K, robot.kp), np.where(mask, D, robot.kd)
-
-
 def still_window(t: np.ndarray, t0: float, t1: float, skip: float, t_fall: float = float("nan")) -> np.ndarray:
     """(k,) bool: samples in ``[t0 + skip, t1)`` (a phase without its transient), and before
     ``t_fall`` when the robot fell (NaN: it did not)."""

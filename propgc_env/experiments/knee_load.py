@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import gains
 from ..controller import Backbone
 from ..disturbances import LoadSchedule, LoadStep
 from ..robots.base import Robot
@@ -123,7 +124,7 @@ def run(robot: Robot, K: float = K_KNEE, D: float = D_KNEE, mass: float = 5.0, l
     names = load_bodies(robot, load_at)
     bodies = common.body_ids(robot, names)
     schedule = LoadSchedule((LoadStep(t_load, mass),), tuple(int(b) for b in bodies))
-    kp, kd = common.stiff_except(robot, tuple(robot.config.knees), K, D)
+    kp, kd = gains.with_impedance(robot, gains.joint_mask(robot, tuple(robot.config.knees)), K, D)
     runs = {}
     for est in in_loop:
         data = common.settled(robot)

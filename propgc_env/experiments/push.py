@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from .. import gains
 from ..controller import Backbone
 from ..robots.base import Robot
 from . import common
@@ -58,7 +59,7 @@ def run(robot: Robot, forces: tuple[float, ...] = FORCES, estimators: tuple[str,
 
             def push(t, d, force=force):
                 d.xfrc_applied[base, :3] = (0.0, force if t_push <= t < t_push + duration else 0.0, 0.0)
-            tr = common.run(robot, data, loop, run_s, robot.kp, robot.kd, external=push,
+            tr = common.run(robot, data, loop, run_s, *gains.stiff(robot), external=push,
                             progress=f"push {est} {force:g} N" if progress else None)
             r = common.rocking(tr, tr.t >= run_s - late_s)
             a.append(r["asymmetry_ptp"])

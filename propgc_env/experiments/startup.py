@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from .. import gains
 from ..controller import Backbone
 from ..estimation import startup_mass_scale
 from ..robots.base import Robot
@@ -150,13 +151,13 @@ def run(robot: Robot, drop: float = 0.03, t_release: float = 0.5, release_s: flo
         raise ValueError(f"robot {robot.config.name!r}: no joint named *ANKLE*, which the start-up "
                          "experiment compares the estimators on")
     out = {}
-    for gains in gain_sets:
-        if gains == "stiff":
-            kp, kd = robot.kp, robot.kd
-        elif gains == "hips":
-            kp, kd = common.stiff_except(robot, tuple(robot.config.hips), K_HIP, D_HIP)
+    for gain_set in gain_sets:
+        if gain_set == "stiff":
+            kp, kd = gains.stiff(robot)
+        elif gain_set == "hips":
+            kp, kd = gains.with_impedance(robot, gains.joint_mask(robot, tuple(robot.config.hips)), K_HIP, D_HIP)
         else:
-            raise ValueError(f"unknown gain set {gains!r}; choose from {GAIN_SETS}")
+            raise ValueError(f"unknown gain set {gain_set!r}; choose from {GAIN_SETS}")
         for variant in variants:
             est, ramped = VARIANTS[variant]
             m = robot.model
@@ -169,9 +170,9 @@ def run(robot: Robot, drop: float = 0.03, t_release: float = 0.5, release_s: flo
             scale = (lambda t: startup_mass_scale(t, t_ramp, t_ramp + ramp_s)) if ramped else None
             other = "direct" if est == "proportional" else "proportional"
             tr = common.run(robot, data, loop, duration, kp, kd, side=(other,), external=apply,
-                            mass_scale=scale, progress=f"start-up {gains}/{variant}" if progress else None)
-            out[(gains, variant)] = _summarise(tr, robot, gains, variant, est, other, support, legs,
-                                               ankles, late_s)
+                            mass_scale=scale, progress=f"start-up {gain_set}/{variant}" if progress else None)
+            out[(gain_set, variant)] = _summarise(tr, robot, gain_set, variant, est, other, support, legs,
+                                                  ankles, late_s)
     return Startup(robot=robot.config.name, drop=drop, t_release=t_release, release_s=release_s,
                    t_ramp=t_ramp, ramp_s=ramp_s, duration=duration, late_s=late_s, runs=out)
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import gains
 from ..controller import Backbone
 from ..faults import PAPER_CASES, paper_case
 from ..robots.base import Robot
@@ -96,7 +97,7 @@ def run(robot: Robot, seeds: int = 5, duration: float = 3.0, settle_s: float = c
             obs = Backbone(robot, "direct", faults=paper_case(case, right_index=right))
             obs.reset(np.random.default_rng(seed), data)
             observers[f"{case}/{seed}"] = (obs, tuple(estimators))
-    trace = common.run(robot, data, loop, duration, robot.kp, robot.kd, observers=observers,
+    trace = common.run(robot, data, loop, duration, *gains.stiff(robot), observers=observers,
                        progress="Table I" if progress else None)
     knee = robot.config.knees[0]
     col = trace.col(knee)

@@ -1,0 +1,222 @@
+"""The keywords of ``HumanoidBalance-v0``, typed and checked once.
+
+:class:`EnvConfig` holds every constructor keyword of
+:class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv` with its default; building one
+checks every value that does not need the robot and raises ``ValueError`` naming the keyword.
+What needs the robot (joint groups, camera names, the physics rate the backbone rate must
+divide) is checked where the env meets the robot, naming the keyword too: :class:`Rates` here,
+the rest in the env's set-up.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import os
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import mujoco
+import numpy as np
+
+from .. import checks
+from ..controller import ESTIMATORS
+from ..gains import ImpedanceRatios
+
+RENDER_MODES = ("human", "rgb_array")
+
+MAX_REWARD_WEIGHT = 1e3
+"""|weight| bound of every reward term: each term is at most 1 in magnitude before its weight,
+so the reward stays finite (below 6e3 in magnitude)."""
+
+MIN_BACKBONE_HZ = 200
+POLICY_HZ_RANGE = (25, 50)
+
+INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
+               "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+               "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+               "rk4": mujoco.mjtIntegrator.mjINT_RK4}
+"""``integrator`` keyword -> MuJoCo's integrator."""
+
+REWARD_WEIGHTS = ("posture", "upright", "com", "feet", "torque", "action_rate")
+"""Reward terms with a ``<term>_weight`` keyword (the manual's Rewards table)."""
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Every keyword of the env, with the env's defaults (the manual's Arguments table).
+
+    Values are normalised on construction: numbers to ``float`` / ``int``, group lists to
+    tuples. A bad value raises ``ValueError`` whose message starts with the keyword.
+    """
+
+    robot: str | os.PathLike = "hrp4_class"
+    backbone: str = "proportional"
+    scenario: str | os.PathLike | Mapping[str, Any] = "default"
+    backbone_hz: int = 200
+    policy_hz: int = 50
+    action_scale: float = 0.15
+    action_groups: tuple[str, ...] = ("legs", "torso")
+    compliant_groups: tuple[str, ...] | None = None
+    impedance_kp_ratio: float = 0.1
+    impedance_kd_ratio: float = 3.0
+    posture_weight: float = 0.5
+    upright_weight: float = 1.0
+    com_weight: float = 1.0
+    feet_weight: float = 0.5
+    torque_weight: float = 0.1
+    action_rate_weight: float = 0.1
+    fall_height_ratio: float = 0.7
+    fall_tilt: float = 0.6
+    max_episode_seconds: float = 10.0
+    reset_noise_scale: float = 0.01
+    diagnostics: bool = False
+    privileged_obs: bool = False
+    render_mode: str | None = None
+    width: int = 480
+    height: int = 480
+    camera: str | int | None = None
+    timestep: float | None = None
+    integrator: str | None = None
+
+    def __post_init__(self) -> None:
+        def put(name: str, value: Any) -> None:
+            object.__setattr__(self, name, value)
+
+        if not isinstance(self.robot, (str, os.PathLike)):
+            raise ValueError(f"robot must be a robot name or a robot YAML path, got {self.robot!r}")
+        if self.backbone not in ESTIMATORS:
+            raise ValueError(f"backbone must be one of {ESTIMATORS}, got {self.backbone!r}")
+        if not isinstance(self.scenario, (str, os.PathLike, Mapping)):
+            raise ValueError(f"scenario must be a scenario name, a YAML path or a mapping, got {self.scenario!r}")
+        put("backbone_hz", _integer("backbone_hz", self.backbone_hz))
+        put("policy_hz", _integer("policy_hz", self.policy_hz))
+        if self.backbone_hz < MIN_BACKBONE_HZ:
+            raise ValueError(f"backbone_hz must be >= {MIN_BACKBONE_HZ} and divide the physics rate, "
+                             f"got {self.backbone_hz}")
+        lo, hi = POLICY_HZ_RANGE
+        if not lo <= self.policy_hz <= hi or self.backbone_hz % self.policy_hz:
+            raise ValueError(f"policy_hz must be in [{lo}, {hi}] and divide backbone_hz={self.backbone_hz}, "
+                             f"got {self.policy_hz}")
+        for name in _REALS:
+            _real(name, getattr(self, name))
+        put("action_scale", checks.positive("action_scale", self.action_scale))
+        put("action_groups", _groups("action_groups", self.action_groups))
+        if not self.action_groups:
+            raise ValueError("action_groups must name at least one joint group, got ()")
+        if self.compliant_groups is not None:
+            put("compliant_groups", _groups("compliant_groups", self.compliant_groups))
+        put("impedance_kp_ratio", checks.non_negative("impedance_kp_ratio", self.impedance_kp_ratio))
+        put("impedance_kd_ratio", checks.non_negative("impedance_kd_ratio", self.impedance_kd_ratio))
+        for term in REWARD_WEIGHTS:
+            name = f"{term}_weight"
+            w = checks.finite(name, getattr(self, name))
+            if abs(w) > MAX_REWARD_WEIGHT:
+                raise ValueError(f"{name} must be in [-{MAX_REWARD_WEIGHT:g}, {MAX_REWARD_WEIGHT:g}], got {w}")
+            put(name, w)
+        put("fall_height_ratio", float(self.fall_height_ratio))
+        if not 0.0 < self.fall_height_ratio < 1.0:
+            raise ValueError(f"fall_height_ratio must be in (0, 1), got {self.fall_height_ratio}")
+        put("fall_tilt", float(self.fall_tilt))
+        if not 0.0 < self.fall_tilt <= math.pi:
+            raise ValueError(f"fall_tilt must be in (0, pi], got {self.fall_tilt}")
+        put("max_episode_seconds", checks.positive("max_episode_seconds", self.max_episode_seconds))
+        put("reset_noise_scale", checks.non_negative("reset_noise_scale", self.reset_noise_scale))
+        for name in ("diagnostics", "privileged_obs"):
+            v = getattr(self, name)
+            if not isinstance(v, (bool, np.bool_)):
+                raise ValueError(f"{name} must be True or False, got {v!r}")
+            put(name, bool(v))
+        if self.render_mode is not None and self.render_mode not in RENDER_MODES:
+            raise ValueError(f"render_mode must be None or one of {list(RENDER_MODES)}, got {self.render_mode!r}")
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v <= 0:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+            put(name, int(v))
+        c = self.camera
+        if c is not None and (isinstance(c, bool) or not isinstance(c, (str, int, np.integer))):
+            raise ValueError(f"camera must be None, a camera name or a camera id, got {c!r}")
+        if self.timestep is not None:
+            _real("timestep", self.timestep)
+            put("timestep", checks.positive("timestep", self.timestep))
+        if self.integrator is not None and self.integrator not in INTEGRATORS:
+            raise ValueError(f"integrator must be None or one of {list(INTEGRATORS)}, got {self.integrator!r}")
+
+    @property
+    def weights(self) -> dict[str, float]:
+        """Reward term -> weight, in the order of :data:`REWARD_WEIGHTS`."""
+        return {term: getattr(self, f"{term}_weight") for term in REWARD_WEIGHTS}
+
+    @property
+    def impedance(self) -> ImpedanceRatios:
+        """The compliant-gain parameters (see :func:`propgc_env.gains.compliant`)."""
+        return ImpedanceRatios(self.impedance_kp_ratio, self.impedance_kd_ratio)
+
+    def set_physics(self, model: mujoco.MjModel) -> None:
+        """Write ``timestep`` and ``integrator`` (where not None) into ``model.opt``."""
+        if self.timestep is not None:
+            model.opt.timestep = self.timestep
+        if self.integrator is not None:
+            model.opt.integrator = int(INTEGRATORS[self.integrator])
+
+
+@dataclass(frozen=True)
+class Rates:
+    """The env's clocks: physics step, backbone tick, policy step.
+
+    Attributes:
+        timestep: physics step, s. substeps_per_tick: physics steps per backbone update.
+        ticks_per_step: backbone updates per env step. frame_skip: physics steps per env step.
+        dt: env step, s. max_episode_steps: env steps before truncation.
+    """
+
+    timestep: float
+    substeps_per_tick: int
+    ticks_per_step: int
+    frame_skip: int
+    dt: float
+    max_episode_steps: int
+
+    @classmethod
+    def of(cls, config: EnvConfig, timestep: float) -> Rates:
+        """The clocks of ``config`` on a model stepping ``timestep`` s; ValueError naming
+        ``backbone_hz`` when it does not divide the physics rate."""
+        dt = float(timestep)
+        physics_hz = 1.0 / dt
+        hz = config.backbone_hz
+        if hz > physics_hz or abs(physics_hz / hz - round(physics_hz / hz)) > 1e-9:
+            raise ValueError(f"backbone_hz must be >= {MIN_BACKBONE_HZ} and divide the physics rate "
+                             f"{physics_hz:g} Hz (timestep {dt * 1e3:g} ms), got {hz}")
+        substeps = int(round(physics_hz / hz))
+        ticks = hz // config.policy_hz
+        frame_skip = substeps * ticks
+        return cls(timestep=dt, substeps_per_tick=substeps, ticks_per_step=ticks, frame_skip=frame_skip,
+                   dt=dt * frame_skip,
+                   max_episode_steps=max(1, int(round(config.max_episode_seconds * config.policy_hz))))
+
+
+_REALS = ("action_scale", "impedance_kp_ratio", "impedance_kd_ratio", *(f"{t}_weight" for t in REWARD_WEIGHTS),
+          "fall_height_ratio", "fall_tilt", "max_episode_seconds", "reset_noise_scale")
+"""Keywords that must be real numbers (``timestep`` too, where not None)."""
+
+
+def _real(name: str, value: Any) -> None:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+
+
+def _integer(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    return int(value)
+
+
+def _groups(name: str, value: Any) -> tuple[str, ...]:
+    """``value`` as a tuple of group names; a bare string is refused (it would be read letter by
+    letter)."""
+    if isinstance(value, str) or not isinstance(value, (tuple, list)):
+        raise ValueError(f"{name} must be a tuple of group names, got {value!r}")
+    if not all(isinstance(g, str) for g in value):
+        raise ValueError(f"{name} must be a tuple of group names, got {value!r}")
+    return tuple(value)

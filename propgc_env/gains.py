@@ -1,0 +1,121 @@
+"""Joint gains, and the MuJoCo actuators that apply them: one home for the env, the paper's
+experiments and :func:`propgc_env.controller.settle`.
+
+Every gain array is per controlled joint in actuator order (``Robot.joints``): ``kp`` in
+N·m/rad, ``kd`` in N·m·s/rad, for the impedance law ``tau_imp = -kp (q - q_d) - kd (qd - qd_d)``
+(Eq. 1) in MuJoCo's positive joint direction.
+
+* :func:`stiff`: the robot's stiff position gains (its YAML / parameter table).
+* :func:`with_impedance`: stiff, with a given impedance ``(K, D)`` on some joints (the paper's
+  Fig. 3 / Fig. 4 protocols).
+* :func:`compliant`: the env's rule for the gains of its compliant joints.
+* :func:`configure_actuators`: a model's motors turned into affine actuators that evaluate the
+  impedance at every physics step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from . import checks
+from .robots.base import Robot
+from .sim import RobotIndex
+
+
+def stiff(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """(kp, kd): copies of the robot's stiff position gains."""
+    return robot.kp.copy(), robot.kd.copy()
+
+
+def joint_mask(robot: Robot, joints: tuple[str, ...]) -> np.ndarray:
+    """(n,) bool: the named joints; ValueError naming the robot if one is not a controlled joint."""
+    mask = np.array([j in joints for j in robot.joints])
+    if mask.sum() != len(set(joints)):
+        raise ValueError(f"robot {robot.config.name!r}: unknown joints among {joints}")
+    return mask
+
+
+def with_impedance(robot: Robot, mask: np.ndarray, K: float, D: float) -> tuple[np.ndarray, np.ndarray]:
+    """(kp, kd): the robot's stiff gains, with stiffness ``K`` (N·m/rad) and damping ``D``
+    (N·m·s/rad) on the joints of ``mask`` ((n,) bool)."""
+    mask = _mask(robot, mask)
+    return np.where(mask, K, robot.kp), np.where(mask, D, robot.kd)
+
+
+@dataclass(frozen=True)
+class ImpedanceRatios:
+    """Parameters of :func:`compliant`: compliant gains as multiples of the stiff ones.
+
+    Attributes:
+        kp_ratio: compliant kp / stiff kp (>= 0). kd_ratio: compliant kd / stiff kd (>= 0).
+    """
+
+    kp_ratio: float = 0.1
+    kd_ratio: float = 3.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kp_ratio", checks.non_negative("kp_ratio", self.kp_ratio))
+        object.__setattr__(self, "kd_ratio", checks.non_negative("kd_ratio", self.kd_ratio))
+
+
+def compliant(robot: Robot, mask: np.ndarray, params: ImpedanceRatios) -> tuple[np.ndarray, np.ndarray]:
+    """(kp, kd) of the env: ``kp_ratio`` x stiff kp and ``kd_ratio`` x stiff kd on the compliant
+    joints (``mask``, (n,) bool), the stiff gains elsewhere.
+
+    This is the one place the compliant-gain rule lives; the env's manual (Gains) describes it.
+    """
+    mask = _mask(robot, mask)
+    return (np.where(mask, params.kp_ratio * robot.kp, robot.kp),
+            np.where(mask, params.kd_ratio * robot.kd, robot.kd))
+
+
+def configure_actuators(model: mujoco.MjModel, idx: RobotIndex, kp: np.ndarray, kd: np.ndarray,
+                        torque_limit: np.ndarray) -> None:
+    """Turn the robot's motors in ``model`` (modified in place) into affine actuators.
+
+    Joint torque = ``clip(ctrl - kp q - kd qd, ±torque_limit)`` (N·m; ``q`` rad, ``qd`` rad/s;
+    an infinite limit leaves the actuator unclipped). With ``ctrl = kp q_d + tau_gc`` that is the
+    impedance law about ``q_d`` plus the held compensation (Eq. 3), evaluated by MuJoCo at every
+    physics step: with the Euler integrator explicitly, exactly as computing it in Python per
+    step; ``implicitfast`` and ``implicit`` integrate the ``kd`` term implicitly.
+
+    Args:
+        model: the model to change (a private copy: the robot's own model stays a motor model).
+        idx: the robot's index into ``model`` (``actuator_ids``, ``gear``).
+        kp, kd: (n,) gains in actuator order. torque_limit: (n,) |tau| limit, N·m (> 0 or inf).
+    """
+    n = len(idx.actuator_ids)
+    for name, v in (("kp", kp), ("kd", kd), ("torque_limit", torque_limit)):
+        if np.shape(v) != (n,):
+            raise ValueError(f"{name} must have shape ({n},), got {np.shape(v)}")
+    if not (np.isfinite(kp).all() and np.isfinite(kd).all()):
+        raise ValueError("kp and kd must be finite")
+    if not (np.asarray(torque_limit) > 0).all():
+        raise ValueError("torque_limit must be > 0 (inf: unlimited)")
+    gear = idx.gear
+    a = idx.actuator_ids
+    model.actuator_dyntype[a] = int(mujoco.mjtDyn.mjDYN_NONE)
+    model.actuator_gaintype[a] = int(mujoco.mjtGain.mjGAIN_FIXED)
+    model.actuator_biastype[a] = int(mujoco.mjtBias.mjBIAS_AFFINE)
+    model.actuator_gainprm[a] = 0.0
+    model.actuator_biasprm[a] = 0.0
+    model.actuator_gainprm[a, 0] = 1.0 / gear                # force = ctrl / gear + bias
+    model.actuator_biasprm[a, 1] = -kp / gear ** 2            # actuator length = gear q
+    model.actuator_biasprm[a, 2] = -kd / gear ** 2            # actuator velocity = gear qd
+    model.actuator_ctrllimited[a] = 0
+    finite = np.isfinite(torque_limit)
+    model.actuator_forcelimited[a] = finite.astype(np.uint8)
+    bound = np.where(finite, torque_limit, 0.0) / np.abs(gear)
+    model.actuator_forcerange[a, 0] = -bound
+    model.actuator_forcerange[a, 1] = bound
+
+
+def _mask(robot: Robot, mask: np.ndarray) -> np.ndarray:
+    mask = np.asarray(mask)
+    if mask.dtype != bool or mask.shape != (len(robot.joints),):
+        raise ValueError(f"mask must be a ({len(robot.joints)},) bool array over the robot's joints, "
+                         f"got {mask.dtype} {mask.shape}")
+    return mask

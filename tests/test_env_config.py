@@ -1,0 +1,252 @@
+"""The env's keywords (``EnvConfig``), its gains (``propgc_env.gains``), its physics keywords
+(``timestep``, ``integrator``) and stepping before reset."""
+
+from __future__ import annotations
+
+import copy
+import inspect
+import math
+import pickle
+
+import mujoco
+import numpy as np
+import pytest
+from gymnasium.error import ResetNeeded
+
+from propgc_env import gains, robots, sim
+from propgc_env.envs.config import MAX_REWARD_WEIGHT, EnvConfig, Rates
+from propgc_env.envs.humanoid_balance import HumanoidBalanceEnv, standing_state
+
+# ------------------------------------------------------------------ the typed config
+
+
+def test_config_defaults_are_the_env_signature_defaults():
+    """EnvConfig mirrors the env's keywords one for one (the manual's Arguments table)."""
+    sig = inspect.signature(HumanoidBalanceEnv.__init__).parameters
+    env_defaults = {k: p.default for k, p in sig.items() if k != "self"}
+    cfg = EnvConfig()
+    assert set(env_defaults) == {f for f in cfg.__dataclass_fields__}
+    for name, default in env_defaults.items():
+        assert getattr(cfg, name) == default, name
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    ({"robot": 3}, "robot"),
+    ({"backbone": "magic"}, "backbone"),
+    ({"scenario": 1.0}, "scenario"),
+    ({"backbone_hz": 200.0}, "backbone_hz"),          # an integer, not a float
+    ({"backbone_hz": True}, "backbone_hz"),
+    ({"backbone_hz": 100}, "backbone_hz"),
+    ({"policy_hz": 33}, "policy_hz"),
+    ({"policy_hz": 100}, "policy_hz"),
+    ({"policy_hz": 20, "backbone_hz": 200}, "policy_hz"),
+    ({"action_scale": 0.0}, "action_scale"),
+    ({"action_scale": float("nan")}, "action_scale"),
+    ({"action_groups": "legs"}, "action_groups must be a tuple of group names, got 'legs'"),
+    ({"action_groups": ()}, "action_groups"),
+    ({"action_groups": ("legs", 3)}, "action_groups"),
+    ({"compliant_groups": "legs"}, "compliant_groups must be a tuple of group names, got 'legs'"),
+    ({"impedance_kp_ratio": -0.1}, "impedance_kp_ratio"),
+    ({"impedance_kd_ratio": float("inf")}, "impedance_kd_ratio"),
+    ({"posture_weight": 1e308}, "posture_weight"),
+    ({"upright_weight": -2e3}, "upright_weight"),
+    ({"com_weight": float("nan")}, "com_weight"),
+    ({"feet_weight": float("inf")}, "feet_weight"),
+    ({"torque_weight": 1e4}, "torque_weight"),
+    ({"action_rate_weight": "big"}, "action_rate_weight"),
+    ({"fall_height_ratio": 0.0}, "fall_height_ratio"),
+    ({"fall_height_ratio": 1.0}, "fall_height_ratio"),
+    ({"fall_tilt": 4.0}, "fall_tilt"),
+    ({"max_episode_seconds": 0.0}, "max_episode_seconds"),
+    ({"reset_noise_scale": -1e-3}, "reset_noise_scale"),
+    ({"diagnostics": 1}, "diagnostics"),
+    ({"privileged_obs": "yes"}, "privileged_obs"),
+    ({"render_mode": "ascii"}, "render_mode"),
+    ({"width": 0}, "width"),
+    ({"height": 48.0}, "height"),
+    ({"camera": 1.5}, "camera"),
+    ({"camera": True}, "camera"),
+    ({"timestep": 0.0}, "timestep"),
+    ({"timestep": -1e-3}, "timestep"),
+    ({"timestep": float("nan")}, "timestep"),
+    ({"integrator": "RK4"}, "integrator"),
+    ({"integrator": "verlet"}, "integrator"),
+])
+def test_every_bad_keyword_raises_naming_it(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        EnvConfig(**kwargs)
+    with pytest.raises(ValueError, match=field):      # the env checks through its config
+        HumanoidBalanceEnv(**kwargs)
+
+
+def test_config_normalises_values():
+    cfg = EnvConfig(action_groups=["legs"], compliant_groups=["legs", "torso"], action_scale=1, width=np.int64(64),
+                    diagnostics=np.bool_(True), posture_weight=-MAX_REWARD_WEIGHT)
+    assert cfg.action_groups == ("legs",) and cfg.compliant_groups == ("legs", "torso")
+    assert type(cfg.action_scale) is float and type(cfg.width) is int and cfg.diagnostics is True
+    assert cfg.weights["posture"] == -1e3
+    with pytest.raises(AttributeError):                # frozen
+        cfg.action_scale = 2.0
+
+
+def test_largest_reward_weights_give_a_finite_reward():
+    """Each term is bounded by its weight: at the bound every reward stays finite."""
+    w = MAX_REWARD_WEIGHT
+    env = HumanoidBalanceEnv(scenario="hard", posture_weight=w, upright_weight=w, com_weight=w, feet_weight=w,
+                             torque_weight=w, action_rate_weight=w)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        _, reward, term, _, info = env.step(rng.uniform(-1, 1, env.action_space.shape))
+        assert math.isfinite(reward) and abs(reward) <= 6 * w
+        assert reward == pytest.approx(sum(info["reward_terms"].values()))
+        if term:
+            break
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    ({"action_groups": ("legs", "wings")}, "action_groups"),
+    ({"compliant_groups": ("fins",)}, "compliant_groups"),
+    ({"backbone_hz": 300}, "backbone_hz"),             # does not divide 1 kHz
+    ({"timestep": 0.003}, "backbone_hz"),              # 200 Hz does not divide 333 Hz
+    ({"timestep": 0.01}, "backbone_hz"),               # physics slower than the backbone
+    ({"camera": "no_such_camera"}, "camera"),
+    ({"camera": 99}, "camera"),
+])
+def test_keywords_checked_against_the_robot_are_named(kwargs, field):
+    EnvConfig(**kwargs)                                # fine without the robot
+    with pytest.raises(ValueError, match=field):
+        HumanoidBalanceEnv(**kwargs)
+
+
+def test_rates_follow_the_timestep():
+    r = Rates.of(EnvConfig(), 0.001)
+    assert (r.substeps_per_tick, r.ticks_per_step, r.frame_skip, r.max_episode_steps) == (5, 4, 20, 500)
+    assert r.dt == pytest.approx(0.02)
+    r = Rates.of(EnvConfig(backbone_hz=250, policy_hz=25), 0.002)
+    assert (r.substeps_per_tick, r.ticks_per_step, r.frame_skip) == (2, 10, 20) and r.dt == pytest.approx(0.04)
+    r = Rates.of(EnvConfig(), 0.005)
+    assert (r.substeps_per_tick, r.frame_skip) == (1, 4)
+
+
+# ------------------------------------------------------------------ physics keywords
+
+
+def _rollout(env, seed=0, steps=40):
+    rng = np.random.default_rng(seed)
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for _ in range(steps):
+        obs, reward, term, _, info = env.step(rng.uniform(-1, 1, env.action_space.shape))
+        out += [obs, np.array([reward, term]), info["tau_gc"]]
+        if term:
+            break
+    return np.concatenate([np.ravel(x) for x in out])
+
+
+def test_default_physics_keywords_are_the_models_own():
+    """timestep=None, integrator=None and their explicit values give bit-identical rollouts."""
+    a = _rollout(HumanoidBalanceEnv(scenario="hard"))
+    b = _rollout(HumanoidBalanceEnv(scenario="hard", timestep=0.001, integrator="euler"))
+    assert np.array_equal(a, b)
+
+
+def test_timestep_and_integrator_set_the_private_model_only():
+    with pytest.raises(ValueError, match="backbone_hz"):           # 200 Hz does not divide 500 Hz
+        HumanoidBalanceEnv(timestep=0.002)
+    env = HumanoidBalanceEnv(timestep=0.002, integrator="implicitfast", backbone_hz=250)
+    assert env.model.opt.timestep == 0.002
+    assert env.model.opt.integrator == int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST)
+    assert env.frame_skip == 10 and env.dt == pytest.approx(0.02) and env.rates.substeps_per_tick == 2
+    nominal = standing_state("hrp4_class").robot.model           # shared, never modified
+    assert nominal.opt.timestep == 0.001 and nominal.opt.integrator == int(mujoco.mjtIntegrator.mjINT_EULER)
+    _, info = env.reset(seed=0)
+    for _ in range(50):                                # 1 s of zero action: still standing, 10 steps each
+        _, _, term, _, info = env.step(np.zeros(env.action_space.shape))
+        assert not term
+    assert info["time"] == pytest.approx(1.0)
+    clone = pickle.loads(pickle.dumps(env))            # EzPickle carries the new keywords
+    assert clone.model.opt.timestep == 0.002 and clone.config.integrator == "implicitfast"
+
+
+def test_gym_humanoid_runs_at_a_timestep_the_backbone_divides():
+    """Its model's own 3 ms step fits no backbone rate >= 200 Hz; with timestep it runs."""
+    env = HumanoidBalanceEnv(robot="gym_humanoid", timestep=0.001)
+    obs, _ = env.reset(seed=0)
+    obs, reward, *_ = env.step(np.zeros(env.action_space.shape))
+    assert env.frame_skip == 20 and np.isfinite(obs).all() and math.isfinite(reward)
+
+
+# ------------------------------------------------------------------ stepping before reset
+
+
+def test_step_before_reset_raises_and_leaves_the_physics_untouched():
+    env = HumanoidBalanceEnv()
+    d = env.data
+    before = (d.time, d.qpos.copy(), d.qvel.copy(), d.ctrl.copy(), env._q_des.copy(), env._action.copy())
+    with pytest.raises(ResetNeeded, match=r"reset\(\)"):
+        env.step(np.ones(env.action_space.shape))
+    after = (d.time, d.qpos, d.qvel, d.ctrl, env._q_des, env._action)
+    assert before[0] == after[0] and all(np.array_equal(x, y) for x, y in zip(before[1:], after[1:]))
+    env.reset(seed=0)
+    env.step(np.zeros(env.action_space.shape))         # and works after a reset
+
+
+# ------------------------------------------------------------------ gains
+
+
+def test_compliant_rule_scales_the_stiff_gains_on_the_compliant_joints_only():
+    rb = robots.load("hrp4_class")
+    mask = rb.joint_mask("legs")
+    kp, kd = gains.compliant(rb, mask, gains.ImpedanceRatios(kp_ratio=0.1, kd_ratio=3.0))
+    np.testing.assert_array_equal(kp[mask], 0.1 * rb.kp[mask])
+    np.testing.assert_array_equal(kd[mask], 3.0 * rb.kd[mask])
+    np.testing.assert_array_equal(kp[~mask], rb.kp[~mask])
+    np.testing.assert_array_equal(kd[~mask], rb.kd[~mask])
+    env = HumanoidBalanceEnv(compliant_groups=("legs",), impedance_kp_ratio=0.1, impedance_kd_ratio=3.0)
+    np.testing.assert_array_equal(env.kp, kp)
+    np.testing.assert_array_equal(env.kd, kd)
+    with pytest.raises(ValueError, match="kd_ratio"):
+        gains.ImpedanceRatios(kd_ratio=-1.0)
+    with pytest.raises(ValueError, match="mask"):
+        gains.compliant(rb, mask[:-1], gains.ImpedanceRatios())
+
+
+def test_with_impedance_sets_K_and_D_on_the_named_joints():
+    rb = robots.load("hrp4_class")
+    hips = gains.joint_mask(rb, tuple(rb.config.hips))
+    assert hips.sum() == len(rb.config.hips)
+    kp, kd = gains.with_impedance(rb, hips, 100.0, 5.0)
+    assert (kp[hips] == 100.0).all() and (kd[hips] == 5.0).all()
+    assert np.array_equal(kp[~hips], rb.kp[~hips]) and np.array_equal(kd[~hips], rb.kd[~hips])
+    skp, skd = gains.stiff(rb)
+    assert np.array_equal(skp, rb.kp) and skp is not rb.kp and np.array_equal(skd, rb.kd)
+    with pytest.raises(ValueError, match="unknown joints"):
+        gains.joint_mask(rb, ("NO_SUCH_JOINT",))
+
+
+def test_configured_actuators_apply_clipped_impedance_plus_ctrl():
+    """After configure_actuators, MuJoCo's joint torque is clip(ctrl - kp q - kd qd, ±limit)."""
+    rb = robots.load("hrp4_class")
+    m = copy.deepcopy(rb.model)
+    idx = sim.index(rb)
+    rng = np.random.default_rng(0)
+    n = len(rb.joints)
+    kp, kd = rng.uniform(10, 500, n), rng.uniform(1, 50, n)
+    limit = rb.torque_limit.copy()
+    limit[0] = np.inf
+    gains.configure_actuators(m, idx, kp, kd, limit)
+    d = mujoco.MjData(m)
+    d.qpos[:] = rb.initial_qpos()
+    d.qpos[idx.qpos_ids] += rng.uniform(-0.3, 0.3, n)
+    d.qvel[idx.dof_ids] = rng.uniform(-2, 2, n)
+    d.ctrl[:] = rng.uniform(-200, 200, n) * 3
+    mujoco.mj_forward(m, d)
+    q, qd = d.qpos[idx.qpos_ids], d.qvel[idx.dof_ids]
+    expect = np.clip(d.ctrl[idx.actuator_ids] - kp * q - kd * qd, -limit, limit)
+    np.testing.assert_allclose(d.actuator_force[idx.actuator_ids] * idx.gear, expect, rtol=1e-12, atol=1e-9)
+    assert (np.abs(expect[1:]) == limit[1:]).any()     # the clip was exercised
+    with pytest.raises(ValueError, match="kp"):
+        gains.configure_actuators(m, idx, kp[:-1], kd, limit)
+    with pytest.raises(ValueError, match="torque_limit"):
+        gains.configure_actuators(m, idx, kp, kd, np.zeros(n))
