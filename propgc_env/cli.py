@@ -100,14 +100,28 @@ def analyse(args: argparse.Namespace) -> int:
     robot = load(args.robot)
     t0 = time.perf_counter()
     if args.quick:
-        rep = analysis.run(robot, stiffness_ratios=(4.0,), damping_times=(0.05,), frictions=(0.0,),
-                           forces=(10.0,), directions_deg=(90.0,))
+        rep = analysis.run(robot, stiffness_ratios=(), damping_times=(), frictions=(),
+                           forces=(10.0,), directions_deg=(90.0,), basin_variants=analysis.basin_variants())
     else:
-        rep = analysis.run(robot, stiffness_ratios=(2.0, 4.0, 8.0), damping_times=(0.02, 0.05, 0.1),
+        rep = analysis.run(robot, stiffness_ratios=(4.0, 8.0, 12.0), damping_times=(0.02, 0.05, 0.1),
                            frictions=(0.0, 1.0), basin_variants=analysis.basin_variants())
-    files = report.write(rep, Path(args.out))
+    files = report.write(rep, Path(args.out or "out/stability"))
     print(report.markdown(rep))
     print(f"[stability of {robot.config.name}: {time.perf_counter() - t0:.0f} s, files: {', '.join(map(str, files))}]")
+    return 0
+
+
+def backbones(args: argparse.Namespace) -> int:
+    import json
+    from .experiments import suites
+    cells = suites.run(suites=tuple(args.suites), episodes=args.episodes, seed=args.seed, robot=args.robot)
+    md = suites.markdown(cells, args.robot)
+    out = Path(args.out or "out/backbones")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "backbones.md").write_text(md)
+    (out / "backbones.json").write_text(json.dumps(suites.to_json(cells), indent=1))
+    print(md)
+    print(f"[files in {out}]")
     return 0
 
 
@@ -122,11 +136,15 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quick", action="store_true", help="shorter runs, for a smoke test (not for reporting)")
     r.set_defaults(func=reproduce)
     a = sub.add_parser("analyse", help="closed-loop analyses of the backbone")
-    a.add_argument("analysis", choices=("stability",))
+    a.add_argument("analysis", choices=("stability", "backbones"))
     a.add_argument("--robot", default="hrp4_class", help="robot name or YAML path (default: hrp4_class)")
-    a.add_argument("--out", default="out/stability", help="output folder (default: out/stability)")
-    a.add_argument("--quick", action="store_true", help="default gains only, one push (a smoke test)")
-    a.set_defaults(func=analyse)
+    a.add_argument("--out", default=None, help="output folder (default: out/stability or out/backbones)")
+    a.add_argument("--quick", action="store_true", help="stability: default gains only, one push (a smoke test)")
+    a.add_argument("--suites", nargs="+", default=["default", "pushes", "faults", "loads", "paper", "hard"],
+                   help="backbones: scenario suites (default: default pushes faults loads paper hard)")
+    a.add_argument("--episodes", type=_positive_int, default=30, help="backbones: paired episodes per cell (30)")
+    a.add_argument("--seed", type=int, default=0, help="backbones: seed of episode 0 (episode i: seed + i)")
+    a.set_defaults(func=lambda args: analyse(args) if args.analysis == "stability" else backbones(args))
     return p
 
 

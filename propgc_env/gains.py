@@ -8,7 +8,9 @@ N·m/rad, ``kd`` in N·m·s/rad, for the impedance law ``tau_imp = -kp (q - q_d)
 * :func:`stiff`: the robot's stiff position gains (its YAML / parameter table).
 * :func:`with_impedance`: stiff, with a given impedance ``(K, D)`` on some joints (the paper's
   Fig. 3 / Fig. 4 protocols).
-* :func:`compliant`: the env's rule for the gains of its compliant joints.
+* :func:`compliant`: the env's rule for the gains of its compliant joints, from the robot's
+  own dynamics (:class:`DynamicGains`, the default) or as ratios of the stiff gains
+  (:class:`ImpedanceRatios`, ``HumanoidBalance-v0``).
 * :func:`configure_actuators`: a model's motors turned into affine actuators that evaluate the
   impedance at every physics step.
 """
@@ -22,6 +24,7 @@ import numpy as np
 
 from . import checks
 from .robots.base import Robot
+from .robots.dynamics import joint_scales
 from .sim import RobotIndex
 
 
@@ -47,7 +50,7 @@ def with_impedance(robot: Robot, mask: np.ndarray, K: float, D: float) -> tuple[
 
 @dataclass(frozen=True)
 class ImpedanceRatios:
-    """Parameters of :func:`compliant`: compliant gains as multiples of the stiff ones.
+    """Compliant gains as multiples of the stiff ones (``HumanoidBalance-v0``'s rule).
 
     Attributes:
         kp_ratio: compliant kp / stiff kp (>= 0). kd_ratio: compliant kd / stiff kd (>= 0).
@@ -60,16 +63,68 @@ class ImpedanceRatios:
         object.__setattr__(self, "kp_ratio", checks.non_negative("kp_ratio", self.kp_ratio))
         object.__setattr__(self, "kd_ratio", checks.non_negative("kd_ratio", self.kd_ratio))
 
+    def gains(self, robot: Robot, mask: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        return self.kp_ratio * robot.kp, self.kd_ratio * robot.kd
 
-def compliant(robot: Robot, mask: np.ndarray, params: ImpedanceRatios) -> tuple[np.ndarray, np.ndarray]:
-    """(kp, kd) of the env: ``kp_ratio`` x stiff kp and ``kd_ratio`` x stiff kd on the compliant
-    joints (``mask``, (n,) bool), the stiff gains elsewhere.
+
+STIFFNESS_RATIO = 12.0
+"""Default compliant K / gravity moment m g l (:mod:`propgc_env.robots.dynamics`): the
+smallest ratio of the grid 3, 4, 6, 8, 12 at which direct compensation at 1 kHz is stable on
+both hrp4_class and jvrc1 at D/K = 0.05 s (``propgc analyse stability``; at 4, the paper's
+hip ratio, it has a growing mode on both). hrp4_class: hips 180-350 N·m/rad, knees 930,
+ankles 1530 (its stiff gains: 3000)."""
+
+DAMPING_TIME = 0.05
+"""Default compliant D / K, s: the paper's hip ratio (D = 5 N·m·s/rad for K = 100 N·m/rad)."""
+
+DAMPING_LIMIT = 0.5
+"""Largest ``D dt / M_ii`` (explicit damping stays well inside its stability bound of 2)."""
+
+
+@dataclass(frozen=True)
+class DynamicGains:
+    """Compliant gains from the robot's own dynamics (:func:`robots.dynamics.joint_scales`).
+
+    On each compliant joint ``K = stiffness_ratio * m g l`` (the gravity moment of what the
+    joint holds: the scale of its gravity stiffness) and
+    ``D = min(damping_time * K, damping_limit * M_ii / dt)`` (``M_ii``: the joint's tree
+    inertia with armature; ``dt``: the physics step, so that explicit integration of the
+    damping stays stable on a light joint).
+
+    Attributes:
+        stiffness_ratio: K / (m g l), > 0. damping_time: D / K, s, >= 0.
+        damping_limit: the largest ``D dt / M_ii``, in (0, 2).
+    """
+
+    stiffness_ratio: float = STIFFNESS_RATIO
+    damping_time: float = DAMPING_TIME
+    damping_limit: float = DAMPING_LIMIT
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "stiffness_ratio", checks.positive("stiffness_ratio", self.stiffness_ratio))
+        object.__setattr__(self, "damping_time", checks.non_negative("damping_time", self.damping_time))
+        limit = checks.positive("damping_limit", self.damping_limit)
+        if limit >= 2.0:
+            raise ValueError(f"damping_limit must be < 2 (explicit damping diverges beyond), got {limit}")
+        object.__setattr__(self, "damping_limit", limit)
+
+    def gains(self, robot: Robot, mask: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        s = joint_scales(robot)
+        K = self.stiffness_ratio * s.gravity_moment
+        D = np.minimum(self.damping_time * K, self.damping_limit * s.tree_inertia / checks.positive("dt", dt))
+        return K, D
+
+
+def compliant(robot: Robot, mask: np.ndarray, params: DynamicGains | ImpedanceRatios,
+              dt: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(kp, kd) of the env: ``params``' rule on the compliant joints (``mask``, (n,) bool), the
+    stiff gains elsewhere. ``dt``: the physics step, s (default the robot model's).
 
     This is the one place the compliant-gain rule lives; the env's manual (Gains) describes it.
     """
     mask = _mask(robot, mask)
-    return (np.where(mask, params.kp_ratio * robot.kp, robot.kp),
-            np.where(mask, params.kd_ratio * robot.kd, robot.kd))
+    K, D = params.gains(robot, mask, float(robot.model.opt.timestep) if dt is None else dt)
+    return np.where(mask, K, robot.kp), np.where(mask, D, robot.kd)
 
 
 def configure_actuators(model: mujoco.MjModel, idx: RobotIndex, kp: np.ndarray, kd: np.ndarray,

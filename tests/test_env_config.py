@@ -169,12 +169,12 @@ def test_timestep_and_integrator_set_the_private_model_only():
     assert clone.model.opt.timestep == 0.002 and clone.config.integrator == "implicitfast"
 
 
-def test_gym_humanoid_runs_at_a_timestep_the_backbone_divides():
-    """Its model's own 3 ms step fits no backbone rate >= 200 Hz; with timestep it runs."""
-    env = HumanoidBalanceEnv(robot="gym_humanoid", timestep=0.001)
-    obs, _ = env.reset(seed=0)
-    obs, reward, *_ = env.step(np.zeros(env.action_space.shape))
-    assert env.frame_skip == 20 and np.isfinite(obs).all() and math.isfinite(reward)
+def test_a_robot_that_cannot_stand_is_refused_naming_it():
+    """Gymnasium's humanoid stands on two spheres (no ankles, point feet): no posture controller
+    holds it statically, and settling it ends lying down. The env says so instead of handing
+    the policy a fallen robot as its standing state."""
+    with pytest.raises(ValueError, match="'gym_humanoid' does not stand"):
+        HumanoidBalanceEnv(robot="gym_humanoid", timestep=0.001)
 
 
 # ------------------------------------------------------------------ stepping before reset
@@ -203,7 +203,8 @@ def test_compliant_rule_scales_the_stiff_gains_on_the_compliant_joints_only():
     np.testing.assert_array_equal(kd[mask], 3.0 * rb.kd[mask])
     np.testing.assert_array_equal(kp[~mask], rb.kp[~mask])
     np.testing.assert_array_equal(kd[~mask], rb.kd[~mask])
-    env = HumanoidBalanceEnv(compliant_groups=("legs",), impedance_kp_ratio=0.1, impedance_kd_ratio=3.0)
+    env = HumanoidBalanceEnv(compliant_groups=("legs",), gain_rule="ratios", impedance_kp_ratio=0.1,
+                             impedance_kd_ratio=3.0)
     np.testing.assert_array_equal(env.kp, kp)
     np.testing.assert_array_equal(env.kd, kd)
     with pytest.raises(ValueError, match="kd_ratio"):

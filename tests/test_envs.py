@@ -20,6 +20,7 @@ import pytest
 import yaml
 
 import propgc_env  # noqa: F401  (registers the env)
+from propgc_env.controller import ESTIMATORS
 from propgc_env.envs import HUMANOID_BALANCE_ID
 from propgc_env.envs.humanoid_balance import HumanoidBalanceEnv
 from propgc_env.envs.scenario import ScenarioError, available_scenarios, load_scenario
@@ -81,7 +82,7 @@ def _same(a, b) -> bool:
 
 def test_registered_without_time_limit_wrapper():
     env = gym.make(HUMANOID_BALANCE_ID)
-    assert env.spec.id == "propgc_env/HumanoidBalance-v0"
+    assert env.spec.id == "propgc_env/HumanoidBalance-v1"
     assert env.spec.max_episode_steps is None          # the env truncates itself
     u = env.unwrapped
     assert isinstance(u, HumanoidBalanceEnv)
@@ -125,7 +126,8 @@ def test_diagnostics_do_not_disturb_the_simulation():
     for x, y in zip(with_diag[1:], without[1:]):
         assert np.array_equal(x[0], y[0]) and x[1] == y[1]
     info = with_diag[-1][-1]
-    assert set(info["diagnostics"]) == {"direct", "proportional_blend", "model_only", "optimisation", "true"}
+    others = set(ESTIMATORS) - {"none", "proportional_blend"}         # the default backbone's are not repeated
+    assert set(info["diagnostics"]) == others | {"true"}
     assert "diagnostics" not in without[-1][-1]
 
 

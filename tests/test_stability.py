@@ -10,13 +10,14 @@ from propgc_env import robots
 from propgc_env.compensation import supported_mass_and_com
 from propgc_env.controller import Backbone
 from propgc_env.stability import analysis, linear
-from propgc_env.stability.plant import compliant_gains, equilibrium, make_plant
+from propgc_env import gains
+from propgc_env.stability.plant import equilibrium, make_plant
 
 
 @pytest.fixture(scope="module")
 def standing():
     r = robots.load("hrp4_class")
-    kp, kd = compliant_gains(r, analysis.compliant_mask(r), r.model.opt.timestep)
+    kp, kd = gains.compliant(r, analysis.compliant_mask(r), gains.DynamicGains(4.0, 0.05))
     plant = make_plant(r, kp, kd)
     return r, plant, equilibrium(plant, r)
 

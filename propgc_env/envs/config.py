@@ -1,4 +1,4 @@
-"""The keywords of ``HumanoidBalance-v0``, typed and checked once.
+"""The keywords of ``HumanoidBalance-v1`` (and ``-v0``), typed and checked once.
 
 :class:`EnvConfig` holds every constructor keyword of
 :class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv` with its default; building one
@@ -21,7 +21,8 @@ import numpy as np
 
 from .. import checks
 from ..controller import ESTIMATORS
-from ..gains import ImpedanceRatios
+from ..estimation import DEFAULT_BLEND_WEIGHT
+from ..gains import DAMPING_TIME, STIFFNESS_RATIO, DynamicGains, ImpedanceRatios
 
 RENDER_MODES = ("human", "rgb_array")
 
@@ -38,6 +39,10 @@ INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
                "rk4": mujoco.mjtIntegrator.mjINT_RK4}
 """``integrator`` keyword -> MuJoCo's integrator."""
 
+GAIN_RULES = ("dynamics", "ratios")
+"""``gain_rule`` keyword: the compliant gains from the robot's dynamics (``gains.DynamicGains``) or
+as ratios of its stiff gains (``gains.ImpedanceRatios``, ``HumanoidBalance-v0``)."""
+
 REWARD_WEIGHTS = ("posture", "upright", "com", "feet", "torque", "action_rate")
 """Reward terms with a ``<term>_weight`` keyword (the manual's Rewards table)."""
 
@@ -51,15 +56,19 @@ class EnvConfig:
     """
 
     robot: str | os.PathLike = "hrp4_class"
-    backbone: str = "proportional"
+    backbone: str = "proportional_blend"
     scenario: str | os.PathLike | Mapping[str, Any] = "default"
     backbone_hz: int = 200
     policy_hz: int = 50
     action_scale: float = 0.15
     action_groups: tuple[str, ...] = ("legs", "torso")
     compliant_groups: tuple[str, ...] | None = None
+    gain_rule: str = "dynamics"
+    stiffness_ratio: float = STIFFNESS_RATIO
+    damping_time: float = DAMPING_TIME
     impedance_kp_ratio: float = 0.1
     impedance_kd_ratio: float = 3.0
+    blend_weight: float = DEFAULT_BLEND_WEIGHT
     posture_weight: float = 0.5
     upright_weight: float = 1.0
     com_weight: float = 1.0
@@ -106,6 +115,13 @@ class EnvConfig:
             raise ValueError("action_groups must name at least one joint group, got ()")
         if self.compliant_groups is not None:
             put("compliant_groups", _groups("compliant_groups", self.compliant_groups))
+        if self.gain_rule not in GAIN_RULES:
+            raise ValueError(f"gain_rule must be one of {GAIN_RULES}, got {self.gain_rule!r}")
+        put("stiffness_ratio", checks.positive("stiffness_ratio", self.stiffness_ratio))
+        put("damping_time", checks.non_negative("damping_time", self.damping_time))
+        put("blend_weight", checks.finite("blend_weight", self.blend_weight))
+        if not 0.0 <= self.blend_weight <= 1.0:
+            raise ValueError(f"blend_weight must be in [0, 1], got {self.blend_weight}")
         put("impedance_kp_ratio", checks.non_negative("impedance_kp_ratio", self.impedance_kp_ratio))
         put("impedance_kd_ratio", checks.non_negative("impedance_kd_ratio", self.impedance_kd_ratio))
         for term in REWARD_WEIGHTS:
@@ -149,9 +165,11 @@ class EnvConfig:
         return {term: getattr(self, f"{term}_weight") for term in REWARD_WEIGHTS}
 
     @property
-    def impedance(self) -> ImpedanceRatios:
-        """The compliant-gain parameters (see :func:`propgc_env.gains.compliant`)."""
-        return ImpedanceRatios(self.impedance_kp_ratio, self.impedance_kd_ratio)
+    def impedance(self) -> DynamicGains | ImpedanceRatios:
+        """The compliant-gain rule and its parameters (see :func:`propgc_env.gains.compliant`)."""
+        if self.gain_rule == "ratios":
+            return ImpedanceRatios(self.impedance_kp_ratio, self.impedance_kd_ratio)
+        return DynamicGains(self.stiffness_ratio, self.damping_time)
 
     def set_physics(self, model: mujoco.MjModel) -> None:
         """Write ``timestep`` and ``integrator`` (where not None) into ``model.opt``."""
@@ -196,7 +214,7 @@ class Rates:
                    max_episode_steps=max(1, int(round(config.max_episode_seconds * config.policy_hz))))
 
 
-_REALS = ("action_scale", "impedance_kp_ratio", "impedance_kd_ratio", *(f"{t}_weight" for t in REWARD_WEIGHTS),
+_REALS = ("action_scale", "stiffness_ratio", "damping_time", "blend_weight", "impedance_kp_ratio", "impedance_kd_ratio", *(f"{t}_weight" for t in REWARD_WEIGHTS),
           "fall_height_ratio", "fall_tilt", "max_episode_seconds", "reset_noise_scale")
 """Keywords that must be real numbers (``timestep`` too, where not None)."""
 

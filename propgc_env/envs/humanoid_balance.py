@@ -1,4 +1,4 @@
-"""``propgc_env/HumanoidBalance-v0``: learn a residual on top of a compliant, gravity-compensated
+"""``propgc_env/HumanoidBalance-v1`` (and ``-v0``): learn a residual on top of a compliant, gravity-compensated
 humanoid that stands under loads, pushes, sensor faults and model errors.
 
 The class docstring of :class:`HumanoidBalanceEnv` is the user manual.
@@ -22,6 +22,8 @@ from numba import njit
 
 from .. import gains, robots, sim
 from ..controller import ESTIMATORS, Backbone, settle
+from ..estimation import DEFAULT_BLEND_WEIGHT
+from ..gains import DAMPING_TIME, STIFFNESS_RATIO
 from ..faults import (FAULT_KINDS, Bias, Dropout, FaultChain, GaussianNoise, Latency, Rotation, Saturation, Scale,
                       SensorFault, UniformNoise)
 from ..impedance import impedance_torque
@@ -72,9 +74,36 @@ def standing_state(robot: str) -> _Standing:
     if key not in _STANDING:
         r = robots.load(robot)
         d = settle(r, SETTLE_SECONDS)
+        check_standing(r, d)
         tau = d.actuator_force * r.model.actuator_gear[:, 0]
         _STANDING[key] = _Standing(r, d.qpos.copy(), d.qvel.copy(), tau.copy())
     return _STANDING[key]
+
+
+STANDING_TILT = 0.1
+"""Largest base tilt (rad) of a settled standing state."""
+
+STANDING_SPEED = 0.05
+"""Largest joint or base speed (rad/s, m/s) of a settled standing state."""
+
+
+def check_standing(robot: Robot, data: mujoco.MjData) -> None:
+    """ValueError naming the robot unless ``data`` stands: base tilt below
+    :data:`STANDING_TILT`, the base at least 90 % of its nominal height, every speed below
+    :data:`STANDING_SPEED`, both feet loaded."""
+    m = robot.model
+    base = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, robot.config.base_body)
+    tilt = float(np.arccos(np.clip(data.xmat[base].reshape(3, 3)[2, 2], -1.0, 1.0)))
+    z, z0 = float(data.xpos[base][2]), float(robot.config.base_height)
+    speed = float(np.abs(data.qvel).max())
+    bb = Backbone(robot, "direct")
+    F = sim.read(m, data, bb.idx, soles=False).F_s
+    loaded = F[:, 2] > 0.1 * bb.mm.total_mass * float(np.linalg.norm(m.opt.gravity))
+    if tilt > STANDING_TILT or z < 0.9 * z0 or speed > STANDING_SPEED or not loaded.all():
+        raise ValueError(f"robot {robot.config.name!r} does not stand after settling {SETTLE_SECONDS:g} s under "
+                         f"stiff PD + direct compensation (base tilt {tilt:.3f} rad, height {z:.3f} m of {z0:.3f}, "
+                         f"max speed {speed:.3g}, feet loaded {loaded.tolist()}): check its posture, gains and "
+                         "base_height in the robot file")
 
 
 class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
@@ -83,7 +112,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     A torque-controlled humanoid (default: the built-in 39 kg, 37-DOF HRP-4-class robot) stands
     on flat ground. Its legs and torso are under **low-stiffness joint impedance** with
     **gravity compensation** from the two ankle F/T sensors (the *backbone*, by default the
-    paper's proportional method); arms, head, hands and toes are under stiff position control.
+    paper's proportional method blended with the model's lever-rule split, which makes it
+    stable at low impedance; see Backbone); arms, head, hands and toes are under stiff position control.
     Each episode draws a *scenario*: loads hung at the elbows or hands on a step schedule, pushes
     on the torso, faults on the F/T sensors, errors in the simulated link masses and observation
     noise. The policy adds a residual to the impedance set points to keep the robot upright,
@@ -105,17 +135,29 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     every physics step; the backbone reads them at its ticks.
 
     ### Gains
-    Set by `propgc_env.gains.compliant` (the one home of the rule; the paper's experiments and
-    the settling take their gains from `propgc_env.gains` too) and written into the affine
-    actuators by `propgc_env.gains.configure_actuators`.
-    The compliant joints (`compliant_groups`, default the action groups) get 0.1 x the robot's
-    stiff kp (hrp4_class: legs 300, torso 200 N·m/rad, the order of the paper's hip
-    K = 100 N·m/rad) and 3 x its stiff kd (legs 90 N·m·s/rad, D/K = 0.3 s). The damping is high
-    on purpose: with the proportional backbone in the loop and compliant legs, the weight
-    distribution between the feet has a lightly damped (at kd ratio 0.3 to 1: growing) mode
-    that rocks the robot from foot to foot after a small perturbation, at 200 Hz and at 1 kHz
-    alike (direct and model-only backbones do not show it). At kd ratio 3 the zero action stands
-    still through the default scenario. All other joints keep the stiff gains.
+    Set by `propgc_env.gains.compliant` (the one home of the rule; the paper's experiments, the
+    settling and `propgc analyse stability` take their gains from `propgc_env.gains` too) and
+    written into the affine actuators by `propgc_env.gains.configure_actuators`.
+    With `gain_rule="dynamics"` (v1) the compliant joints (`compliant_groups`, default the
+    action groups) get gains from the robot's own dynamics (`propgc_env.robots.dynamics`):
+    $K = \texttt{stiffness\_ratio} \cdot m g l$, with $m g l$ the gravity moment of what the
+    joint holds (a leg joint: its share of the body above it; any other joint: what hangs from
+    it), and $D = \min(\texttt{damping\_time} \cdot K,\ 0.5\, M_{ii} / dt)$ with $M_{ii}$ the
+    joint's tree inertia incl. armature (explicit damping stays stable on a light joint).
+    Defaults: K = 4 m g l, D/K = 0.05 s, the paper's hip ratio (K = 100, D = 5); on hrp4_class
+    the hips get K = 60-118 N·m/rad, knees 310, ankles 510, torso 16-96. With
+    `gain_rule="ratios"` (v0) they get `impedance_kp_ratio` x the stiff kp and
+    `impedance_kd_ratio` x the stiff kd (v0: 0.1 and 3, D/K = 0.3 s: v0 needed that much
+    damping because its proportional backbone rocks from foot to foot at lower damping, see
+    `propgc analyse stability`). All other joints keep the robot's stiff gains.
+
+    ### Backbone
+    `proportional_blend` (v1's default) is `blend_weight * proportional + (1 - blend_weight) *
+    model_only` (`propgc_env.estimation.proportional_blend`): the paper's estimate blended with
+    the model's lever-rule split, which removes the foot-to-foot rocking mode of the plain
+    proportional loop (docs/reproduction.md, Stability). `proportional` is the paper's method as
+    printed. A limb whose reading is implausible (exactly zero, at a saturation fault's limit,
+    or beyond twice the robot's weight) gets the model's wrench instead (`info["implausible"]`).
 
     ## Action Space
     `Box(-1, 1, (n_a,), float32)`, one entry per joint of `action_groups` in actuator order
@@ -207,15 +249,19 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | Parameter | Type | Default | Description |
     | --- | --- | --- | --- |
     | `robot` | **str** | `"hrp4_class"` | robot name (`propgc_env.robots.available()`) or robot YAML path |
-    | `backbone` | **str** | `"proportional"` | estimator in the loop: proportional, direct, model_only, optimisation, none |
+    | `backbone` | **str** | `"proportional_blend"` | estimator in the loop: proportional_blend, proportional, direct, model_only, optimisation, none |
     | `scenario` | **str / dict** | `"default"` | name under `configs/scenarios/`, YAML path, or the YAML's content as a dict |
     | `backbone_hz` | **int** | `200` | backbone (estimator + tau_gc) rate, Hz, >= 200, divides the physics rate (1 / `timestep`) |
     | `policy_hz` | **int** | `50` | policy rate, Hz, 25-50, divides `backbone_hz` |
     | `action_scale` | **float** | `0.15` | set-point offset at a = ±1, rad |
     | `action_groups` | **tuple[str]** | `("legs", "torso")` | joint groups the policy drives (add `"arms"` for the arms); a bare string is an error |
     | `compliant_groups` | **tuple[str] / None** | `None` | groups under impedance (None: the action groups); the others keep the stiff gains |
-    | `impedance_kp_ratio` | **float** | `0.1` | compliant stiffness = ratio x the robot's stiff kp (hrp4_class legs 300 N·m/rad) |
-    | `impedance_kd_ratio` | **float** | `3.0` | compliant damping = ratio x stiff kd (hrp4_class legs 90 N·m·s/rad; see Gains) |
+    | `gain_rule` | **str** | `"dynamics"` | compliant gains from the robot's dynamics, or `"ratios"` of its stiff gains (see Gains) |
+    | `stiffness_ratio` | **float** | `12.0` | `dynamics`: K / (m g l) |
+    | `damping_time` | **float** | `0.05` | `dynamics`: D / K, s |
+    | `impedance_kp_ratio` | **float** | `0.1` | `ratios`: compliant kp / stiff kp (hrp4_class legs 300 N·m/rad) |
+    | `impedance_kd_ratio` | **float** | `3.0` | `ratios`: compliant kd / stiff kd (hrp4_class legs 90 N·m·s/rad) |
+    | `blend_weight` | **float** | `0.5` | weight of the proportional part in `proportional_blend`, [0, 1] |
     | `posture_weight` ... `action_rate_weight` | **float** | see Rewards | reward weights, finite, \|w\| <= 1000 |
     | `fall_height_ratio` | **float** | `0.7` | termination below this fraction of the standing base height |
     | `fall_tilt` | **float** | `0.6` | termination above this base tilt, rad |
@@ -237,12 +283,17 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     The env pickles through `EzPickle` (its constructor arguments), so it runs in
     `gymnasium.vector.SyncVectorEnv`, SB3's `DummyVecEnv` and `SubprocVecEnv`. In worker
     processes that have not imported `propgc_env`, make it as
-    `gym.make("propgc_env:propgc_env/HumanoidBalance-v0")` (Gymnasium imports the module first).
+    `gym.make("propgc_env:propgc_env/HumanoidBalance-v1")` (Gymnasium imports the module first).
     The settled standing state is computed once per process and robot (about 1 s).
 
     ## Version History
-    * v0: initial version (issue 4). Since: the `timestep` and `integrator` keywords (defaults:
-      the model's own, the behaviour unchanged), keywords checked in `EnvConfig`.
+    * v1: the stabilised backbone `proportional_blend` and compliant gains from the robot's
+      dynamics by default; implausible readings replaced by the model's wrench
+      (`info["implausible"]`); a robot that does not stand after settling is an error.
+    * v0: initial version (issue 4), still registered with its defaults pinned
+      (`backbone="proportional"`, `gain_rule="ratios"`). Since: the `timestep` and `integrator`
+      keywords (defaults: the model's own), keywords checked in `EnvConfig`, the implausible-
+      reading fallback.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}
@@ -250,15 +301,19 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     def __init__(
         self,
         robot: str = "hrp4_class",
-        backbone: str = "proportional",
+        backbone: str = "proportional_blend",
         scenario: str | Mapping[str, Any] = "default",
         backbone_hz: int = 200,
         policy_hz: int = 50,
         action_scale: float = 0.15,
         action_groups: tuple[str, ...] = ("legs", "torso"),
         compliant_groups: tuple[str, ...] | None = None,
+        gain_rule: str = "dynamics",
+        stiffness_ratio: float = STIFFNESS_RATIO,
+        damping_time: float = DAMPING_TIME,
         impedance_kp_ratio: float = 0.1,
         impedance_kd_ratio: float = 3.0,
+        blend_weight: float = DEFAULT_BLEND_WEIGHT,
         posture_weight: float = 0.5,
         upright_weight: float = 1.0,
         com_weight: float = 1.0,
@@ -281,7 +336,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         kwargs = dict(
             robot=robot, backbone=backbone, scenario=scenario, backbone_hz=backbone_hz, policy_hz=policy_hz,
             action_scale=action_scale, action_groups=action_groups, compliant_groups=compliant_groups,
-            impedance_kp_ratio=impedance_kp_ratio, impedance_kd_ratio=impedance_kd_ratio,
+            gain_rule=gain_rule, stiffness_ratio=stiffness_ratio, damping_time=damping_time,
+            impedance_kp_ratio=impedance_kp_ratio, impedance_kd_ratio=impedance_kd_ratio, blend_weight=blend_weight,
             posture_weight=posture_weight, upright_weight=upright_weight, com_weight=com_weight,
             feet_weight=feet_weight, torque_weight=torque_weight, action_rate_weight=action_rate_weight,
             fall_height_ratio=fall_height_ratio, fall_tilt=fall_tilt, max_episode_seconds=max_episode_seconds,
@@ -298,7 +354,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self.rates = Rates.of(cfg, self.model.opt.timestep)
         self.metadata = {**self.metadata, "render_fps": cfg.policy_hz}
         self._set_joints_and_gains()
-        self.backbone = Backbone(self.robot, cfg.backbone, body_mass=self.model.body_mass.copy())
+        self.backbone = Backbone(self.robot, cfg.backbone, body_mass=self.model.body_mass.copy(),
+                                 blend_weight=cfg.blend_weight)
         self._idx = self.backbone.idx
         gains.configure_actuators(self.model, self._idx, self.kp, self.kd, self.robot.torque_limit)
         self._m = len(self._idx.site)
@@ -350,7 +407,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
                                 cfg.action_groups if cfg.compliant_groups is None else cfg.compliant_groups)
         self._act_idx = np.flatnonzero(self._act_mask)
         self.action_joints = tuple(rb.joints[i] for i in self._act_idx)
-        self.kp, self.kd = gains.compliant(rb, compliant, cfg.impedance)
+        self.kp, self.kd = gains.compliant(rb, compliant, cfg.impedance, float(self.model.opt.timestep))
         self._q_nom = rb.q_nominal.copy()
 
     def _set_spaces(self) -> None:
@@ -446,6 +503,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
 
         fault_seed, noise_seed = rng.integers(0, 2 ** 63 - 1, size=2)
         self.backbone.faults = FaultChain(ep.faults)
+        self.backbone.set_sensor_limits(*_sensor_ranges(ep.faults, self._m))
         self.backbone.reset(np.random.default_rng(int(fault_seed)), d)
         self._noise_rng = np.random.default_rng(int(noise_seed))
 
@@ -691,6 +749,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             "tau_imp": impedance_torque(d.qpos[idx.qpos_sel], d.qvel[idx.dof_sel], self._q_des, 0.0, self.kp, self.kd),
             "tau_motor": d.actuator_force * idx.gear,
             "in_contact": self.backbone.contacts.state.copy(),
+            "implausible": self.backbone.implausible.copy(),
             "contact": self._contact.copy(),
             "load_mass": self._load_now.copy(),
             "push_force": self._push_now.copy(),
@@ -784,6 +843,18 @@ def _command(a, act_idx, q_nom, scale, kp, tau_gc, action, prev_action, q_des, k
         kpq[i] = kp[i] * q_des[i]
         ctrl[i] = kpq[i] + tau_gc[i]
     return True
+
+
+def _sensor_ranges(faults, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """(m,) force and torque ranges of the F/T sensors, N and N·m: a saturation fault is a sensor
+    whose range is its limit, and a controller knows its sensors' ranges; inf elsewhere."""
+    f_lim, t_lim = np.full(m, np.inf), np.full(m, np.inf)
+    for f in faults:
+        if isinstance(f, Saturation):
+            rows = slice(None) if f.sensors is None else list(f.sensors)
+            f_lim[rows] = np.minimum(f_lim[rows], f.force_limit)
+            t_lim[rows] = np.minimum(t_lim[rows], f.torque_limit)
+    return f_lim, t_lim
 
 
 def _describe(f: SensorFault) -> str:

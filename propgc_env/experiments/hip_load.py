@@ -15,7 +15,9 @@ Runs (``RUNS``):
 * ``proportional_step``: as ``proportional`` with instantaneous load changes;
 * ``noise``: proportional in the loop with the paper's sensor noise on both feet, the direct
   estimate computed side by side from the same noisy readings: the variance comparison of the
-  still phases (the paper: 33-85 % less with proportional).
+  still phases (the paper: 33-85 % less with proportional);
+* ``proportional_blend``: the stabilised backbone in the loop, clean sensors (do the hips
+  still yield?).
 
 Per phase the "still" window is its last ``still_s`` s. Deflection is ``q - q_des`` of the hip
 pitch joints, deg (negative: the hip flexes, the trunk leans forward under the load).
@@ -45,6 +47,7 @@ RUNS = {
     "direct": ("direct", "baseline", 1.0),
     "proportional_step": ("proportional", "baseline", 0.0),
     "noise": ("proportional", "noise", 1.0),
+    "proportional_blend": ("proportional_blend", "baseline", 1.0),     # the stabilised backbone
 }
 
 PHASES = ("NL", "L0", "L1", "L2", "L3", "L4", "removed")

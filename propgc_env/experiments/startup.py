@@ -19,7 +19,8 @@ D = 5 as in its loading experiment, all else stiff):
   :func:`propgc_env.estimation.startup_mass_scale` (smoothstep) over ``[t_ramp, t_ramp + ramp_s]``,
   ``t_ramp`` = when the crane has let go;
 * ``no_ramp``: proportional in the loop with 100 % from the first touch;
-* ``direct``: the direct estimator in the loop (reference).
+* ``direct``: the direct estimator in the loop (reference);
+* ``blend_no_ramp``: the stabilised ``proportional_blend`` with 100 % from the first touch.
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ VARIANTS = {
     "ramp": ("proportional", True),
     "no_ramp": ("proportional", False),
     "direct": ("direct", False),
+    "blend_no_ramp": ("proportional_blend", False),     # the stabilised backbone, no ramp
 }
 GAIN_SETS = ("stiff", "hips")
 

@@ -30,7 +30,7 @@ CASES = PAPER_CASES
 """Rows of our Table I: the paper's four cases plus the opposite rotation sign and the same
 x1.2 error on both sensors (the paper's "special property")."""
 
-ESTIMATORS = ("direct", "proportional", "model_only", "optimisation")
+ESTIMATORS = ("direct", "proportional", "proportional_blend", "model_only", "optimisation")
 """Columns after the actual torque."""
 
 VAR_UNIT = 1e-5
@@ -170,6 +170,16 @@ def headline(stats, per_seed, rotation_case: str) -> dict[str, float]:
         p0 = stats["baseline"][e]["mean"]
         key = "prop" if e == "proportional" else e
         out[f"common_scaling_{key}_rel_change"] = abs(stats["common_scaling"][e]["mean"] - p0) / abs(p0)
+    if "proportional_blend" in stats["baseline"]:              # the stabilised backbone, the same figures
+        blend = {c: {**stats[c], "proportional": stats[c]["proportional_blend"]} for c in stats}
+        red_b = 1.0 - per_seed["proportional_blend"]["var"] / per_seed["direct"]["var"]
+        p0 = stats["baseline"]["proportional_blend"]["mean"]
+        out.update({
+            "blend_noise_var_reduction": float(red_b.mean()),
+            "blend_rotation_err_ratio": error_ratio(blend, rotation_case),
+            "blend_scaling_err_ratio": error_ratio(blend, "scaling"),
+            "blend_common_scaling_rel_change": abs(stats["common_scaling"]["proportional_blend"]["mean"] - p0) / abs(p0),
+        })
     return out
 
 

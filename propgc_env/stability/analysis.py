@@ -6,7 +6,7 @@ For one robot this computes
    and rate): spectral radius, growth rate, frequency and the dominant mode's shape (joints,
    the two feet's vertical loads);
 2. **a stability map**: the dominant growth rate over a grid of compliant gains (stiffness
-   ratio x damping time, see :func:`plant.compliant_gains`) and joint friction loss;
+   ratio x damping time, see :class:`propgc_env.gains.DynamicGains`) and joint friction loss;
 3. **the linear prediction checked against the nonlinear simulation**: the decay (or growth)
    rate of a small push's response, projected on the dominant mode, vs ``ln|lambda| / T``;
 4. **the basin**: pushes (0.1 s, several sizes and directions) on the nonlinear loop, and
@@ -27,7 +27,8 @@ from tqdm import tqdm
 from ..controller import Backbone
 from ..robots.base import Robot
 from . import linear
-from .plant import DAMPING_TIME, STIFFNESS_RATIO, Plant, compliant_gains, equilibrium, hold, make_plant
+from .. import gains
+from .plant import Plant, equilibrium, make_plant
 
 
 @dataclass(frozen=True)
@@ -247,14 +248,15 @@ def run(robot: Robot, variants: tuple[Variant, ...] | None = None,
     variants = default_variants() if variants is None else variants
     dt = float(robot.model.opt.timestep)
     mask = compliant_mask(robot)
-    kp, kd = compliant_gains(robot, mask, dt)
+    rule = gains.DynamicGains()
+    kp, kd = gains.compliant(robot, mask, rule, dt)
     plant, data, default = analyse_point(robot, kp, kd, variants, shapes=True)
-    rep = StabilityReport(robot.config.name, dt, STIFFNESS_RATIO, DAMPING_TIME,
+    rep = StabilityReport(robot.config.name, dt, rule.stiffness_ratio, rule.damping_time,
                           {j: float(k) for j, k, c in zip(robot.joints, kp, mask) if c},
                           {j: float(k) for j, k, c in zip(robot.joints, kd, mask) if c}, default)
     points = [(s, tau, fr) for fr in frictions for s in stiffness_ratios for tau in damping_times]
     for s, tau, fr in tqdm(points, desc=f"{robot.config.name} map", disable=not progress, leave=False):
-        kpg, kdg = compliant_gains(robot, mask, dt, s, tau)
+        kpg, kdg = gains.compliant(robot, mask, gains.DynamicGains(s, tau), dt)
         try:
             _, d, recs = analyse_point(robot, kpg, kdg, variants, fr)
             settled = float(np.abs(d.qvel).max())

@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from ..controller import Backbone, settle
+from ..gains import configure_actuators
 from ..robots.base import Robot
 
 
@@ -62,25 +63,6 @@ def make_plant(robot: Robot, kp: np.ndarray, kd: np.ndarray, friction: float | n
     return Plant(r, kp, kd, fr, r.q_nominal.copy())
 
 
-def configure_actuators(model, idx, kp, kd, limit):  # TEMP until the gains module lands
-    gear = idx.gear
-    a = idx.actuator_ids
-    model.actuator_dyntype[a] = int(mujoco.mjtDyn.mjDYN_NONE)
-    model.actuator_gaintype[a] = int(mujoco.mjtGain.mjGAIN_FIXED)
-    model.actuator_biastype[a] = int(mujoco.mjtBias.mjBIAS_AFFINE)
-    model.actuator_gainprm[a] = 0.0
-    model.actuator_biasprm[a] = 0.0
-    model.actuator_gainprm[a, 0] = 1.0 / gear
-    model.actuator_biasprm[a, 1] = -kp / gear ** 2
-    model.actuator_biasprm[a, 2] = -kd / gear ** 2
-    model.actuator_ctrllimited[a] = 0
-    finite = np.isfinite(limit)
-    model.actuator_forcelimited[a] = finite.astype(np.uint8)
-    bound = np.where(finite, limit, 0.0) / np.abs(gear)
-    model.actuator_forcerange[a, 0] = -bound
-    model.actuator_forcerange[a, 1] = bound
-
-
 def hold(plant: Plant, data: mujoco.MjData, backbone: Backbone, seconds: float, substeps: int,
          external=None) -> None:
     """Run the loop for ``seconds``: every ``substeps`` physics steps the backbone updates
@@ -100,8 +82,9 @@ def hold(plant: Plant, data: mujoco.MjData, backbone: Backbone, seconds: float, 
 def equilibrium(plant: Plant, robot: Robot, estimator: str = "direct", seconds: float = 4.0,
                 weight: float = 1.0) -> mujoco.MjData:
     """The plant at rest: the robot settled under stiff PD + direct compensation
-    (:func:`controller.settle` on ``robot``, the plant's source, 3 s), then ``seconds`` of the plant's own gains with
-    ``estimator`` updated every physics step. The direct, proportional and optimisation
+    (:func:`controller.settle` on ``robot``, the plant's source, 3 s), then ``seconds`` of the
+    plant's own gains with ``estimator`` updated every physics step and extra joint damping
+    (which changes the path, not the static equilibrium), then 0.5 s without it. The direct, proportional and optimisation
     estimators are exact in a static state, so they share this equilibrium; an inexact one
     (model_only, a blend with it: ``weight``) settles to its own, hence ``estimator``.
 
@@ -114,31 +97,19 @@ def equilibrium(plant: Plant, robot: Robot, estimator: str = "direct", seconds: 
     mujoco.mj_forward(plant.model, data)
     bb = Backbone(plant.robot, estimator, blend_weight=weight)
     bb.reset(np.random.default_rng(0), data)
-    hold(plant, data, bb, seconds, 1)
+    # A static equilibrium does not depend on damping: settle it with extra joint damping
+    # (integrated implicitly by MuJoCo), so that a lightly damped or marginal loop reaches it
+    # too, then let it sit a moment with the plant's own damping.
+    m = plant.model
+    dofs = bb.idx.dof_ids
+    own = m.dof_damping[dofs].copy()
+    m.dof_damping[dofs] = own + 10.0 * plant.kd + 1.0
+    try:
+        hold(plant, data, bb, seconds, 1)
+    finally:
+        m.dof_damping[dofs] = own
+    hold(plant, data, bb, 0.5, 1)
     mujoco.mj_forward(plant.model, data)
     data.ctrl[:] = plant.kp * plant.q_des + bb.update(data)
     return data
 
-
-STIFFNESS_RATIO = 4.0
-"""Compliant K / gravity moment (``robots.dynamics``): 4 puts hrp4_class's hip pitch at
-K = 104 N·m/rad, the paper's hip K = 100 N·m/rad on HRP-4."""
-
-DAMPING_TIME = 0.05
-"""Compliant D / K, s: the paper's hip ratio (D = 5 N·m·s/rad for K = 100 N·m/rad)."""
-
-DAMPING_LIMIT = 0.5
-"""Largest ``D dt / M_ii`` allowed (explicit damping stays well inside its stability bound 2)."""
-
-
-def compliant_gains(robot: Robot, compliant: np.ndarray, dt: float, stiffness_ratio: float = STIFFNESS_RATIO,
-                    damping_time: float = DAMPING_TIME, damping_limit: float = DAMPING_LIMIT
-                    ) -> tuple[np.ndarray, np.ndarray]:
-    """(kp, kd), actuator order: on the ``compliant`` joints ``K = stiffness_ratio * m g l``
-    and ``D = min(damping_time * K, damping_limit * M_ii / dt)`` (``robots.dynamics``); the
-    robot's stiff gains elsewhere."""
-    from ..robots.dynamics import joint_scales
-    s = joint_scales(robot)
-    K = stiffness_ratio * s.gravity_moment
-    D = np.minimum(damping_time * K, damping_limit * s.tree_inertia / dt)
-    return np.where(compliant, K, robot.kp), np.where(compliant, D, robot.kd)

@@ -1,0 +1,104 @@
+"""Backbones alone (zero action) on scenario suites: falls, return, posture, tilt.
+
+``propgc analyse backbones`` runs :class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv`
+with a zero action for ``episodes`` seeded episodes per (backbone, suite) cell. Episode ``i`` of
+every cell is reset with seed ``seed + i``, so every backbone meets the same draws (paired).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from tqdm import tqdm
+
+BACKBONES = (("proportional_blend", 200), ("proportional", 200), ("direct", 1000), ("direct", 200))
+"""(backbone, backbone_hz) cells of the default comparison."""
+
+SUITES = ("default", "pushes", "faults", "loads", "paper", "hard")
+
+
+@dataclass
+class Cell:
+    """One (backbone, suite) cell over ``episodes`` paired episodes.
+
+    Attributes:
+        backbone, hz, suite, episodes. falls: fraction of episodes that fell.
+        fell: (episodes,) 0/1 per episode (paired across cells). ret_mean, ret_se: return.
+        posture_rms: RMS of q - q_nom over the action joints and the episode, rad (mean over
+            episodes). tilt_mean: mean base tilt, rad. implausible_steps: fraction of steps with
+            a limb's reading replaced by the model's wrench.
+    """
+
+    backbone: str
+    hz: int
+    suite: str
+    episodes: int
+    falls: float
+    fell: list
+    ret_mean: float
+    ret_se: float
+    posture_rms: float
+    tilt_mean: float
+    implausible_steps: float
+
+
+def run_cell(backbone: str, hz: int, suite: str, episodes: int, seed: int = 0, robot: str = "hrp4_class",
+             env_kwargs: dict | None = None) -> Cell:
+    import gymnasium as gym
+
+    env = gym.make("propgc_env/HumanoidBalance-v1", robot=robot, backbone=backbone, backbone_hz=hz,
+                   scenario=suite, **(env_kwargs or {}))
+    u = env.unwrapped
+    a = np.zeros(env.action_space.shape, dtype=np.float32)
+    fell, rets, post, tilts, impl = [], [], [], [], []
+    for i in range(episodes):
+        env.reset(seed=seed + i)
+        ret, sq, n, tl, bad = 0.0, 0.0, 0, 0.0, 0
+        while True:
+            _, r, term, trunc, info = env.step(a)
+            ret += r
+            dq = u.data.qpos[u._qpos_act] - u._q_nom_act
+            sq += float(np.mean(dq ** 2))
+            tl += info["tilt"]
+            bad += bool(info["implausible"].any())
+            n += 1
+            if term or trunc:
+                break
+        fell.append(int(term))
+        rets.append(ret)
+        post.append(np.sqrt(sq / n))
+        tilts.append(tl / n)
+        impl.append(bad / n)
+    env.close()
+    rets = np.array(rets)
+    return Cell(backbone, hz, suite, episodes, float(np.mean(fell)), fell, float(rets.mean()),
+                float(rets.std(ddof=1) / np.sqrt(len(rets))) if len(rets) > 1 else 0.0,
+                float(np.mean(post)), float(np.mean(tilts)), float(np.mean(impl)))
+
+
+def run(backbones=BACKBONES, suites=SUITES, episodes: int = 30, seed: int = 0, robot: str = "hrp4_class",
+        progress: bool = True) -> list[Cell]:
+    cells = [(b, hz, s) for s in suites for b, hz in backbones]
+    return [run_cell(b, hz, s, episodes, seed, robot) for b, hz, s in
+            tqdm(cells, desc="backbones x suites", disable=not progress)]
+
+
+def markdown(cells: list[Cell], robot: str) -> str:
+    suites = list(dict.fromkeys(c.suite for c in cells))
+    bbs = list(dict.fromkeys((c.backbone, c.hz) for c in cells))
+    n = cells[0].episodes if cells else 0
+    lines = [f"Zero action on {robot}, {n} paired episodes per cell: falls (fraction of episodes), "
+             "and mean posture RMS (rad)", "",
+             "| backbone | " + " | ".join(suites) + " |", "| --- | " + " | ".join("---" for _ in suites) + " |"]
+    for b, hz in bbs:
+        row = []
+        for s in suites:
+            c = next(c for c in cells if c.suite == s and (c.backbone, c.hz) == (b, hz))
+            row.append(f"{100 * c.falls:.0f} % ({c.posture_rms:.3f})")
+        lines.append(f"| {b} @ {hz} Hz | " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def to_json(cells: list[Cell]) -> list[dict]:
+    return [asdict(c) for c in cells]

@@ -1,0 +1,46 @@
+"""The compliant gains of v1 come from each robot's dynamics, and stay integrable at its step."""
+
+import numpy as np
+import pytest
+
+import gymnasium as gym
+import propgc_env  # noqa: F401
+from propgc_env import gains, robots
+from propgc_env.envs import HUMANOID_BALANCE_ID, HUMANOID_BALANCE_V0_ID
+from propgc_env.robots.dynamics import joint_scales
+from conftest import require_jvrc1
+
+
+@pytest.mark.parametrize("name", ["hrp4_class", "jvrc1", "gym_humanoid"])
+def test_dynamic_gains_follow_the_gravity_moment_and_respect_the_explicit_damping_bound(name):
+    if name == "jvrc1":
+        require_jvrc1()
+    r = robots.load(name)
+    mask = r.joint_mask("legs")
+    dt = 0.001
+    rule = gains.DynamicGains()
+    kp, kd = gains.compliant(r, mask, rule, dt)
+    s = joint_scales(r)
+    np.testing.assert_allclose(kp[mask], rule.stiffness_ratio * s.gravity_moment[mask])
+    assert (kd[mask] <= rule.damping_time * kp[mask] + 1e-12).all()           # D/K <= the paper's 0.05 s
+    assert (kd[mask] * dt / s.tree_inertia[mask] <= rule.damping_limit + 1e-12).all()
+    np.testing.assert_array_equal(kp[~mask], r.kp[~mask])
+
+
+def test_paper_hip_ratio_is_the_damping_time_and_the_hips_scale_with_the_held_mass():
+    r = robots.load("hrp4_class")
+    s = joint_scales(r)
+    i = r.joints.index("R_HIP_P")
+    # a leg joint holds half of what is above it: about half the body minus one leg
+    assert 10.0 < s.supported_mass[i] < 19.5
+    assert gains.DAMPING_TIME == pytest.approx(5.0 / 100.0)
+
+
+def test_v1_is_the_stabilised_backbone_and_v0_keeps_its_defaults():
+    v1 = gym.make(HUMANOID_BALANCE_ID).unwrapped
+    v0 = gym.make(HUMANOID_BALANCE_V0_ID).unwrapped
+    assert v1.config.backbone == "proportional_blend" and v1.config.gain_rule == "dynamics"
+    assert v0.config.backbone == "proportional" and v0.config.gain_rule == "ratios"
+    legs = v0.robot.joint_mask("legs")
+    np.testing.assert_array_equal(v0.kd[legs], 3.0 * v0.robot.kd[legs])
+    assert (v1.kd[legs] <= 0.05 * v1.kp[legs] + 1e-12).all()

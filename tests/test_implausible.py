@@ -1,0 +1,39 @@
+"""Implausible readings (a dead, saturated or overloaded sensor) fall back to the model's split
+for that limb instead of driving the estimate."""
+
+import numpy as np
+import pytest
+
+from propgc_env import estimation
+from propgc_env.envs.humanoid_balance import HumanoidBalanceEnv
+from propgc_env.faults import Dropout, Saturation
+
+W = 380.0
+
+
+def test_implausible_flags_zero_saturated_and_overloaded_limbs_only():
+    F = np.array([[1.0, 2.0, 190.0], [0.0, 0.0, 0.0], [0.0, 0.0, 100.0], [0.0, 0.0, 900.0]])
+    T = np.array([[0.1, 0.2, 0.0], [0.0, 0.0, 0.0], [5.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    flags = estimation.implausible(F, T, W, force_limit=[1e3, 1e3, 100.0, 1e3])
+    assert flags.tolist() == [False, True, True, True]
+    lifted = np.array([[0.0, 0.0, -7.0], [0.0, 0.0, 380.0]])     # a lifted foot reads what hangs below
+    assert not estimation.implausible(lifted, np.zeros((2, 3)), W).any()
+    with pytest.raises(ValueError, match="weight"):
+        estimation.implausible(F, T, 0.0)
+
+
+@pytest.mark.parametrize("fault", [Dropout(probability=1.0, value="zero", sensors=(0,)),
+                                   Saturation(force_limit=120.0, torque_limit=1e3, sensors=(1,))])
+@pytest.mark.parametrize("backbone", ["proportional_blend", "proportional", "direct"])
+def test_a_dead_or_saturated_sensor_no_longer_makes_the_zero_action_fall(fault, backbone):
+    env = HumanoidBalanceEnv(backbone=backbone)
+    env.reset(seed=0)
+    env.backbone.faults = fault
+    if isinstance(fault, Saturation):
+        env.backbone.set_sensor_limits(np.inf, np.inf)
+        env.backbone.set_sensor_limits([np.inf, 120.0], np.inf)      # what the env sets from the fault
+    a = np.zeros(env.action_space.shape)
+    for _ in range(150):
+        _, _, term, _, info = env.step(a)
+        assert not term
+    assert info["implausible"].tolist() == ([True, False] if isinstance(fault, Dropout) else [False, True])
