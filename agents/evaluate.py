@@ -2,40 +2,60 @@
 backbone, on one scenario or on a suite of them.
 
     python -m agents.evaluate RUN_DIR [--episodes N] [--scenario NAME] [--backbone NAME]
-                              [--env-kwargs k=v ...] [--zero-action] [--video out.mp4]
+                              [--env-kwargs k=v ...] [--zero-action] [--video] [--out DIR]
     python -m agents.evaluate RUN_DIR --suite default paper hard      # one markdown table
 
-The policy is ``RUN_DIR/model.zip``; its observations are normalised with ``RUN_DIR/vecnormalize.pkl``
-loaded with ``training=False, norm_reward=False`` (frozen statistics, raw rewards). Returns and
-lengths are the raw ones ``Monitor`` records. Episode ``i`` of every arm (policy, zero action) is
-reset with seed ``seed + i``, so the two arms face the same initial states and disturbances and
-their difference is a paired one.
+Results go to ``--out`` (default: a new folder ``runs/eval/<run name>[-best]-<time>/``):
+``eval.json`` (and ``video.mp4`` with ``--video``), or ``eval_suite.json`` and ``eval_suite.md``
+for a suite. Nothing is ever written into the run folder (an ``--out`` inside it is refused).
 
-A fall is an episode that ended by termination, not by the time limit: ``HumanoidBalance-v0``
-terminates exactly when the robot falls (base too low or too tilted, or the simulation diverging)
-and truncates at ``max_episode_seconds``. The zero-action arm sends the all-zero residual, i.e. the
-backbone controller alone: the policy's gain over it is what learning added.
+The policy is ``RUN_DIR/model.zip`` (``--best``: the best policy of the periodic evaluations);
+its observations are normalised with the ``vecnormalize.pkl`` beside it, loaded with
+``training=False, norm_reward=False`` (frozen statistics, raw rewards). Both files are pickles:
+evaluate run folders only from a trusted source (see :mod:`agents.runs`). Before the episodes the
+env's behavioural fingerprint is compared with the one the run was trained on
+(:mod:`agents.fingerprint`; a warning if it differs). Returns and lengths are the raw ones
+``Monitor`` records. Episode ``i`` of every arm (policy, zero action) is reset with seed
+``seed + i``, so the two arms face the same initial states and disturbances and their
+difference is a paired one.
+
+A fall is an episode that ended by termination, not by the time limit (:func:`agents.episodes.fell`).
+The zero-action arm sends the all-zero residual, i.e. the backbone controller alone: the
+policy's gain over it is what learning added.
 """
 
 from __future__ import annotations
 
-import json
 import os
 import sys
-from collections import defaultdict
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
-from urllib.parse import quote
 
 import numpy as np
-import yaml
 from stable_baselines3.common.base_class import BaseAlgorithm
 
+from agents.atomic import replacing, write_text
 from agents.cli import parse_args
-from agents.config import TrainConfig, load_agent_file, parse_overrides
+from agents.config import TrainConfig, parse_overrides
+from agents.envs import check_env_kwargs, make_vec_env
+from agents.episodes import EpisodeTracker
+from agents.extras import missing
+from agents.fingerprint import check_run_env
 from agents.jsonio import write_json
-from agents.train import ALGOS, has_module, make_vec_env
+from agents.runs import (
+    CHECKPOINTS,
+    MODEL,
+    RUN_JSON,
+    VECNORMALIZE,
+    RunError,
+    best_policy,
+    latest_policy,
+    load_model,
+    load_run_config,
+    read_json,
+)
 
 Policy = Callable[[np.ndarray], np.ndarray]
 """Batched observation ``(n_envs, *obs_shape)`` -> batched action ``(n_envs, *act_shape)``."""
@@ -43,13 +63,16 @@ Policy = Callable[[np.ndarray], np.ndarray]
 DEFAULT_SEED = 20_000
 """Base reset seed of evaluation episodes (distinct from training seeds)."""
 
+EVAL_ROOT = Path("runs") / "eval"
+"""Where the default ``--out`` folders are made (relative to the working directory)."""
+
 
 @dataclass
 class Args:
-    """Evaluate a trained run directory (model.zip + vecnormalize.pkl + config.yml)."""
+    """Evaluate a trained run folder (model.zip + vecnormalize.pkl + config.yml); writes only to --out."""
 
     run_dir: str = field(default="", metadata={"positional": True})
-    """Run directory written by agents.train."""
+    """Run folder written by agents.train (its files are pickles: trusted sources only)."""
     episodes: int = 10
     """Deterministic episodes per arm (and per scenario in --suite), >= 1."""
     scenario: str | None = None
@@ -63,14 +86,16 @@ class Args:
     suite: list[str] = field(default_factory=list)
     """Score on several scenarios into one markdown table (always with the zero-action baseline).
     Each item is a scenario name/path, or k=v[,k=v] env kwargs."""
-    video: str | None = None
-    """Record the policy's first episode to this file (.mp4; .gif if no mp4 writer is installed); not with --suite."""
+    video: bool = False
+    """Record the policy's first episode to OUT/video.mp4 (rendered off-screen, MUJOCO_GL=egl); not with --suite."""
     best: bool = False
-    """Evaluate best/model.zip (EvalCallback's best) instead of the final model."""
+    """Evaluate the best policy of the periodic evaluations (best/) instead of the final model."""
     seed: int = DEFAULT_SEED
     """Episode i is reset with seed + i."""
-    json_out: str | None = None
-    """Where to write the JSON result (default: RUN_DIR/eval[_<overrides>].json or eval_suite.json)."""
+    out: str | None = None
+    """Folder for the results (default: runs/eval/<run name>[-best]-<time>); never the run folder or inside it."""
+    torch_threads: int = 1
+    """torch.set_num_threads, as in training (0: torch's default)."""
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
@@ -80,65 +105,44 @@ class Args:
 
 
 # ---- loading a run ------------------------------------------------------------------------------
-def load_run_config(run_dir: str | Path) -> TrainConfig:
-    """The resolved ``config.yml`` of a run, with its algorithm from ``args.yml`` (both written by
-    agents.train before training starts)."""
-    run_dir = Path(run_dir)
-    algo = (yaml.safe_load((run_dir / "args.yml").read_text()) or {}).get("algo")
-    if algo is None:
-        raise ValueError(f"{run_dir / 'args.yml'}: no field 'algo'")
-    configs = load_agent_file(run_dir / "config.yml", algo)
-    if len(configs) != 1:
-        raise ValueError(f"{run_dir / 'config.yml'}: expected exactly one env id entry, got {len(configs)}")
-    (config,) = configs.values()
-    return config
-
-
-def warn_if_env_changed(run_dir: Path, env_id: str) -> bool:
-    """Warn (stderr) when the env's package source differs from the one the run was trained on
-    (``run.json``'s ``env_source.package_sha256``); True if so. Runs without that hash are not checked."""
-    from agents.train import env_fingerprint
-
-    run_json = run_dir / "run.json"
-    saved = json.loads(run_json.read_text()).get("env_source") if run_json.is_file() else None
-    if not saved or not saved.get("package_sha256"):
-        return False
-    now = env_fingerprint(env_id).get("package_sha256")
-    if now == saved["package_sha256"]:
-        return False
-    print(f"[evaluate] WARNING: {saved['entry_point'].split(':')[0]} (its package) changed since this run was trained "
-          f"(sha256 {saved['package_sha256'][:12]} -> {str(now)[:12]}); scores may not be comparable", file=sys.stderr)
-    return True
-
-
 @dataclass(frozen=True)
 class LoadedRun:
-    """A run directory's config and policy, loaded (and its env source checked) once."""
+    """A run folder's config and policy, loaded (and its env checked) once."""
 
     run_dir: Path
-    """The run directory written by agents.train."""
+    """The run folder written by agents.train."""
     config: TrainConfig
     """The run's resolved ``config.yml``."""
     files: Path
-    """Where ``model.zip`` (and ``vecnormalize.pkl``) were read: the run directory or its ``best/``."""
+    """Where ``model.zip`` (and ``vecnormalize.pkl``) were read: the run folder or its best policy's folder."""
     model: BaseAlgorithm
     """The policy, on the CPU."""
+    env_fingerprint: str
+    """The env check against ``run.json``: "same", "changed", "unknown" (no fingerprint saved) or "not checked"."""
 
 
-def load_run(run_dir: str | Path, best: bool = False) -> LoadedRun:
-    """Load a run's config and model (``best/`` with ``best=True``); warns once if the env changed."""
+def load_run(run_dir: str | Path, best: bool = False, check_env: bool = True) -> LoadedRun:
+    """Load a run's config and model (its best policy with ``best=True``), then compare the env's
+    fingerprint with the saved one (``check_env``; one warning if it differs). ``RunError``
+    naming the file that is missing or unreadable; for an unfinished run, saying how to finish it."""
     run_dir = Path(run_dir)
     config = load_run_config(run_dir)
-    warn_if_env_changed(run_dir, config.env_id)
-    files = run_dir / "best" if best else run_dir
-    return LoadedRun(run_dir, config, files, ALGOS[config.algo].load(files / "model.zip", device="cpu"))
+    record = read_json(run_dir / RUN_JSON)
+    files = best_policy(run_dir) if best else run_dir
+    checkpoint = latest_policy(run_dir / CHECKPOINTS)
+    if not (files / MODEL).is_file() and checkpoint is not None:
+        raise RunError(f"{files / MODEL}: missing; the run has not finished (latest checkpoint: {checkpoint}): "
+                       f"finish it with python -m agents.train --resume {run_dir}")
+    model = load_model(files / MODEL, config.algo)
+    env = check_run_env(run_dir, record, config.env_id, config.env_kwargs) if check_env else "not checked"
+    return LoadedRun(run_dir, config, files, model, env)
 
 
-def make_eval_env(config: TrainConfig, stats_path: Path | None, render_mode: str | None = None):
-    """One env (DummyVecEnv) with the run's VecNormalize statistics, frozen, rewards raw."""
-    if config.normalize is not None and (stats_path is None or not stats_path.is_file()):
-        raise FileNotFoundError(f"the run normalises observations but {stats_path} is missing")
-    return make_vec_env(config, 1, DEFAULT_SEED, "dummy", training=False, stats_path=stats_path, render_mode=render_mode)
+def make_eval_env(config: TrainConfig, files: Path, render_mode: str | None = None):
+    """One env (DummyVecEnv) with the VecNormalize statistics in ``files`` (when the run
+    normalises), frozen, rewards raw."""
+    stats = files / VECNORMALIZE if config.normalize is not None else None
+    return make_vec_env(config, 1, DEFAULT_SEED, "dummy", training=False, stats_path=stats, render_mode=render_mode)
 
 
 # ---- episodes -----------------------------------------------------------------------------------
@@ -169,17 +173,6 @@ class EpisodeStats:
         return out
 
 
-def fell(info: dict[str, Any]) -> bool:
-    """Whether the episode that just ended (its VecEnv ``done`` is set) was a fall, i.e. ended by
-    termination (see module docstring).
-
-    SB3's VecEnvs report done = terminated or truncated and, in that step's ``info``,
-    ``"TimeLimit.truncated"`` = truncated and not terminated; so a done episode without it set
-    was terminated.
-    """
-    return not info.get("TimeLimit.truncated", False)
-
-
 def run_episodes(venv, policy: Policy, episodes: int, seed: int, frames: list[np.ndarray] | None = None) -> EpisodeStats:
     """``episodes`` episodes of ``policy`` on a one-env VecEnv; episode i reset with ``seed + i``.
 
@@ -191,20 +184,19 @@ def run_episodes(venv, policy: Policy, episodes: int, seed: int, frames: list[np
     for i in range(episodes):
         venv.seed(seed + i)
         obs = venv.reset()
-        terms: dict[str, float] = defaultdict(float)
+        tracker = EpisodeTracker(1)
         record = frames is not None and i == 0
         if record:
             frames.append(venv.get_images()[0])
         while True:
             obs, _, dones, infos = venv.step(policy(obs))
-            info = infos[0]
-            for k, v in (info.get("reward_terms") or {}).items():
-                terms[k] += float(v)
-            if dones[0]:
+            ended = tracker.step(infos, dones)
+            if ended:
+                (terms, fall), info = ended[0], infos[0]
                 stats.returns.append(float(info["episode"]["r"]))
                 stats.lengths.append(int(info["episode"]["l"]))
-                stats.falls.append(fell(info))
-                stats.reward_terms.append(dict(terms))
+                stats.falls.append(fall)
+                stats.reward_terms.append(terms)
                 break
             if record:
                 frames.append(venv.get_images()[0])
@@ -231,21 +223,20 @@ def compare(policy: dict[str, Any], baseline: dict[str, Any]) -> dict[str, Any]:
 
 # ---- one run, one setting -----------------------------------------------------------------------
 def evaluate_run(run_dir: str | Path, episodes: int = 10, env_overrides: dict[str, Any] | None = None, zero_action: bool = False,
-                 seed: int = DEFAULT_SEED, video: str | Path | None = None, best: bool = False) -> dict[str, Any]:
-    """Score a saved run's policy (and optionally the zero-action backbone) on ``episodes`` episodes."""
-    return evaluate_loaded(load_run(run_dir, best), episodes, env_overrides, zero_action, seed, video)
+                 seed: int = DEFAULT_SEED, video: Path | None = None, best: bool = False, check_env: bool = True) -> dict[str, Any]:
+    """Score a saved run's policy (and optionally the zero-action backbone) on ``episodes`` episodes;
+    with ``video``, the policy's first episode is written to that file."""
+    return evaluate_loaded(load_run(run_dir, best, check_env), episodes, env_overrides, zero_action, seed, video)
 
 
 def evaluate_loaded(run: LoadedRun, episodes: int = 10, env_overrides: dict[str, Any] | None = None, zero_action: bool = False,
-                    seed: int = DEFAULT_SEED, video: str | Path | None = None) -> dict[str, Any]:
+                    seed: int = DEFAULT_SEED, video: Path | None = None) -> dict[str, Any]:
     """:func:`evaluate_run` on an already loaded run, with the env kwargs ``env_overrides`` applied."""
     config, files, model = run.config, run.files, run.model
     if env_overrides:
         config = config.replace(env_kwargs={**config.env_kwargs, **env_overrides})
-    stats_path = files / "vecnormalize.pkl" if config.normalize is not None else None
-
     frames: list[np.ndarray] | None = [] if video else None
-    venv = make_eval_env(config, stats_path, render_mode="rgb_array" if video else None)
+    venv = make_eval_env(config, files, render_mode="rgb_array" if video else None)
     try:
         policy_stats = run_episodes(venv, lambda obs: model.predict(obs, deterministic=True)[0], episodes, seed, frames)
         baseline_stats = run_episodes(venv, zero_policy(venv.action_space), episodes, seed) if zero_action else None
@@ -255,10 +246,11 @@ def evaluate_loaded(run: LoadedRun, episodes: int = 10, env_overrides: dict[str,
 
     result: dict[str, Any] = {
         "run_dir": str(run.run_dir),
-        "model": str(files / "model.zip"),
+        "model": str(files / MODEL),
         "algo": config.algo,
         "env_id": config.env_id,
         "env_kwargs": config.env_kwargs,
+        "env_fingerprint": run.env_fingerprint,
         "episodes": episodes,
         "seed": seed,
         "policy": policy_stats.summary(),
@@ -272,17 +264,21 @@ def evaluate_loaded(run: LoadedRun, episodes: int = 10, env_overrides: dict[str,
 
 
 def write_video(frames: list[np.ndarray], path: Path, fps: float) -> Path:
-    """Write frames with imageio; falls back to a GIF when no mp4 writer (imageio-ffmpeg/pyav) is installed."""
+    """Write frames atomically with imageio: mp4 through imageio-ffmpeg (in the train extra), a GIF
+    (``path`` with the suffix .gif) when it is not installed; returns the path written."""
     import imageio.v2 as imageio
 
     path.parent.mkdir(parents=True, exist_ok=True)
     if path.suffix.lower() != ".gif":
-        if any(has_module(m) for m in ("imageio_ffmpeg", "av")):
-            imageio.mimsave(path, frames, fps=fps)
+        message = missing("mp4")
+        if message is None:
+            with replacing(path) as tmp:
+                imageio.mimsave(tmp, frames, fps=fps)
             return path
         path = path.with_suffix(".gif")
-        print(f"[evaluate] no mp4 writer (pip install imageio-ffmpeg); writing {path} instead", file=sys.stderr)
-    imageio.mimsave(path, frames, duration=1000.0 / fps, loop=0)
+        print(f"[evaluate] {message}: {path}", file=sys.stderr)
+    with replacing(path) as tmp:
+        imageio.mimsave(tmp, frames, duration=1000.0 / fps, loop=0)
     return path
 
 
@@ -302,9 +298,12 @@ def evaluate_suite(run_dir: str | Path, variants: dict[str, dict[str, Any]], epi
                    best: bool = False) -> tuple[dict[str, Any], str]:
     """Policy vs zero-action backbone on each variant: (results by label, markdown table).
 
-    The run is loaded (and its env source checked) once for all variants.
+    The run is loaded (and its env checked) once for all variants, and every variant's kwarg
+    names are checked before the first episode.
     """
     run = load_run(run_dir, best)
+    for overrides in variants.values():
+        check_env_kwargs(run.config.env_id, {**run.config.env_kwargs, **overrides})
     results = {label: evaluate_loaded(run, episodes, overrides, zero_action=True, seed=seed)
                for label, overrides in variants.items()}
     return results, markdown_table(results)
@@ -332,51 +331,78 @@ def format_summary(name: str, s: dict[str, Any]) -> str:
             f"| fall rate {s['fall_rate']:.0%} ({s['episodes']} episodes)")
 
 
-def _label(overrides: dict[str, Any]) -> str:
-    """File-name part naming env kwarg overrides, e.g. ``{"g": 9.5, "scenario": "s/hard.yaml"}`` ->
-    ``g=9.5,scenario=hard``.
+def print_result(result: dict[str, Any], prefix: str = "[evaluate]") -> None:
+    """The result of one setting on stdout: a header line, the policy, the zero-action arm and the gain."""
+    print(f"{prefix} {result['model']} on {result['env_id']} {result['env_kwargs']}")
+    print(format_summary("policy", result["policy"]))
+    if "zero_action" in result:
+        g = result["gain"]
+        print(format_summary("zero-action", result["zero_action"]))
+        print(f"{'gain':<12} return {g['mean_return']:+.2f} ± {g['sem_return']:.2f} (paired sem) | fall rate {g['fall_rate']:+.0%}",
+              flush=True)
 
-    A value that is a YAML file path stands for its stem, any other value for its ``str``. Every
-    character of a key or value other than letters, digits and ``_.-~`` is percent-encoded (``=``
-    and ``,`` included), so the label is a safe file name and distinct overrides get distinct labels.
-    """
-    def part(value: Any) -> str:
-        text = str(value)
-        return quote(Path(text).stem if text.endswith((".yaml", ".yml")) else text, safe="")
 
-    return ",".join(f"{part(k)}={part(v)}" for k, v in overrides.items())
+# ---- where results go ---------------------------------------------------------------------------
+def output_dir(args: Args) -> Path:
+    """``--out``, or a new folder under ``runs/eval/``; ``RunError`` if it is the run folder or inside it."""
+    run_dir = Path(args.run_dir).resolve()
+    if args.out is not None:
+        out = Path(args.out)
+    else:
+        stem = EVAL_ROOT / f"{run_dir.name}{'-best' if args.best else ''}-{time.strftime('%Y%m%d-%H%M%S')}"
+        out, n = stem, 1
+        while out.exists():
+            n += 1
+            out = stem.with_name(f"{stem.name}-{n}")
+    if out.resolve() == run_dir or run_dir in out.resolve().parents:
+        raise RunError(f"--out {out}: inside the run folder {args.run_dir}; evaluation never writes into a run folder "
+                       "(give --out elsewhere)")
+    return out
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     args = parse_args(Args, argv)
     if args.video:
         os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede the first mujoco import
-    run_dir = Path(args.run_dir)
-    overrides = parse_overrides(args.env_kwargs)
+    try:
+        return _evaluate(args)
+    except (RunError, OSError) as e:  # a run folder, an option, an output folder
+        print(f"agents.evaluate: error: {e}", file=sys.stderr)
+        sys.exit(2)
+
+
+def _evaluate(args: Args) -> dict[str, Any]:
+    import torch
+
+    if args.torch_threads > 0:
+        torch.set_num_threads(args.torch_threads)
+    out = output_dir(args)
+    try:
+        overrides = parse_overrides(args.env_kwargs)
+        variants = suite_variants(args.suite)
+    except ValueError as e:
+        raise RunError(f"--env-kwargs / --suite: {e}") from e
     if args.scenario is not None:
         overrides["scenario"] = args.scenario
     if args.backbone is not None:
         overrides["backbone"] = args.backbone
 
     if args.suite:
-        variants = {label: {**overrides, **v} for label, v in suite_variants(args.suite).items()}
-        results, table = evaluate_suite(run_dir, variants, args.episodes, args.seed, args.best)
+        results, table = evaluate_suite(args.run_dir, {label: {**overrides, **v} for label, v in variants.items()},
+                                        args.episodes, args.seed, args.best)
         print(table)
-        out = write_json(Path(args.json_out) if args.json_out else run_dir / "eval_suite.json", results)
-        out.with_suffix(".md").write_text(table)
-        print(f"[evaluate] wrote {out} and {out.with_suffix('.md')}")
+        out.mkdir(parents=True, exist_ok=True)
+        write_json(out / "eval_suite.json", results)
+        write_text(out / "eval_suite.md", table)
+        print(f"[evaluate] wrote {out / 'eval_suite.json'} and {out / 'eval_suite.md'}")
         return results
 
-    result = evaluate_run(run_dir, args.episodes, overrides, args.zero_action, args.seed, args.video, args.best)
-    print(f"[evaluate] {result['model']} on {result['env_id']} {result['env_kwargs']}")
-    print(format_summary("policy", result["policy"]))
-    if "zero_action" in result:
-        g = result["gain"]
-        print(format_summary("zero-action", result["zero_action"]))
-        print(f"{'gain':<12} return {g['mean_return']:+.2f} ± {g['sem_return']:.2f} (paired sem) | fall rate {g['fall_rate']:+.0%}")
-    default = run_dir / (f"eval_{_label(overrides)}.json" if overrides else "eval.json")
-    out = write_json(Path(args.json_out) if args.json_out else default, result)
-    print(f"[evaluate] wrote {out}" + (f"; video {result['video']}" if "video" in result else ""))
+    result = evaluate_run(args.run_dir, args.episodes, overrides, args.zero_action, args.seed,
+                          out / "video.mp4" if args.video else None, args.best)
+    print_result(result)
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "eval.json", result)
+    print(f"[evaluate] wrote {out / 'eval.json'}" + (f"; video {result['video']}" if "video" in result else ""))
     return result
 
 

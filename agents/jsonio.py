@@ -2,7 +2,8 @@
 
 ``json.dumps`` would write NaN as the bare token ``NaN`` (not JSON: strict parsers reject the
 file) and cannot encode numpy scalars or arrays; :func:`jsonable` fixes both, and an object it
-does not know is a ``TypeError`` rather than a silently stringified value.
+does not know is a ``TypeError`` rather than a silently stringified value. Files are written
+atomically (:mod:`agents.atomic`).
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from agents.atomic import write_text
 
 
 def jsonable(obj: Any) -> Any:
@@ -36,7 +39,5 @@ def jsonable(obj: Any) -> Any:
 
 
 def write_json(path: str | Path, data: Any) -> Path:
-    """Write ``jsonable(data)`` to ``path`` (indented, newline-terminated); returns the path."""
-    path = Path(path)
-    path.write_text(json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")
-    return path
+    """Write ``jsonable(data)`` to ``path`` atomically (indented, newline-terminated); returns the path."""
+    return write_text(Path(path), json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")

@@ -2,17 +2,27 @@
 
     python -m agents.train --algo ppo --env-id propgc_env/HumanoidBalance-v0 --seed 0 \
         --n-timesteps 200000 --env-kwargs robot=hrp4_class scenario=default --out runs/ppo_hrp4
+    python -m agents.train --resume runs/ppo_hrp4     # after a kill or Ctrl-C: on to the same total
 
-The run directory ``--out`` ends up holding everything needed to evaluate or reproduce the run:
+The run folder ``--out`` (layout: :mod:`agents.runs`) ends up holding everything needed to
+evaluate or reproduce the run: ``model.zip`` with its ``vecnormalize.pkl``, the resolved
+``config.yml``, ``args.yml``, ``run.json`` (seed, commit, versions, env fingerprint, timesteps,
+wall time, steps/s, final evaluation of the policy against the zero-action backbone),
+``evaluations.npz`` and ``best/``, ``progress.csv`` and TensorBoard logs in ``tb/``.
 
-    model.zip          the final policy (``ALGOS[algo].load``)
-    vecnormalize.pkl   VecNormalize statistics of the final policy (EvalCallback does not save them)
-    config.yml         the resolved TrainConfig (overrides applied), loadable by agents.config
-    args.yml           the command-line Args
-    run.json           algo, env id, seed, git commit, versions, timesteps, wall time, steps/s,
-                       final evaluation (policy vs the zero-action backbone)
-    evaluations.npz    EvalCallback's periodic scores; progress.csv: SB3's training log
-    best/              the best periodic-eval policy, with its own vecnormalize.pkl
+Crash safety. Every file is written atomically (:mod:`agents.atomic`). Every ``--checkpoint-freq``
+env steps the model, its VecNormalize statistics and its step count (plus the replay buffer of
+an off-policy algorithm) are saved together in ``checkpoints/step_<k>/``. Ctrl-C (SIGINT) or
+SIGTERM stops at the next env step, saves a checkpoint and exits 0; after a SIGKILL the latest
+checkpoint is still there. ``--resume RUN`` continues from it to the run's total
+``n_timesteps``, with its saved args and config; the logs continue from step k. A resumed run is
+not bit-identical to an uninterrupted one (its envs restart their episodes and its generators are
+seeded ``seed + k``). A non-empty ``--out`` is refused unless ``--overwrite`` (which removes the
+old run whole first) or ``--resume``.
+
+Bad input fails before anything starts: the config and the overrides are checked, and one env
+is built in the main process (for the env fingerprint) before any worker process or file; the
+error is one line on stderr and the exit status 2.
 
 Evaluate with ``python -m agents.evaluate RUN_DIR``.
 """
@@ -20,33 +30,54 @@ Evaluate with ``python -m agents.evaluate RUN_DIR``.
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import platform
 import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import torch
 import yaml
-from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
-from stable_baselines3.common.logger import configure
-from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.utils import set_random_seed
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import VecEnv
 
+from agents.atomic import remove_tree, write_text
+from agents.callbacks import Checkpoints, Clock, EpisodeLog, GracefulStop, RunEvalCallback, StopOnSignal
 from agents.cli import parse_args
 from agents.config import TrainConfig, config_path, load_train_config, parse_overrides
+from agents.envs import make_vec_env
+from agents.evaluate import evaluate_run, print_result
+from agents.extras import missing
+from agents.fingerprint import check_run_env, env_fingerprint
 from agents.jsonio import write_json
-
-ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC}
-"""SB3 class of each ``--algo`` name."""
+from agents.logs import make_logger
+from agents.runs import (
+    ALGOS,
+    ARGS,
+    CHECKPOINTS,
+    CONFIG,
+    MODEL,
+    RUN_JSON,
+    VECNORMALIZE,
+    RunError,
+    check_new_run_dir,
+    clear_run_dir,
+    latest_policy,
+    load_model,
+    load_run_config,
+    policy_info,
+    read_json,
+    read_yaml,
+    remove_leftovers,
+    restore_replay_buffer,
+    write_final_policy,
+)
 
 EVAL_SEED_OFFSET = 10_000
 """Eval envs are seeded ``seed + EVAL_SEED_OFFSET`` so they never replay a training episode."""
@@ -69,7 +100,17 @@ class Args:
     env_kwargs: list[str] = field(default_factory=list)
     """Overrides of the config's env_kwargs, as key=value (values read as YAML: 1, 0.5, true, [1, 2])."""
     out: str | None = None
-    """Run directory (default: runs/<algo>_<env>_s<seed>_<time>)."""
+    """Run folder (default: runs/<algo>_<env>_s<seed>_<time>); must be new or empty unless --overwrite."""
+    overwrite: bool = False
+    """Replace a non-empty --out that holds an earlier run (it is removed whole first)."""
+    resume: str | None = None
+    """Continue the run in this folder from its latest checkpoint to its total n_timesteps, with its
+    saved args.yml and config.yml; other options may only repeat them, except the runtime ones
+    (--vec, --checkpoint-freq, --final-eval-episodes, --progress-bar, --tensorboard, --torch-threads,
+    --device, --verbose)."""
+    checkpoint_freq: int = 50_000
+    """Save a checkpoint (model, VecNormalize statistics, step count; replay buffer for SAC) in
+    OUT/checkpoints/ every this many env steps; 0: only on Ctrl-C/SIGTERM and at the end."""
     vec: str = field(default="subproc", metadata={"choices": ("subproc", "dummy")})
     """Vectorised env: SubprocVecEnv (one process per env) or DummyVecEnv (in-process)."""
     eval_freq: int = 10_000
@@ -79,7 +120,9 @@ class Args:
     final_eval_episodes: int = 10
     """Episodes of the final evaluation of the saved run (policy and zero-action backbone); 0 skips it."""
     progress_bar: bool = True
-    """Show SB3's tqdm/rich progress bar."""
+    """Show SB3's progress bar (needs tqdm and rich, both in the train extra)."""
+    tensorboard: bool = True
+    """Write TensorBoard logs to OUT/tb/ (needs tensorboard, in the train extra)."""
     torch_threads: int = 1
     """torch.set_num_threads; 1 leaves the cores to the env subprocesses (0: torch's default)."""
     device: str = "cpu"
@@ -92,54 +135,144 @@ class Args:
             raise ValueError(f"--n-eval-episodes must be >= 1, got {self.n_eval_episodes}")
         if self.final_eval_episodes < 0:
             raise ValueError(f"--final-eval-episodes must be >= 0 (0 skips the final evaluation), got {self.final_eval_episodes}")
+        if self.checkpoint_freq < 0:
+            raise ValueError(f"--checkpoint-freq must be >= 0 (0: checkpoints only on a stop and at the end), got {self.checkpoint_freq}")
+        if self.resume is not None and self.overwrite:
+            raise ValueError("--resume continues a run and --overwrite replaces it: give one of them")
 
 
-def make_env(env_id: str, rank: int, seed: int, env_kwargs: dict[str, Any], render_mode: str | None = None) -> Callable[[], gym.Env]:
-    """A thunk building env number ``rank``: ``gym.make`` -> ``Monitor``.
+RUNTIME = ("vec", "checkpoint_freq", "final_eval_episodes", "progress_bar", "tensorboard", "torch_threads", "device", "verbose")
+"""Args a resumed run may change: they do not change what is trained."""
+NOT_SAVED = ("overwrite", "resume")
+"""Args that say how to start, not what the run is (not in args.yml)."""
 
-    ``Monitor`` sits directly on the env so ``info["episode"]`` holds the raw return and length
-    (before ``VecNormalize`` scales rewards). The env itself is seeded at its first reset through
-    ``VecEnv.seed`` (see :func:`seed_everything`); its action space is seeded here.
+
+@dataclass
+class Plan:
+    """A run ready to train: checked, its folder claimed and its records written."""
+
+    args: Args
+    """The run's args (on a resume: the saved ones with the runtime options applied)."""
+    config: TrainConfig
+    """The resolved config."""
+    out: Path
+    """The run folder."""
+    record: dict[str, Any]
+    """run.json as written so far."""
+    checkpoint: Path | None = None
+    """The checkpoint to resume from (None: a new run)."""
+
+
+# ---- preparing ----------------------------------------------------------------------------------
+def resolve_config(args: Args) -> TrainConfig:
+    """The hyperparameter file's entry for ``args.env_id`` with the command-line overrides applied."""
+    config = load_train_config(args.config or config_path(args.algo), args.env_id, args.algo)
+    changes: dict[str, Any] = {}
+    if args.n_timesteps is not None:
+        changes["n_timesteps"] = args.n_timesteps
+    if args.env_kwargs:
+        changes["env_kwargs"] = {**config.env_kwargs, **parse_overrides(args.env_kwargs)}
+    return config.replace(**changes) if changes else config
+
+
+def default_run_dir(args: Args) -> Path:
+    env = args.env_id.replace("/", "_").replace(":", "_")
+    return Path("runs") / f"{args.algo}_{env}_s{args.seed}_{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def saved_args(args: Args) -> dict[str, Any]:
+    """``args`` as written to ``args.yml``: what the run is, not how it was started."""
+    return {k: v for k, v in dataclasses.asdict(args).items() if k not in NOT_SAVED}
+
+
+def prepare(args: Args) -> Plan:
+    """Check everything a run needs and claim its folder, before any worker process starts.
+
+    A new run: config and overrides checked, the folder checked (:func:`~agents.runs.check_new_run_dir`),
+    one env built in this process (its kwargs checked, its fingerprint taken), then the folder
+    cleared and ``config.yml``, ``args.yml``, ``run.json`` written. ``ValueError`` / ``OSError``
+    naming what is wrong, with nothing written.
     """
-
-    def thunk() -> gym.Env:
-        import propgc_env  # noqa: F401  registers propgc_env/* ids; the thunk may run in a fresh subprocess
-
-        kwargs = dict(env_kwargs)
-        if render_mode is not None:
-            kwargs["render_mode"] = render_mode
-        env = gym.make(env_id, **kwargs)
-        env = Monitor(env)
-        env.action_space.seed(seed + rank)
-        return env
-
-    return thunk
-
-
-def make_vec_env(config: TrainConfig, n_envs: int, seed: int, vec: str = "dummy", training: bool = True,
-                 stats_path: str | Path | None = None, render_mode: str | None = None) -> VecEnv:
-    """``n_envs`` copies of the config's env in a DummyVecEnv/SubprocVecEnv, wrapped in VecNormalize
-    when the config normalises.
-
-    ``training=False`` freezes the statistics and returns raw rewards (``norm_reward=False``), as an
-    evaluation env must. ``stats_path`` loads saved statistics (``vecnormalize.pkl``).
-    """
-    fns = [make_env(config.env_id, i, seed, config.env_kwargs, render_mode) for i in range(n_envs)]
-    venv: VecEnv = SubprocVecEnv(fns) if vec == "subproc" and n_envs > 1 else DummyVecEnv(fns)
-    if config.normalize is None:
-        return venv
-    if stats_path is not None:
-        venv = VecNormalize.load(str(stats_path), venv)
-    else:
-        n = config.normalize
-        venv = VecNormalize(venv, norm_obs=n.norm_obs, norm_reward=n.norm_reward, clip_obs=n.clip_obs,
-                            clip_reward=n.clip_reward, gamma=config.hyperparams.gamma)
-    if not training:
-        venv.training = False
-        venv.norm_reward = False
-    return venv
+    if args.resume is not None:
+        return _prepare_resume(args)
+    config = resolve_config(args)
+    out = Path(args.out) if args.out else default_run_dir(args)
+    check_new_run_dir(out, args.overwrite)
+    fingerprint = env_fingerprint(config.env_id, config.env_kwargs)
+    clear_run_dir(out)
+    args = dataclasses.replace(args, out=str(out), overwrite=False)
+    write_text(out / CONFIG, config.to_yaml())
+    write_text(out / ARGS, yaml.safe_dump(saved_args(args), sort_keys=False))
+    record = {
+        "status": "running",
+        "algo": args.algo,
+        "env_id": config.env_id,
+        "env_kwargs": config.env_kwargs,
+        "seed": args.seed,
+        "n_timesteps_total": config.n_timesteps,
+        "n_envs": config.n_envs,
+        "vec": args.vec,
+        "git_commit": git_commit(),
+        "env_fingerprint": fingerprint,
+        "command": _command(),
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "versions": _versions(),
+    }
+    write_json(out / RUN_JSON, record)
+    return Plan(args, config, out, record)
 
 
+def _prepare_resume(cli: Args) -> Plan:
+    """The plan of ``--resume RUN``: its saved args (with the runtime options of ``cli``), its
+    config, its latest checkpoint; the env's fingerprint compared with the saved one (a warning if
+    it changed, recorded in ``run.json``'s ``resumes``)."""
+    out = Path(cli.resume)
+    if cli.out is not None and Path(cli.out).resolve() != out.resolve():
+        raise RunError(f"--out {cli.out} and --resume {out} name different folders; a resumed run stays in its folder")
+    args = _resumed_args(cli, read_yaml(out / ARGS), out / ARGS)
+    config = load_run_config(out)
+    record = read_json(out / RUN_JSON) or {}
+    checkpoint = latest_policy(out / CHECKPOINTS)
+    if record.get("status") == "finished":
+        return Plan(args, config, out, record)
+    if checkpoint is None:
+        raise RunError(f"{out / CHECKPOINTS}: no checkpoint to resume from (the run stopped before its first one); "
+                       f"start it again with --overwrite")
+    remove_leftovers(out)
+    step = int(policy_info(checkpoint)["num_timesteps"])
+    env = check_run_env(out, record, config.env_id, config.env_kwargs, who="train")
+    record["status"] = "running"
+    record.setdefault("resumes", []).append({"from_step": step, "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                                             "git_commit": git_commit(), "env_fingerprint": env, "command": _command()})
+    write_json(out / RUN_JSON, record)
+    return Plan(args, config, out, record, checkpoint)
+
+
+def _resumed_args(cli: Args, saved: dict[str, Any], where: Path) -> Args:
+    """The saved args of a resumed run, with the runtime options given on the command line; a
+    ``RunError`` for any other option given with a value other than the saved one."""
+    names = {f.name for f in dataclasses.fields(Args)}
+    unknown = sorted(set(saved) - names)
+    if unknown:
+        raise RunError(f"{where}: unknown field {unknown[0]!r}")
+    default = Args()
+    merged = {k: v for k, v in saved.items() if k not in (*NOT_SAVED, "out")}  # the folder is where it is now
+    for name in names - {*NOT_SAVED, "out"}:
+        given, was = getattr(cli, name), saved.get(name, getattr(default, name))
+        if given == getattr(default, name):
+            continue
+        if name in RUNTIME:
+            merged[name] = given
+        elif given != was:
+            raise RunError(f"--{name.replace('_', '-')} {given!r} differs from the run's {was!r} ({where}); "
+                           f"--resume continues a run as it was started")
+    try:
+        return Args(**merged, out=str(cli.resume))
+    except (TypeError, ValueError) as e:
+        raise RunError(f"{where}: {e}") from e
+
+
+# ---- training -----------------------------------------------------------------------------------
 def seed_everything(seed: int, train_env: VecEnv, eval_env: VecEnv | None = None) -> None:
     """The one place where generators are seeded.
 
@@ -157,31 +290,105 @@ def seed_everything(seed: int, train_env: VecEnv, eval_env: VecEnv | None = None
         eval_env.action_space.seed(seed + EVAL_SEED_OFFSET)
 
 
-class SaveVecNormalizeCallback(BaseCallback):
-    """Save the training env's VecNormalize statistics; used as EvalCallback's ``callback_on_new_best``
-    so ``best/model.zip`` gets the ``best/vecnormalize.pkl`` it was evaluated with."""
-
-    def __init__(self, path: str | Path):
-        super().__init__()
-        self.path = Path(path)
-
-    def _on_step(self) -> bool:
-        venv = self.model.get_vec_normalize_env()
-        if venv is not None:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            venv.save(str(self.path))
-        return True
+def train(args: Args) -> Path:
+    """Train (or resume), save the run folder, evaluate the saved run; returns the run folder."""
+    return run(prepare(args))
 
 
-def resolve_config(args: Args) -> TrainConfig:
-    """The hyperparameter file's entry for ``args.env_id`` with the command-line overrides applied."""
-    config = load_train_config(args.config or config_path(args.algo), args.env_id, args.algo)
-    changes: dict[str, Any] = {}
-    if args.n_timesteps is not None:
-        changes["n_timesteps"] = args.n_timesteps
-    if args.env_kwargs:
-        changes["env_kwargs"] = {**config.env_kwargs, **parse_overrides(args.env_kwargs)}
-    return config.replace(**changes) if changes else config
+def run(plan: Plan) -> Path:
+    """Train a prepared run to its total, or until a signal; see the module docstring."""
+    args, config, out, record, checkpoint = plan.args, plan.config, plan.out, plan.record, plan.checkpoint
+    if record.get("status") == "finished":
+        print(f"[train] {out} has finished already ({record.get('n_timesteps')} steps): nothing to resume", flush=True)
+        return out
+    if args.torch_threads > 0:
+        torch.set_num_threads(args.torch_threads)
+    info = policy_info(checkpoint) if checkpoint else {}
+    start_step = int(info.get("num_timesteps", 0))
+    seed = args.seed + start_step
+    stats = checkpoint / VECNORMALIZE if checkpoint and config.normalize is not None else None
+
+    train_env = make_vec_env(config, config.n_envs, seed, args.vec, training=True, stats_path=stats)
+    eval_env: VecEnv | None = None
+    logger = None
+    try:
+        eval_env = make_vec_env(config, 1, seed + EVAL_SEED_OFFSET, "dummy", training=False) if args.eval_freq > 0 else None
+        seed_everything(seed, train_env, eval_env)
+        model = _model(args, config, train_env, checkpoint)
+        tensorboard = args.tensorboard and _available("tensorboard")
+        logger = make_logger(out, stdout=args.verbose > 0, tensorboard=tensorboard, resume_step=start_step if checkpoint else None)
+        model.set_logger(logger)
+        clock = Clock(float(info.get("wall_time_s", 0.0)))
+        stop = GracefulStop()
+        checkpoints = Checkpoints(out, args.checkpoint_freq, clock, start_step)
+        callbacks: list[BaseCallback] = [StopOnSignal(stop), EpisodeLog(), checkpoints]
+        if eval_env is not None:
+            callbacks.append(RunEvalCallback(eval_env, out, resume_step=start_step if checkpoint else None,
+                                             n_eval_episodes=args.n_eval_episodes, deterministic=True, verbose=args.verbose,
+                                             eval_freq=max(args.eval_freq // config.n_envs, 1)))  # counts vec-env steps
+
+        remaining = config.n_timesteps - model.num_timesteps
+        print(f"[train] {args.algo} on {config.env_id} {config.env_kwargs} | n_envs={config.n_envs} ({args.vec}) "
+              f"| {config.n_timesteps} steps" + (f" (resumed at {start_step})" if checkpoint else "")
+              + f" | seed {args.seed} | -> {out}", flush=True)
+        if remaining > 0:
+            progress_bar = args.progress_bar and _available("progress_bar")
+            with stop:
+                model.learn(total_timesteps=remaining, callback=CallbackList(callbacks), progress_bar=progress_bar,
+                            reset_num_timesteps=checkpoint is None)
+        last = checkpoints.save() if model.num_timesteps != checkpoints.last_step else latest_policy(out / CHECKPOINTS)
+        wall = clock.elapsed()
+        record.update(n_timesteps=int(model.num_timesteps), wall_time_s=round(wall, 2),
+                      steps_per_s=round(model.num_timesteps / wall, 2) if wall > 0 else None)
+        if stop.signal is not None:
+            record["status"] = "interrupted"
+            write_json(out / RUN_JSON, record)
+            print(f"[train] {stop.signal}: stopped at step {model.num_timesteps} of {config.n_timesteps}, checkpoint {last}; "
+                  f"continue with: python -m agents.train --resume {out}", flush=True)
+            return out
+        print(f"[train] {model.num_timesteps} steps in {wall:.1f} s: {record['steps_per_s']} steps/s", flush=True)
+        write_final_policy(out, model)
+    finally:
+        if logger is not None:
+            logger.close()  # flushes the TensorBoard events
+        train_env.close()
+        if eval_env is not None:
+            eval_env.close()
+    _finish(args, out, record)
+    return out
+
+
+def _model(args: Args, config: TrainConfig, env: VecEnv, checkpoint: Path | None) -> BaseAlgorithm:
+    """A new model, or the checkpoint's (with its replay buffer for an off-policy algorithm)."""
+    if checkpoint is None:
+        return ALGOS[args.algo](config.policy, env, seed=None, device=args.device, verbose=args.verbose, **config.algo_kwargs())
+    model = load_model(checkpoint / MODEL, args.algo, env=env, device=args.device)
+    restore_replay_buffer(model, checkpoint)
+    model.verbose = args.verbose
+    return model
+
+
+def _finish(args: Args, out: Path, record: dict[str, Any]) -> None:
+    """After the final policy is saved: the final evaluation (printed and kept in run.json), the
+    run marked finished, its checkpoints removed (the final policy is the last one)."""
+    if args.final_eval_episodes > 0:
+        result = evaluate_run(out, episodes=args.final_eval_episodes, zero_action=True, seed=args.seed + EVAL_SEED_OFFSET,
+                              check_env=False)
+        record["final_eval"] = {k: result[k] for k in ("episodes", "seed", "policy", "zero_action", "gain")}
+        print_result(result, prefix="[train] final evaluation:")
+    record["status"] = "finished"
+    write_json(out / RUN_JSON, record)
+    if (out / CHECKPOINTS).is_dir():
+        remove_tree(out / CHECKPOINTS)
+    remove_leftovers(out)
+
+
+def _available(feature: str) -> bool:
+    """Whether an optional feature's packages are installed; prints what is lost if not."""
+    message = missing(feature)
+    if message:
+        print(f"[train] {message}", flush=True)
+    return message is None
 
 
 def git_commit() -> str | None:
@@ -195,122 +402,8 @@ def git_commit() -> str | None:
     return sha + ("-dirty" if dirty else "") if sha else None
 
 
-def env_fingerprint(env_id: str) -> dict[str, str | None]:
-    """The env's entry point and the sha256 of every ``*.py`` of its top-level package (the module
-    defining the env included: everything the env imports from its package).
-
-    Saved in run.json so an evaluation can tell when the env code changed under a saved policy
-    (the version in the id should change with the reward or observation, but during development
-    it may not).
-    """
-    import hashlib
-
-    import propgc_env  # noqa: F401  registers propgc_env/* ids
-
-    entry = gym.spec(env_id).entry_point
-    if not isinstance(entry, str):
-        return {"entry_point": getattr(entry, "__qualname__", str(entry)), "package_sha256": None}
-    package = importlib.util.find_spec(entry.split(":")[0].split(".")[0])
-    if package is None or not package.origin:
-        return {"entry_point": entry, "package_sha256": None}
-    root = Path(package.origin).parent
-    h = hashlib.sha256()
-    for p in sorted(root.rglob("*.py")):
-        h.update(p.relative_to(root).as_posix().encode())  # path, then bytes
-        h.update(p.read_bytes())
-    return {"entry_point": entry, "package_sha256": h.hexdigest()}
-
-
-def default_run_dir(args: Args) -> Path:
-    env = args.env_id.replace("/", "_").replace(":", "_")
-    return Path("runs") / f"{args.algo}_{env}_s{args.seed}_{time.strftime('%Y%m%d-%H%M%S')}"
-
-
-def train(args: Args) -> Path:
-    """Train, save the run directory, evaluate the saved run; returns the run directory."""
-    config = resolve_config(args)
-    out = Path(args.out) if args.out else default_run_dir(args)
-    out.mkdir(parents=True, exist_ok=True)
-    if args.torch_threads > 0:
-        torch.set_num_threads(args.torch_threads)
-    (out / "config.yml").write_text(config.to_yaml())
-    (out / "args.yml").write_text(yaml.safe_dump(dataclasses.asdict(args), sort_keys=False))
-
-    # ---- envs and seeding -----------------------------------------------------------------
-    fingerprint = env_fingerprint(config.env_id)  # before the envs import it: the code they will run
-    train_env = make_vec_env(config, config.n_envs, args.seed, args.vec, training=True)
-    eval_env = make_vec_env(config, 1, args.seed + EVAL_SEED_OFFSET, "dummy", training=False) if args.eval_freq > 0 else None
-    seed_everything(args.seed, train_env, eval_env)
-
-    # ---- model ----------------------------------------------------------------------------
-    model = ALGOS[args.algo](config.policy, train_env, seed=None, device=args.device, verbose=args.verbose, **config.algo_kwargs())
-    model.set_logger(configure(str(out), ["stdout", "csv"] if args.verbose else ["csv"]))
-
-    callbacks: list[BaseCallback] = []
-    if eval_env is not None:
-        callbacks.append(EvalCallback(
-            eval_env,
-            n_eval_episodes=args.n_eval_episodes,
-            eval_freq=max(args.eval_freq // config.n_envs, 1),  # EvalCallback counts vec-env steps
-            log_path=str(out),
-            best_model_save_path=str(out / "best"),
-            callback_on_new_best=SaveVecNormalizeCallback(out / "best" / "vecnormalize.pkl"),
-            deterministic=True,
-            verbose=args.verbose,
-        ))
-
-    # ---- train ----------------------------------------------------------------------------
-    print(f"[train] {args.algo} on {config.env_id} {config.env_kwargs} | n_envs={config.n_envs} ({args.vec}) "
-          f"| {config.n_timesteps} steps | seed {args.seed} | -> {out}", flush=True)
-    progress_bar = args.progress_bar and has_module("rich")  # SB3's bar needs rich and tqdm (a core dependency)
-    if args.progress_bar and not progress_bar:
-        print("[train] no progress bar: install rich (pip install 'stable-baselines3[extra]')", flush=True)
-    start = time.perf_counter()
-    model.learn(total_timesteps=config.n_timesteps, callback=CallbackList(callbacks), progress_bar=progress_bar)
-    wall = time.perf_counter() - start
-    steps_per_s = model.num_timesteps / wall
-    print(f"[train] {model.num_timesteps} steps in {wall:.1f} s: {steps_per_s:.1f} steps/s", flush=True)
-
-    # ---- save: the model and its VecNormalize statistics, together ------------------------
-    model.save(out / "model.zip")
-    if isinstance(train_env, VecNormalize):
-        train_env.save(str(out / "vecnormalize.pkl"))
-    train_env.close()
-    if eval_env is not None:
-        eval_env.close()
-    if (out / "best" / "best_model.zip").is_file():  # EvalCallback's name; use the same layout as the run dir
-        (out / "best" / "best_model.zip").replace(out / "best" / "model.zip")
-
-    run = {
-        "algo": args.algo,
-        "env_id": config.env_id,
-        "env_kwargs": config.env_kwargs,
-        "seed": args.seed,
-        "n_timesteps": int(model.num_timesteps),
-        "n_envs": config.n_envs,
-        "vec": args.vec,
-        "wall_time_s": round(wall, 2),
-        "steps_per_s": round(steps_per_s, 2),
-        "git_commit": git_commit(),
-        "env_source": fingerprint,
-        "command": "python -m agents.train " + " ".join(sys.argv[1:]) if Path(sys.argv[0]).stem == "train" else None,
-        "versions": _versions(),
-    }
-    write_json(out / "run.json", run)
-
-    # ---- final evaluation of the saved files (what a user would load) ---------------------
-    if args.final_eval_episodes > 0:
-        from agents.evaluate import evaluate_run
-
-        result = evaluate_run(out, episodes=args.final_eval_episodes, zero_action=True, seed=args.seed + EVAL_SEED_OFFSET)
-        run["final_eval"] = {k: result[k] for k in ("episodes", "seed", "policy", "zero_action", "gain")}
-        write_json(out / "run.json", run)
-    return out
-
-
-def has_module(name: str) -> bool:
-    """Whether the optional top-level module ``name`` is installed (without importing it)."""
-    return importlib.util.find_spec(name) is not None
+def _command() -> str | None:
+    return "python -m agents.train " + " ".join(sys.argv[1:]) if Path(sys.argv[0]).stem == "train" else None
 
 
 def _versions() -> dict[str, str]:
@@ -321,7 +414,19 @@ def _versions() -> dict[str, str]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    train(parse_args(Args, argv))
+    args = parse_args(Args, argv)
+    try:
+        try:
+            plan = prepare(args)
+        except (ValueError, OSError) as e:  # config, overrides, run folder, env kwargs: nothing has started
+            print(f"agents.train: error: {e}", file=sys.stderr)
+            sys.exit(2)
+        run(plan)
+    except KeyboardInterrupt:  # outside learning (where the first Ctrl-C is caught), or a second Ctrl-C
+        print("[train] interrupted; python -m agents.train --resume RUN continues from its latest checkpoint, if any",
+              file=sys.stderr)
+        sys.exit(130)
+
 
 
 if __name__ == "__main__":

@@ -1,12 +1,25 @@
-"""agents/: typed configs, a tiny PPO/SAC train on Pendulum-v1, evaluation of the saved run.
+"""agents/: typed configs, tiny PPO/SAC runs on Pendulum-v1, evaluation of the saved run, and
+what must survive misuse: kills and Ctrl-C mid-run, reused or foreign output folders, typos in env
+kwargs, damaged run files, evaluation beside a shipped model.
 
-Fast (seconds): the Pendulum-v1 entries of configs/agents/{ppo,sac}.yml train a few hundred steps.
+Fast (seconds): the Pendulum-v1 entries of configs/agents/{ppo,sac}.yml train a few hundred steps;
+the kill test runs agents.train in subprocesses for a few thousand.
 """
 
 from __future__ import annotations
 
+import ast
+import graphlib
+import importlib
 import json
+import os
 import pickle
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import gymnasium as gym
@@ -15,6 +28,8 @@ import pytest
 import torch
 
 from agents import evaluate as ev
+from agents.atomic import new_folder, replacing, write_text
+from agents.callbacks import EpisodeLog, StopOnSignal
 from agents.cli import field_docs, parse_args
 from agents.config import (
     PPOHyperparams,
@@ -24,10 +39,18 @@ from agents.config import (
     load_train_config,
     parse_overrides,
 )
+from agents.episodes import EpisodeTracker, fell
+from agents.fingerprint import env_fingerprint
 from agents.jsonio import jsonable, write_json
-from agents.train import Args, train
+from agents.runs import ALGOS, RunError, latest_policy, policy_step
+from agents.train import Args, prepare, train
+from agents.train import main as train_main
 
 HUMANOID = "propgc_env/HumanoidBalance-v0"
+ROOT = Path(__file__).resolve().parents[1]
+SUBPROCESS_ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
+"""Subprocesses import this checkout's agents/ (the same PYTHONPATH as the tests)."""
+QUIET = ["--verbose", "0", "--no-progress-bar"]
 
 
 # ---- configs ------------------------------------------------------------------------------------
@@ -159,8 +182,16 @@ def test_train_cli_rejects_too_few_evaluation_episodes(argv, capsys):
         Args(n_eval_episodes=0)
 
 
+@pytest.mark.parametrize("argv, message", [(["--checkpoint-freq", "-1"], "--checkpoint-freq must be >= 0"),
+                                           (["--resume", "x", "--overwrite"], "give one of them")])
+def test_train_cli_rejects_bad_run_options(argv, message, capsys):
+    with pytest.raises(SystemExit):
+        parse_args(Args, argv)
+    assert message in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("argv, message", [(["run", "--episodes", "0"], "--episodes must be >= 1"),
-                                           (["run", "--suite", "default", "--video", "x.mp4"], "cannot be combined with --suite")])
+                                           (["run", "--suite", "default", "--video"], "cannot be combined with --suite")])
 def test_evaluate_cli_rejects_bad_options(argv, message, capsys):
     with pytest.raises(SystemExit):
         ev.main(argv)
@@ -177,41 +208,137 @@ def test_json_output_is_strict_with_numpy_values_and_rejects_unknown_objects(tmp
         jsonable({"p": Path("x")})
 
 
-def test_eval_file_labels_keep_numbers_whole_and_stay_file_names():
-    assert ev._label({"g": 9.0}) != ev._label({"g": 9.5})
-    assert ev._label({"g": 9.5, "scenario": "configs/scenarios/hard.yaml"}) == "g=9.5,scenario=hard"
-    assert ev._label({"gains": [1, 2]}) != ev._label({"gains": [12]})
-    assert "/" not in ev._label({"robot": "a/b.xml"}) and ev._label({"a": "1,b=2"}) != ev._label({"a": 1, "b": 2})
+def test_atomic_writes_leave_the_old_file_or_no_folder_when_interrupted(tmp_path):
+    path = write_text(tmp_path / "a.txt", "old")
+    with pytest.raises(RuntimeError), replacing(path) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("killed while writing")
+    assert path.read_text() == "old" and sorted(os.listdir(tmp_path)) == ["a.txt"]
+    folder = tmp_path / "step_7"
+    with pytest.raises(RuntimeError), new_folder(folder) as tmp:
+        (tmp / "model.zip").write_text("x")
+        raise RuntimeError("killed between the two files")
+    assert not folder.exists() and sorted(os.listdir(tmp_path)) == ["a.txt"]
+    with new_folder(folder) as tmp:
+        (tmp / "model.zip").write_text("x")
+        (tmp / "vecnormalize.pkl").write_text("y")
+    assert sorted(os.listdir(folder)) == ["model.zip", "vecnormalize.pkl"]
+    with pytest.raises(FileExistsError), new_folder(folder):
+        pass  # an existing folder is never mixed with new files
+    assert sorted(os.listdir(folder)) == ["model.zip", "vecnormalize.pkl"]
+
+
+def test_agents_modules_import_each_other_without_a_circle():
+    graph: dict[str, set[str]] = {}
+    for path in (ROOT / "agents").glob("*.py"):
+        deps = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("agents."):
+                deps.add(node.module.split(".")[1])
+            elif isinstance(node, ast.Import):
+                deps.update(a.name.split(".")[1] for a in node.names if a.name.startswith("agents."))
+        graph[path.stem] = deps
+    graphlib.TopologicalSorter(graph).prepare()  # CycleError on a circle
+    assert not any("train" in deps for deps in graph.values())  # nothing depends on the training script
+    assert "evaluate" in graph["train"]  # train evaluates its saved run through evaluate, one way
 
 
 # ---- a tiny PPO run on Pendulum-v1 ----------------------------------------------------------------
 @pytest.fixture(scope="module")
 def ppo_run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("runs") / "ppo_pendulum"
-    # subproc: the env thunks must pickle into fresh processes, as on the humanoid.
-    return train(Args(algo="ppo", env_id="Pendulum-v1", seed=3, out=str(out), vec="subproc", eval_freq=128,
+    # subproc: the env thunks must pickle into fresh processes, as on the humanoid. 512 steps: each
+    # of the 2 envs ends one 200-step episode.
+    return train(Args(algo="ppo", env_id="Pendulum-v1", seed=3, n_timesteps=512, out=str(out), vec="subproc", eval_freq=128,
                       n_eval_episodes=1, final_eval_episodes=2, progress_bar=False, verbose=0))
 
 
+def snapshot(folder: Path) -> dict[str, tuple[int, int]]:
+    """Every path under ``folder`` with its mtime and size."""
+    return {str(p.relative_to(folder)): (p.stat().st_mtime_ns, p.stat().st_size) for p in sorted(folder.rglob("*"))}
+
+
 def test_train_writes_model_vecnormalize_config_and_run_record(ppo_run):
-    for name in ("model.zip", "vecnormalize.pkl", "config.yml", "args.yml", "run.json", "evaluations.npz",
-                 "best/model.zip", "best/vecnormalize.pkl"):
+    for name in ("model.zip", "vecnormalize.pkl", "config.yml", "args.yml", "run.json", "evaluations.npz", "progress.csv"):
         assert (ppo_run / name).is_file(), name
+    best = latest_policy(ppo_run / "best")
+    assert best is not None and {p.name for p in best.iterdir()} == {"model.zip", "vecnormalize.pkl", "policy.json"}
+    assert not (ppo_run / "checkpoints").exists()  # a finished run's final policy is its last checkpoint
+    assert not [p for p in ppo_run.rglob(".*")]  # no temporaries left
     run = json.loads((ppo_run / "run.json").read_text())
-    assert (run["algo"], run["env_id"], run["seed"], run["n_envs"]) == ("ppo", "Pendulum-v1", 3, 2)
-    assert run["n_timesteps"] >= 256 and run["steps_per_s"] > 0
+    assert (run["status"], run["algo"], run["env_id"], run["seed"], run["n_envs"]) == ("finished", "ppo", "Pendulum-v1", 3, 2)
+    assert run["n_timesteps"] == 512 and run["steps_per_s"] > 0
+    assert run["env_fingerprint"] == env_fingerprint("Pendulum-v1", {})
     final = run["final_eval"]
     assert final["policy"]["episodes"] == 2 and final["zero_action"]["lengths"] == [200, 200]
     assert np.isfinite(final["policy"]["mean_return"]) and np.isfinite(final["gain"]["mean_return"])
-    assert ev.load_run_config(ppo_run) == load_train_config(config_path("ppo"), "Pendulum-v1")
+    assert ev.load_run_config(ppo_run) == load_train_config(config_path("ppo"), "Pendulum-v1").replace(n_timesteps=512)
+
+
+def test_training_logs_fall_rate_to_csv_and_tensorboard(ppo_run):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    header = (ppo_run / "progress.csv").read_text().splitlines()[0].split(",")
+    assert "rollout/fall_rate" in header and "eval/mean_reward" in header
+    events = EventAccumulator(str(ppo_run / "tb"))
+    events.Reload()
+    falls = events.Scalars("rollout/fall_rate")
+    assert falls and all(e.value == 0.0 for e in falls)  # Pendulum only ends by its time limit
+
+
+def test_episode_log_reports_the_fall_rate_and_mean_reward_terms(tmp_path):
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    class Terms(gym.Env):
+        """3-step episodes with two reward terms; every second episode ends by termination (a fall)."""
+        observation_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+        action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+        episode = -1
+
+        def reset(self, seed=None, options=None):
+            super().reset(seed=seed)
+            self.t, self.episode = 0, self.episode + 1
+            return np.zeros(1, np.float32), {}
+
+        def step(self, action):
+            self.t += 1
+            end = self.t == 3
+            return (np.zeros(1, np.float32), 0.5, end and self.episode % 2 == 1, end and self.episode % 2 == 0,
+                    {"reward_terms": {"a": 1.0, "b": -0.5}})
+
+    model = PPO("MlpPolicy", DummyVecEnv([Terms]), n_steps=12, batch_size=12, n_epochs=1, seed=0)
+    model.set_logger(configure(str(tmp_path), ["csv"]))
+    model.learn(24, callback=EpisodeLog())
+    rows = (tmp_path / "progress.csv").read_text().splitlines()
+    header = rows[0].split(",")
+    for row in rows[1:]:
+        values = dict(zip(header, row.split(",")))
+        assert float(values["rollout/fall_rate"]) == 0.5
+        assert float(values["reward_terms/a"]) == 3.0 and float(values["reward_terms/b"]) == -1.5
+    tracker = EpisodeTracker(2)
+    assert tracker.step([{"reward_terms": {"a": 1.0}}, {}], [False, True]) == [({}, True)]
+    assert tracker.step([{"reward_terms": {"a": 2.0}, "TimeLimit.truncated": True}, {}], [True, False]) == [({"a": 3.0}, False)]
+
+
+def test_a_new_best_policy_is_a_new_complete_folder_even_at_a_step_saved_before(ppo_run, tmp_path):
+    from agents.runs import best_policy, policy_info, save_best
+
+    model = ALGOS["ppo"].load(ppo_run / "model.zip", device="cpu")
+    first = save_best(tmp_path, model, -5.0)
+    second = save_best(tmp_path, model, -2.0)  # a resumed run evaluating the same step again
+    assert (first.name, second.name) == (f"step_{model.num_timesteps}", f"step_{model.num_timesteps}.1")
+    assert best_policy(tmp_path) == second and [p.name for p in (tmp_path / "best").iterdir()] == [second.name]
+    assert policy_info(second) == {"num_timesteps": model.num_timesteps, "mean_reward": -2.0}
 
 
 def test_loaded_vecnormalize_is_frozen_and_equals_the_saved_statistics(ppo_run):
     with open(ppo_run / "vecnormalize.pkl", "rb") as fh:
         saved = pickle.load(fh)
-    assert saved.obs_rms.count >= 256  # the statistics of training, not a fresh VecNormalize
+    assert saved.obs_rms.count >= 512  # the statistics of training, not a fresh VecNormalize
     config = ev.load_run_config(ppo_run)
-    venv = ev.make_eval_env(config, ppo_run / "vecnormalize.pkl")
+    venv = ev.make_eval_env(config, ppo_run)
     try:
         assert venv.training is False and venv.norm_reward is False
         np.testing.assert_array_equal(venv.obs_rms.mean, saved.obs_rms.mean)
@@ -229,36 +356,270 @@ def test_loaded_vecnormalize_is_frozen_and_equals_the_saved_statistics(ppo_run):
         venv.close()
 
 
-def test_evaluate_gives_finite_paired_reproducible_scores(ppo_run):
+def test_evaluate_gives_finite_paired_reproducible_scores_and_loads_the_best_policy(ppo_run):
     a = ev.evaluate_run(ppo_run, episodes=2, zero_action=True, seed=7)
     b = ev.evaluate_run(ppo_run, episodes=2, zero_action=True, seed=7)
     assert a["policy"]["returns"] == b["policy"]["returns"]  # deterministic policy, seeded resets
+    assert a["env_fingerprint"] == "same"
     for arm in ("policy", "zero_action"):
         assert np.all(np.isfinite(a[arm]["returns"])) and a[arm]["lengths"] == [200, 200]
         assert a[arm]["fall_rate"] == 0.0  # Pendulum only ends by its time limit
     diff = np.subtract(a["policy"]["returns"], a["zero_action"]["returns"])
     assert a["gain"]["mean_return"] == pytest.approx(diff.mean())
+    best = ev.evaluate_run(ppo_run, episodes=1, best=True)
+    assert best["model"] == str(latest_policy(ppo_run / "best") / "model.zip") and np.isfinite(best["policy"]["mean_return"])
 
 
-def test_evaluate_cli_writes_json_and_suite_writes_a_markdown_row_per_setting(ppo_run, capsys):
-    result = ev.main([str(ppo_run), "--episodes", "1", "--zero-action", "--env-kwargs", "g=9.0"])
-    assert (ppo_run / "eval_g=9.0.json").is_file() and result["env_kwargs"] == {"g": 9.0}
-    saved = json.loads((ppo_run / "eval_g=9.0.json").read_text(), parse_constant=lambda c: pytest.fail(f"non-JSON {c}"))
+def test_evaluation_writes_only_to_its_out_folder_never_into_the_run(ppo_run, tmp_path, monkeypatch, capsys):
+    before = snapshot(ppo_run)
+    monkeypatch.chdir(tmp_path)
+    ev.main([str(ppo_run), "--episodes", "1"])  # default: a new folder under runs/eval/
+    (default,) = (tmp_path / "runs" / "eval").iterdir()
+    assert default.name.startswith("ppo_pendulum-") and [p.name for p in default.iterdir()] == ["eval.json"]
+    result = ev.main([str(ppo_run), "--episodes", "1", "--zero-action", "--env-kwargs", "g=9.0", "--out", "e1"])
+    saved = json.loads((tmp_path / "e1" / "eval.json").read_text(), parse_constant=lambda c: pytest.fail(f"non-JSON {c}"))
+    assert result["env_kwargs"] == {"g": 9.0} == saved["env_kwargs"]
     assert saved["gain"]["sem_return"] is None  # one episode: no sem, written as null (not NaN)
-    assert "zero-action" in capsys.readouterr().out
-    ev.main([str(ppo_run), "--episodes", "1", "--suite", "g=10.0", "g=5.0"])
-    table = (ppo_run / "eval_suite.md").read_text().splitlines()
+    ev.main([str(ppo_run), "--episodes", "1", "--suite", "g=10.0", "g=5.0", "--out", "e2"])
+    table = (tmp_path / "e2" / "eval_suite.md").read_text().splitlines()
     assert table[0].startswith("| setting | policy return | zero-action return | gain")
     assert [row.split("|")[1].strip() for row in table[2:4]] == ["g=10.0", "g=5.0"]
+    assert (tmp_path / "e2" / "eval_suite.json").is_file()
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_:
+        ev.main([str(ppo_run), "--episodes", "1", "--out", str(ppo_run / "eval")])
+    assert exit_.value.code == 2 and "never writes into a run folder" in capsys.readouterr().err
+    assert snapshot(ppo_run) == before  # same files, same sizes, same mtimes
 
 
 def test_suite_loads_and_checks_the_run_once(ppo_run, monkeypatch):
     calls = []
-    monkeypatch.setattr(ev, "warn_if_env_changed", lambda run_dir, env_id: calls.append(env_id) or False)
+    monkeypatch.setattr(ev, "check_run_env", lambda run_dir, run, env_id, env_kwargs: calls.append(env_id) or "same")
     results, _ = ev.evaluate_suite(ppo_run, {"a": {"g": 10.0}, "b": {"g": 5.0}}, episodes=1)
     assert calls == ["Pendulum-v1"] and [r["env_kwargs"] for r in results.values()] == [{"g": 10.0}, {"g": 5.0}]
+    with pytest.raises(RunError, match="env kwarg 'gg'.*did you mean 'g'"):  # every variant checked before any episode
+        ev.evaluate_suite(ppo_run, {"a": {"g": 10.0}, "b": {"gg": 5.0}}, episodes=1)
 
 
+def _damage(kind: str, path: Path) -> None:
+    if kind == "empty":
+        path.write_bytes(b"")
+    elif kind == "truncated":
+        path.write_bytes(path.read_bytes()[: path.stat().st_size // 3])
+    elif kind == "other object":
+        path.write_bytes(pickle.dumps({"obs_rms": None}))
+    elif kind == "missing":
+        path.unlink()
+    elif kind == "not yaml":
+        path.write_text("Pendulum-v1: [unclosed\n")
+
+
+@pytest.mark.parametrize("name, kind", [("vecnormalize.pkl", "empty"), ("vecnormalize.pkl", "truncated"),
+                                        ("vecnormalize.pkl", "other object"), ("vecnormalize.pkl", "missing"),
+                                        ("model.zip", "empty"), ("model.zip", "truncated"), ("model.zip", "missing"),
+                                        ("config.yml", "not yaml"), ("config.yml", "missing"), ("args.yml", "missing")])
+def test_a_damaged_or_missing_run_file_is_named_in_one_error_line(ppo_run, tmp_path, capsys, name, kind):
+    run = tmp_path / "run"
+    shutil.copytree(ppo_run, run)
+    _damage(kind, run / name)
+    with pytest.raises(SystemExit) as exit_:
+        ev.main([str(run), "--episodes", "1", "--out", str(tmp_path / "eval")])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and err.startswith("agents.evaluate: error: ") and err.count("\n") == 1, err
+    assert str(run / name) in err and "Traceback" not in err
+    assert not (tmp_path / "eval").exists()
+
+
+def test_the_fingerprint_follows_behaviour_not_source_files(tmp_path, monkeypatch):
+    package = tmp_path / "fpkg"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "other.py").write_text("X = 1\n")
+    source = ("import gymnasium as gym\nimport numpy as np\n\nREWARD = WEIGHT\n\n\nclass Env(gym.Env):\n"
+              "    observation_space = gym.spaces.Box(-10.0, 10.0, (2,), np.float64)\n"
+              "    action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)\n\n"
+              "    def reset(self, seed=None, options=None):\n        super().reset(seed=seed)\n"
+              "        self.x = self.np_random.uniform(-1, 1, 2)\n        return self.x, {}\n\n"
+              "    def step(self, action):\n        self.x = 0.9 * self.x + 0.1 * float(action[0])\n"
+              "        return self.x, REWARD * float(self.x.sum()), False, False, {}\n")
+    (package / "env.py").write_text(source.replace("WEIGHT", "1.0"))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    gym.register("Fingerprint-v0", entry_point="fpkg.env:Env")
+    try:
+        first = env_fingerprint("Fingerprint-v0", {})
+        (package / "other.py").write_text("X = 2  # an edit elsewhere in the package\n")
+        (package / "env.py").write_text(source.replace("WEIGHT", "1.0") + "\n# a comment in the env's own module\n")
+        importlib.reload(importlib.import_module("fpkg.env"))
+        assert env_fingerprint("Fingerprint-v0", {}) == first
+        (package / "env.py").write_text(source.replace("WEIGHT", "1.25"))  # the reward changes
+        importlib.reload(importlib.import_module("fpkg.env"))
+        assert env_fingerprint("Fingerprint-v0", {})["rollout_sha256"] != first["rollout_sha256"]
+    finally:
+        gym.registry.pop("Fingerprint-v0")
+    pendulum = env_fingerprint("Pendulum-v1", {})["rollout_sha256"]
+    assert env_fingerprint("Pendulum-v1", {"g": 9.0})["rollout_sha256"] != pendulum  # kwargs are part of the behaviour
+    assert env_fingerprint("Pendulum-v1", {})["rollout_sha256"] == pendulum
+
+
+def test_evaluate_warns_when_the_env_behaves_differently_or_the_run_has_no_fingerprint(ppo_run, tmp_path, capsys):
+    from agents.fingerprint import check_run_env
+
+    now = env_fingerprint("Pendulum-v1", {})
+    assert check_run_env(tmp_path, {"env_fingerprint": now}, "Pendulum-v1", {}) == "same"
+    assert capsys.readouterr().err == ""
+    changed = {"env_fingerprint": {**now, "rollout_sha256": "0" * 64}}
+    assert check_run_env(tmp_path, changed, "Pendulum-v1", {}) == "changed"
+    assert capsys.readouterr().err.count("behaves differently") == 1
+    # A run folder from before fingerprints (the old source hash only): a warning, and it still evaluates.
+    run = tmp_path / "old"
+    shutil.copytree(ppo_run, run)
+    record = json.loads((run / "run.json").read_text())
+    record.pop("env_fingerprint")
+    record["env_source"] = {"entry_point": "x:Y", "package_sha256": "1" * 64}
+    (run / "run.json").write_text(json.dumps(record))
+    result = ev.evaluate_run(run, episodes=1)
+    assert result["env_fingerprint"] == "unknown" and np.isfinite(result["policy"]["mean_return"])
+    assert capsys.readouterr().err.count("has no behavioural env fingerprint") == 1
+
+
+# ---- run folders: refused, overwritten, typos ---------------------------------------------------
+TINY_DUMMY = ["--env-id", "Pendulum-v1", "--n-timesteps", "128", "--vec", "dummy", "--eval-freq", "0",
+              "--final-eval-episodes", "0", "--no-tensorboard", *QUIET]
+
+
+def test_a_non_empty_out_is_refused_and_overwrite_replaces_only_a_run_folder_whole(ppo_run, tmp_path, capsys):
+    foreign = tmp_path / "notes"
+    foreign.mkdir()
+    (foreign / "keep.txt").write_text("mine")
+    for extra, message in (([], "not empty"), (["--overwrite"], "not a run folder")):
+        with pytest.raises(SystemExit) as exit_:
+            train_main([*TINY_DUMMY, "--out", str(foreign), *extra])
+        err = capsys.readouterr().err
+        assert exit_.value.code == 2 and message in err and err.count("\n") == 1
+        assert sorted(os.listdir(foreign)) == ["keep.txt"]
+    old = tmp_path / "old"
+    shutil.copytree(ppo_run, old)
+    (old / "stale.txt").write_text("x")
+    with pytest.raises(SystemExit):
+        train_main([*TINY_DUMMY, "--out", str(old)])
+    assert "--resume" in capsys.readouterr().err and (old / "stale.txt").is_file()
+    train_main([*TINY_DUMMY, "--out", str(old), "--overwrite"])
+    assert not (old / "stale.txt").exists() and not (old / "best").exists() and not (old / "evaluations.npz").exists()
+    assert json.loads((old / "run.json").read_text())["n_timesteps"] == 128
+    with open(old / "vecnormalize.pkl", "rb") as fh:
+        assert pickle.load(fh).obs_rms.count < 256  # the new run's statistics, not the old run's
+
+
+@pytest.mark.parametrize("env_id, kwarg, message", [("Pendulum-v1", "gg=9.0", "env kwarg 'gg': Pendulum-v1 takes no such argument; did you mean 'g'?"),
+                                                    ("Pendulum-v1", "g=heavy", "fails in its first steps"),
+                                                    (HUMANOID, "scenario=hardd", "unknown scenario 'hardd'")])
+def test_an_env_kwarg_error_is_one_line_before_any_worker_or_file(tmp_path, capsys, monkeypatch, env_id, kwarg, message):
+    import agents.envs
+
+    monkeypatch.setattr(agents.envs, "SubprocVecEnv", lambda *a, **k: pytest.fail("a worker process was started"))
+    with pytest.raises(SystemExit) as exit_:
+        train_main(["--env-id", env_id, "--env-kwargs", kwarg, "--vec", "subproc", "--out", str(tmp_path / "run"), *QUIET])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and err.startswith("agents.train: error: ") and err.count("\n") == 1, err
+    assert message in err and "Traceback" not in err
+    assert not (tmp_path / "run").exists()
+
+
+def test_resume_refuses_options_that_change_the_run(ppo_run):
+    with pytest.raises(RunError, match=r"--seed 99 differs from the run's 3"):
+        prepare(Args(resume=str(ppo_run), seed=99))
+    with pytest.raises(RunError, match="different folders"):
+        prepare(Args(resume=str(ppo_run), out=str(ppo_run.parent / "elsewhere")))
+    assert prepare(Args(resume=str(ppo_run), verbose=0)).record["status"] == "finished"  # nothing left to train
+
+
+# ---- killed runs --------------------------------------------------------------------------------
+def _wait_for(condition, proc: subprocess.Popen, timeout: float = 180.0) -> None:
+    end = time.monotonic() + timeout
+    while not condition():
+        assert proc.poll() is None, f"agents.train ended (rc {proc.returncode}) before the condition was met"
+        assert time.monotonic() < end, "timed out"
+        time.sleep(0.02)
+
+
+def _checkpoint_step(run: Path) -> int | None:
+    latest = latest_policy(run / "checkpoints")
+    return policy_step(latest) if latest else None
+
+
+def test_a_run_killed_by_sigint_and_sigkill_resumes_to_its_total_and_evaluates(tmp_path):
+    run, total, rollout = tmp_path / "run", 2048, 128  # Pendulum entry: 2 envs x n_steps 64
+    tiny = ["--env-id", "Pendulum-v1", "--n-timesteps", str(total), "--checkpoint-freq", "256", "--eval-freq", "512",
+            "--n-eval-episodes", "1", "--final-eval-episodes", "1", *QUIET]
+
+    def start(*argv: str, log: str) -> subprocess.Popen:
+        # A new session, so a signal can go to the whole process group as a terminal's Ctrl-C does.
+        return subprocess.Popen([sys.executable, "-m", "agents.train", *argv], cwd=tmp_path, env=SUBPROCESS_ENV,
+                                stdout=open(tmp_path / log, "w"), stderr=subprocess.STDOUT, start_new_session=True)
+
+    # Ctrl-C mid-run: the workers ignore it, the main process saves a checkpoint and exits 0 with one line.
+    proc = start(*tiny, "--out", str(run), log="a.log")
+    _wait_for(lambda: _checkpoint_step(run) is not None, proc)
+    os.killpg(proc.pid, signal.SIGINT)
+    assert proc.wait(timeout=120) == 0, (tmp_path / "a.log").read_text()
+    last = (tmp_path / "a.log").read_text().strip().splitlines()[-1]
+    assert re.fullmatch(rf"\[train\] SIGINT: stopped at step \d+ of {total}, checkpoint .+; continue with: "
+                        rf"python -m agents\.train --resume {re.escape(str(run))}", last), last
+    first = _checkpoint_step(run)
+    assert first < total and not (run / "model.zip").exists()
+    assert json.loads((run / "run.json").read_text())["status"] == "interrupted"
+
+    # SIGKILL mid-resume, once a newer checkpoint exists: nothing is saved, the checkpoint is complete.
+    proc = start("--resume", str(run), "--vec", "dummy", log="b.log")  # a runtime option: no worker start-up
+    _wait_for(lambda: (_checkpoint_step(run) or 0) > first, proc)
+    os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.wait(timeout=60) == -signal.SIGKILL
+    second = _checkpoint_step(run)
+    assert first < second < total and not (run / "model.zip").exists()
+    assert {"model.zip", "vecnormalize.pkl", "policy.json"} <= {p.name for p in latest_policy(run / "checkpoints").iterdir()}
+
+    # Resumed again: on to the same total, one continuous log, and the result loads in agents.evaluate.
+    done = subprocess.run([sys.executable, "-m", "agents.train", "--resume", str(run), "--vec", "dummy", *QUIET], cwd=tmp_path,
+                          env=SUBPROCESS_ENV, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    record = json.loads((run / "run.json").read_text())
+    assert record["status"] == "finished" and total <= record["n_timesteps"] < total + rollout
+    assert [r["from_step"] for r in record["resumes"]] == [first, second]
+    assert not (run / "checkpoints").exists() and (run / "model.zip").is_file()
+    rows = (run / "progress.csv").read_text().splitlines()
+    col = rows[0].split(",").index("time/total_timesteps")
+    steps = [int(r.split(",")[col]) for r in rows[1:]]
+    assert steps == sorted(set(steps)) and steps[0] == rollout and steps[-1] == record["n_timesteps"]
+    evaluations = np.load(run / "evaluations.npz")["timesteps"]
+    assert list(evaluations) == list(range(512, total + 1, 512))  # one history, each evaluation once
+    shown = subprocess.run([sys.executable, "-m", "agents.evaluate", str(run), "--episodes", "1", "--out", str(tmp_path / "eval")],
+                           cwd=tmp_path, env=SUBPROCESS_ENV, capture_output=True, text=True, timeout=300)
+    assert shown.returncode == 0, shown.stderr
+    assert json.loads((tmp_path / "eval" / "eval.json").read_text())["policy"]["episodes"] == 1
+
+
+def test_sac_stopped_by_sigint_resumes_with_its_replay_buffer(tmp_path, monkeypatch):
+    stop_check = StopOnSignal._on_step
+
+    def interrupted_at_150(self):
+        if self.num_timesteps == 150:
+            signal.raise_signal(signal.SIGINT)  # what Ctrl-C does, caught by agents.callbacks.GracefulStop
+        return stop_check(self)
+
+    monkeypatch.setattr(StopOnSignal, "_on_step", interrupted_at_150)
+    run = train(Args(algo="sac", env_id="Pendulum-v1", seed=1, out=str(tmp_path / "sac"), vec="dummy", eval_freq=0,
+                     final_eval_episodes=0, checkpoint_freq=0, progress_bar=False, tensorboard=False, verbose=0))
+    checkpoint = latest_policy(run / "checkpoints")
+    step = policy_step(checkpoint)
+    assert step in (150, 151) and json.loads((run / "run.json").read_text())["status"] == "interrupted"
+    with open(checkpoint / "replay_buffer.pkl", "rb") as fh:
+        assert pickle.load(fh).size() == step - 1  # all transitions but the stopping step's (SB3 stops before storing it)
+    train(Args(resume=str(run), progress_bar=False, verbose=0))
+    record = json.loads((run / "run.json").read_text())
+    assert record["status"] == "finished" and record["n_timesteps"] == 300  # the Pendulum entry's total
+
+
+# ---- seeding and SAC ----------------------------------------------------------------------------
 def test_zero_action_policy_is_zero_inside_the_box():
     space = gym.spaces.Box(-1.0, 1.0, (3,), np.float32)
     act = ev.zero_policy(space)(np.zeros((2, 5)))
@@ -279,38 +640,36 @@ def test_a_fall_is_a_termination_and_the_time_limit_is_not(max_steps, falls):
         venv.close()
     assert stats.falls == [falls, falls]
     assert all(n < 50 for n in stats.lengths) if falls else stats.lengths == [5, 5]
-    assert ev.fell({"TimeLimit.truncated": True}) is False and ev.fell({"TimeLimit.truncated": False}) is True
+    assert fell({"TimeLimit.truncated": True}) is False and fell({"TimeLimit.truncated": False}) is True
 
 
-def test_write_video_produces_a_file_even_without_an_mp4_writer(tmp_path):
-    frames = [np.full((16, 16, 3), i * 20, dtype=np.uint8) for i in range(5)]
+def test_write_video_writes_an_mp4_of_the_frames(tmp_path):
+    import imageio.v3 as iio
+
+    frames = [np.full((16, 16, 3), i * 40, dtype=np.uint8) for i in range(5)]
     path = ev.write_video(frames, tmp_path / "clip.mp4", fps=10)
-    assert path.is_file() and path.stat().st_size > 0 and path.suffix in (".mp4", ".gif")
+    assert path == tmp_path / "clip.mp4" and os.listdir(tmp_path) == ["clip.mp4"]  # imageio-ffmpeg: in the train extra
+    back = iio.imread(path)
+    assert back.shape == (5, 16, 16, 3) and abs(float(back[-1].mean()) - 160) < 5
 
 
-def test_evaluate_warns_once_when_the_env_source_changed_under_a_run(tmp_path, capsys):
-    from agents.train import env_fingerprint
+def test_the_train_extra_installs_every_optional_feature():
+    import tomllib
 
-    now = env_fingerprint("Pendulum-v1")
-    assert now["entry_point"] == "gymnasium.envs.classic_control.pendulum:PendulumEnv" and len(now["package_sha256"]) == 64
-    assert set(now) == {"entry_point", "package_sha256"}
-    (tmp_path / "run.json").write_text(json.dumps({"env_source": now}))
-    assert ev.warn_if_env_changed(tmp_path, "Pendulum-v1") is False
-    # An old run.json also has the module hash: it is ignored, the package hash decides.
-    (tmp_path / "run.json").write_text(json.dumps({"env_source": {**now, "source_sha256": "1" * 64}}))
-    assert ev.warn_if_env_changed(tmp_path, "Pendulum-v1") is False
-    assert capsys.readouterr().err == ""
-    (tmp_path / "run.json").write_text(json.dumps({"env_source": {**now, "package_sha256": "0" * 64}}))
-    assert ev.warn_if_env_changed(tmp_path, "Pendulum-v1") is True
-    assert capsys.readouterr().err.count("changed since this run was trained") == 1
+    from agents.extras import OPTIONAL, missing
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    declared = {re.split(r"[<>=\[ ]", d)[0].lower() for d in project["dependencies"] + project["optional-dependencies"]["train"]}
+    for feature, (modules, _) in OPTIONAL.items():
+        assert {m.replace("_", "-") for m in modules} <= declared, feature
+        assert missing(feature) is None, feature  # progress bar, TensorBoard and mp4 work out of the box
 
 
-# ---- seeding and SAC ----------------------------------------------------------------------------
 def test_same_seed_gives_the_same_policy(tmp_path):
     def params(name: str) -> list[np.ndarray]:
         run = train(Args(algo="ppo", env_id="Pendulum-v1", seed=5, n_timesteps=128, out=str(tmp_path / name), vec="dummy",
-                         eval_freq=0, final_eval_episodes=0, progress_bar=False, verbose=0))
-        model = ev.ALGOS["ppo"].load(run / "model.zip", device="cpu")
+                         eval_freq=0, final_eval_episodes=0, progress_bar=False, tensorboard=False, verbose=0))
+        model = ALGOS["ppo"].load(run / "model.zip", device="cpu")
         return [p.detach().numpy().copy() for p in model.policy.parameters()]
 
     for x, y in zip(params("a"), params("b")):
@@ -319,7 +678,7 @@ def test_same_seed_gives_the_same_policy(tmp_path):
 
 def test_sac_trains_and_evaluates_without_normalisation(tmp_path):
     run = train(Args(algo="sac", env_id="Pendulum-v1", seed=1, out=str(tmp_path / "sac"), vec="dummy", eval_freq=0,
-                     final_eval_episodes=1, progress_bar=False, verbose=0))
+                     final_eval_episodes=1, progress_bar=False, tensorboard=False, verbose=0))
     assert (run / "model.zip").is_file() and not (run / "vecnormalize.pkl").exists()
     record = json.loads((run / "run.json").read_text(), parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
     assert record["final_eval"]["gain"]["sem_return"] is None  # one episode: no sem, written as null (not NaN)

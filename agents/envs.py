@@ -1,0 +1,126 @@
+"""The envs of training and evaluation: one checked ``gym.make``, and the vectorised, normalised
+stack built from a :class:`~agents.config.TrainConfig`.
+
+Env kwargs come from the command line, so a typo must fail fast and clearly:
+:func:`check_env_kwargs` compares their names with the env constructor's parameters (with a
+suggestion), and :func:`build_env` turns the env's own construction errors into one-line
+:class:`~agents.runs.RunError`\\ s. agents.train builds one env in the main process this way
+before it starts any worker process.
+"""
+
+from __future__ import annotations
+
+import difflib
+import inspect
+import signal
+from pathlib import Path
+from typing import Any, Callable
+
+import gymnasium as gym
+from gymnasium.envs.registration import load_env_creator
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+
+from agents.config import TrainConfig
+from agents.runs import RunError, load_vecnormalize
+
+MAKE_KWARGS = ("max_episode_steps", "disable_env_checker")
+"""Keyword arguments ``gym.make`` itself takes beside the env constructor's."""
+
+
+def _register() -> None:
+    import propgc_env  # noqa: F401  registers propgc_env/* ids (cheap: the entry point is a string)
+
+
+def check_env_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> None:
+    """``RunError`` naming the first kwarg that ``env_id``'s constructor does not take (with the
+    closest name it does take), or naming the id if it is not registered. Constructors taking
+    ``**kwargs`` accept every name."""
+    _register()
+    try:
+        spec = gym.spec(env_id)
+    except gym.error.Error as e:
+        raise RunError(f"env id {env_id!r}: {e}") from None
+    creator = load_env_creator(spec.entry_point) if isinstance(spec.entry_point, str) else spec.entry_point
+    params = inspect.signature(creator).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return
+    known = sorted({*params, *MAKE_KWARGS} - {"self"})
+    for key in env_kwargs:
+        if key not in known:
+            close = difflib.get_close_matches(str(key), known, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise RunError(f"env kwarg {key!r}: {env_id} takes no such argument{hint} (it takes: {', '.join(known)})")
+
+
+def build_env(env_id: str, env_kwargs: dict[str, Any], render_mode: str | None = None) -> gym.Env:
+    """``gym.make(env_id, **env_kwargs)`` after :func:`check_env_kwargs`; an error of the env's
+    constructor (a bad value, a missing file) becomes a one-line ``RunError`` naming the env id
+    and the kwargs."""
+    check_env_kwargs(env_id, env_kwargs)
+    kwargs = dict(env_kwargs)
+    if render_mode is not None:
+        kwargs["render_mode"] = render_mode
+    try:
+        return gym.make(env_id, **kwargs)
+    except (TypeError, ValueError, LookupError, OSError, gym.error.Error) as e:
+        message = " ".join(str(e).split()) or type(e).__name__
+        raise RunError(f"cannot build {env_id} with env kwargs {env_kwargs}: {message}") from e
+
+
+def make_env(env_id: str, rank: int, seed: int, env_kwargs: dict[str, Any], render_mode: str | None = None) -> Callable[[], gym.Env]:
+    """A thunk building env number ``rank``: :func:`build_env` -> ``Monitor``.
+
+    ``Monitor`` sits directly on the env so ``info["episode"]`` holds the raw return and length
+    (before ``VecNormalize`` scales rewards). The env itself is seeded at its first reset through
+    ``VecEnv.seed``; its action space is seeded here.
+    """
+
+    def thunk() -> gym.Env:
+        env = Monitor(build_env(env_id, env_kwargs, render_mode))
+        env.action_space.seed(seed + rank)
+        return env
+
+    return thunk
+
+
+def _in_worker(thunk: Callable[[], gym.Env]) -> Callable[[], gym.Env]:
+    """``thunk`` for a SubprocVecEnv worker: the worker ignores SIGINT and SIGTERM first, so Ctrl-C
+    (sent to the whole process group) reaches only the main process, which stops the run and
+    closes the workers itself; a worker of a killed main process ends when its pipe closes."""
+
+    def worker_thunk() -> gym.Env:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        return thunk()
+
+    return worker_thunk
+
+
+def make_vec_env(config: TrainConfig, n_envs: int, seed: int, vec: str = "dummy", training: bool = True,
+                 stats_path: Path | None = None, render_mode: str | None = None) -> VecEnv:
+    """``n_envs`` copies of the config's env in a DummyVecEnv/SubprocVecEnv, wrapped in VecNormalize
+    when the config normalises.
+
+    ``training=False`` freezes the statistics and returns raw rewards (``norm_reward=False``), as an
+    evaluation env must. ``stats_path`` loads saved statistics (``vecnormalize.pkl``, through
+    :func:`~agents.runs.load_vecnormalize`); the workers are closed again if that fails.
+    """
+    fns = [make_env(config.env_id, i, seed, config.env_kwargs, render_mode) for i in range(n_envs)]
+    venv: VecEnv = SubprocVecEnv([_in_worker(f) for f in fns]) if vec == "subproc" and n_envs > 1 else DummyVecEnv(fns)
+    if config.normalize is None:
+        return venv
+    try:
+        if stats_path is not None:
+            venv = load_vecnormalize(stats_path, venv)
+        else:
+            n = config.normalize
+            venv = VecNormalize(venv, norm_obs=n.norm_obs, norm_reward=n.norm_reward, clip_obs=n.clip_obs,
+                                clip_reward=n.clip_reward, gamma=config.hyperparams.gamma)
+    except BaseException:
+        venv.close()
+        raise
+    if not training:
+        venv.training = False
+        venv.norm_reward = False
+    return venv
