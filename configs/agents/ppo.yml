@@ -2,9 +2,9 @@
 # Run-level fields (agents.config.TrainConfig): n_envs, n_timesteps, policy, normalize,
 # policy_kwargs, env_kwargs; every other field is a stable_baselines3.PPO argument
 # (agents.config.PPOHyperparams). Unknown fields are an error. Floats need no dot (3e-4 is fine).
-#   python -m agents.train --algo ppo --env-id propgc_env/HumanoidBalance-v0
+#   python -m agents.train --algo ppo --env-id propgc_env/HumanoidBalance-v1
 
-propgc_env/HumanoidBalance-v0:
+propgc_env/HumanoidBalance-v1: &humanoid   # the stabilised backbone (v1's defaults)
   n_envs: 2                      # 2-core CPU machine: SubprocVecEnv with one env per core
   n_timesteps: 400000           # ~15 min at ~450 steps/s on 2 CPU cores
   policy: MlpPolicy
@@ -13,7 +13,7 @@ propgc_env/HumanoidBalance-v0:
     net_arch: {pi: [128, 128], vf: [128, 128]}
     activation_fn: tanh
     log_std_init: -1.5           # std 0.22 x action_scale 0.15 rad: explore without knocking the backbone over
-  env_kwargs: {robot: hrp4_class, backbone: proportional, scenario: default}
+  env_kwargs: {robot: hrp4_class, backbone: proportional_blend, scenario: default}
   n_steps: 1024                  # per env: 2048 transitions per rollout
   batch_size: 256
   n_epochs: 10
@@ -24,6 +24,11 @@ propgc_env/HumanoidBalance-v0:
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
+
+# v0 (the paper's proportional backbone, damped gains): what the shipped policy was trained on.
+propgc_env/HumanoidBalance-v0:
+  <<: *humanoid
+  env_kwargs: {robot: hrp4_class, backbone: proportional, scenario: default}
 
 # Tiny entry for tests/test_agents.py: a few hundred steps, seconds on a CPU.
 Pendulum-v1:

@@ -2,9 +2,9 @@
 # Run-level fields (agents.config.TrainConfig): n_envs, n_timesteps, policy, normalize,
 # policy_kwargs, env_kwargs; every other field is a stable_baselines3.SAC argument
 # (agents.config.SACHyperparams). Unknown fields are an error.
-#   python -m agents.train --algo sac --env-id propgc_env/HumanoidBalance-v0
+#   python -m agents.train --algo sac --env-id propgc_env/HumanoidBalance-v1
 
-propgc_env/HumanoidBalance-v0:
+propgc_env/HumanoidBalance-v1: &humanoid   # the stabilised backbone (v1's defaults)
   n_envs: 1
   n_timesteps: 200000
   policy: MlpPolicy
@@ -12,7 +12,7 @@ propgc_env/HumanoidBalance-v0:
   policy_kwargs:
     net_arch: [256, 256]
     log_std_init: -2.0
-  env_kwargs: {robot: hrp4_class, backbone: proportional, scenario: default}
+  env_kwargs: {robot: hrp4_class, backbone: proportional_blend, scenario: default}
   learning_rate: 3e-4
   buffer_size: 300000
   learning_starts: 5000
@@ -22,6 +22,11 @@ propgc_env/HumanoidBalance-v0:
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto
+
+# v0 (the paper's proportional backbone, damped gains): what the shipped policy was trained on.
+propgc_env/HumanoidBalance-v0:
+  <<: *humanoid
+  env_kwargs: {robot: hrp4_class, backbone: proportional, scenario: default}
 
 # Tiny entry for tests/test_agents.py.
 Pendulum-v1:
