@@ -1,13 +1,44 @@
-"""Checks of scalar parameters, shared by every module that takes them from users or YAML.
+"""Checks of parameters, shared by every module that takes them from users or YAML.
 
-Each returns the value as a float (or a pair of floats) or raises ``ValueError`` whose message
-starts with ``name``, so the caller says which argument or field is wrong.
+Each returns the value as a float (or a pair of floats, or the array it checked) or raises
+``ValueError`` whose message starts with ``name``, so the caller says which argument or field
+is wrong.
+
+The physical bounds below keep every product the method forms finite (the largest,
+``LENGTH * FORCE``, is 1e12): inputs beyond them are refused with the bound in the message
+instead of overflowing to inf or NaN inside a compiled kernel.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
+
+import numpy as np
+
+
+class Bound(NamedTuple):
+    """A physical bound on magnitudes: ``|x| <= limit``, in ``unit``."""
+
+    limit: float
+    unit: str
+
+    def __str__(self) -> str:
+        return f"{self.limit:g} {self.unit}".rstrip()
+
+
+MASS = Bound(1e6, "kg")
+"""Any mass, supported or per body (a humanoid: about 1e2 kg)."""
+GRAVITY = Bound(1e3, "m/s²")
+"""Any entry of a gravity vector (Earth: 9.81 m/s²)."""
+LENGTH = Bound(1e3, "m")
+"""Any position entry (world or base frame) or lever arm."""
+FORCE = Bound(MASS.limit * GRAVITY.limit, "N")
+"""Any force entry, read or estimated: the weight of the largest mass in the strongest gravity."""
+TORQUE = Bound(LENGTH.limit * FORCE.limit, "N·m")
+"""Any torque entry, read or estimated: the largest force on the longest lever arm."""
+UNIT = Bound(1.0 + 1e-6, "")
+"""Entries of unit vectors and rotation matrices (with room for rounding)."""
 
 
 def finite(name: str, value: Any) -> float:
@@ -57,3 +88,22 @@ def indices(name: str, values: Any, nonempty: bool = False) -> tuple[int, ...]:
         raise ValueError(f"{name} must be {'a non-empty list of ' if nonempty else ''}distinct "
                          f"non-negative indices, got {values!r}")
     return ids
+
+
+def at_most(name: str, value: Any, bound: Bound, low: float = 0.0) -> float:
+    """``value`` as a finite float in ``[low, bound.limit]``."""
+    value = float(value)
+    if not (math.isfinite(value) and low <= value <= bound.limit):
+        raise ValueError(f"{name} must be finite and in [{low:g}, {bound}], got {value}")
+    return value
+
+
+def out_buffer(name: str, out: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """``out`` if it is a writeable, C-contiguous float64 array of ``shape`` (a compiled kernel
+    or a ufunc writes into it: another dtype would truncate, another shape overrun)."""
+    if not (isinstance(out, np.ndarray) and out.dtype == np.float64 and out.shape == shape
+            and out.flags.c_contiguous and out.flags.writeable):
+        got = (f"{out.dtype} array of shape {out.shape}" + ("" if out.flags.c_contiguous else ", not contiguous")
+               + ("" if out.flags.writeable else ", read-only")) if isinstance(out, np.ndarray) else type(out).__name__
+        raise ValueError(f"{name} must be a writeable, C-contiguous float64 array of shape {shape}, got {got}")
+    return out

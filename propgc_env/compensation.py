@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from . import checks
 from .estimation import _check_array, _check_mask
 
 
@@ -32,7 +33,8 @@ class MassModel:
     """Constant mass and topology data of a robot (``n`` joints, ``m`` sensors, ``nb`` bodies).
 
     Attributes:
-        body_mass: (nb,) kg, the controller's model of each body's mass.
+        body_mass: (nb,) kg, the controller's model of each body's mass, each in
+            ``[0, checks.MASS]``.
         joint_subtree: (n, nb) bool, body b is distal of joint i (in the subtree of its body).
         joint_sensor: (n, m) bool, sensor j is distal of joint i (the sensor body is in the
             joint body's subtree, the joint's own body included, and the joint is not below it).
@@ -47,14 +49,18 @@ class MassModel:
     compensated: np.ndarray
 
     def __post_init__(self) -> None:
+        if np.ndim(self.body_mass) != 1 or np.ndim(self.joint_sensor) != 2:
+            raise ValueError(f"MassModel.body_mass must be (nb,) and joint_sensor (n, m), got shapes "
+                             f"{np.shape(self.body_mass)} and {np.shape(self.joint_sensor)}")
         nb = self.body_mass.shape[0]
         n, m = self.joint_sensor.shape
         for name, arr, shape in (("joint_subtree", self.joint_subtree, (n, nb)),
                                  ("below", self.below, (m, nb)), ("compensated", self.compensated, (n,))):
             if arr.shape != shape:
                 raise ValueError(f"MassModel.{name} must have shape {shape}, got {arr.shape}")
-        if not (np.isfinite(self.body_mass).all() and (self.body_mass >= 0).all()):
-            raise ValueError("MassModel.body_mass must be finite and >= 0")
+        body_mass = _check_array(self.body_mass, (nb,), "MassModel.body_mass", checks.MASS)
+        if (body_mass < 0).any():
+            raise ValueError("MassModel.body_mass must be >= 0")
         for name in ("joint_subtree", "joint_sensor", "below", "compensated"):
             object.__setattr__(self, name, np.ascontiguousarray(getattr(self, name), dtype=np.bool_))
         object.__setattr__(self, "body_mass", np.ascontiguousarray(self.body_mass, dtype=float))
@@ -69,10 +75,11 @@ def supported_mass_and_com(mm: MassModel, body_com: np.ndarray, in_contact: np.n
     """Mass M (kg) and COM c (3,) of the supported part: every body not below an in-contact sensor.
 
     Args:
-        mm: mass model. body_com: (nb, 3) body centres of mass, m. in_contact: (m,) bool.
+        mm: mass model. body_com: (nb, 3) body centres of mass, m, at most :data:`checks.LENGTH`.
+        in_contact: (m,) bool.
     """
     nb, m = len(mm.body_mass), len(mm.below)
-    body_com = _check_array(body_com, (nb, 3), "body_com")
+    body_com = _check_array(body_com, (nb, 3), "body_com", checks.LENGTH)
     in_contact = _check_mask(in_contact, m, optional=False)
     com = np.empty(3)
     M = _supported_mass_and_com(mm.body_mass, mm.below, in_contact, body_com, com)
@@ -108,28 +115,30 @@ def gravity_torque(mm: MassModel, anchors: np.ndarray, axes: np.ndarray, body_co
         anchors, axes: (n, 3) joint anchor points (m) and unit axes, one frame.
         body_com: (nb, 3) body centres of mass, m, same frame.
         sensor_pos: (m, 3) sensor origins ``s_j``, m, same frame.
-        F, T: (m, 3) estimated wrenches on the supported part at the sensors, same frame.
+        F, T: (m, 3) estimated wrenches on the supported part at the sensors, N and N·m, same frame.
         in_contact: (m,) bool; sensors out of contact carry nothing and their below-sensor
             mass hangs from the joints above (open chain).
         gravity: (3,) gravity vector, m/s², same frame.
-        out: optional (n,) buffer for the result.
+        out: optional buffer for the result, a writeable C-contiguous float64 (n,) array.
 
-    Wrong shapes or non-finite values raise ``ValueError`` naming the argument. (The backbone
-    calls the compiled kernel directly, on inputs valid by construction.)
+    Wrong shapes, non-finite values and values beyond the bounds of :mod:`propgc_env.checks`
+    (positions :data:`~propgc_env.checks.LENGTH`, axes :data:`~propgc_env.checks.UNIT`,
+    :data:`~propgc_env.checks.FORCE`, :data:`~propgc_env.checks.TORQUE`,
+    :data:`~propgc_env.checks.GRAVITY`) raise ``ValueError`` naming the argument. (The backbone
+    calls the compiled kernel directly, after :meth:`propgc_env.sim.Readout.check`.)
 
     Returns:
         (n,) joint torques; zero for joints below a sensor.
     """
     n, m = mm.joint_sensor.shape
-    args = [_check_array(a, shape, name) for a, shape, name in (
-        (anchors, (n, 3), "anchors"), (axes, (n, 3), "axes"), (body_com, (len(mm.body_mass), 3), "body_com"),
-        (sensor_pos, (m, 3), "sensor_pos"), (F, (m, 3), "F"), (T, (m, 3), "T"))]
-    gravity = _check_array(gravity, (3,), "gravity")
+    L = checks.LENGTH
+    args = [_check_array(a, shape, name, bound) for a, shape, name, bound in (
+        (anchors, (n, 3), "anchors", L), (axes, (n, 3), "axes", checks.UNIT),
+        (body_com, (len(mm.body_mass), 3), "body_com", L), (sensor_pos, (m, 3), "sensor_pos", L),
+        (F, (m, 3), "F", checks.FORCE), (T, (m, 3), "T", checks.TORQUE))]
+    gravity = _check_array(gravity, (3,), "gravity", checks.GRAVITY)
     in_contact = _check_mask(in_contact, m, optional=False)
-    if out is None:
-        out = np.empty(n)
-    elif out.shape != (n,):
-        raise ValueError(f"out must have shape ({n},), got {out.shape}")
+    out = np.empty(n) if out is None else checks.out_buffer("out", out, (n,))
     _gravity_torque(mm.body_mass, mm.joint_subtree, mm.joint_sensor, mm.below, mm.compensated,
                     *args, in_contact, gravity, out)
     return out

@@ -10,8 +10,9 @@ contact hysteresis, the last finite sensor reading). The math it calls is pure.
 
 The compiled kernels (here and in the modules they come from) use numba's
 ``error_model="numpy"``: a division by zero gives inf or NaN instead of raising, and every
-entry point either validates its inputs first (the public functions) or checks that its result
-is finite (:meth:`Backbone.update`).
+entry point either validates its inputs first (the public functions; a :class:`Readout` through
+:meth:`Readout.check`, against the robot the backbone was built for) or checks that its result
+is finite (:meth:`Backbone.update`, after checking that ``data`` is an ``MjData`` of its robot).
 """
 
 from __future__ import annotations
@@ -23,15 +24,15 @@ import mujoco
 import numpy as np
 from numba import njit
 
-from . import estimation
+from . import checks, estimation
 from .compensation import (MassModel, _gravity_torque, _supported_mass_and_com, gravity_torque,
                            supported_mass_and_com)
-from .estimation import _contact_update, _proportional
+from .estimation import _check_array, _check_mask, _check_min_ratio, _contact_update, _proportional
 from .faults import Fault, FaultChain, _apply_faults
 from .impedance import impedance_torque
 from .optimisation import optimisation
 from .robots.base import Robot
-from .sim import Readout, RobotIndex, _sensor_wrenches, index, read
+from .sim import Readout, RobotIndex, _sensor_wrenches, check_data, index, read
 
 ESTIMATORS = ("proportional", "direct", "model_only", "optimisation", "none")
 """Backbone estimator names: how the contact wrenches in ``tau_gc`` are obtained ("none": no
@@ -93,7 +94,7 @@ class Backbone:
         off = 0.5 * on if contact_off is None else contact_off
         self.contacts = estimation.ContactDetector(len(self.idx.site), on, off)
         self.faults = faults
-        self.min_ratio = min_ratio
+        self.min_ratio = _check_min_ratio(min_ratio)
         self.mu = mu
         self.mass_scale = 1.0
         self._half_extent = np.array([c.sole_half_extent for c in robot.config.contacts])
@@ -189,11 +190,7 @@ class Backbone:
         """Gather :meth:`update`'s kernel arguments that stay the same from call to call: the
         mass model, index arrays, ``data``'s arrays (views that live as long as ``data``), the
         compiled fault chain and the buffers. ``data`` of another model is a ``ValueError``."""
-        m = self.robot.model
-        sizes = (data.xmat.shape[0], data.xanchor.shape[0], data.site_xpos.shape[0], data.sensordata.shape[0])
-        if sizes != (m.nbody, m.njnt, m.nsite, m.nsensordata):      # the kernel does not bound-check
-            raise ValueError(f"data is not an MjData of this backbone's robot model: (nbody, njnt, nsite, "
-                             f"nsensordata) {sizes} vs {(m.nbody, m.njnt, m.nsite, m.nsensordata)}")
+        check_data(data, idx=self.idx)                  # the kernel does not bound-check
         idx, c, mm = self.idx, self.contacts, self.mm
         args = (mm.body_mass, mm.below, mm.joint_subtree, mm.joint_sensor, mm.compensated, data.xmat,
                 idx.base_body, data.site_xmat, data.sensordata, idx.site, idx.force_adr, idx.torque_adr,
@@ -209,7 +206,9 @@ class Backbone:
                         self._last_F.copy(), self._last_T.copy(), self._M)
 
     def sense(self, readout: Readout) -> tuple[np.ndarray, np.ndarray]:
-        """Faulted sensor readings (base frame); a non-finite sensor repeats its last finite value."""
+        """Faulted sensor readings (base frame); a non-finite sensor repeats its last finite value.
+        ``readout`` must be of this backbone's robot (:meth:`Readout.check`)."""
+        readout.check(self.idx)
         F, T = self.faults.apply(readout.F_s, readout.T_s, self._rng)
         if np.isfinite(F).all() and np.isfinite(T).all():      # the common case, fast
             np.copyto(self._last_F, F)
@@ -223,17 +222,23 @@ class Backbone:
     def estimate(self, readout: Readout, F_s: np.ndarray, T_s: np.ndarray,
                  estimator: str | None = None, in_contact: np.ndarray | None = None) -> Estimate:
         """Contact wrenches and ``tau_gc`` from given readings (does not touch the episode state
-        unless ``in_contact`` is None, in which case the contact rule is updated)."""
+        unless ``in_contact`` is None, in which case the contact rule is updated).
+
+        ``readout`` must be of this backbone's robot (:meth:`Readout.check`); ``F_s``, ``T_s``
+        (m, 3), base frame, finite, within :data:`checks.FORCE` and :data:`checks.TORQUE`;
+        ``in_contact`` (m,) bool; else ``ValueError`` naming the argument."""
         name = self.estimator if estimator is None else estimator
+        if name not in ESTIMATORS:
+            raise ValueError(f"unknown estimator {name!r}; choose one of {ESTIMATORS}")
+        readout.check(self.idx)
+        m = len(self.idx.site)
+        F_s = _check_array(F_s, (m, 3), "F_s", checks.FORCE)
+        T_s = _check_array(T_s, (m, 3), "T_s", checks.TORQUE)
         g_base = readout.to_base(readout.gravity)
         if in_contact is None:
             in_contact = self.contacts.update(F_s, g_base)
         else:
-            in_contact = np.asarray(in_contact, dtype=bool)
-        m = len(self.idx.site)
-        if F_s.shape != (m, 3) or T_s.shape != (m, 3) or in_contact.shape != (m,):
-            raise ValueError(f"readings must be ({m}, 3) and in_contact ({m},), got {F_s.shape}, "
-                             f"{T_s.shape}, {in_contact.shape}")
+            in_contact = _check_mask(in_contact, m)
         if name == "none":
             zeros = np.zeros((m, 3))
             return Estimate(zeros, zeros, in_contact, np.zeros(len(readout.q)), F_s, T_s, 0.0)
@@ -243,7 +248,8 @@ class Backbone:
             M = _sensor_based_tau_gc(
                 name == "proportional", mm.body_mass, mm.below, mm.joint_subtree, mm.joint_sensor,
                 mm.compensated, readout.R_base, F_s, T_s, in_contact, readout.anchors, readout.axes,
-                readout.body_com, readout.sensor_pos, readout.gravity, self.mass_scale, self.min_ratio,
+                readout.body_com, readout.sensor_pos, readout.gravity,
+                checks.non_negative("mass_scale", self.mass_scale), self.min_ratio,
                 F_w, T_w, tau_gc)
             return Estimate(F_w, T_w, in_contact, tau_gc, F_s, T_s, M)
         M, com = supported_mass_and_com(self.mm, readout.body_com, in_contact)
@@ -269,7 +275,8 @@ class Backbone:
     def step(self, readout: Readout, q_des: np.ndarray, qd_des: np.ndarray, kp: np.ndarray,
              kd: np.ndarray) -> tuple[np.ndarray, np.ndarray, Estimate]:
         """One control tick: returns ``(tau_m, tau_imp, estimate)``, ``tau_m = tau_imp + tau_gc``
-        clipped at the robot's torque limits (Eq. 3)."""
+        clipped at the robot's torque limits (Eq. 3). ``readout`` is checked by :meth:`sense`,
+        the set points and gains by :func:`impedance_torque`."""
         F_s, T_s = self.sense(readout)
         est = self.estimate(readout, F_s, T_s)
         tau_imp = impedance_torque(readout.q, readout.qd, q_des, qd_des, kp, kd)
@@ -361,8 +368,10 @@ def _update_kernel(proportional, mass_scale, min_ratio, state, body_mass, below,
 
 
 def apply_torque(data: mujoco.MjData, idx: RobotIndex, tau: np.ndarray) -> None:
-    """Write joint torques (n,), N·m, to the motors (``ctrl = tau / gear``)."""
-    data.ctrl[idx.actuator_ids] = tau / idx.gear
+    """Write joint torques (n,), N·m, finite, to the motors (``ctrl = tau / gear``) of ``data``, an
+    ``MjData`` of ``idx``'s robot."""
+    check_data(data, idx=idx)
+    data.ctrl[idx.actuator_ids] = _check_array(tau, (len(idx.actuator_ids),), "tau") / idx.gear
 
 
 def settle(robot: Robot, seconds: float = 3.0, estimator: str = "direct",

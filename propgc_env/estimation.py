@@ -17,7 +17,9 @@ Conventions (DESIGN.md section 1), for every function here:
 * ``in_contact`` is an ``(m,)`` bool mask. A limb not in contact gets a zero wrench and its
   below-sensor mass must be counted in the supported part (see :mod:`compensation`).
 
-Non-finite or wrongly shaped inputs raise ``ValueError``; the outputs are always finite.
+Non-finite or wrongly shaped inputs, and inputs beyond the physical bounds of
+:mod:`propgc_env.checks` (masses, gravity, lengths, forces, torques), raise ``ValueError``
+naming the argument; the outputs are always finite.
 """
 
 from __future__ import annotations
@@ -27,11 +29,16 @@ import math
 import numpy as np
 from numba import njit
 
+from . import checks
+
 E_HAT = np.full(3, 1.0 / math.sqrt(3.0))
 """The unit vector [1, 1, 1]/sqrt(3) that Eq. 16 rotates the sensor sums onto."""
 
 DEFAULT_MIN_RATIO = 0.02
 """Default ``min_ratio`` of :func:`proportional`: below it an axis blends to the load-share split."""
+
+MIN_RATIO_FLOOR = 1e-6
+"""Smallest ``min_ratio``: the split amplifies a resultant at most ``1 + 1/min_ratio`` times."""
 
 
 def direct(F_s: np.ndarray, T_s: np.ndarray, in_contact: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -59,13 +66,14 @@ def rotation_onto_e_hat(phi: np.ndarray) -> np.ndarray:
     ``e_hat`` gives the half-turn about the axis ``[1, -1, 0]/sqrt(2)`` (perpendicular to e_hat).
 
     Args:
-        phi: (3,) finite vector, any unit.
+        phi: (3,) finite vector, any unit, entries at most 1e150 in magnitude (its squared
+            norm must not overflow).
 
     Returns:
         (3, 3) rotation matrix.
     """
     R = np.empty((3, 3))
-    _rotation_onto_e_hat(_check_array(phi, (3,), "phi"), R)
+    _rotation_onto_e_hat(_check_array(phi, (3,), "phi", _PHI_BOUND), R)
     return R
 
 
@@ -105,10 +113,11 @@ def load_shares(F_s: np.ndarray, gravity: np.ndarray, in_contact: np.ndarray) ->
 
     The share of limb j is ``max(F_j . up, 0) / sum``, ``up = -gravity/|gravity|``, over the limbs
     in contact; equal shares when none carries load; all zeros when none is in contact.
+    ``F_s`` (m, 3), N; ``gravity`` (3,), m/s²; ``in_contact`` (m,) bool.
     """
     F_s, _, mask = _check_wrenches(F_s, np.zeros_like(F_s), in_contact)
     w = np.empty(len(F_s))
-    _load_shares(F_s, _check_vector(gravity, "gravity"), mask, w)
+    _load_shares(F_s, _check_gravity(gravity), mask, w)
     return w
 
 
@@ -204,30 +213,30 @@ def proportional(F_s: np.ndarray, T_s: np.ndarray, supported_mass: float, gravit
     (Eqs. 13-14, in the frame ``R^t``). A common scale on all sensors cancels out.
 
     Args:
-        F_s, T_s: (m, 3) sensor readings, N and N·m, on the supported part, base frame.
+        F_s, T_s: (m, 3) sensor readings, N and N·m, on the supported part, base frame, at most
+            :data:`checks.FORCE` and :data:`checks.TORQUE` in magnitude.
         supported_mass: M, kg, the mass above the in-contact sensors (model value).
-        gravity: (3,) gravity vector, m/s², base frame.
-        com_to_sensor: (m, 3) ``r_j = s_j - c``, m, base frame.
+        gravity: (3,) gravity vector, m/s², base frame, at most :data:`checks.GRAVITY`.
+        com_to_sensor: (m, 3) ``r_j = s_j - c``, m, base frame, at most :data:`checks.LENGTH`.
         in_contact: optional (m,) bool; default all in contact. Limbs out of contact get zero.
-        mass_scale: multiplies M (the start-up ramp of Sec. III-C, see :func:`startup_mass_scale`).
+        mass_scale: multiplies M (the start-up ramp of Sec. III-C, see :func:`startup_mass_scale`);
+            ``mass_scale * M`` at most :data:`checks.MASS`.
         min_ratio: per-axis denominator ``|sum_j alpha_jk|`` below which the split blends towards
-            the load shares (:func:`load_shares`) instead of dividing by a vanishing number.
+            the load shares (:func:`load_shares`) instead of dividing by a vanishing number;
+            at least :data:`MIN_RATIO_FLOOR`.
 
     Returns:
         (F_p, T_p): (m, 3) estimated wrenches on the supported part, base frame, satisfying
         Eq. 8 and Eq. 11 exactly. All zeros when no limb is in contact.
     """
     F_s, T_s, mask = _check_wrenches(F_s, T_s, in_contact)
-    gravity = _check_vector(gravity, "gravity")
-    r = _check_array(com_to_sensor, F_s.shape, "com_to_sensor")
-    if not (math.isfinite(supported_mass) and supported_mass >= 0.0):
-        raise ValueError(f"supported_mass must be finite and >= 0, got {supported_mass}")
-    if not (math.isfinite(mass_scale) and mass_scale >= 0.0):
-        raise ValueError(f"mass_scale must be finite and >= 0, got {mass_scale}")
-    if not min_ratio > 0.0:
-        raise ValueError(f"min_ratio must be > 0, got {min_ratio}")
+    gravity = _check_gravity(gravity)
+    r = _check_array(com_to_sensor, F_s.shape, "com_to_sensor", checks.LENGTH)
+    supported_mass = checks.at_most("supported_mass", supported_mass, checks.MASS)
+    mass = checks.at_most("mass_scale * supported_mass", checks.non_negative("mass_scale", mass_scale)
+                          * supported_mass, checks.MASS)
     F_p, T_p = np.zeros_like(F_s), np.zeros_like(T_s)
-    _proportional(F_s, T_s, float(mass_scale * supported_mass), gravity, r, mask, float(min_ratio), F_p, T_p)
+    _proportional(F_s, T_s, mass, gravity, r, mask, _check_min_ratio(min_ratio), F_p, T_p)
     return F_p, T_p
 
 
@@ -243,20 +252,20 @@ def model_only(supported_mass: float, gravity: np.ndarray, com_to_sensor: np.nda
     which is why the paper found this insufficient in double support.
 
     Args:
-        supported_mass: M, kg. gravity: (3,), m/s². com_to_sensor: (m, 3) ``r_j``, m.
+        supported_mass: M, kg, at most :data:`checks.MASS`. gravity: (3,), m/s², at most
+            :data:`checks.GRAVITY`. com_to_sensor: (m, 3) ``r_j``, m, at most :data:`checks.LENGTH`.
         in_contact: optional (m,) bool mask, default all.
 
     Returns:
         (F, T): (m, 3) wrenches on the supported part satisfying Eq. 8 and Eq. 11.
     """
-    gravity = _check_vector(gravity, "gravity")
-    r = np.asarray(com_to_sensor, dtype=float)
+    gravity = _check_gravity(gravity)
+    r = _as_float(com_to_sensor, "com_to_sensor")
     if r.ndim != 2 or r.shape[1] != 3:
         raise ValueError(f"com_to_sensor must have shape (m, 3), got {r.shape}")
-    r = _check_array(r, r.shape, "com_to_sensor")
+    r = _check_array(r, r.shape, "com_to_sensor", checks.LENGTH)
     mask = _check_mask(in_contact, len(r))
-    if not (math.isfinite(supported_mass) and supported_mass >= 0.0):
-        raise ValueError(f"supported_mass must be finite and >= 0, got {supported_mass}")
+    supported_mass = checks.at_most("supported_mass", supported_mass, checks.MASS)
     F = np.zeros_like(r)
     T = np.zeros_like(r)
     idx = np.flatnonzero(mask)
@@ -280,23 +289,38 @@ class ContactDetector:
     ``on_force``; it leaves contact when that force falls below ``off_force``. A foot pushing
     up on something (force along gravity) is never in contact. Non-finite readings keep the
     previous state.
+
+    Args:
+        n_limbs: m >= 1, the number of limbs (rows of every reading).
+        on_force, off_force: thresholds, N, ``0 <= off_force <= on_force < inf``.
     """
 
     def __init__(self, n_limbs: int, on_force: float = 20.0, off_force: float = 10.0):
+        if isinstance(n_limbs, bool) or not isinstance(n_limbs, (int, np.integer)) or n_limbs < 1:
+            raise ValueError(f"n_limbs must be an integer >= 1, got {n_limbs!r}")
         if not (0.0 <= off_force <= on_force and math.isfinite(on_force)):
             raise ValueError(f"need 0 <= off_force <= on_force < inf, got {off_force}, {on_force}")
         self.on_force, self.off_force = float(on_force), float(off_force)
-        self.state = np.zeros(n_limbs, dtype=bool)
+        self._state = np.zeros(int(n_limbs), dtype=bool)
+
+    @property
+    def state(self) -> np.ndarray:
+        """(m,) bool, the current contact mask (the detector's own buffer; :meth:`reset` sets it)."""
+        return self._state
 
     def reset(self, in_contact: np.ndarray | None = None) -> None:
-        """Clear the state (no contact) or set it to ``in_contact``."""
-        self.state = np.zeros_like(self.state) if in_contact is None else np.array(in_contact, dtype=bool)
+        """Clear the state (no contact) or set it to ``in_contact``, an (m,) bool mask."""
+        self._state[:] = False if in_contact is None else _check_mask(in_contact, len(self._state))
 
     def update(self, F_s: np.ndarray, gravity: np.ndarray) -> np.ndarray:
-        """New (m,) contact mask from (m, 3) sensor forces and the (3,) gravity vector."""
-        _contact_update(np.asarray(F_s, dtype=float), np.asarray(gravity, dtype=float), self.state,
-                        self.on_force, self.off_force)
-        return self.state.copy()
+        """New (m,) contact mask from (m, 3) sensor forces (N; NaN rows keep their state) and the
+        (3,) gravity vector (m/s², the readings' frame, finite, non-zero, at most
+        :data:`checks.GRAVITY`)."""
+        F_s = _as_float(F_s, "F_s")
+        if F_s.shape != (len(self._state), 3):
+            raise ValueError(f"F_s must have shape ({len(self._state)}, 3), got {F_s.shape}")
+        _contact_update(F_s, _check_gravity(gravity), self._state, self.on_force, self.off_force)
+        return self._state.copy()
 
 
 @njit(cache=True, error_model="numpy")
@@ -325,20 +349,60 @@ def startup_mass_scale(t: float, t_start: float, t_end: float, initial: float = 
     return initial + (final - initial) * u * u * (3.0 - 2.0 * u)
 
 
-def _check_array(x: np.ndarray, shape: tuple[int, ...], name: str) -> np.ndarray:
-    x = np.asarray(x, dtype=float)
+_PHI_BOUND = checks.Bound(1e150, "")
+_FLOAT_MAX = float(np.finfo(np.float64).max)
+
+
+def _as_float(x, name: str) -> np.ndarray:
+    """``x`` as a float64 array (no copy when it is one), else ValueError naming it."""
+    try:
+        return np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an array of numbers, got {type(x).__name__}") from None
+
+
+def _check_array(x: np.ndarray, shape: tuple[int, ...], name: str, bound: checks.Bound | None = None) -> np.ndarray:
+    """``x`` as a float64 array of ``shape``, finite (and at most ``bound`` in magnitude)."""
+    x = _as_float(x, name)
     if x.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got {x.shape}")
-    if not np.isfinite(x).all():
-        raise ValueError(f"{name} has non-finite entries (NaN or inf): {x.tolist()}")
+    limit = _FLOAT_MAX if bound is None else bound.limit
+    if not _within(x, -limit, limit):
+        bad = np.flatnonzero(~np.isfinite(x))
+        if bad.size:
+            raise ValueError(f"{name} has non-finite entries (NaN or inf): {x.flat[bad[0]]} at flat index "
+                             f"{bad[0]} ({bad.size} of {x.size})")
+        raise ValueError(f"{name} must have entries of magnitude <= {bound}, got {np.abs(x).max():g}")
     return x
 
 
-def _check_vector(v: np.ndarray, name: str) -> np.ndarray:
-    v = _check_array(v, (3,), name)
+@njit(cache=True)
+def _within(x, low, high):  # pragma: no cover - compiled
+    """Every entry of ``x`` in ``[low, high]`` (NaN fails the comparison)."""
+    for v in x.flat:
+        if not low <= v <= high:
+            return False
+    return True
+
+
+def _check_vector(v: np.ndarray, name: str, bound: checks.Bound | None = None) -> np.ndarray:
+    v = _check_array(v, (3,), name, bound)
     if not np.linalg.norm(v) > 0.0:
         raise ValueError(f"{name} must be a non-zero vector")
     return v
+
+
+def _check_gravity(gravity: np.ndarray) -> np.ndarray:
+    """(3,) gravity, m/s², finite, non-zero, entries at most :data:`checks.GRAVITY`."""
+    return _check_vector(gravity, "gravity", checks.GRAVITY)
+
+
+def _check_min_ratio(min_ratio: float) -> float:
+    """``min_ratio`` of :func:`proportional` as a finite float >= :data:`MIN_RATIO_FLOOR`."""
+    value = checks.finite("min_ratio", min_ratio)
+    if not value >= MIN_RATIO_FLOOR:
+        raise ValueError(f"min_ratio must be >= {MIN_RATIO_FLOOR:g}, got {value}")
+    return value
 
 
 def _check_mask(in_contact: np.ndarray | None, m: int, optional: bool = True) -> np.ndarray:
@@ -347,16 +411,20 @@ def _check_mask(in_contact: np.ndarray | None, m: int, optional: bool = True) ->
         if not optional:
             raise ValueError(f"in_contact must be given, a ({m},) bool array")
         return np.ones(m, dtype=bool)
-    mask = np.asarray(in_contact, dtype=bool)
+    try:
+        mask = np.asarray(in_contact, dtype=bool)
+    except (TypeError, ValueError):
+        raise ValueError(f"in_contact must be a ({m},) bool array, got {type(in_contact).__name__}") from None
     if mask.shape != (m,):
         raise ValueError(f"in_contact must have shape ({m},), got {mask.shape}")
     return mask
 
 
 def _check_wrenches(F_s, T_s, in_contact) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    F_s = np.asarray(F_s, dtype=float)
+    """(m, 3) readings within :data:`checks.FORCE` / :data:`checks.TORQUE`, and the (m,) mask."""
+    F_s = _as_float(F_s, "F_s")
     if F_s.ndim != 2 or F_s.shape[1] != 3 or F_s.shape[0] == 0:
         raise ValueError(f"F_s must have shape (m, 3) with m >= 1, got {F_s.shape}")
-    F_s = _check_array(F_s, F_s.shape, "F_s")
-    T_s = _check_array(T_s, F_s.shape, "T_s")
+    F_s = _check_array(F_s, F_s.shape, "F_s", checks.FORCE)
+    T_s = _check_array(T_s, F_s.shape, "T_s", checks.TORQUE)
     return F_s, T_s, _check_mask(in_contact, len(F_s))

@@ -11,6 +11,9 @@ frame (DESIGN.md section 1). A fault maps a reading to a faulty one:
 ``numpy.random.Generator`` passed in, so a fault chain driven by the same seed is
 bit-identical across runs. Every per-sensor fault has a ``sensors`` field: the indices of
 the rows it affects (``None``, the default, means all sensors); other rows pass through.
+Faults are immutable (frozen dataclasses; assigning a field raises
+``dataclasses.FrozenInstanceError``): a chain compiled from them stays what they say.
+``dataclasses.replace(fault, field=value)`` makes a changed, validated copy.
 
 The fault classes hold and validate parameters; the arithmetic of all kinds is one compiled
 kernel over a chain compiled to arrays (:class:`FaultChain`), which the backbone also runs
@@ -18,8 +21,8 @@ inside its own compiled tick.
 
 The paper's three sensor error cases (Sec. III-B, Table I) are available via
 :func:`paper_case`; :func:`make_fault` builds a fault from a kind string and parameters,
-as they come from YAML. ``apply`` runs at 200-1000 Hz inside RL loops: it does no
-validation (parameters are checked at construction).
+as they come from YAML. ``apply`` runs at 200-1000 Hz inside RL loops: it checks only the
+readings' shapes (parameters are checked at construction and cannot change afterwards).
 """
 
 from __future__ import annotations
@@ -64,7 +67,7 @@ _UNIFORM, _GAUSSIAN, _ROTATION, _SCALE, _BIAS, _DROPOUT, _LATENCY, _SATURATION =
 _N_PARAMS = 9
 
 
-@dataclass(eq=False, kw_only=True)
+@dataclass(frozen=True, eq=False, kw_only=True)
 class SensorFault(Fault):
     """A fault acting on the rows ``sensors`` of the reading (``None``: every sensor).
 
@@ -82,9 +85,12 @@ class SensorFault(Fault):
     _uniforms_per_row = 0      # U[0, 1) numbers drawn per affected sensor and sample
 
     def __post_init__(self) -> None:
-        if self.sensors is None:
-            return
-        self.sensors = checks.indices("sensors", self.sensors)
+        if self.sensors is not None:
+            self._set("sensors", checks.indices("sensors", self.sensors))
+
+    def _set(self, name: str, value) -> None:
+        """Store a validated field (construction only: the dataclass is frozen)."""
+        object.__setattr__(self, name, value)
 
     def reset(self, rng):
         if self._chain is not None:
@@ -92,7 +98,7 @@ class SensorFault(Fault):
 
     def apply(self, F, T, rng):
         if self._chain is None:
-            self._chain = FaultChain((self,))
+            self._set("_chain", FaultChain((self,)))
         return self._chain.apply(F, T, rng)
 
     def rows(self, m: int) -> np.ndarray:
@@ -118,7 +124,7 @@ def _packed(*values) -> np.ndarray:
     return out
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class UniformNoise(SensorFault):
     """Additive zero-mean uniform noise, ``U(-pp/2, pp/2)`` on every component, every sample.
 
@@ -134,14 +140,14 @@ class UniformNoise(SensorFault):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        self.force_pp = checks.non_negative("force_pp", self.force_pp)
-        self.torque_pp = checks.non_negative("torque_pp", self.torque_pp)
+        self._set("force_pp", checks.non_negative("force_pp", self.force_pp))
+        self._set("torque_pp", checks.non_negative("torque_pp", self.torque_pp))
 
     def _params(self):
         return _packed(self.force_pp, self.torque_pp)
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class GaussianNoise(SensorFault):
     """Additive zero-mean Gaussian noise on every component, every sample.
 
@@ -157,8 +163,8 @@ class GaussianNoise(SensorFault):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        self.force_std = checks.non_negative("force_std", self.force_std)
-        self.torque_std = checks.non_negative("torque_std", self.torque_std)
+        self._set("force_std", checks.non_negative("force_std", self.force_std))
+        self._set("torque_std", checks.non_negative("torque_std", self.torque_std))
 
     def _params(self):
         return _packed(self.force_std, self.torque_std)
@@ -175,7 +181,7 @@ def rotation_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     return rz @ ry @ rx
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class Rotation(SensorFault):
     """Fixed rotation offset (mis-mounted or mis-calibrated sensor): ``F' = R F``, ``T' = R T``.
 
@@ -192,15 +198,15 @@ class Rotation(SensorFault):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        self.roll = checks.finite("roll", self.roll)
-        self.pitch = checks.finite("pitch", self.pitch)
-        self.yaw = checks.finite("yaw", self.yaw)
+        self._set("roll", checks.finite("roll", self.roll))
+        self._set("pitch", checks.finite("pitch", self.pitch))
+        self._set("yaw", checks.finite("yaw", self.yaw))
 
     def _params(self):
         return _packed(rotation_matrix(self.roll, self.pitch, self.yaw))     # row-major
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class Scale(SensorFault):
     """Gain error: ``F' = factor F``, ``T' = factor T``.
 
@@ -213,13 +219,13 @@ class Scale(SensorFault):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        self.factor = checks.finite("factor", self.factor)
+        self._set("factor", checks.finite("factor", self.factor))
 
     def _params(self):
         return _packed(self.factor)
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class Bias(SensorFault):
     """Constant offset: ``F' = F + force``, ``T' = T + torque``.
 
@@ -234,14 +240,14 @@ class Bias(SensorFault):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        self.force = _vector3("force", self.force)
-        self.torque = _vector3("torque", self.torque)
+        self._set("force", _vector3("force", self.force))
+        self._set("torque", _vector3("torque", self.torque))
 
     def _params(self):
         return _packed(self.force, self.torque)
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class Dropout(SensorFault):
     """Lost samples: each sample, each affected sensor independently reads all zeros
     (``value="zero"``) or all NaN (``value="nan"``) in F and T with ``probability``.
@@ -258,7 +264,7 @@ class Dropout(SensorFault):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        self.probability = checks.probability("probability", self.probability)
+        self._set("probability", checks.probability("probability", self.probability))
         if self.value not in ("zero", "nan"):
             raise ValueError(f"value must be 'zero' or 'nan', got {self.value!r}")
 
@@ -266,7 +272,7 @@ class Dropout(SensorFault):
         return _packed(self.probability, 0.0 if self.value == "zero" else np.nan)
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class Latency(SensorFault):
     """Transport delay: returns the reading from ``samples`` calls ago.
 
@@ -286,13 +292,13 @@ class Latency(SensorFault):
             raise ValueError(f"samples must be an integer, got {self.samples!r}")
         if self.samples < 0:
             raise ValueError(f"samples must be non-negative, got {self.samples}")
-        self.samples = int(self.samples)
+        self._set("samples", int(self.samples))
 
     def _params(self):
         return _packed(self.samples)
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class Saturation(SensorFault):
     """Range limit: clips every component to ``[-limit, limit]``.
 
@@ -311,7 +317,7 @@ class Saturation(SensorFault):
             limit = float(getattr(self, name))
             if not limit > 0:
                 raise ValueError(f"{name} must be positive, got {limit}")
-            setattr(self, name, limit)
+            self._set(name, limit)
 
     def _params(self):
         return _packed(self.force_limit, self.torque_limit)
@@ -351,8 +357,13 @@ class FaultChain(Fault):
                 flat.append(f)
             else:
                 raise TypeError(f"a FaultChain holds SensorFaults and FaultChains, got {type(f).__name__}")
-        self.faults: tuple[SensorFault, ...] = tuple(flat)
+        self._faults: tuple[SensorFault, ...] = tuple(flat)
         self._program: ChainProgram | None = None
+
+    @property
+    def faults(self) -> tuple[SensorFault, ...]:
+        """The members, in order (fixed at construction: the compiled program depends on them)."""
+        return self._faults
 
     def __repr__(self) -> str:
         return f"FaultChain({list(self.faults)!r})"
@@ -364,6 +375,8 @@ class FaultChain(Fault):
     def program(self, m: int) -> ChainProgram:
         """The chain compiled for readings of ``m`` sensors (built on the first call for this
         ``m``; :meth:`draw` refills its random-number buffers in place)."""
+        if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or m < 0:
+            raise ValueError(f"m must be a number of sensors (an integer >= 0), got {m!r}")
         if self._program is not None and self._program.rows.shape[1] == m:
             return self._program
         k = len(self.faults)

@@ -12,8 +12,10 @@ The paper's experiments run stiff position control on some joints and impedance 
 (Sec. III-C: hips at K = 100 N·m/rad, D = 5 N·m·s/rad, all else stiff). Both are the same
 law with different per-joint gains; :func:`gains_for_modes` builds that gain vector.
 
-:func:`impedance_torque` and :func:`motor_torque` run at 1 kHz inside RL loops: they do no
-validation beyond numpy's broadcasting and accept an ``out`` buffer to avoid allocations.
+:func:`impedance_torque` and :func:`motor_torque` check their inputs like every public
+function (shapes, NaN and inf, negative gains or limits, the ``out`` buffer: ``ValueError``
+naming the argument) and accept an ``out`` buffer to avoid allocations. (The env does not call
+them per physics step: its impedance is MuJoCo's affine actuators.)
 """
 
 from __future__ import annotations
@@ -22,16 +24,30 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import checks
+from .estimation import _FLOAT_MAX, _as_float, _within
+
+
+def _per_joint(name: str, value, n: int, low: float = -_FLOAT_MAX, high: float = _FLOAT_MAX) -> np.ndarray:
+    """``value`` as a float scalar or ``(n,)`` array with every entry in ``[low, high]`` (by
+    default: finite); else ValueError naming it."""
+    arr = _as_float(value, name)
+    if arr.ndim and arr.shape != (n,):
+        raise ValueError(f"{name} must be a scalar or of shape ({n},), got shape {arr.shape}")
+    if not _within(arr, low, high):
+        need = (f">= {low:g} (inf: unlimited)" if high > _FLOAT_MAX
+                else "finite" + (f" and >= {low:g}" if low > -_FLOAT_MAX else ""))
+        bad = arr[~((arr >= low) & (arr <= high))] if arr.ndim else arr.ravel()
+        raise ValueError(f"{name} must be {need}, got {bad[:3].tolist()}{' ...' if bad.size > 3 else ''}")
+    return arr
+
 
 def _gain(name: str, value) -> np.ndarray:
     """Return ``value`` as a read-only finite, non-negative float vector, else ValueError."""
     arr = np.array(value, dtype=float)
     if arr.ndim != 1:
         raise ValueError(f"{name} must be a 1-D array of shape (n,), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr}")
-    if np.any(arr < 0):
-        raise ValueError(f"{name} must be non-negative, got {arr}")
+    _per_joint(name, arr, len(arr), low=0.0)
     arr.flags.writeable = False
     return arr
 
@@ -64,20 +80,33 @@ def impedance_torque(q, qd, q_des, qd_des, kp, kd, out: np.ndarray | None = None
     """Restoring impedance torque ``tau_imp = -kp (q - q_des) - kd (qd - qd_des)``.
 
     Args:
-        q, q_des: joint angle and its set point, shape ``(n,)``, rad.
-        qd, qd_des: joint velocity and its set point, shape ``(n,)``, rad/s.
-        kp: stiffness, shape ``(n,)`` (or scalar), N·m/rad.
-        kd: damping, shape ``(n,)`` (or scalar), N·m·s/rad.
-        out: optional float buffer of shape ``(n,)`` to write the result into.
+        q: joint angle, shape ``(n,)``, rad. q_des: its set point, shape ``(n,)`` (or scalar), rad.
+        qd, qd_des: joint velocity and its set point, shape ``(n,)`` (or scalar), rad/s.
+        kp: stiffness, shape ``(n,)`` (or scalar), N·m/rad, >= 0.
+        kd: damping, shape ``(n,)`` (or scalar), N·m·s/rad, >= 0.
+        out: optional buffer to write the result into, a writeable C-contiguous float64 ``(n,)``
+            array.
+
+    Every input finite; a wrong shape, NaN, inf, a negative gain or a result that overflows
+    raises ``ValueError`` naming the argument.
 
     Returns:
         ``tau_imp``, shape ``(n,)``, N·m, positive along MuJoCo's joint axis. This is minus
         the paper's Eq. 1 (see the module docstring).
     """
+    q = _as_float(q, "q")
+    if q.ndim != 1:
+        raise ValueError(f"q must have shape (n,), got {q.shape}")
+    n = len(q)
+    q = _per_joint("q", q, n)
+    q_des, qd, qd_des = (_per_joint(name, v, n) for name, v in (("q_des", q_des), ("qd", qd), ("qd_des", qd_des)))
+    kp, kd = _per_joint("kp", kp, n, low=0.0), _per_joint("kd", kd, n, low=0.0)
+    if out is not None:
+        checks.out_buffer("out", out, (n,))
     out = np.subtract(q_des, q, out=out, dtype=float)
     out *= kp
     out += kd * np.subtract(qd_des, qd)
-    return out
+    return _finite_result("tau_imp", out, "kp, kd or the set-point errors")
 
 
 def motor_torque(tau_imp, tau_gc, limit, out: np.ndarray | None = None) -> np.ndarray:
@@ -85,16 +114,35 @@ def motor_torque(tau_imp, tau_gc, limit, out: np.ndarray | None = None) -> np.nd
 
     Args:
         tau_imp: impedance torque from :func:`impedance_torque`, shape ``(n,)``, N·m.
-        tau_gc: gravity compensation torque, shape ``(n,)``, N·m, same sign convention.
-        limit: positive torque limit per joint, shape ``(n,)`` (or scalar), N·m; ``inf``
-            means unlimited.
-        out: optional float buffer of shape ``(n,)`` to write the result into.
+        tau_gc: gravity compensation torque, shape ``(n,)`` (or scalar), N·m, same sign convention.
+        limit: torque limit per joint, >= 0, shape ``(n,)`` (or scalar), N·m; ``inf`` means
+            unlimited.
+        out: optional buffer to write the result into, a writeable C-contiguous float64 ``(n,)``
+            array.
+
+    A wrong shape, NaN or inf torques, a NaN or negative limit, or a sum that overflows raises
+    ``ValueError`` naming the argument.
 
     Returns:
         ``tau_m``, shape ``(n,)``, N·m.
     """
-    out = np.add(tau_imp, tau_gc, out=out, dtype=float)
+    tau_imp = _as_float(tau_imp, "tau_imp")
+    if tau_imp.ndim != 1:
+        raise ValueError(f"tau_imp must have shape (n,), got {tau_imp.shape}")
+    n = len(tau_imp)
+    tau_imp, tau_gc = _per_joint("tau_imp", tau_imp, n), _per_joint("tau_gc", tau_gc, n)
+    limit = _per_joint("limit", limit, n, low=0.0, high=np.inf)
+    if out is not None:
+        checks.out_buffer("out", out, (n,))
+    out = _finite_result("tau_imp + tau_gc", np.add(tau_imp, tau_gc, out=out, dtype=float), "tau_imp or tau_gc")
     return np.clip(out, np.negative(limit), limit, out=out)
+
+
+def _finite_result(name: str, value: np.ndarray, inputs: str) -> np.ndarray:
+    """``value`` if finite, else ValueError: finite inputs whose result overflowed."""
+    if not _within(value, -_FLOAT_MAX, _FLOAT_MAX):
+        raise ValueError(f"{name} overflows (not finite): {inputs} too large")
+    return value
 
 
 def gains_for_modes(

@@ -3,7 +3,9 @@
 * :func:`index` resolves a :class:`~propgc_env.robots.base.Robot`'s names into index arrays and
   its :class:`~propgc_env.compensation.MassModel` (topology and masses).
 * :func:`read` turns one ``MjData`` into a :class:`Readout`: sensor wrenches in DESIGN's
-  convention and the base frame, joint anchors and axes, body COMs, sensor origins. (The
+  convention and the base frame, joint anchors and axes, body COMs, sensor origins. A readout
+  names the robot it was read from, and :meth:`Readout.check` is the one check, before any
+  compiled kernel indexes its arrays, that it fits a robot's index. (The
   backbone's per-tick path, :meth:`~propgc_env.controller.Backbone.update`, runs the same
   sensor conversion, :func:`_sensor_wrenches`, inside its compiled call.)
 * :func:`static_sensor_readings` and :func:`static_joint_torque` give the truth the tests and
@@ -20,9 +22,11 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from numba import njit
+from numba import boolean, float64, int64, njit
 
+from . import checks
 from .compensation import MassModel
+from .estimation import _FLOAT_MAX, _check_array, _within
 from .robots.base import Robot, subtree_mask
 
 
@@ -39,6 +43,8 @@ class RobotIndex:
             (a slice copies faster than fancy indexing).
         sole_body: (m,) body carrying each sole; sole_center: (m, 3) sole centre in its frame, m.
         mass_model: topology and masses for :mod:`compensation`.
+        robot: the robot's name; model_sizes: ``(nbody, njnt, nsite, nsensordata)`` of its model
+            (what every array read with this index is checked against).
     """
 
     base_body: int
@@ -57,6 +63,27 @@ class RobotIndex:
     sole_body: np.ndarray
     sole_center: np.ndarray
     mass_model: MassModel
+    robot: str
+    model_sizes: tuple[int, int, int, int]
+
+
+def _model_sizes(model: mujoco.MjModel) -> tuple[int, int, int, int]:
+    return model.nbody, model.njnt, model.nsite, model.nsensordata
+
+
+def check_data(data: mujoco.MjData, model: mujoco.MjModel | None = None, idx: RobotIndex | None = None) -> None:
+    """``ValueError`` unless ``data`` is an ``MjData`` of ``model`` and of the model ``idx`` was
+    built for (compiled kernels index ``data``'s arrays with ``idx``'s ids and do not
+    bound-check; the sizes compared are ``(nbody, njnt, nsite, nsensordata)``)."""
+    if not isinstance(data, mujoco.MjData):
+        raise ValueError(f"data must be a mujoco.MjData, got {type(data).__name__}")
+    got = (data.xmat.shape[0], data.xanchor.shape[0], data.site_xpos.shape[0], data.sensordata.shape[0])
+    expected = [] if model is None else [(_model_sizes(model), "this model")]
+    if idx is not None:
+        expected.append((idx.model_sizes, f"robot {idx.robot!r}'s model"))
+    for sizes, what in expected:
+        if got != sizes:
+            raise ValueError(f"data is not an MjData of {what}: (nbody, njnt, nsite, nsensordata) {got} vs {sizes}")
 
 
 @dataclass
@@ -73,6 +100,7 @@ class Readout:
         body_com: (nb, 3) body centres of mass, world, m.
         gravity: (3,) world gravity, m/s².
         q, qd: (n,) joint positions (rad) and velocities (rad/s).
+        robot: the name of the robot it was read from (:attr:`RobotIndex.robot`).
     """
 
     R_base: np.ndarray
@@ -88,6 +116,51 @@ class Readout:
     gravity: np.ndarray
     q: np.ndarray
     qd: np.ndarray
+    robot: str
+
+    def check(self, idx: RobotIndex) -> None:
+        """``ValueError`` naming the field unless this readout fits ``idx``'s robot: read from
+        the robot of that name, every array float64 of that robot's shape (``n`` joints, ``m``
+        sensors, ``nb`` bodies), and, except the sensor readings ``F_s``, ``T_s`` (a dead
+        sensor's NaN is the backbone's to hold), finite: positions within
+        :data:`~propgc_env.checks.LENGTH`, rotations and axes within
+        :data:`~propgc_env.checks.UNIT`, gravity non-zero within :data:`~propgc_env.checks.GRAVITY`.
+
+        The backbone calls it before its compiled kernels index these arrays. One compiled call
+        checks a valid readout (its signature takes float64 arrays only); anything else goes
+        through the field-by-field check that names what is wrong."""
+        if self.robot != idx.robot:
+            raise ValueError(f"readout was read from robot {self.robot!r}, not {idx.robot!r}")
+        n, m, nb = len(idx.joint_ids), len(idx.site), idx.model_sizes[0]
+        L, U = checks.LENGTH.limit, checks.UNIT.limit
+        try:
+            ok = _readout_ok(self.R_base, self.x_base, self.F_s, self.T_s, self.sensor_pos, self.anchors, self.axes,
+                             self.body_com, self.gravity, self.q, self.qd, n, m, nb, L, U, checks.GRAVITY.limit)
+            if ok and (self.sole_pos is not None or self.sole_rotation is not None):
+                ok = _soles_ok(self.sole_pos, self.sole_rotation, m, L, U)
+        except TypeError:                   # not float64 arrays of the right dimensions (or read-only)
+            ok = False
+        if not ok:
+            self._check_fields(idx.robot, n, m, nb)
+
+    def _check_fields(self, robot: str, n: int, m: int, nb: int) -> None:
+        """:meth:`check` field by field: raises naming the first bad field."""
+        L, U, finite = checks.LENGTH, checks.UNIT, checks.Bound(_FLOAT_MAX, "")
+        fields = [("R_base", (3, 3), U), ("x_base", (3,), L), ("F_s", (m, 3), None), ("T_s", (m, 3), None),
+                  ("sensor_pos", (m, 3), L), ("anchors", (n, 3), L), ("axes", (n, 3), U), ("body_com", (nb, 3), L),
+                  ("gravity", (3,), checks.GRAVITY), ("q", (n,), finite), ("qd", (n,), finite)]
+        if self.sole_pos is not None or self.sole_rotation is not None:
+            fields += [("sole_pos", (m, 3), L), ("sole_rotation", (m, 3, 3), U)]
+        for name, shape, bound in fields:
+            a = getattr(self, name)
+            if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.shape == shape):
+                got = f"{a.dtype} array of shape {a.shape}" if isinstance(a, np.ndarray) else type(a).__name__
+                raise ValueError(f"readout.{name} must be a float64 array of shape {shape} (robot {robot!r}), "
+                                 f"got {got}")
+            if bound is not None:
+                _check_array(a, shape, f"readout.{name}", bound)
+        if not self.gravity.any():
+            raise ValueError("readout.gravity must be a non-zero vector")
 
     def to_base(self, v_world: np.ndarray) -> np.ndarray:
         """Free vectors (..., 3) from world to base frame."""
@@ -96,6 +169,32 @@ class Readout:
     def to_world(self, v_base: np.ndarray) -> np.ndarray:
         """Free vectors (..., 3) from base to world frame."""
         return v_base @ self.R_base.T
+
+
+_M2, _V = float64[:, :], float64[:]
+
+
+@njit(boolean(_M2, _V, _M2, _M2, _M2, _M2, _M2, _M2, _V, _V, _V, int64, int64, int64, float64, float64, float64),
+      cache=True)
+def _readout_ok(R_base, x_base, F_s, T_s, sensor_pos, anchors, axes, body_com, gravity, q, qd, n, m, nb, length,
+                unit, g):  # pragma: no cover - compiled
+    """:meth:`Readout.check` of a readout's arrays in one call: shapes for ``n`` joints, ``m``
+    sensors, ``nb`` bodies; values (all but ``F_s``, ``T_s``) finite and within the bounds."""
+    shapes = (R_base.shape == (3, 3) and x_base.shape[0] == 3 and F_s.shape == (m, 3) and T_s.shape == (m, 3)
+              and sensor_pos.shape == (m, 3) and anchors.shape == (n, 3) and axes.shape == (n, 3)
+              and body_com.shape == (nb, 3) and gravity.shape[0] == 3 and q.shape[0] == n and qd.shape[0] == n)
+    L, U, F = length, unit, _FLOAT_MAX
+    return (shapes and _within(R_base, -U, U) and _within(x_base, -L, L) and _within(sensor_pos, -L, L)
+            and _within(anchors, -L, L) and _within(axes, -U, U) and _within(body_com, -L, L)
+            and _within(gravity, -g, g) and gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2 > 0.0
+            and _within(q, -F, F) and _within(qd, -F, F))
+
+
+@njit(boolean(_M2, float64[:, :, :], int64, float64, float64), cache=True)
+def _soles_ok(sole_pos, sole_rotation, m, length, unit):  # pragma: no cover - compiled
+    """The sole frames' part of :meth:`Readout.check`."""
+    return (sole_pos.shape == (m, 3) and sole_rotation.shape == (m, 3, 3)
+            and _within(sole_pos, -length, length) and _within(sole_rotation, -unit, unit))
 
 
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, robot: str) -> int:
@@ -158,11 +257,24 @@ def index(robot: Robot, body_mass: np.ndarray | None = None) -> RobotIndex:
         sole_body=np.array([_id(m, mujoco.mjtObj.mjOBJ_BODY, c.sole_body, name) for c in cfg.contacts]),
         sole_center=np.array([c.sole_center for c in cfg.contacts], dtype=float),
         mass_model=MassModel(masses, joint_subtree, joint_sensor, below, compensated),
+        robot=name, model_sizes=_model_sizes(m),
     )
 
 
 def sensor_wrenches_world(data: mujoco.MjData, idx: RobotIndex) -> tuple[np.ndarray, np.ndarray]:
-    """(m, 3) force and torque on the supported part at each sensor, **world** frame."""
+    """(m, 3) force and torque on the supported part at each sensor, **world** frame.
+
+    ``idx`` needs only ``site``, ``force_adr`` and ``torque_adr`` (m,): site ids of ``data``'s
+    model and the addresses of 3-entry sensors in its ``sensordata``, else ``ValueError``."""
+    check_data(data)
+    m = len(idx.site)
+    for name, ids, end, width in (("site", idx.site, data.site_xmat.shape[0], 1),
+                                  ("force_adr", idx.force_adr, data.sensordata.shape[0], 3),
+                                  ("torque_adr", idx.torque_adr, data.sensordata.shape[0], 3)):
+        ids = np.asarray(ids)
+        if not (ids.shape == (m,) and ids.dtype.kind in "iu" and ((ids >= 0) & (ids + width <= end)).all()):
+            raise ValueError(f"idx.{name} must be ({m},) integer ids with id + {width} <= {end} (data's model), "
+                             f"got {ids!r}")
     F, T = np.empty((len(idx.site), 3)), np.empty((len(idx.site), 3))
     _sensor_wrenches(data.site_xmat, data.sensordata, idx.site, idx.force_adr, idx.torque_adr, np.eye(3), F, T)
     return F, T
@@ -192,7 +304,10 @@ def read(model: mujoco.MjModel, data: mujoco.MjData, idx: RobotIndex, soles: boo
     After ``mj_step`` the sensors and poses are those computed at the start of the step while
     ``q``, ``qd`` are already integrated: they lag by one timestep, as a real robot's sensors
     lag its encoders by a sample. ``soles=False`` skips the sole frames (see :class:`Readout`).
+    ``model`` must be the model ``idx`` was built for and ``data`` one of its ``MjData``
+    (:func:`check_data`).
     """
+    check_data(data, model, idx)
     R_base = data.xmat[idx.base_body].reshape(3, 3).copy()
     m = len(idx.site)
     F_s, T_s = np.empty((m, 3)), np.empty((m, 3))
@@ -206,7 +321,7 @@ def read(model: mujoco.MjModel, data: mujoco.MjData, idx: RobotIndex, soles: boo
         sensor_pos=data.site_xpos[idx.site], sole_pos=sole_pos, sole_rotation=sole_R,
         anchors=data.xanchor[idx.joint_sel].copy(), axes=data.xaxis[idx.joint_sel].copy(),
         body_com=data.xipos.copy(), gravity=model.opt.gravity.copy(),
-        q=data.qpos[idx.qpos_sel].copy(), qd=data.qvel[idx.dof_sel].copy(),
+        q=data.qpos[idx.qpos_sel].copy(), qd=data.qvel[idx.dof_sel].copy(), robot=idx.robot,
     )
 
 
@@ -217,6 +332,7 @@ def make_static(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     Afterwards the F/T sensors read the static wrenches that balance the contact forces MuJoCo
     solved for, and :func:`static_joint_torque` is the torque that holds this state with them.
     """
+    check_data(data, model)
     data.qvel[:] = 0.0
     mujoco.mj_forward(model, data)
     data.qacc[:] = 0.0
@@ -232,11 +348,13 @@ def static_joint_torque(model: mujoco.MjModel, data: mujoco.MjData, idx: RobotIn
     gravity and are left out, as a gravity compensator leaves them out. The six rows of the base
     (:func:`base_residual`) say how far from static the state is.
     """
+    check_data(data, model, idx)
     return _static_generalized_force(model, data)[idx.dof_ids]
 
 
 def base_residual(model: mujoco.MjModel, data: mujoco.MjData, idx: RobotIndex) -> np.ndarray:
     """(6,) unbalanced generalized force on the free base, N and N·m (0 when truly static)."""
+    check_data(data, model, idx)
     dof = model.jnt_dofadr[model.body_jntadr[idx.base_body]]
     return _static_generalized_force(model, data)[dof:dof + 6]
 
@@ -251,6 +369,16 @@ def _static_generalized_force(model: mujoco.MjModel, data: mujoco.MjData) -> np.
 
 def apply_body_forces(data: mujoco.MjData, bodies: np.ndarray, forces: np.ndarray) -> None:
     """Set external forces (k, 3), N, world frame, at the COMs of ``bodies`` (k,) (overwrites
-    their ``xfrc_applied``; torques zero). Used for hung loads and pushes."""
-    data.xfrc_applied[bodies, :3] = forces
-    data.xfrc_applied[bodies, 3:] = 0.0
+    their ``xfrc_applied``; torques zero). Used for hung loads and pushes.
+
+    ``bodies``: distinct body ids in ``[0, nbody)``; ``forces``: finite, within
+    :data:`~propgc_env.checks.FORCE`; else ``ValueError`` naming the argument."""
+    nbody = data.xfrc_applied.shape[0]
+    ids = np.asarray(bodies)
+    if not (ids.ndim == 1 and (ids.dtype.kind in "iu" or ids.size == 0) and ((ids >= 0) & (ids < nbody)).all()
+            and len(np.unique(ids)) == len(ids)):
+        raise ValueError(f"bodies must be distinct integer body ids in [0, {nbody}), got {bodies!r}")
+    forces = _check_array(forces, (len(ids), 3), "forces", checks.FORCE)
+    ids = ids.astype(np.intp)
+    data.xfrc_applied[ids, :3] = forces
+    data.xfrc_applied[ids, 3:] = 0.0

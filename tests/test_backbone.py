@@ -13,6 +13,8 @@ from propgc_env.faults import (Bias, Dropout, FaultChain, GaussianNoise, Latency
                                UniformNoise)
 
 
+pytestmark = pytest.mark.kernels      # also run under NUMBA_BOUNDSCHECK=1 (.ci/run)
+
 def every_fault() -> FaultChain:
     return FaultChain([
         Latency(2),
@@ -105,5 +107,5 @@ def test_faults_attribute_is_always_a_chain(standing):
 def test_update_rejects_data_of_another_model(standing):
     robot, _ = standing
     other = robots.load("gym_humanoid")
-    with pytest.raises(ValueError, match="not an MjData of this backbone's robot model"):
+    with pytest.raises(ValueError, match="not an MjData of robot 'hrp4_class'"):
         Backbone(robot).update(mujoco.MjData(other.model))

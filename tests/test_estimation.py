@@ -9,6 +9,8 @@ from hypothesis.extra.numpy import arrays
 
 from propgc_env import estimation as est
 
+pytestmark = pytest.mark.kernels      # also run under NUMBA_BOUNDSCHECK=1 (.ci/run)
+
 G = np.array([0.0, 0.0, -9.81])
 M = 38.0
 # Two feet 0.2 m apart, sensors 0.7 m below and 2 cm behind the COM (base frame).

@@ -20,6 +20,8 @@ from propgc_env.faults import (
     rotation_matrix,
 )
 
+pytestmark = pytest.mark.kernels      # also run under NUMBA_BOUNDSCHECK=1 (.ci/run)
+
 wrenches = arrays(float, (2, 3), elements=st.floats(-1e3, 1e3))
 angles = st.floats(-np.pi, np.pi)
 
