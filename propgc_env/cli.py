@@ -7,6 +7,9 @@ PNG figure. ``all`` also writes ``report.md`` with every section.
 
 Experiments: ``table1`` (Table I), ``knee-load`` (Fig. 3), ``hip-load`` (Fig. 4), ``startup``
 (Sec. III-C start-up ramp), ``push`` (a lateral-push stability diagnostic of ours), ``all``.
+
+A robot that cannot be loaded (an unknown name, a bad robot file, model files that are absent)
+is a one-line error on stderr and exit code 1; nothing is written.
 """
 
 from __future__ import annotations
@@ -20,15 +23,13 @@ EXPERIMENTS = ("table1", "knee-load", "hip-load", "startup", "push")
 
 
 def _robot(name: str):
-    """Load the robot; None (after a message) when its model files are absent."""
-    from .robots import RobotFileError, load
+    """Load the robot; None (after a one-line message on stderr) when it cannot be loaded."""
+    from .robots import load
     try:
         return load(name)
-    except RobotFileError as e:
-        if "does not exist" in str(e):
-            print(f"propgc: skipping robot {name!r}: its model files are absent ({e})", file=sys.stderr)
-            return None
-        raise
+    except ValueError as e:             # RobotFileError (a bad or absent file) or an unknown name
+        print(f"propgc reproduce: cannot load robot {name!r}: {' '.join(str(e).split())}", file=sys.stderr)
+        return None
 
 
 def _run_one(exp: str, robot, args, out: Path) -> str:
@@ -70,7 +71,7 @@ def _run_one(exp: str, robot, args, out: Path) -> str:
 def reproduce(args: argparse.Namespace) -> int:
     robot = _robot(args.robot)
     if robot is None:
-        return 0
+        return 1
     out = Path(args.out) / robot.config.name
     out.mkdir(parents=True, exist_ok=True)
     exps = EXPERIMENTS if args.experiment == "all" else (args.experiment,)

@@ -109,12 +109,16 @@ def test_cli_table1_writes_numbers_table_and_figure(tmp_path):
     assert (out / "table1.png").stat().st_size > 1000
 
 
-def test_cli_skips_a_robot_whose_model_is_absent(tmp_path, capsys):
+def test_cli_fails_with_one_line_for_a_robot_whose_model_is_absent(tmp_path, capsys):
     yaml = tmp_path / "ghost.yaml"
     yaml.write_text((robots.CONFIG_DIR / "jvrc1.yaml").read_text().replace(
         "../../../shared/robots/jvrc1/xml/scene.xml", str(tmp_path / "missing.xml")))
-    assert main(["reproduce", "table1", "--robot", str(yaml), "--out", str(tmp_path)]) == 0
-    assert "skipping" in capsys.readouterr().err
+    assert main(["reproduce", "table1", "--robot", str(yaml), "--out", str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "missing.xml" in err and "does not exist" in err
+    assert not (tmp_path / "out").exists()
+    assert main(["reproduce", "table1", "--robot", "no_such_robot", "--out", str(tmp_path / "out")]) == 1
+    assert "unknown robot 'no_such_robot'" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("kwargs", [{"t_load": 0.5}, {"steady_s": 0.0}, {"duration": 6.0, "steady_s": 4.0},
