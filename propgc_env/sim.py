@@ -78,12 +78,13 @@ def check_data(data: mujoco.MjData, model: mujoco.MjModel | None = None, idx: Ro
     if not isinstance(data, mujoco.MjData):
         raise ValueError(f"data must be a mujoco.MjData, got {type(data).__name__}")
     got = (data.xmat.shape[0], data.xanchor.shape[0], data.site_xpos.shape[0], data.sensordata.shape[0])
-    expected = [] if model is None else [(_model_sizes(model), "this model")]
-    if idx is not None:
-        expected.append((idx.model_sizes, f"robot {idx.robot!r}'s model"))
-    for sizes, what in expected:
-        if got != sizes:
-            raise ValueError(f"data is not an MjData of {what}: (nbody, njnt, nsite, nsensordata) {got} vs {sizes}")
+    if model is not None and got != _model_sizes(model):
+        what, sizes = "this model", _model_sizes(model)
+    elif idx is not None and got != idx.model_sizes:
+        what, sizes = f"robot {idx.robot!r}'s model", idx.model_sizes
+    else:
+        return
+    raise ValueError(f"data is not an MjData of {what}: (nbody, njnt, nsite, nsensordata) {got} vs {sizes}")
 
 
 @dataclass
