@@ -13,6 +13,9 @@ closed loop (plant x backbone, sample and hold) for every backbone, maps its sta
 compliant gains and joint friction, checks the linear prediction against the nonlinear loop
 and maps the push basin (:mod:`propgc_env.stability`); writes ``DIR/NAME/stability.{md,json}``
 and ``stability_map.png``.
+
+A robot that cannot be loaded (an unknown name, a bad robot file, model files that are absent)
+is a one-line error on stderr and exit code 1; nothing is written.
 """
 
 from __future__ import annotations
@@ -26,15 +29,13 @@ EXPERIMENTS = ("table1", "knee-load", "hip-load", "startup", "push")
 
 
 def _robot(name: str):
-    """Load the robot; None (after a message) when its model files are absent."""
-    from .robots import RobotFileError, load
+    """Load the robot; None (after a one-line message on stderr) when it cannot be loaded."""
+    from .robots import load
     try:
         return load(name)
-    except RobotFileError as e:
-        if "does not exist" in str(e):
-            print(f"propgc: skipping robot {name!r}: its model files are absent ({e})", file=sys.stderr)
-            return None
-        raise
+    except ValueError as e:             # RobotFileError (a bad or absent file) or an unknown name
+        print(f"propgc reproduce: cannot load robot {name!r}: {' '.join(str(e).split())}", file=sys.stderr)
+        return None
 
 
 def _run_one(exp: str, robot, args, out: Path) -> str:
@@ -76,7 +77,7 @@ def _run_one(exp: str, robot, args, out: Path) -> str:
 def reproduce(args: argparse.Namespace) -> int:
     robot = _robot(args.robot)
     if robot is None:
-        return 0
+        return 1
     out = Path(args.out) / robot.config.name
     out.mkdir(parents=True, exist_ok=True)
     exps = EXPERIMENTS if args.experiment == "all" else (args.experiment,)
