@@ -22,7 +22,8 @@ from .startup import GAIN_SETS, Startup  # noqa: E402
 from .table1 import CASES, ESTIMATORS, Table1  # noqa: E402
 
 DPI = 100
-COLORS = {"actual": "k", "direct": "tab:red", "proportional": "tab:blue", "model_only": "tab:gray",
+COLORS = {"actual": "k", "direct": "tab:red", "proportional": "tab:blue", "proportional_blend": "tab:cyan",
+          "model_only": "tab:gray",
           "optimisation": "tab:green", "imp": "tab:orange", "sum": "tab:purple"}
 
 
