@@ -17,7 +17,11 @@ below, field for field (``configs/scenarios/hard.yaml`` uses every field)::
 
 Units SI (kg, N, s, rad). A range ``[lo, hi]`` is drawn uniformly per episode (integers: every
 integer in ``[lo, hi]`` equally likely). Unknown or ill-typed fields raise ``ValueError``
-naming the field (``scenario 'x': field 'loads.mass_range': ...``).
+naming the field (``scenario 'x': field 'loads.mass_range': ...``). Sizes are bounded, the
+bound in the message: every integer (a count: pushes and load steps per episode, latency
+samples, or a sensor index) is in ``[0, MAX_COUNT]``, every list has at most ``MAX_LIST``
+entries, and files are read by :func:`propgc_env.yamlfile.read` (at most 64 KiB, no YAML
+aliases, no key given twice). Messages quote at most a short excerpt of a value.
 
 Public API: :class:`ScenarioConfig` (and its parts), :func:`load_scenario`,
 :func:`available_scenarios`, :func:`sample_episode` -> :class:`Episode`.
@@ -36,9 +40,9 @@ from pathlib import Path
 from typing import Any, Mapping, Union
 
 import numpy as np
-import yaml
 
 from .. import checks
+from ..yamlfile import excerpt, read as read_yaml
 from ..disturbances import LoadSchedule, PushSchedule, sample_load_schedule, sample_pushes
 from ..faults import FAULT_KINDS, SensorFault, make_fault
 
@@ -51,9 +55,54 @@ ATTACH_POINTS = ("elbows", "hands", "right_elbow", "left_elbow", "right_hand", "
 PUSH_BODIES = ("torso", "base")
 """Symbolic push bodies (any body name of the model is accepted too; see the env)."""
 
+MAX_COUNT = 100
+"""Largest integer in a scenario: pushes or load steps per episode, latency samples (0.5 s at
+200 Hz), a sensor index. With 100 pushes and 100 load steps a reset takes ~7 ms and a step
+~2.3 ms (2.0 without) on HRP-4-class; 1000 of each made a step 20 times slower."""
+
+MAX_LIST = 100
+"""Most entries of any list in a scenario (fault entries, levels, attach points, sensor
+indices, the choices of a string parameter)."""
+
+MAX_MESSAGE = 240
+"""Longest error message kept from a check that quotes a value, characters."""
+
 SENSOR_SELECTIONS = ("all", "one", "each")
 """``all``: one fault on every sensor; ``one``: on one sensor drawn per episode; ``each``: an
 independent draw (parameters and ``probability``) per sensor."""
+
+
+# ------------------------------------------------------------------ value checks
+
+
+def _is_number(v: Any) -> bool:
+    """An int or float (not a bool) that converts to a float (an int of 400 digits does not)."""
+    if not isinstance(v, (int, float)) or isinstance(v, bool):
+        return False
+    try:
+        float(v)
+    except OverflowError:
+        return False
+    return True
+
+
+def _is_count(v: Any) -> bool:
+    """An int (not a bool) in ``[0, MAX_COUNT]``."""
+    return isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= MAX_COUNT
+
+
+def _count_range(name: str, value: Any) -> None:
+    """``value`` is ``[lo, hi]``, integers with ``0 <= lo <= hi <= MAX_COUNT``."""
+    if not (len(value) == 2 and all(_is_count(v) for v in value) and value[0] <= value[1]):
+        raise ValueError(f"{name} must be integers [lo, hi] with 0 <= lo <= hi <= {MAX_COUNT}, "
+                         f"got {excerpt(list(value))}")
+
+
+def _label(x: Any) -> str:
+    """A field name or a scenario name for a message: a string cut to 60 characters, else an excerpt."""
+    if isinstance(x, str):
+        return x if len(x) <= 60 else x[:57] + "..."
+    return excerpt(x)
 
 
 @dataclass(frozen=True)
@@ -81,11 +130,11 @@ class LoadConfig:
     def __post_init__(self) -> None:
         checks.probability("field 'probability'", self.probability)
         if not self.attach or any(a not in ATTACH_POINTS for a in self.attach):
-            raise ValueError(f"field 'attach' must list some of {list(ATTACH_POINTS)}, got {list(self.attach)}")
+            raise ValueError(f"field 'attach' must list some of {list(ATTACH_POINTS)}, got {excerpt(list(self.attach))}")
         checks.interval("field 'mass_range'", self.mass_range, low=0.0)
         for m in self.levels:
             checks.non_negative("field 'levels' (masses)", m)
-        checks.interval("field 'n_steps'", self.n_steps, low=0)
+        _count_range("field 'n_steps'", self.n_steps)
         checks.interval("field 't_range'", self.t_range)
 
 
@@ -111,7 +160,7 @@ class PushConfig:
 
     def __post_init__(self) -> None:
         checks.probability("field 'probability'", self.probability)
-        checks.interval("field 'n'", self.n, low=0)
+        _count_range("field 'n'", self.n)
         checks.interval("field 'force_range'", self.force_range, low=0.0)
         checks.interval("field 'duration_range'", self.duration_range, low=1e-6)
         checks.interval("field 't_range'", self.t_range)
@@ -141,25 +190,30 @@ class FaultConfig:
 
     def __post_init__(self) -> None:
         if self.kind not in FAULT_KINDS:
-            raise ValueError(f"field 'kind' must be one of {sorted(FAULT_KINDS)}, got {self.kind!r}")
+            raise ValueError(f"field 'kind' must be one of {sorted(FAULT_KINDS)}, got {excerpt(self.kind)}")
         checks.probability("field 'probability'", self.probability)
         if isinstance(self.sensors, str) and self.sensors not in SENSOR_SELECTIONS:
             raise ValueError(f"field 'sensors' must be one of {list(SENSOR_SELECTIONS)} or a list of "
-                             f"indices, got {self.sensors!r}")
+                             f"indices, got {excerpt(self.sensors)}")
         if not isinstance(self.sensors, str):
             object.__setattr__(self, "sensors", checks.indices("field 'sensors'", self.sensors, nonempty=True))
         object.__setattr__(self, "params", types.MappingProxyType(dict(self.params)))
         specs = _fault_param_specs(self.kind)
         for name, value in self.params.items():
             if name not in specs:
-                raise ValueError(f"field 'params.{name}': unknown parameter for fault kind {self.kind!r}; "
+                raise ValueError(f"field 'params.{_label(name)}': unknown parameter for fault kind {self.kind!r}; "
                                  f"known: {sorted(specs)}")
             _check_param(self.kind, name, specs[name], value)
-        # Build a fault from the lower ends and one from the upper ends of the ranges: make_fault
-        # names missing or out-of-range parameters.
-        for end in (0, 1):
+        # Build a fault from the lower ends and one from the upper ends of the ranges, and one
+        # per choice of a string parameter: make_fault names missing or out-of-range parameters.
+        lower = {k: _param_end(specs[k], v, 0) for k, v in self.params.items()}
+        trials = [lower, {k: _param_end(specs[k], v, 1) for k, v in self.params.items()}]
+        for k, v in self.params.items():
+            if specs[k].kind == "str" and not isinstance(v, str):
+                trials += [{**lower, k: choice} for choice in dict.fromkeys(v)]
+        for params in trials:
             try:
-                make_fault(self.kind, **{k: _param_end(specs[k], v, end) for k, v in self.params.items()})
+                make_fault(self.kind, **params)
             except (ValueError, TypeError) as e:
                 raise ValueError(f"field 'params': {e}") from None
 
@@ -272,10 +326,6 @@ def _fault_param_specs(kind: str) -> dict[str, _ParamSpec]:
     return specs
 
 
-def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
 def _is_pair(v: Any) -> bool:
     """A finite ``[lo, hi]`` with lo <= hi (a range to draw from)."""
     return (isinstance(v, (list, tuple)) and len(v) == 2 and all(_is_number(x) and math.isfinite(x) for x in v)
@@ -285,13 +335,12 @@ def _is_pair(v: Any) -> bool:
 def _check_param(kind: str, name: str, spec: _ParamSpec, value: Any) -> None:
     where = f"field 'params.{name}'"
     if spec.kind == "str":
-        ok = isinstance(value, str) or (isinstance(value, (list, tuple)) and value
+        ok = isinstance(value, str) or (isinstance(value, (list, tuple)) and 0 < len(value) <= MAX_LIST
                                         and all(isinstance(v, str) for v in value))
-        what = "a string or a list of strings"
+        what = f"a string or a list of 1 to {MAX_LIST} strings"
     elif spec.kind == "int":
-        ok = (isinstance(value, int) and not isinstance(value, bool)) or (
-            _is_pair(value) and all(isinstance(v, int) for v in value))
-        what = "an integer or an integer [lo, hi] pair"
+        ok = _is_count(value) or (_is_pair(value) and all(_is_count(v) for v in value))
+        what = f"an integer in [0, {MAX_COUNT}] or a [lo, hi] pair of them"
     elif spec.kind == "float":
         ok = _is_number(value) or _is_pair(value)
         what = "a number or a [lo, hi] pair"
@@ -300,7 +349,7 @@ def _check_param(kind: str, name: str, spec: _ParamSpec, value: Any) -> None:
             all(_is_number(v) for v in value) or all(_is_pair(v) for v in value)))
         what = "[x, y, z], a [lo, hi] pair or three [lo, hi] pairs"
     if not ok:
-        raise ValueError(f"{where} of fault kind {kind!r} must be {what}, got {value!r}")
+        raise ValueError(f"{where} of fault kind {kind!r} must be {what}, got {excerpt(value)}")
 
 
 def _param_end(spec: _ParamSpec, value: Any, end: int) -> Any:
@@ -352,17 +401,17 @@ def load_scenario(spec: str | Path | Mapping | ScenarioConfig) -> ScenarioConfig
     if isinstance(spec, ScenarioConfig):
         return spec
     if isinstance(spec, Mapping):
-        return _from_dict(dict(spec), str(spec.get("name", "custom")))
+        return _from_dict(dict(spec), _label(spec.get("name", "custom")))
     key = str(spec)
     path = Path(key)
     if path.suffix not in (".yaml", ".yml"):
         path = SCENARIO_DIR / f"{key}.yaml"
         if not path.is_file():
-            raise ScenarioError(f"unknown scenario {key!r}; available: {available_scenarios()} "
+            raise ScenarioError(f"unknown scenario {excerpt(key)}; available: {available_scenarios()} "
                                 "or a path to a .yaml scenario file")
     try:
-        raw = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as e:
+        raw = read_yaml(path)
+    except (OSError, ValueError) as e:
         raise ScenarioError(f"scenario file {str(path)!r}: cannot read: {e}") from None
     if raw is None:
         raw = {}
@@ -376,7 +425,7 @@ def _from_dict(raw: dict, where: str) -> ScenarioConfig:
     try:
         return _build(ScenarioConfig, raw, "")
     except _FieldError as e:
-        raise ScenarioError(f"scenario {where!r}: field {e.path!r}: {e.message}") from None
+        raise ScenarioError(f"scenario {where!r}: field {excerpt(e.path)}: {e.message}") from None
 
 
 class _FieldError(Exception):
@@ -388,22 +437,22 @@ class _FieldError(Exception):
 def _build(cls: type, raw: Any, prefix: str) -> Any:
     """Instantiate dataclass ``cls`` from a mapping, converting each field by its type hint."""
     if not isinstance(raw, Mapping):
-        raise _FieldError(prefix.rstrip(".") or "<top>", f"expected a mapping, got {raw!r}")
+        raise _FieldError(prefix.rstrip(".") or "<top>", f"expected a mapping, got {excerpt(raw)}")
     hints = typing.get_type_hints(cls)
     known = {f.name for f in dataclasses.fields(cls) if f.init}
     for key in raw:
         if key not in known:
-            raise _FieldError(prefix + str(key), f"unknown field; known fields: {sorted(known)}")
+            raise _FieldError(prefix + _label(key), f"unknown field; known fields: {sorted(known)}")
     kwargs = {k: _convert(hints[k], v, prefix + k) for k, v in raw.items()}
     try:
         return cls(**kwargs)
     except TypeError as e:                       # a required field is missing
         raise _FieldError(prefix.rstrip(".") or "<top>", str(e)) from None
     except ValueError as e:
-        msg = str(e)
+        msg = str(e) if len(str(e)) <= MAX_MESSAGE else str(e)[:MAX_MESSAGE - 3] + "..."
         if msg.startswith("field '"):            # "field 'x' ..." -> full path
             name, _, rest = msg[len("field '"):].partition("'")
-            raise _FieldError(prefix + name, rest.strip()) from None
+            raise _FieldError(prefix + name, rest.lstrip(": ")) from None
         raise _FieldError(prefix.rstrip(".") or "<top>", msg) from None
 
 
@@ -413,19 +462,19 @@ def _convert(t: Any, v: Any, path: str) -> Any:
         return _build(t, v, path + ".")
     if t is bool:
         if not isinstance(v, bool):
-            raise _FieldError(path, f"expected true or false, got {v!r}")
+            raise _FieldError(path, f"expected true or false, got {excerpt(v)}")
         return v
     if t is int:
-        if not isinstance(v, int) or isinstance(v, bool):
-            raise _FieldError(path, f"expected an integer, got {v!r}")
+        if not _is_count(v):
+            raise _FieldError(path, f"expected an integer in [0, {MAX_COUNT}], got {excerpt(v)}")
         return v
     if t is float:
-        if not _is_number(v) or not np.isfinite(v):
-            raise _FieldError(path, f"expected a finite number, got {v!r}")
+        if not _is_number(v) or not math.isfinite(v):
+            raise _FieldError(path, f"expected a finite number, got {excerpt(v)}")
         return float(v)
     if t is str:
         if not isinstance(v, str):
-            raise _FieldError(path, f"expected a string, got {v!r}")
+            raise _FieldError(path, f"expected a string, got {excerpt(v)}")
         return v
     if origin is Union or origin is types.UnionType:
         errors = []
@@ -437,15 +486,17 @@ def _convert(t: Any, v: Any, path: str) -> Any:
         raise _FieldError(path, " or ".join(errors))
     if origin is tuple:
         if not isinstance(v, (list, tuple)):
-            raise _FieldError(path, f"expected a list, got {v!r}")
+            raise _FieldError(path, f"expected a list, got {excerpt(v)}")
         if len(args) == 2 and args[1] is Ellipsis:
+            if len(v) > MAX_LIST:
+                raise _FieldError(path, f"expected at most {MAX_LIST} entries, got {len(v)}")
             return tuple(_convert(args[0], x, f"{path}[{i}]") for i, x in enumerate(v))
         if len(v) != len(args):
-            raise _FieldError(path, f"expected a list of {len(args)} values ([lo, hi]), got {v!r}")
+            raise _FieldError(path, f"expected a list of {len(args)} values ([lo, hi]), got {excerpt(v)}")
         return tuple(_convert(a, x, f"{path}[{i}]") for i, (a, x) in enumerate(zip(args, v)))
     if origin in (collections.abc.Mapping, dict):
         if not isinstance(v, collections.abc.Mapping):
-            raise _FieldError(path, f"expected a mapping, got {v!r}")
+            raise _FieldError(path, f"expected a mapping, got {excerpt(v)}")
         return dict(v)
     raise _FieldError(path, f"unsupported field type {t!r}")   # pragma: no cover
 
@@ -474,7 +525,7 @@ def check_sensors(cfg: ScenarioConfig, n_sensors: int) -> None:
     """Raise ``ScenarioError`` naming the field if a fault lists a sensor the robot lacks."""
     for i, fc in enumerate(cfg.faults):
         if not isinstance(fc.sensors, str) and max(fc.sensors) >= n_sensors:
-            raise ScenarioError(f"scenario {cfg.name!r}: field 'faults[{i}].sensors': {list(fc.sensors)} "
+            raise ScenarioError(f"scenario {excerpt(cfg.name)}: field 'faults[{i}].sensors': {excerpt(list(fc.sensors))} "
                                 f"out of range for a robot with {n_sensors} F/T sensors")
 
 
