@@ -1,8 +1,8 @@
 """Robots: the built-in HRP-4-class humanoid and any MJCF humanoid described by a YAML file.
 
 ``load(name_or_path)`` is the one entry point: a built-in name (``"hrp4_class"``), the name of
-a robot file under ``configs/robots/`` (``"jvrc1"``, ``"gym_humanoid"``), or a path to a YAML
-robot file (format: :mod:`propgc_env.robots.loader`).
+a robot file under ``configs/robots/`` (``"jvrc1"``, ``"gym_humanoid"``, ``"booster_t1"``), or a
+path to a YAML robot file (format and checks: :mod:`propgc_env.robots.loader`).
 """
 
 from __future__ import annotations

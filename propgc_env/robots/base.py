@@ -160,9 +160,11 @@ class Robot:
         m = self.model
         qpos = m.qpos0.copy()
         base = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, self.config.base_body)
+        if base < 0:
+            raise ValueError(f"robot {self.config.name!r}: no base body {self.config.base_body!r} in the model")
         jnt = m.body_jntadr[base]
         if jnt < 0 or m.jnt_type[jnt] != int(mujoco.mjtJoint.mjJNT_FREE):
-            raise ValueError(f"robot {self.config.name!r}: base body has no free joint")
+            raise ValueError(f"robot {self.config.name!r}: base body {self.config.base_body!r} has no free joint")
         adr = m.jnt_qposadr[jnt]
         z = self.config.base_height if base_height is None else base_height
         qpos[adr:adr + 7] = [0.0, 0.0, z, 1.0, 0.0, 0.0, 0.0]
@@ -172,13 +174,20 @@ class Robot:
 
 
 def _actuator_torque_limit(m: mujoco.MjModel, a: int, fallback: float) -> float:
-    """|joint torque| limit of actuator ``a``: forcerange, else ctrlrange x gear, else fallback."""
+    """|joint torque| limit of motor ``a``: forcerange, else ctrlrange, times the gear, else
+    ``fallback``; never above the joint's own ``actuatorfrcrange`` (MuJoCo clips the joint's
+    total actuator torque to it)."""
     gear = abs(m.actuator_gear[a, 0])
     if m.actuator_forcelimited[a]:
-        return float(np.max(np.abs(m.actuator_forcerange[a])) * gear)
-    if m.actuator_ctrllimited[a]:
-        return float(np.max(np.abs(m.actuator_ctrlrange[a])) * gear)
-    return float(fallback)
+        limit = float(np.max(np.abs(m.actuator_forcerange[a])) * gear)
+    elif m.actuator_ctrllimited[a]:
+        limit = float(np.max(np.abs(m.actuator_ctrlrange[a])) * gear)
+    else:
+        limit = float(fallback)
+    j = m.actuator_trnid[a, 0]
+    if m.jnt_actfrclimited[j]:
+        limit = min(limit, float(np.max(np.abs(m.jnt_actfrcrange[j]))))
+    return limit
 
 
 def subtree_mask(model: mujoco.MjModel, root: int) -> np.ndarray:
