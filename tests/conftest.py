@@ -16,3 +16,9 @@ def require_jvrc1() -> None:
     """Skip the calling test when ../shared/robots/jvrc1 (test data, not ours) is absent."""
     if not (SHARED_ROBOTS / "jvrc1" / "xml" / "jvrc1.xml").is_file():
         pytest.skip("JVRC-1 test model not found at ../shared/robots/jvrc1")
+
+
+def require_booster_t1() -> None:
+    """Skip the calling test when ../shared/robots/booster_t1 (test data, not ours) is absent."""
+    if not (SHARED_ROBOTS / "booster_t1" / "scene.xml").is_file():
+        pytest.skip("Booster T1 test model not found at ../shared/robots/booster_t1")

@@ -20,7 +20,7 @@ from propgc_env.controller import Backbone, settle
 from propgc_env.faults import paper_case
 from propgc_env.robots.base import Robot
 from propgc_env.robots.loader import standing_base_height
-from conftest import require_jvrc1
+from conftest import require_booster_t1, require_jvrc1
 
 ALL_IN = np.ones(2, dtype=bool)
 
@@ -53,6 +53,18 @@ def hrp4():
 def jvrc():
     require_jvrc1()
     robot = robots.load("jvrc1")
+    return (robot, *static_state(robot, 3.0, 4.0))
+
+
+@pytest.fixture(scope="module")
+def booster():
+    """The Booster T1 (position servos converted to motors). Its joints have frictionloss 0.1
+    N·m, a constraint force in qfrc_constraint that is not gravity: zeroed here, on the test's
+    own copy of the model, so the oracle holds gravity compensation alone."""
+    require_booster_t1()
+    with pytest.warns(UserWarning, match="23 of 23 actuators"):
+        robot = robots.load("booster_t1")
+    robot.model.dof_frictionloss[:] = 0.0
     return (robot, *static_state(robot, 3.0, 4.0))
 
 
@@ -128,6 +140,14 @@ def test_direct_and_proportional_equal_mujoco_static_torque_jvrc1(jvrc):
     robot, data, bb, readout, truth = jvrc
     residual = assert_exact(robot, data, bb, readout, truth, ALL_IN)
     assert residual < 5e-2
+
+
+def test_direct_and_proportional_equal_mujoco_static_torque_booster_t1(booster):
+    robot, data, bb, readout, truth = booster
+    residual = assert_exact(robot, data, bb, readout, truth, ALL_IN)
+    assert residual < 1e-5
+    knee = robot.joints.index(robot.config.knees[0])
+    assert -8.0 < truth[knee] < -5.0                       # the bent knee holds ~6.5 N·m
 
 
 def test_single_support_matches_mujoco_and_the_swing_leg_is_open_chain(single):

@@ -9,9 +9,9 @@ import pytest
 import yaml
 
 from propgc_env import robots, sim
-from propgc_env.controller import Backbone
-from propgc_env.robots.loader import RobotFileError
-from conftest import require_jvrc1
+from propgc_env.controller import Backbone, settle
+from propgc_env.robots.loader import ConvertedActuatorsWarning, RobotFileError
+from conftest import require_booster_t1, require_jvrc1
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs" / "robots"
 
@@ -51,6 +51,38 @@ def test_jvrc1_loads_with_its_own_sensors():
     robot = robots.load("jvrc1")
     assert robot.config.contacts[0].force_sensor == "RightFootForceSensor_fsensor"
     assert robot.joint_mask("legs").sum() == 12
+
+
+def test_booster_t1_servos_become_motors_with_the_joints_limits():
+    """The T1 ships with 23 position servos (ctrlrange = joint range, so the old limit was the
+    joint range in rad read as N·m): one warning, 23 motors, limits from actuatorfrcrange."""
+    require_booster_t1()
+    assert "booster_t1" in robots.available()
+    with pytest.warns(ConvertedActuatorsWarning, match="23 of 23 actuators"):
+        robot = robots.load("booster_t1")
+    m = robot.model
+    assert m.nu == 23 and not m.actuator_biastype.any() and (m.actuator_gainprm[:, 0] == 1).all()
+    limits = dict(zip(robot.joints, robot.torque_limit))
+    assert (limits["Right_Knee_Pitch"], limits["Left_Hip_Pitch"], limits["Right_Ankle_Roll"],
+            limits["Waist"], limits["Head_pitch"]) == (60.0, 45.0, 15.0, 30.0, 7.0)
+    knee = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "Right_Knee_Pitch")]
+    neck = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "Head_pitch")]
+    assert (m.dof_armature[knee], m.dof_armature[neck]) == (0.1, 0.005)     # the file's legs, the model's rest
+    assert m.opt.timestep == 0.001 and m.body_subtreemass[1] == pytest.approx(31.614, abs=1e-3)
+
+
+def test_booster_t1_stands_under_stiff_pd_and_direct_compensation():
+    """settle() from touch-down: after 3 s the base has sunk less than 1 mm (the contacts'
+    give), is upright within 0.05 deg and at rest, with the joints at the posture."""
+    require_booster_t1()
+    with pytest.warns(ConvertedActuatorsWarning):
+        robot = robots.load("booster_t1")
+    data = settle(robot, 3.0)
+    tilt = np.degrees(np.arccos(data.xmat[1].reshape(3, 3)[2, 2]))
+    assert abs(data.qpos[2] - robot.config.base_height) < 1e-3 and tilt < 0.05
+    assert np.abs(data.qvel).max() < 1e-4
+    q = data.qpos[sim.index(robot).qpos_ids]
+    assert np.abs(q - robot.q_nominal).max() < 1e-3
 
 
 def write(tmp_path, raw) -> Path:
