@@ -74,7 +74,7 @@ JVRC_DEFECTS = [
     # (edit of jvrc1.yaml, field named, text in the message)
     (put("gains", "legs", "kp", nan), "gains.legs.kp", "finite"),              # env returned NaN obs
     (put("posture", "R_KNEE", nan), "posture.R_KNEE", "finite"),               # env returned NaN obs
-    (put("posture", "R_KNEE", 5.0), "posture.R_KNEE", "outside the joint's range"),
+    (put("posture", "R_KNEE", 5.0), "posture.R_KNEE", "in the joint's range [0, 2.61799], got 5.0"),
     (put("gains", "legs", "kp", -100.0), "gains.legs.kp", "[0, "),
     (put("gains", "legs", "kd", -1.0), "gains.legs.kd", "[0, "),
     (put("torque_limits", "legs", nan), "torque_limits.legs", "finite"),
@@ -229,7 +229,8 @@ def test_position_servo_becomes_a_motor_that_gives_the_asked_torque(tmp_path):
 
 def test_servo_force_range_and_joint_actuator_range_set_the_torque_limit(tmp_path):
     raw = knee_servo(tmp_path, 'kp="100" ctrlrange="-1 1" forcelimited="true" forcerange="-50 30"')
-    robot = robots.load(write(tmp_path, raw))
+    with pytest.warns(ConvertedActuatorsWarning, match="1 of 17"):
+        robot = robots.load(write(tmp_path, raw))
     knee = robot.joints.index("right_knee")
     assert robot.torque_limit[knee] == 50.0
     assert robot.model.actuator_forcelimited[knee] and list(robot.model.actuator_forcerange[knee]) == [-50, 30]

@@ -173,12 +173,14 @@ class _Builder:
             raise self.fail(field, f"names a body or joint twice: {yamlfile.excerpt(list(names))}")
         return names
 
-    def number(self, value: Any, field: str, kind: str) -> float:
-        """A finite number in ``RANGES[kind]``. A string is read as a number (YAML reads
-        ``1e-3`` as a string); anything else, a bool or a non-number string is an error."""
-        lo, hi = RANGES[kind]
-        open_low = kind in _OPEN_LOW
-        interval = f"{'(' if open_low else '['}{lo:g}, {hi:g}]"
+    def number(self, value: Any, field: str, kind: str, bounds: tuple[float, float] | None = None,
+               what: str = "") -> float:
+        """A finite number in ``RANGES[kind]`` (or in the closed ``bounds``, described as ``what``).
+        A string is read as a number (YAML reads ``1e-3`` as a string); anything else, a bool or
+        a non-number string is an error."""
+        lo, hi = RANGES[kind] if bounds is None else bounds
+        open_low = kind in _OPEN_LOW and bounds is None
+        interval = f"{what}{'(' if open_low else '['}{lo:g}, {hi:g}]"
         x = math.nan
         if isinstance(value, (int, float, str)) and not isinstance(value, bool):
             try:
@@ -476,13 +478,10 @@ class _Builder:
         out = {}
         for j, v in self.mapping(value, "posture").items():
             self.actuated_joint(j, "posture", actuated)
-            q = self.number(v, f"posture.{j}", "posture")
             jid = self.joint_id(model, j)
-            if model.jnt_limited[jid]:
-                lo, hi = model.jnt_range[jid]
-                if not lo <= q <= hi:
-                    raise self.fail(f"posture.{j}", f"{q:g} is outside the joint's range [{lo:g}, {hi:g}]")
-            out[j] = q
+            limited = bool(model.jnt_limited[jid])
+            out[j] = self.number(v, f"posture.{j}", "posture", tuple(model.jnt_range[jid]) if limited else None,
+                                 "the joint's range " if limited else "")
         return out
 
     def groups(self, value: Any, actuated: list[str]) -> dict[str, tuple[str, ...]]:
