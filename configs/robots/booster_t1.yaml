@@ -38,16 +38,11 @@ groups:
   torso: ["Waist"]                  # waist yaw, between the trunk and the legs
   arms: ["(Right|Left)_Shoulder_(Pitch|Roll)", "(Right|Left)_Elbow_(Pitch|Yaw)"]
   head: ["AAHead_yaw", "Head_pitch"]
-# Rotor inertia. The MJCF gives every joint the same placeholder armature, 0.005 kg m^2 (the
-# published position servos' implicit kv damping hides how light that is). With it the direct
-# estimator's loop (it feeds back the wrench the legs transmit, which carries everything but the
-# rotors' inertia and friction) keeps the legs rocking: settle() with direct compensation from
-# touch-down fell with every one of ~100 gain sets tried (legs kp 30-3000, kd 0.5-6, the other
-# groups varied too), while model-only and proportional compensation stood still. With 0.04 on
-# the leg joints it stands; with 0.05 it keeps rocking after a 0.3 rad/s kick; with 0.1 it
-# comes back to rest from 1 rad/s kicks on every joint. 0.1 is used on the legs (JVRC-1 has
-# 0.05-0.2); the other joints keep the model's 0.005.
-armature: {legs: 0.1}
+# Rotor inertia: the model's own (0.005 kg m^2 on every joint; light). With it, stiff PD with the
+# direct estimator in the loop does not come to rest (direct feedback at 1 kHz acts like integral
+# control, which such light joints do not take: docs/reproduction.md, Stability); the env settles
+# the T1 with the model-only split instead (envs.humanoid_balance.standing_state), and the
+# stabilised backbone stands it.
 # Explicit PD at 1 ms is stable while kd * dt / I_eff is well below 1 (and kp * dt^2 / I_eff
 # below ~4). I_eff = armature + the link inertia below the joint about its axis (joint-space
 # mass matrix diagonal at this posture), kg m^2: legs 0.102 (ankle roll) to 0.66 (hip pitch),

@@ -66,19 +66,35 @@ _STANDING: dict[str, _Standing] = {}
 def standing_state(robot: str) -> _Standing:
     """The robot and its settled standing state, computed once per process and robot (cached).
 
-    ``settle(robot, SETTLE_SECONDS)`` under stiff PD and direct compensation: the proportional
-    backbone is unstable through the touch-down transient but stable from a settled start.
+    ``settle(robot, SETTLE_SECONDS)`` under stiff PD with direct compensation (stable through
+    the touch-down transient), or, on a robot where that loop does not come to rest (direct
+    feedback at 1 kHz acts like integral control, which light joints may not take), with the
+    model-only split; the first that passes :func:`check_standing`. ValueError naming the robot
+    when neither stands.
     """
     path = Path(str(robot))
     key = str(path.resolve()) if path.suffix in (".yaml", ".yml") else str(robot)
     if key not in _STANDING:
         r = robots.load(robot)
-        d = settle(r, SETTLE_SECONDS)
-        check_standing(r, d)
+        errors = []
+        for estimator in SETTLE_ESTIMATORS:             # the first backbone that stands the robot
+            d = settle(r, SETTLE_SECONDS, estimator=estimator)
+            try:
+                check_standing(r, d)
+                break
+            except ValueError as e:
+                errors.append(f"{estimator}: {e}")
+        else:
+            raise ValueError(f"robot {r.config.name!r} does not stand after settling {SETTLE_SECONDS:g} s under stiff "
+                             "PD with any of " + ", ".join(SETTLE_ESTIMATORS) + " compensation (" + "; ".join(errors)
+                             + "): check its posture, gains and base_height in the robot file")
         tau = d.actuator_force * r.model.actuator_gear[:, 0]
         _STANDING[key] = _Standing(r, d.qpos.copy(), d.qvel.copy(), tau.copy())
     return _STANDING[key]
 
+
+SETTLE_ESTIMATORS = ("direct", "model_only")
+"""Backbones :func:`standing_state` settles a robot with, in order of preference."""
 
 STANDING_TILT = 0.1
 """Largest base tilt (rad) of a settled standing state."""
@@ -100,10 +116,8 @@ def check_standing(robot: Robot, data: mujoco.MjData) -> None:
     F = sim.read(m, data, bb.idx, soles=False).F_s
     loaded = F[:, 2] > 0.1 * bb.mm.total_mass * float(np.linalg.norm(m.opt.gravity))
     if tilt > STANDING_TILT or z < 0.9 * z0 or speed > STANDING_SPEED or not loaded.all():
-        raise ValueError(f"robot {robot.config.name!r} does not stand after settling {SETTLE_SECONDS:g} s under "
-                         f"stiff PD + direct compensation (base tilt {tilt:.3f} rad, height {z:.3f} m of {z0:.3f}, "
-                         f"max speed {speed:.3g}, feet loaded {loaded.tolist()}): check its posture, gains and "
-                         "base_height in the robot file")
+        raise ValueError(f"robot {robot.config.name!r} does not stand: base tilt {tilt:.3f} rad, height {z:.3f} m "
+                         f"of {z0:.3f}, max speed {speed:.3g}, feet loaded {loaded.tolist()}")
 
 
 class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
