@@ -235,7 +235,7 @@ def index(robot: Robot, body_mass: np.ndarray | None = None) -> RobotIndex:
                                   (c.torque_sensor, mujoco.mjtSensor.mjSENS_TORQUE, torque_adr)):
             k = _id(m, mujoco.mjtObj.mjOBJ_SENSOR, sensor, name)
             if m.sensor_type[k] != int(kind) or m.sensor_objid[k] != s:
-                raise ValueError(f"robot {name!r}: sensor {sensor!r} is not a {kind.name[9:].lower()} "
+                raise ValueError(f"robot {name!r}: sensor {sensor!r} is not a {kind.name.removeprefix('mjSENS_').lower()} "
                                  f"sensor on site {c.site!r}")
             out.append(m.sensor_adr[k])
     below = np.array([subtree_mask(m, b) for b in sensor_body], dtype=float)
