@@ -1,16 +1,12 @@
 """The closed-loop linearisation (``propgc_env.stability``): the linear model predicts the
 nonlinear loop, and it names the mechanism of the foot-to-foot rocking."""
 
-import copy
-
 import numpy as np
 import pytest
 
-from propgc_env import robots
-from propgc_env.compensation import supported_mass_and_com
+from propgc_env import gains, robots
 from propgc_env.controller import Backbone
 from propgc_env.stability import analysis, linear
-from propgc_env import gains
 from propgc_env.stability.plant import equilibrium, make_plant
 
 
@@ -51,19 +47,18 @@ def test_proportional_is_linearly_direct_with_the_common_wrench_from_the_model(s
     feet's summed (common-mode) wrench replaced by the model's static one (Eqs. 8 and 12)."""
     r, plant, data = standing
 
-    class CommonFromModel(Backbone):
-        def estimate(self, readout, F_s, T_s, estimator=None, in_contact=None):
-            M, com = supported_mass_and_com(self.mm, readout.body_com, in_contact)
-            g, rr = readout.to_base(readout.gravity), readout.to_base(readout.sensor_pos - com)
-            F = F_s - F_s.mean(0) - M * g / 2
-            T = T_s - T_s.mean(0) - np.cross(rr, F).sum(0) / 2
-            return super().estimate(readout, F, T, estimator="direct", in_contact=in_contact)
-
     prop = linear.linearise(plant, data, Backbone(plant.robot, "proportional"))
-    hybrid = linear.linearise(plant, data, CommonFromModel(plant.robot, "direct"))
+    hybrid = linear.linearise(plant, data, analysis.CommonModeFromModel(plant.robot, "direct"))
     np.testing.assert_allclose(hybrid.J_y, prop.J_y, atol=1e-3 * np.abs(prop.J_y).max())
     assert _spectrum(plant, data, hybrid, 200).growth_rate == pytest.approx(
         _spectrum(plant, data, prop, 200).growth_rate, rel=0.05)
+
+
+def test_the_rocking_enters_through_the_readings_not_the_model_com(standing):
+    rows = {r["loop"]: r["growth_rate"] for r in analysis.mechanism(standing[1], standing[2])}
+    assert rows["proportional"] > 0 > rows["direct"]
+    assert rows["readings as direct, posture as proportional"] == pytest.approx(rows["direct"], rel=1e-3)
+    assert rows["readings as proportional, posture as direct"] > 0
 
 
 def test_the_stabilised_backbone_is_stable_where_the_papers_rocks(standing):

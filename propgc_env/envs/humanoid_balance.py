@@ -21,7 +21,7 @@ from gymnasium.utils import EzPickle
 from numba import njit
 
 from .. import gains, robots, sim
-from ..controller import ESTIMATORS, Backbone, settle
+from ..controller import ESTIMATORS, Backbone, stand
 from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO
 from ..faults import (FAULT_KINDS, Bias, Dropout, FaultChain, GaussianNoise, Latency, Rotation, Saturation, Scale,
@@ -66,58 +66,17 @@ _STANDING: dict[str, _Standing] = {}
 def standing_state(robot: str) -> _Standing:
     """The robot and its settled standing state, computed once per process and robot (cached).
 
-    ``settle(robot, SETTLE_SECONDS)`` under stiff PD with direct compensation (stable through
-    the touch-down transient), or, on a robot where that loop does not come to rest (direct
-    feedback at 1 kHz acts like integral control, which light joints may not take), with the
-    model-only split; the first that passes :func:`check_standing`. ValueError naming the robot
-    when neither stands.
+    :func:`controller.stand` (stiff PD with the first compensation that stands the robot) for
+    ``SETTLE_SECONDS``; ValueError naming the robot when none does.
     """
     path = Path(str(robot))
     key = str(path.resolve()) if path.suffix in (".yaml", ".yml") else str(robot)
     if key not in _STANDING:
         r = robots.load(robot)
-        errors = []
-        for estimator in SETTLE_ESTIMATORS:             # the first backbone that stands the robot
-            d = settle(r, SETTLE_SECONDS, estimator=estimator)
-            try:
-                check_standing(r, d)
-                break
-            except ValueError as e:
-                errors.append(f"{estimator}: {e}")
-        else:
-            raise ValueError(f"robot {r.config.name!r} does not stand after settling {SETTLE_SECONDS:g} s under stiff "
-                             "PD with any of " + ", ".join(SETTLE_ESTIMATORS) + " compensation (" + "; ".join(errors)
-                             + "): check its posture, gains and base_height in the robot file")
+        d = stand(r, SETTLE_SECONDS)
         tau = d.actuator_force * r.model.actuator_gear[:, 0]
         _STANDING[key] = _Standing(r, d.qpos.copy(), d.qvel.copy(), tau.copy())
     return _STANDING[key]
-
-
-SETTLE_ESTIMATORS = ("direct", "model_only")
-"""Backbones :func:`standing_state` settles a robot with, in order of preference."""
-
-STANDING_TILT = 0.1
-"""Largest base tilt (rad) of a settled standing state."""
-
-STANDING_SPEED = 0.05
-"""Largest joint or base speed (rad/s, m/s) of a settled standing state."""
-
-
-def check_standing(robot: Robot, data: mujoco.MjData) -> None:
-    """ValueError naming the robot unless ``data`` stands: base tilt below
-    :data:`STANDING_TILT`, the base at least 90 % of its nominal height, every speed below
-    :data:`STANDING_SPEED`, both feet loaded."""
-    m = robot.model
-    base = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, robot.config.base_body)
-    tilt = float(np.arccos(np.clip(data.xmat[base].reshape(3, 3)[2, 2], -1.0, 1.0)))
-    z, z0 = float(data.xpos[base][2]), float(robot.config.base_height)
-    speed = float(np.abs(data.qvel).max())
-    bb = Backbone(robot, "direct")
-    F = sim.read(m, data, bb.idx, soles=False).F_s
-    loaded = F[:, 2] > 0.1 * bb.mm.total_mass * float(np.linalg.norm(m.opt.gravity))
-    if tilt > STANDING_TILT or z < 0.9 * z0 or speed > STANDING_SPEED or not loaded.all():
-        raise ValueError(f"robot {robot.config.name!r} does not stand: base tilt {tilt:.3f} rad, height {z:.3f} m "
-                         f"of {z0:.3f}, max speed {speed:.3g}, feet loaded {loaded.tolist()}")
 
 
 class HumanoidBalanceEnv(gymnasium.Env, EzPickle):

@@ -161,13 +161,13 @@ def startup_figure(res: Startup, path: Path) -> Path:
     """Per gain set (columns): foot-load asymmetry, leg deviation, support and mass scale."""
     gains = sorted({g for g, _ in res.runs}, key=GAIN_SETS.index)
     fig, axes = plt.subplots(3, len(gains), figsize=(5 * len(gains), 7.2), sharex=True, squeeze=False)
-    style = {"ramp": "tab:blue", "no_ramp": "tab:red", "direct": "0.4"}
+    style = {"ramp": "tab:blue", "no_ramp": "tab:red", "direct": "0.4", "blend_no_ramp": "tab:cyan"}
     for j, g in enumerate(gains):
         for (gg, v), run in res.runs.items():
             if gg != g:
                 continue
             lab = {"ramp": "proportional, 40→100 % ramp", "no_ramp": "proportional, no ramp",
-                   "direct": "direct"}[v]
+                   "direct": "direct", "blend_no_ramp": "proportional_blend, no ramp"}[v]
             w = _before_fall(run.t, run.fell_at)
             if np.isfinite(run.fell_at):
                 lab += f" (fell at {run.fell_at:.1f} s)"

@@ -17,6 +17,7 @@ Every number is written to ``stability.json``; tables to ``stability.md``; maps 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import asdict, dataclass, field
 
@@ -201,11 +202,14 @@ def outcome(resp: dict, late_s: float = 2.0) -> str:
 
 def measured_rate(plant: Plant, data0: mujoco.MjData, variant: Variant, lin: linear.Linearisation,
                   sp: linear.Spectrum, force: float = 0.5, window: tuple[float, float] = (1.0, 4.0)) -> float:
-    if sp.growth_rate > 0:                # keep a growing response small over the window
-        force *= math.exp(-sp.growth_rate * window[1])
+    if sp.growth_rate > 0:                # a growing mode: a window it grows e^5 over, a push
+        end = min(window[1], 5.0 / sp.growth_rate)       # small enough to stay linear there
+        window = (end / 4.0, end)
+        force *= math.exp(-sp.growth_rate * end)
     """Growth rate (1/s) of a small lateral push's response along the dominant mode: the
     log-amplitude slope of ``|w^H z(t)|`` (``w`` the dominant left eigenvector) over ``window``
-    s after the push, with ``z`` the tick state's deviation from the equilibrium."""
+    s after the push, with ``z`` the tick state's deviation from the equilibrium less its
+    neutral part (the push leaves the robot a little displaced and turned, which is no mode)."""
     n = variant.substeps(lin.dt)
     M = linear.tick_map(lin, n)
     lam, W = np.linalg.eig(M.T)
@@ -214,11 +218,58 @@ def measured_rate(plant: Plant, data0: mujoco.MjData, variant: Variant, lin: lin
     resp = push_response(plant, data0, variant, force, math.pi / 2, window[1] + t_push + duration,
                          duration=duration, t_push=t_push, record_every=1)
     ts = np.array([t for t, _ in resp["states"]]) - (t_push + duration)
-    amps = np.array([abs(w @ z) for _, z in resp["states"]])
+    base_dof = int(plant.model.jnt_dofadr[plant.model.body_jntadr[linear._base_body(plant)]])
+    V = linear.neutral_modes(plant, data0, M.shape[0], base_dof)       # the push also moves the robot:
+    amps = np.array([abs(w @ (z - V @ (V.T @ z))) for _, z in resp["states"]])   # drop that drift
     sel = (ts >= window[0]) & (ts <= window[1]) & (amps > 0)
     if sel.sum() < 10:
         return float("nan")
     return float(np.polyfit(ts[sel], np.log(amps[sel]), 1)[0])
+
+
+class CommonModeFromModel(Backbone):
+    """Direct compensation with the feet's summed (common-mode) wrench replaced by the model's
+    static one (Eq. 8's ``-M g`` and Eq. 12's ``-sum r_j x F_j``), shared equally: the
+    proportional estimate's linearisation at a symmetric stance (tested), written out."""
+
+    def estimate(self, readout, F_s, T_s, estimator=None, in_contact=None):
+        from ..compensation import supported_mass_and_com
+        mask = self.contacts.state.copy() if in_contact is None else np.asarray(in_contact, bool)
+        M, com = supported_mass_and_com(self.mm, readout.body_com, mask)
+        g, r = readout.to_base(readout.gravity), readout.to_base(readout.sensor_pos - com)
+        F = F_s - F_s.mean(axis=0) - M * g / len(F_s)
+        T = T_s - T_s.mean(axis=0) - np.cross(r, F).sum(axis=0) / len(F_s)
+        return super().estimate(readout, F, T, estimator="direct", in_contact=in_contact)
+
+
+def mechanism(plant: Plant, data: mujoco.MjData, hz: int = 200) -> list[dict]:
+    """Which channel of the proportional estimate feeds the rocking: growth rates of loops that
+    take each of the backbone's two inputs, the sensor readings (``J_y``) and the posture
+    (``J_q``: the model COM of Eq. 12, the gravity direction, the lever arms), from the
+    proportional or the direct estimator, and of the common-mode rewrite of direct."""
+    lin = {e: linear.linearise(plant, data, Backbone(plant.robot, e)) for e in ("direct", "proportional")}
+    lin["common mode from the model"] = linear.linearise(plant, data, CommonModeFromModel(plant.robot, "direct"))
+    n = int(round(1.0 / (lin["direct"].dt * hz)))
+    base_dof = int(plant.model.jnt_dofadr[plant.model.body_jntadr[linear._base_body(plant)]])
+
+    def rate(J_y, J_q) -> tuple[float, float]:
+        l = dataclasses.replace(lin["direct"], J_y=J_y, J_q=J_q)
+        M = linear.tick_map(l, n)
+        sp = linear.spectrum(M, linear.neutral_modes(plant, data, M.shape[0], base_dof), n * l.dt)
+        return sp.growth_rate, sp.frequency
+
+    P, D, H = lin["proportional"], lin["direct"], lin["common mode from the model"]
+    rows = [("direct", D.J_y, D.J_q), ("proportional", P.J_y, P.J_q),
+            ("readings as proportional, posture as direct", P.J_y, D.J_q),
+            ("readings as direct, posture as proportional", D.J_y, P.J_q),
+            ("direct, common-mode wrench from the model", H.J_y, H.J_q)]
+    out = []
+    for label, J_y, J_q in rows:
+        g, f = rate(J_y, J_q)
+        out.append({"loop": label, "growth_rate": g, "frequency": f})
+    out.append({"loop": "max |J_y(proportional) - J_y(common mode from model)| / max |J_y|",
+                "growth_rate": float(np.abs(P.J_y - H.J_y).max() / np.abs(P.J_y).max()), "frequency": float("nan")})
+    return out
 
 
 @dataclass
@@ -233,6 +284,7 @@ class StabilityReport:
     grid: list[dict] = field(default_factory=list)
     check: list[dict] = field(default_factory=list)
     basin: list[dict] = field(default_factory=list)
+    mechanism: list[dict] = field(default_factory=list)
 
     def to_json(self) -> dict:
         return asdict(self)
@@ -254,6 +306,7 @@ def run(robot: Robot, variants: tuple[Variant, ...] | None = None,
     rep = StabilityReport(robot.config.name, dt, rule.stiffness_ratio, rule.damping_time,
                           {j: float(k) for j, k, c in zip(robot.joints, kp, mask) if c},
                           {j: float(k) for j, k, c in zip(robot.joints, kd, mask) if c}, default)
+    rep.mechanism = mechanism(plant, data)
     points = [(s, tau, fr) for fr in frictions for s in stiffness_ratios for tau in damping_times]
     for s, tau, fr in tqdm(points, desc=f"{robot.config.name} map", disable=not progress, leave=False):
         kpg, kdg = gains.compliant(robot, mask, gains.DynamicGains(s, tau), dt)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ..controller import Backbone, settle
+from ..controller import Backbone, stand
 from ..gains import configure_actuators
 from ..robots.base import Robot
 
@@ -81,8 +81,8 @@ def hold(plant: Plant, data: mujoco.MjData, backbone: Backbone, seconds: float, 
 
 def equilibrium(plant: Plant, robot: Robot, estimator: str = "direct", seconds: float = 4.0,
                 weight: float = 1.0) -> mujoco.MjData:
-    """The plant at rest: the robot settled under stiff PD + direct compensation
-    (:func:`controller.settle` on ``robot``, the plant's source, 3 s), then ``seconds`` of the
+    """The plant at rest: the robot settled under stiff PD
+    (:func:`controller.stand` on ``robot``, the plant's source, 3 s), then ``seconds`` of the
     plant's own gains with ``estimator`` updated every physics step and extra joint damping
     (which changes the path, not the static equilibrium), then 0.5 s without it. The direct, proportional and optimisation
     estimators are exact in a static state, so they share this equilibrium; an inexact one
@@ -91,7 +91,7 @@ def equilibrium(plant: Plant, robot: Robot, estimator: str = "direct", seconds: 
     Returns the ``MjData`` after the last step with ``mj_forward`` applied (sensors current)
     and ``ctrl`` holding ``K q_des + tau_gc`` of that state.
     """
-    base = settle(robot, 3.0)                     # on the robot's own model: plain motors
+    base = stand(robot, 3.0)                      # on the robot's own model: plain motors
     data = mujoco.MjData(plant.model)
     data.qpos[:], data.qvel[:] = base.qpos, base.qvel
     mujoco.mj_forward(plant.model, data)

@@ -32,6 +32,15 @@ def markdown(rep: StabilityReport) -> str:
         joints = ", ".join(f"{k} {v:.2f}" for k, v in (r.mode.joints if r.mode else {}).items())
         feet = f"{r.mode.foot_load_ratio:.2f}, {r.mode.foot_load_phase_deg:.0f}°" if r.mode else ""
         lines.append(f"| {r.variant} | {r.radius:.5f} | {r.growth_rate:+.3f} | {r.frequency:.2f} | {joints} | {feet} |")
+    if rep.mechanism:
+        lines += ["", "Which input of the proportional estimate feeds the mode (200 Hz; J_y: the sensor readings, "
+                  "J_q: the posture, i.e. the model COM of Eq. 12, the gravity direction, the lever arms):", "",
+                  "| loop | growth rate (1/s) | frequency (Hz) |", "| --- | --- | --- |"]
+        for r in rep.mechanism:
+            if np.isnan(r["frequency"]):
+                lines.append(f"| {r['loop']} | {r['growth_rate']:.1e} | |")
+            else:
+                lines.append(f"| {r['loop']} | {r['growth_rate']:+.3f} | {r['frequency']:.2f} |")
     lines += ["", "Linear prediction vs the nonlinear loop (a small lateral push, the response projected on the dominant mode):", "",
               "| backbone | linear growth rate (1/s) | measured (1/s) | relative difference |", "| --- | --- | --- | --- |"]
     for c in rep.check:
