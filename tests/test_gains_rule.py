@@ -44,3 +44,20 @@ def test_v1_is_the_stabilised_backbone_and_v0_keeps_its_defaults():
     legs = v0.robot.joint_mask("legs")
     np.testing.assert_array_equal(v0.kd[legs], 3.0 * v0.robot.kd[legs])
     assert (v1.kd[legs] <= 0.05 * v1.kp[legs] + 1e-12).all()
+
+
+@pytest.mark.parametrize("name", ["hrp4_class", "jvrc1", "booster_t1"])
+def test_every_robot_stands_with_a_zero_action_under_the_default_env(name):
+    """v1's defaults (stabilised backbone, gains from the robot's dynamics) stand any robot that
+    can stand, with no per-robot tuning: 4 s of a zero action on the default scenario."""
+    from conftest import require_booster_t1
+    {"jvrc1": require_jvrc1, "booster_t1": require_booster_t1}.get(name, lambda: None)()
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")                     # the T1's converted servos
+        env = gym.make(HUMANOID_BALANCE_ID, robot=name)
+    env.reset(seed=0)
+    for _ in range(200):
+        _, _, term, _, info = env.step(np.zeros(env.action_space.shape))
+        assert not term
+    assert info["tilt"] < 0.05

@@ -350,10 +350,10 @@ valid_edits = st.one_of(
 
 @settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(edit=valid_edits)                 # each example settles a new robot for the env: ~2 s
-def test_fuzzed_valid_robot_file_gives_finite_env_observations(tmp_path, edit):
+def test_fuzzed_valid_robot_file_loads_finite_and_the_env_refuses_it_cleanly(tmp_path, edit):
     """Random valid edits (a posture value in the joint's range, a gain scaled, a torque limit
-    or a rotor inertia added, a posture entry removed): the file loads cleanly and the env
-    built on it resets and steps to finite observations and rewards."""
+    or a rotor inertia added, a posture entry removed): the file loads cleanly, to finite
+    arrays, and the env refuses the robot cleanly (it cannot stand)."""
     kind, key, x = edit
     raw = yaml.safe_load(yaml.safe_dump(FUZZ_BASE))
     if kind == "posture":                 # every posture joint of gym_humanoid bends negative
@@ -367,11 +367,7 @@ def test_fuzzed_valid_robot_file_gives_finite_env_observations(tmp_path, edit):
     file = write(tmp_path, raw, f"robot_{next(_counter)}.yaml")    # a new name: the env caches by path
     robot = robots.load(file)
     assert np.isfinite(robot.q_nominal).all() and np.isfinite(robot.kp).all()
-    env = gym.make("propgc_env/HumanoidBalance-v0", robot=str(file), scenario="default")
-    try:
-        obs, _ = env.reset(seed=0)
-        assert np.isfinite(obs).all()
-        obs, reward, *_ = env.step(np.zeros(env.action_space.shape, np.float32))
-        assert np.isfinite(obs).all() and np.isfinite(reward)
-    finally:
-        env.close()
+    # Gymnasium's humanoid stands on two spheres: no posture holds it, and the env refuses it
+    # with an error naming the robot (never NaN out, never a traceback from inside the env).
+    with pytest.raises(ValueError, match="'gym_humanoid' does not stand"):
+        gym.make("propgc_env/HumanoidBalance-v0", robot=str(file), scenario="default")

@@ -23,6 +23,7 @@ from .. import checks
 from ..controller import ESTIMATORS
 from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO, DynamicGains, ImpedanceRatios
+from .scenario import ScenarioConfig
 
 RENDER_MODES = ("human", "rgb_array")
 
@@ -57,7 +58,7 @@ class EnvConfig:
 
     robot: str | os.PathLike = "hrp4_class"
     backbone: str = "proportional_blend"
-    scenario: str | os.PathLike | Mapping[str, Any] = "default"
+    scenario: str | os.PathLike | Mapping[str, Any] | ScenarioConfig = "default"
     backbone_hz: int = 200
     policy_hz: int = 50
     action_scale: float = 0.15
@@ -96,8 +97,9 @@ class EnvConfig:
             raise ValueError(f"robot must be a robot name or a robot YAML path, got {self.robot!r}")
         if self.backbone not in ESTIMATORS:
             raise ValueError(f"backbone must be one of {ESTIMATORS}, got {self.backbone!r}")
-        if not isinstance(self.scenario, (str, os.PathLike, Mapping)):
-            raise ValueError(f"scenario must be a scenario name, a YAML path or a mapping, got {self.scenario!r}")
+        if not isinstance(self.scenario, (str, os.PathLike, Mapping, ScenarioConfig)):
+            raise ValueError(f"scenario must be a scenario name, a YAML path, a mapping or a ScenarioConfig, "
+                             f"got {self.scenario!r}")
         put("backbone_hz", _integer("backbone_hz", self.backbone_hz))
         put("policy_hz", _integer("policy_hz", self.policy_hz))
         if self.backbone_hz < MIN_BACKBONE_HZ:
