@@ -267,7 +267,7 @@ def mechanism(plant: Plant, data: mujoco.MjData, hz: int = 200) -> list[dict]:
     for label, J_y, J_q in rows:
         g, f = rate(J_y, J_q)
         out.append({"loop": label, "growth_rate": g, "frequency": f})
-    out.append({"loop": "max |J_y(proportional) - J_y(common mode from model)| / max |J_y|",
+    out.append({"loop": "J_y difference, proportional vs common mode from the model (max abs / max abs)",
                 "growth_rate": float(np.abs(P.J_y - H.J_y).max() / np.abs(P.J_y).max()), "frequency": float("nan")})
     return out
 

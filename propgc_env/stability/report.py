@@ -86,7 +86,7 @@ def plot_map(rep: StabilityReport, path: Path) -> None:
     ds = sorted({g["damping_time"] for g in grid})
     cols = min(4, len(variants))
     rows = int(np.ceil(len(variants) / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.3 * cols, 3.0 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols, 3.1 * rows), squeeze=False, layout="constrained")
     lim = 2.0
     for ax, v in zip(axes.flat, variants):
         Z = np.full((len(ds), len(ks)), np.nan)
@@ -99,8 +99,10 @@ def plot_map(rep: StabilityReport, path: Path) -> None:
         ax.set_xticks(range(len(ks)), [f"{k:g}" for k in ks])
         ax.set_yticks(range(len(ds)), [f"{d:g}" for d in ds])
         ax.set_title(v, fontsize=9)
-        ax.set_xlabel("K / (m g l)")
-        ax.set_ylabel("D / K (s)")
+        if ax in axes[-1] or ax is axes.flat[len(variants) - 1]:
+            ax.set_xlabel("K / (m g l)")
+        if ax in axes[:, 0]:
+            ax.set_ylabel("D / K (s)")
     for ax in list(axes.flat)[len(variants):]:
         ax.axis("off")
     fig.colorbar(im, ax=axes, shrink=0.8, label="dominant growth rate (1/s), > 0 unstable")
@@ -118,3 +120,12 @@ def write(rep: StabilityReport, out: Path) -> list[Path]:
     _atomic_write(md, markdown(rep))
     plot_map(rep, png)
     return [js, md, png]
+
+
+def from_json(path: Path) -> StabilityReport:
+    """A report read back from its ``stability.json`` (to redraw it without recomputing)."""
+    from .analysis import ModeShape, SpectrumRecord
+    raw = json.loads(Path(path).read_text())
+    raw["default"] = [SpectrumRecord(**{**r, "mode": ModeShape(**r["mode"]) if r.get("mode") else None})
+                      for r in raw["default"]]
+    return StabilityReport(**raw)
