@@ -94,7 +94,7 @@ class SpectrumRecord:
 
 
 def analyse_point(robot: Robot, kp: np.ndarray, kd: np.ndarray, variants: tuple[Variant, ...],
-                  friction: float = 0.0, shapes: bool = False) -> tuple[Plant, mujoco.MjData, list[SpectrumRecord]]:
+                  friction: float | None = None, shapes: bool = False) -> tuple[Plant, mujoco.MjData, list[SpectrumRecord]]:
     """The spectrum of each variant at one set of gains and friction."""
     plant = make_plant(robot, kp, kd, friction)
     data = equilibrium(plant, robot)

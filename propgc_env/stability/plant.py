@@ -44,23 +44,21 @@ class Plant:
         return self.robot.model
 
 
-def make_plant(robot: Robot, kp: np.ndarray, kd: np.ndarray, friction: float | np.ndarray = 0.0,
-               friction_mask: np.ndarray | None = None) -> Plant:
+def make_plant(robot: Robot, kp: np.ndarray, kd: np.ndarray, friction: float | None = None) -> Plant:
     """The robot's model copied, its motors turned into the env's affine actuators at (kp, kd),
-    and ``friction`` N·m of joint friction loss on the joints of ``friction_mask`` (default: all
-    actuated joints)."""
+    and ``friction`` N·m of joint friction loss on every actuated joint (None: the model's own,
+    as the env runs it)."""
     model = copy.deepcopy(robot.model)
     r = Robot(robot.config, model)
     n = len(r.joints)
     kp, kd = np.broadcast_to(np.asarray(kp, float), (n,)).copy(), np.broadcast_to(np.asarray(kd, float), (n,)).copy()
-    mask = np.ones(n, dtype=bool) if friction_mask is None else np.asarray(friction_mask, dtype=bool)
-    fr = np.where(mask, np.broadcast_to(np.asarray(friction, float), (n,)), 0.0)
-    if not (np.isfinite(fr).all() and (fr >= 0).all()):
-        raise ValueError(f"friction must be finite and >= 0 N·m, got {friction!r}")
     bb = Backbone(r, "direct")
+    if friction is not None:
+        if not (np.isfinite(friction) and friction >= 0):
+            raise ValueError(f"friction must be finite and >= 0 N·m, got {friction!r}")
+        model.dof_frictionloss[bb.idx.dof_ids] = friction
     configure_actuators(model, bb.idx, kp, kd, r.torque_limit)
-    model.dof_frictionloss[bb.idx.dof_ids] = fr
-    return Plant(r, kp, kd, fr, r.q_nominal.copy())
+    return Plant(r, kp, kd, model.dof_frictionloss[bb.idx.dof_ids].copy(), r.q_nominal.copy())
 
 
 def hold(plant: Plant, data: mujoco.MjData, backbone: Backbone, seconds: float, substeps: int,
