@@ -8,6 +8,9 @@
 3. Impedance under load (the paper's Fig. 4 idea): hips compliant (K = 100 N·m/rad,
    D = 5 N·m·s/rad), 10 kg hung at the elbows; with proportional compensation in the loop the
    hips yield to the load, with direct they do not (direct swallows the load).
+4. Stability (ours, ``propgc analyse stability``): with the env's compliant legs a sideways push
+   leaves the paper's loop rocking from foot to foot; the stabilised ``proportional_blend``
+   (the env's default backbone) and direct at 1 kHz come back to rest.
 Prints a table and writes ``demo.png``. The full reproduction is ``propgc reproduce``.
 """
 
@@ -23,9 +26,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from . import robots, sim  # noqa: E402
+from . import estimation, gains, robots, sim  # noqa: E402
 from .controller import Backbone, apply_torque, settle  # noqa: E402
 from .faults import paper_case  # noqa: E402
+from .stability.analysis import Variant, compliant_mask, outcome, own_equilibrium, push_response  # noqa: E402
+from .stability.plant import equilibrium, make_plant  # noqa: E402
 
 ALL_IN = np.ones(2, dtype=bool)
 
@@ -104,6 +109,16 @@ def main(argv: list[str] | None = None) -> None:
     traces = {e: hip_load(robot, e) for e in ("proportional", "direct")}
     for e, (t, dq) in traces.items():
         print(f"   {e:12s} in the loop: hip deflection {np.degrees(np.abs(dq[-1])).max():5.2f} deg")
+
+    print("\n4. The env's compliant legs (v1 gains), a 20 N sideways push for 0.1 s, then 6 s:")
+    plant = make_plant(robot, *gains.compliant(robot, compliant_mask(robot), gains.DynamicGains()))
+    rest = equilibrium(plant, robot)
+    for v in (Variant("proportional", 200), Variant("proportional_blend", 200, estimation.DEFAULT_BLEND_WEIGHT),
+              Variant("direct", 1000)):
+        resp = push_response(plant, own_equilibrium(plant, robot, v, rest), v, 20.0, np.pi / 2, 6.0)
+        late = resp["asymmetry"][resp["t"] > 4.0]
+        print(f"   {v.label:24s} foot-load asymmetry, last 2 s, peak-to-peak {np.nanmax(late) - np.nanmin(late):5.3f}"
+              f"  ({outcome(resp)})")
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
