@@ -10,7 +10,7 @@ torque the joint feels from the environment, i.e. the same quantity with the opp
 
 The paper's experiments run stiff position control on some joints and impedance on others
 (Sec. III-C: hips at K = 100 N·m/rad, D = 5 N·m·s/rad, all else stiff). Both are the same
-law with different per-joint gains; :func:`gains_for_modes` builds that gain vector.
+law with different per-joint gains; :mod:`propgc_env.gains` builds those gain vectors.
 
 :func:`impedance_torque` and :func:`motor_torque` check their inputs like every public
 function (shapes, NaN and inf, negative gains or limits, the ``out`` buffer: ``ValueError``
@@ -19,8 +19,6 @@ them per physics step: its impedance is MuJoCo's affine actuators.)
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -40,40 +38,6 @@ def _per_joint(name: str, value, n: int, low: float = -_FLOAT_MAX, high: float =
         bad = arr[~((arr >= low) & (arr <= high))] if arr.ndim else arr.ravel()
         raise ValueError(f"{name} must be {need}, got {bad[:3].tolist()}{' ...' if bad.size > 3 else ''}")
     return arr
-
-
-def _gain(name: str, value) -> np.ndarray:
-    """Return ``value`` as a read-only finite, non-negative float vector, else ValueError."""
-    arr = np.array(value, dtype=float)
-    if arr.ndim != 1:
-        raise ValueError(f"{name} must be a 1-D array of shape (n,), got shape {arr.shape}")
-    _per_joint(name, arr, len(arr), low=0.0)
-    arr.flags.writeable = False
-    return arr
-
-
-@dataclass(frozen=True, eq=False)
-class ImpedanceGains:
-    """Per-joint impedance gains.
-
-    Attributes:
-        kp: stiffness, shape ``(n,)``, N·m/rad, finite and >= 0.
-        kd: damping, shape ``(n,)``, N·m·s/rad, finite and >= 0.
-
-    Both are stored as read-only float copies; a shape mismatch, NaN, inf or a negative
-    entry raises ValueError naming the field.
-    """
-
-    kp: np.ndarray
-    kd: np.ndarray
-
-    def __post_init__(self) -> None:
-        kp = _gain("kp", self.kp)
-        kd = _gain("kd", self.kd)
-        if kp.shape != kd.shape:
-            raise ValueError(f"kp and kd must have the same shape, got {kp.shape} and {kd.shape}")
-        object.__setattr__(self, "kp", kp)
-        object.__setattr__(self, "kd", kd)
 
 
 def impedance_torque(q, qd, q_des, qd_des, kp, kd, out: np.ndarray | None = None) -> np.ndarray:
@@ -143,32 +107,3 @@ def _finite_result(name: str, value: np.ndarray, inputs: str) -> np.ndarray:
     if not _within(value, -_FLOAT_MAX, _FLOAT_MAX):
         raise ValueError(f"{name} overflows (not finite): {inputs} too large")
     return value
-
-
-def gains_for_modes(
-    stiff: ImpedanceGains, compliant: ImpedanceGains, compliant_mask
-) -> ImpedanceGains:
-    """Pick, per joint, the compliant gains where ``compliant_mask`` is True, else the stiff ones.
-
-    Args:
-        stiff: gains of the position-controlled joints, shape ``(n,)``.
-        compliant: gains of the impedance-controlled joints, shape ``(n,)``.
-        compliant_mask: boolean array, shape ``(n,)``.
-
-    Returns:
-        ImpedanceGains of shape ``(n,)``.
-
-    Raises:
-        ValueError: if the shapes differ or the mask is not boolean.
-    """
-    mask = np.asarray(compliant_mask)
-    if mask.dtype != bool:
-        raise ValueError(f"compliant_mask must be a boolean array, got dtype {mask.dtype}")
-    if not (mask.shape == stiff.kp.shape == compliant.kp.shape):
-        raise ValueError(
-            "compliant_mask, stiff and compliant must have the same shape (n,), got "
-            f"{mask.shape}, {stiff.kp.shape} and {compliant.kp.shape}"
-        )
-    return ImpedanceGains(
-        kp=np.where(mask, compliant.kp, stiff.kp), kd=np.where(mask, compliant.kd, stiff.kd)
-    )

@@ -3,37 +3,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from propgc_env.impedance import ImpedanceGains, gains_for_modes, impedance_torque, motor_torque
-
-
-def test_gains_are_stored_as_read_only_float_copies():
-    kp = [100.0, 5.0]
-    gains = ImpedanceGains(kp=kp, kd=np.array([5, 1]))
-    kp[0] = -1.0
-    assert gains.kp.tolist() == [100.0, 5.0]
-    assert gains.kd.dtype == float
-    with pytest.raises(ValueError):
-        gains.kp[0] = 0.0
-
-
-@pytest.mark.parametrize(
-    ("kp", "kd", "field"),
-    [
-        ([np.nan, 1.0], [1.0, 1.0], "kp"),
-        ([1.0, 1.0], [1.0, np.inf], "kd"),
-        ([-1.0, 1.0], [1.0, 1.0], "kp"),
-        ([1.0, 1.0], [1.0, -0.1], "kd"),
-        ([[1.0]], [1.0], "kp"),
-    ],
-)
-def test_gains_reject_bad_values_naming_the_field(kp, kd, field):
-    with pytest.raises(ValueError, match=field):
-        ImpedanceGains(kp=kp, kd=kd)
-
-
-def test_gains_reject_mismatched_shapes():
-    with pytest.raises(ValueError, match="same shape"):
-        ImpedanceGains(kp=[1.0, 2.0], kd=[1.0])
+from propgc_env.impedance import impedance_torque, motor_torque
 
 
 def test_impedance_torque_restores_towards_set_point():
@@ -88,17 +58,3 @@ def test_motor_torque_never_exceeds_the_limit(values, limit):
     np.testing.assert_allclose(tau_m[inside], 1.5 * tau_imp[inside], atol=1e-12)
 
 
-def test_gains_for_modes_picks_compliant_gains_where_masked():
-    stiff = ImpedanceGains(kp=np.full(4, 1000.0), kd=np.full(4, 50.0))
-    hips = ImpedanceGains(kp=np.full(4, 100.0), kd=np.full(4, 5.0))
-    gains = gains_for_modes(stiff, hips, np.array([True, False, False, True]))
-    np.testing.assert_array_equal(gains.kp, [100.0, 1000.0, 1000.0, 100.0])
-    np.testing.assert_array_equal(gains.kd, [5.0, 50.0, 50.0, 5.0])
-
-
-def test_gains_for_modes_rejects_non_boolean_or_mismatched_mask():
-    gains = ImpedanceGains(kp=np.ones(3), kd=np.ones(3))
-    with pytest.raises(ValueError, match="boolean"):
-        gains_for_modes(gains, gains, np.array([1, 0, 1]))
-    with pytest.raises(ValueError, match="shape"):
-        gains_for_modes(gains, gains, np.array([True, False]))
