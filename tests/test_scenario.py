@@ -1,5 +1,6 @@
 """Scenario YAML: aliases refused, sizes and counts bounded with the bound in the message, every
-choice of a string parameter checked at load, messages that quote only a short excerpt, and a
+choice of a string parameter checked at load, messages that quote only a short excerpt, joint
+friction (set at reset, restored, felt by the simulation, no draw without it), and a
 hypothesis fuzz of random edits of ``hard.yaml``: a clean load that samples episodes without
 error (and resets the env for a few), or a ScenarioError naming a field."""
 
@@ -10,6 +11,7 @@ import time
 from pathlib import Path
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 import yaml
@@ -114,6 +116,100 @@ def test_the_shipped_scenarios_load_as_before():
     assert load_scenario("hard").pushes.n == (1, 3)
 
 
+# ------------------------------------------------------------------- joint friction
+
+def friction_env(joint_friction: dict):
+    return gym.make("propgc_env/HumanoidBalance-v1", scenario={"name": "f", "joint_friction": joint_friction})
+
+
+def test_joint_friction_is_drawn_at_reset_on_the_controlled_joints_and_restored_otherwise():
+    env = friction_env({"probability": 0.5, "base": 0.5, "scale_range": [0.5, 2.0]})
+    u = env.unwrapped
+    dofs = u._idx.dof_ids
+    others = np.setdiff1d(np.arange(u.model.nv), dofs)
+    drawn = 0
+    try:
+        for seed in range(12):
+            env.reset(seed=seed)
+            fr = u.model.dof_frictionloss
+            assert (fr[others] == 0.0).all()                   # the free joint never gets friction
+            if u._episode.friction_factor is None:
+                assert (fr[dofs] == 0.0).all()                 # nominal (0 N·m) restored
+            else:
+                drawn += 1
+                assert ((fr[dofs] >= 0.25) & (fr[dofs] <= 1.0)).all()   # 0.5 N·m x U(0.5, 2)
+                assert len(np.unique(fr[dofs])) == len(dofs)            # drawn per joint
+    finally:
+        env.close()
+    assert 0 < drawn < 12
+
+
+def test_joint_friction_slows_the_joints_with_everything_else_the_same():
+    """Two scenarios that make the same draws (friction factors 1) differ only in the friction
+    level: 0 N·m and 20 N·m. The reset noise puts the same velocities on the upper-body joints;
+    with friction they move less, and MuJoCo's dry-friction constraint forces stay within it."""
+    speeds = {}
+    for base in (0.0, 20.0):
+        env = friction_env({"probability": 1.0, "base": base, "scale_range": [1.0, 1.0]})
+        u = env.unwrapped
+        upper = u._idx.dof_ids[~u._leg]
+        try:
+            env.reset(seed=3)
+            v = 0.0
+            for _ in range(5):
+                env.step(np.zeros(env.action_space.shape, np.float32))
+                v += float(np.abs(u.data.qvel[upper]).sum())
+            d = u.data
+            rows = d.efc_type[:d.nefc] == mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF
+            assert rows.sum() == (len(u._idx.dof_ids) if base else 0)
+            assert (np.abs(d.efc_force[:d.nefc][rows]) <= base + 1e-9).all()
+        finally:
+            env.close()
+        speeds[base] = v
+    assert speeds[20.0] < 0.5 * speeds[0.0], speeds
+
+
+def test_a_scenario_without_joint_friction_draws_no_number_for_it():
+    """The existing scenarios stay bit-identical: the generator ends where it did without the field."""
+    def state_after(cfg):
+        rng = np.random.default_rng(7)
+        sample_episode(cfg, rng, BODIES, push_body=1, n_sensors=2, n_bodies=5, n_joints=3)
+        return rng.random()
+    hard = load_scenario("hard")
+    assert state_after(hard) == state_after(load_scenario({**HARD, "joint_friction": {"probability": 0.0, "base": 1.0}}))
+    assert state_after(hard) != state_after(load_scenario({**HARD, "joint_friction": {"probability": 0.5, "base": 1.0}}))
+
+
+@pytest.mark.parametrize("value, field", [
+    ({"scale_range": [2.0, 1.0]}, "joint_friction.scale_range"),
+    ({"scale_range": [-1.0, 1.0]}, "joint_friction.scale_range"),
+    ({"base": -0.5}, "joint_friction.base"),
+    ({"probability": 1.5}, "joint_friction.probability"),
+    ({"bse": 0.5}, "joint_friction.bse"),
+])
+def test_bad_joint_friction_names_the_field(value, field):
+    with pytest.raises(ScenarioError, match=re.escape(f"field '{field}'")):
+        load_scenario({"joint_friction": value})
+
+
+def test_the_new_suites_load_and_train_covers_them():
+    masses, friction, train = (load_scenario(n) for n in ("masses", "friction", "train"))
+    assert masses.link_mass.relative == 0.1 and masses.joint_friction.probability == 0.0
+    assert friction.joint_friction.base == 0.5 and friction.joint_friction.scale_range == (0.5, 2.0)
+    assert friction.link_mass.probability == 0.0
+    for name in ("default", "paper", "pushes", "faults", "loads", "masses", "friction", "hard"):
+        s = load_scenario(name)
+        assert train.loads.mass_range[1] >= max((s.loads.mass_range[1], *s.loads.levels))
+        assert set(s.loads.attach) <= set(train.loads.attach)
+        assert train.pushes.force_range[1] >= s.pushes.force_range[1]
+        assert train.pushes.n[1] >= s.pushes.n[1]
+        assert train.link_mass.relative >= s.link_mass.relative
+        assert {f.kind for f in s.faults} <= {f.kind for f in train.faults}
+        jf = s.joint_friction
+        assert jf.probability == 0 or (train.joint_friction.base >= jf.base
+                                       and train.joint_friction.scale_range == jf.scale_range)
+
+
 # ----------------------------------------------------------------------------- fuzz
 
 def _paths(x, prefix=()):
@@ -176,7 +272,7 @@ def test_fuzzed_scenario_loads_cleanly_or_names_the_field(tmp_path, path, op):
     if cfg is None:
         return
     for seed in range(3):
-        ep = sample_episode(cfg, np.random.default_rng(seed), BODIES, push_body=1, n_sensors=2, n_bodies=5)
+        ep = sample_episode(cfg, np.random.default_rng(seed), BODIES, push_body=1, n_sensors=2, n_bodies=5, n_joints=3)
         assert np.isfinite(ep.mass_factor).all()
         if ep.loads is not None:
             assert all(np.isfinite([s.mass, s.t_start]).all() for s in ep.loads.steps)
@@ -190,7 +286,7 @@ def test_fuzzed_scenario_that_loads_resets_the_env_to_finite_observations(tmp_pa
     cfg = _load_edited(tmp_path, path, op)
     if cfg is None:
         return
-    env = gym.make("propgc_env/HumanoidBalance-v0", scenario=cfg)
+    env = gym.make("propgc_env/HumanoidBalance-v0", scenario=tmp_path / "scenario.yaml")   # the file just loaded
     try:
         for seed in (0, 1):
             obs, _ = env.reset(seed=seed)

@@ -408,6 +408,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         # constants
         self._mass0 = m.body_mass.copy()
         self._inertia0 = m.body_inertia.copy()
+        self._friction0 = m.dof_frictionloss[idx.dof_ids].copy()
         mm = self.backbone.mm
         self._weight = mm.total_mass * float(np.linalg.norm(m.opt.gravity))
         self._leg = mm.joint_sensor.any(axis=1) | ~mm.compensated     # joints whose subtree holds a foot
@@ -453,10 +454,15 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         super().reset(seed=seed)
         rng = self.np_random
         m, d, std = self.model, self.data, self._standing
-        ep = sample_episode(self.scenario, rng, self._bodies.attach, self._bodies.push_body, self._m, m.nbody)
+        ep = sample_episode(self.scenario, rng, self._bodies.attach, self._bodies.push_body, self._m, m.nbody,
+                            len(self._idx.dof_ids))
         self._episode = ep
         m.body_mass[:] = self._mass0 * ep.mass_factor
         m.body_inertia[:] = self._inertia0 * ep.mass_factor[:, None]
+        friction = self._friction0                # N·m; the controller's model keeps the nominal one
+        if ep.friction_factor is not None:
+            friction = (friction + self.scenario.joint_friction.base) * ep.friction_factor
+        m.dof_frictionloss[self._idx.dof_ids] = friction
 
         mujoco.mj_resetData(m, d)
         d.qpos[:] = std.qpos

@@ -3,8 +3,8 @@
 A scenario says what happens to the robot in an episode, drawn afresh at every ``reset``:
 external loads hung at the elbows or hands on a step schedule, pushes on the torso, sensor
 faults on the F/T sensors (every kind in :data:`propgc_env.faults.FAULT_KINDS`), errors in the
-simulated link masses (the controller keeps the nominal ones) and noise on the policy's
-observation. Files live in ``configs/scenarios/<name>.yaml``; the format is the dataclasses
+simulated link masses and joint friction (the controller keeps the nominal model) and noise on
+the policy's observation. Files live in ``configs/scenarios/<name>.yaml``; the format is the dataclasses
 below, field for field (``configs/scenarios/hard.yaml`` uses every field)::
 
     name: mild
@@ -13,6 +13,7 @@ below, field for field (``configs/scenarios/hard.yaml`` uses every field)::
     faults:
       - {kind: gaussian_noise, params: {force_std: [0.0, 2.0], torque_std: [0.0, 0.2]}}
     link_mass: {probability: 1.0, relative: 0.03}
+    joint_friction: {probability: 0.5, base: 0.5, scale_range: [0.5, 2.0]}
     obs_noise: {joint_pos: 0.001}
 
 Units SI (kg, N, s, rad). A range ``[lo, hi]`` is drawn uniformly per episode (integers: every
@@ -243,6 +244,33 @@ class MassErrorConfig:
 
 
 @dataclass(frozen=True)
+class JointFrictionConfig:
+    """Model error: dry friction (MuJoCo ``dof_frictionloss``) on the controlled joints of the
+    simulated robot; the controller does not know it.
+
+    With ``probability`` per episode, each controlled joint's friction loss is
+    ``(nominal + base) x U(lo, hi)`` (``scale_range``, drawn per joint), N·m; otherwise (and at
+    every reset before the draw) the model's nominal friction loss (0 on the shipped robots). With
+    ``base`` 0 it is MuJoCo Playground's multiplicative randomisation (``scale_range`` [0.5, 2]).
+    A scenario with ``probability`` 0 (the default) draws no random number for it.
+
+    Attributes:
+        probability: chance per episode that the friction is changed.
+        base: friction loss added to the nominal one before scaling, N·m, >= 0.
+        scale_range: per-joint factor, U(lo, hi), 0 <= lo <= hi.
+    """
+
+    probability: float = 0.0
+    base: float = 0.0
+    scale_range: tuple[float, float] = (0.5, 2.0)
+
+    def __post_init__(self) -> None:
+        checks.probability("field 'probability'", self.probability)
+        checks.non_negative("field 'base'", self.base)
+        checks.interval("field 'scale_range'", self.scale_range, low=0.0)
+
+
+@dataclass(frozen=True)
 class ObsNoiseConfig:
     """Gaussian noise (standard deviations) on the policy's observation only; the backbone
     sees the true joint state and the faulted F/T readings.
@@ -278,7 +306,8 @@ class ScenarioConfig:
         loads: :class:`LoadConfig`. pushes: :class:`PushConfig`.
         faults: sensor faults, applied in this order (a :class:`~propgc_env.faults.FaultChain`).
         fault_selection: one of :data:`FAULT_SELECTIONS`.
-        link_mass: :class:`MassErrorConfig`. obs_noise: :class:`ObsNoiseConfig`.
+        link_mass: :class:`MassErrorConfig`. joint_friction: :class:`JointFrictionConfig`.
+        obs_noise: :class:`ObsNoiseConfig`.
     """
 
     name: str = "custom"
@@ -288,6 +317,7 @@ class ScenarioConfig:
     faults: tuple[FaultConfig, ...] = ()
     fault_selection: str = "independent"
     link_mass: MassErrorConfig = MassErrorConfig()
+    joint_friction: JointFrictionConfig = JointFrictionConfig()
     obs_noise: ObsNoiseConfig = ObsNoiseConfig()
 
     def __post_init__(self) -> None:
@@ -513,12 +543,15 @@ class Episode:
         pushes: the push schedule (possibly empty).
         faults: the active sensor faults, in chain order.
         mass_factor: (nb,) simulated / nominal mass of each body.
+        friction_factor: (n,) factor on (nominal + ``joint_friction.base``) friction loss of each
+            controlled joint, in the robot's joint order; None: nominal friction.
     """
 
     loads: LoadSchedule | None
     pushes: PushSchedule
     faults: list[SensorFault]
     mass_factor: np.ndarray
+    friction_factor: np.ndarray | None = None
 
 
 def check_sensors(cfg: ScenarioConfig, n_sensors: int) -> None:
@@ -530,14 +563,16 @@ def check_sensors(cfg: ScenarioConfig, n_sensors: int) -> None:
 
 
 def sample_episode(cfg: ScenarioConfig, rng: np.random.Generator, attach_bodies: Mapping[str, tuple[int, ...]],
-                   push_body: int, n_sensors: int, n_bodies: int) -> Episode:
+                   push_body: int, n_sensors: int, n_bodies: int, n_joints: int) -> Episode:
     """Draw one episode from ``cfg``. The draws are made in a fixed order (loads, pushes,
-    faults, masses), so one generator state gives one episode.
+    faults, masses, joint friction), so one generator state gives one episode; a scenario
+    without joint friction (``probability`` 0) makes no draw for it.
 
     Args:
         cfg: the scenario. rng: the episode's generator.
         attach_bodies: body ids for each of :data:`ATTACH_POINTS`.
         push_body: body id pushed. n_sensors: number of F/T sensors. n_bodies: model nbody.
+        n_joints: number of controlled joints (the friction factors drawn).
     """
     loads = None
     lc = cfg.loads
@@ -570,7 +605,11 @@ def sample_episode(cfg: ScenarioConfig, rng: np.random.Generator, attach_bodies:
     mc = cfg.link_mass
     if rng.random() < mc.probability and mc.relative > 0:
         mass_factor[1:] = rng.uniform(1 - mc.relative, 1 + mc.relative, size=n_bodies - 1)  # U(1-r, 1+r)
-    return Episode(loads, pushes, faults, mass_factor)
+    friction = None
+    jf = cfg.joint_friction
+    if jf.probability > 0 and rng.random() < jf.probability:   # no draw at all without the field
+        friction = rng.uniform(jf.scale_range[0], jf.scale_range[1], size=n_joints)
+    return Episode(loads, pushes, faults, mass_factor, friction)
 
 
 def _sample_fault(fc: FaultConfig, rng: np.random.Generator, n_sensors: int, gate: bool) -> list[SensorFault]:
