@@ -155,6 +155,8 @@ class EpisodeStats:
     falls: list[bool] = field(default_factory=list)
     reward_terms: list[dict[str, float]] = field(default_factory=list)
     """Per-episode sums of ``info["reward_terms"]`` when the env reports them."""
+    posture_rms: list[float] = field(default_factory=list)
+    """Per-episode RMS over the steps of ``info["posture_error"]`` (rad) when the env reports it."""
 
     def summary(self) -> dict[str, Any]:
         r = np.asarray(self.returns, dtype=float)
@@ -166,10 +168,13 @@ class EpisodeStats:
             "fall_rate": float(np.mean(self.falls)),
             "returns": [float(x) for x in r],
             "lengths": [int(x) for x in self.lengths],
+            "falls": [bool(x) for x in self.falls],
         }
         if self.reward_terms and self.reward_terms[0]:
             keys = sorted(set().union(*self.reward_terms))
             out["mean_reward_terms"] = {k: float(np.mean([t.get(k, 0.0) for t in self.reward_terms])) for k in keys}
+        if self.posture_rms:
+            out["posture_rms"] = float(np.mean(self.posture_rms))
         return out
 
 
@@ -185,11 +190,15 @@ def run_episodes(venv, policy: Policy, episodes: int, seed: int, frames: list[np
         venv.seed(seed + i)
         obs = venv.reset()
         tracker = EpisodeTracker(1)
+        posture_sq, steps = 0.0, 0
         record = frames is not None and i == 0
         if record:
             frames.append(venv.get_images()[0])
         while True:
             obs, _, dones, infos = venv.step(policy(obs))
+            if "posture_error" in infos[0]:
+                posture_sq += infos[0]["posture_error"] ** 2
+                steps += 1
             ended = tracker.step(infos, dones)
             if ended:
                 (terms, fall), info = ended[0], infos[0]
@@ -197,6 +206,8 @@ def run_episodes(venv, policy: Policy, episodes: int, seed: int, frames: list[np
                 stats.lengths.append(int(info["episode"]["l"]))
                 stats.falls.append(fall)
                 stats.reward_terms.append(terms)
+                if steps:
+                    stats.posture_rms.append(float(np.sqrt(posture_sq / steps)))
                 break
             if record:
                 frames.append(venv.get_images()[0])

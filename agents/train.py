@@ -51,7 +51,7 @@ from agents.atomic import remove_tree, write_text
 from agents.callbacks import Checkpoints, Clock, EpisodeLog, GracefulStop, RunEvalCallback, StopOnSignal
 from agents.cli import parse_args
 from agents.config import TrainConfig, config_path, load_train_config, parse_overrides
-from agents.envs import make_vec_env
+from agents.envs import check_env_kwargs, make_vec_env
 from agents.evaluate import evaluate_run, print_result
 from agents.extras import missing
 from agents.fingerprint import check_run_env, env_fingerprint
@@ -117,6 +117,9 @@ class Args:
     """Evaluate (deterministic policy, separate env) every this many env steps; <= 0 disables."""
     n_eval_episodes: int = 5
     """Episodes per periodic evaluation (>= 1)."""
+    eval_env_kwargs: list[str] = field(default_factory=list)
+    """Overrides of the env kwargs of the periodic evaluations only, key=value (e.g. scenario=hard
+    for a learning curve on another scenario than the training one); default: the training env."""
     final_eval_episodes: int = 10
     """Episodes of the final evaluation of the saved run (policy and zero-action backbone); 0 skips it."""
     progress_bar: bool = True
@@ -175,6 +178,13 @@ def resolve_config(args: Args) -> TrainConfig:
     return config.replace(**changes) if changes else config
 
 
+def eval_config(args: Args, config: TrainConfig) -> TrainConfig:
+    """The config of the periodic evaluations: ``config`` with ``args.eval_env_kwargs`` applied."""
+    if not args.eval_env_kwargs:
+        return config
+    return config.replace(env_kwargs={**config.env_kwargs, **parse_overrides(args.eval_env_kwargs)})
+
+
 def default_run_dir(args: Args) -> Path:
     env = args.env_id.replace("/", "_").replace(":", "_")
     return Path("runs") / f"{args.algo}_{env}_s{args.seed}_{time.strftime('%Y%m%d-%H%M%S')}"
@@ -199,6 +209,7 @@ def prepare(args: Args) -> Plan:
     out = Path(args.out) if args.out else default_run_dir(args)
     check_new_run_dir(out, args.overwrite)
     fingerprint = env_fingerprint(config.env_id, config.env_kwargs)
+    check_env_kwargs(config.env_id, eval_config(args, config).env_kwargs)
     clear_run_dir(out)
     args = dataclasses.replace(args, out=str(out), overwrite=False)
     write_text(out / CONFIG, config.to_yaml())
@@ -312,7 +323,8 @@ def run(plan: Plan) -> Path:
     eval_env: VecEnv | None = None
     logger = None
     try:
-        eval_env = make_vec_env(config, 1, seed + EVAL_SEED_OFFSET, "dummy", training=False) if args.eval_freq > 0 else None
+        eval_env = (make_vec_env(eval_config(args, config), 1, seed + EVAL_SEED_OFFSET, "dummy", training=False)
+                    if args.eval_freq > 0 else None)
         seed_everything(seed, train_env, eval_env)
         model = _model(args, config, train_env, checkpoint)
         tensorboard = args.tensorboard and _available("tensorboard")

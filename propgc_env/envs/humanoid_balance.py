@@ -207,7 +207,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     `step` and `reset`: `tau_gc`, `tau_imp` (the impedance torque now), `tau_motor` (the last
     applied torque), `in_contact` (the backbone's contact rule on faulted readings), `contact`
     (true), `load_mass` (4, kg, as in privileged), `push_force` (3, N), `faults` (active faults,
-    strings), `time`, `base_height`, `tilt`, and in `step` `reward_terms`. With
+    strings), `time`, `base_height`, `tilt`, `posture_error` (RMS of $q - q_{nom}$ over the action
+    joints now, rad), and in `step` `reward_terms`. With
     `diagnostics=True`, `info["diagnostics"]` also holds, from the same readings and contact mask
     as the backbone's last update, the `tau_gc` of every other estimator (`direct`,
     `proportional`, `model_only`, `optimisation`) and `true`: the torque that holds the current
@@ -736,6 +737,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             "time": self._step_i * self.model.opt.timestep,
             "base_height": z,
             "tilt": tilt,
+            "posture_error": float(np.sqrt(np.mean((d.qpos[self._qpos_act] - self._q_nom_act) ** 2))),
         }
         if self.config.diagnostics:
             info["diagnostics"] = self._diagnostics()

@@ -1,0 +1,205 @@
+"""The report of a backbone x policy study (:mod:`agents.study`): a markdown file and its figures.
+
+From the trials' scores (as reported to Tune): per (backbone, suite) the fall rate, mean return
+and posture RMS (rad) of the policy and of the backbone alone, mean ± standard error over the
+training seeds (s.e. = std (ddof 1) / sqrt(seeds); the backbone alone is deterministic given the
+paired episode seeds, so its s.e. is 0); the episodes the policy made fall that the backbone
+alone survived; learning curves (fall rate on the curve suite vs env steps, mean ± s.e. over
+seeds per backbone, ``<stem>_curves.png``); a bar chart per suite (``<stem>_<suite>.png``); and
+a conclusion written from the numbers. Every file is written atomically.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from agents.atomic import replacing, write_text
+
+METRICS = (("fall_rate", "falls", "{:.0%}"), ("mean_return", "return", "{:.1f}"), ("posture_rms", "posture RMS (rad)", "{:.4f}"))
+"""(score key, column name, format of the mean and the s.e.)."""
+
+PROPORTIONAL = ("proportional_blend", "proportional")
+"""The proportional backbones, the stabilised one first."""
+
+
+def mean_se(values: Sequence[float]) -> tuple[float, float]:
+    """Mean and standard error (nan with one value)."""
+    v = np.asarray([x for x in values if x is not None], dtype=float)
+    if v.size == 0:
+        return float("nan"), float("nan")
+    return float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size)) if v.size > 1 else float("nan")
+
+
+def cell(results: list[dict[str, Any]], backbone: str, suite: str, arm: str, key: str) -> tuple[float, float]:
+    return mean_se([r["suites"][suite][arm][key] for r in results if r["backbone"] == backbone])
+
+
+def _fmt(fmt: str, m: float, se: float) -> str:
+    if np.isnan(m):
+        return "n/a"
+    return fmt.format(m) + ("" if np.isnan(se) else " ± " + fmt.format(se))
+
+
+def _backbones(results: list[dict[str, Any]]) -> list[str]:
+    return list(dict.fromkeys(r["backbone"] for r in results))
+
+
+def table(results: list[dict[str, Any]], suites: Sequence[str]) -> str:
+    lines = ["| backbone | suite | policy falls | backbone falls | policy return | backbone return "
+             "| policy posture RMS (rad) | backbone posture RMS (rad) | fell, backbone alone did not |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for b in _backbones(results):
+        for s in suites:
+            row = [b, s]
+            for key, _, fmt in METRICS:
+                row += [_fmt(fmt, *cell(results, b, s, "policy", key)), _fmt(fmt, *cell(results, b, s, "backbone", key))]
+            worse = [sum(p and not z for p, z in zip(r["suites"][s]["policy"]["falls"], r["suites"][s]["backbone"]["falls"]))
+                     for r in results if r["backbone"] == b]
+            row.append(" / ".join(str(w) for w in worse))
+            lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def plot_curves(results: list[dict[str, Any]], curve_suite: str, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for b in _backbones(results):
+        curves = [r["curve"] for r in results if r["backbone"] == b and r["curve"]["timesteps"]]
+        if not curves:
+            continue
+        n = min(len(c["timesteps"]) for c in curves)
+        steps = np.asarray(curves[0]["timesteps"][:n])
+        falls = np.asarray([c["fall_rate"][:n] for c in curves])
+        m = falls.mean(axis=0)
+        se = falls.std(axis=0, ddof=1) / np.sqrt(len(curves)) if len(curves) > 1 else np.zeros(n)
+        ax.plot(steps, m, marker="o", label=f"{b} ({len(curves)} seeds)")
+        ax.fill_between(steps, m - se, m + se, alpha=0.2)
+    ax.set_xlabel("env steps")
+    ax.set_ylabel(f"fall rate on {curve_suite}")
+    ax.set_ylim(-0.02, 1.02)
+    ax.legend(fontsize=8)
+    ax.set_title("learning curves (mean ± s.e. over seeds)")
+    fig.tight_layout()
+    with replacing(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_suite(results: list[dict[str, Any]], suite: str, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    bbs = _backbones(results)
+    x = np.arange(len(bbs))
+    fig, ax = plt.subplots(figsize=(1.4 * len(bbs) + 2, 3.5))
+    for k, (arm, label) in enumerate((("policy", "backbone + policy"), ("backbone", "backbone alone"))):
+        ms = [cell(results, b, suite, arm, "fall_rate") for b in bbs]
+        ax.bar(x + (k - 0.5) * 0.38, [m for m, _ in ms], 0.38, yerr=[0 if np.isnan(s) else s for _, s in ms],
+               capsize=3, label=label)
+    ax.set_xticks(x, bbs, rotation=20, fontsize=8)
+    ax.set_ylabel("fall rate")
+    ax.set_ylim(0, 1.05)
+    ax.set_title(f"{suite}: falls (mean ± s.e. over seeds)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    with replacing(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _rank(results: list[dict[str, Any]], suite: str) -> list[tuple[str, float, float, float]]:
+    """Backbones by the policy's fall rate on ``suite`` (then by higher return): (name, falls, s.e., return)."""
+    rows = []
+    for b in _backbones(results):
+        f, se = cell(results, b, suite, "policy", "fall_rate")
+        rows.append((b, f, se, cell(results, b, suite, "policy", "mean_return")[0]))
+    return sorted(rows, key=lambda r: (r[1], -r[3]))
+
+
+def _versus(results, suite: str, a: str, b: str) -> str:
+    """One sentence comparing backbone ``a`` + policy with ``b`` + policy on ``suite``."""
+    fa, sa = cell(results, a, suite, "policy", "fall_rate")
+    fb, sb = cell(results, b, suite, "policy", "fall_rate")
+    ra, rb = cell(results, a, suite, "policy", "mean_return")[0], cell(results, b, suite, "policy", "mean_return")[0]
+    noise = np.hypot(np.nan_to_num(sa), np.nan_to_num(sb))
+    if fa == fb:
+        verdict = "the same fall rate; by return " + ("the first is ahead" if ra > rb else "the second is ahead" if rb > ra else "they tie")
+    elif abs(fa - fb) > 2 * noise and noise > 0:
+        verdict = ("fewer" if fa < fb else "more") + " falls, by more than twice the combined s.e."
+    else:
+        verdict = ("fewer" if fa < fb else "more") + " falls, but within twice the combined s.e. (not a clear difference)"
+    return (f"on `{suite}`, {a} + policy falls in {_fmt('{:.0%}', fa, sa)} of episodes against {_fmt('{:.0%}', fb, sb)} "
+            f"for {b} + policy: {verdict}")
+
+
+def conclusion(results: list[dict[str, Any]], suites: Sequence[str]) -> str:
+    bbs = _backbones(results)
+    seeds = sorted({r["seed"] for r in results})
+    prop = next((p for p in PROPORTIONAL if p in bbs), None)
+    out = []
+    for suite, what in (("faults", "Under sensor faults"), ("loads", "Under loads")):
+        if suite not in suites:
+            out.append(f"{what}: suite `{suite}` was not evaluated.")
+            continue
+        best = _rank(results, suite)[0]
+        text = f"{what}, the best backbone + policy is {best[0]} ({_fmt('{:.0%}', best[1], best[2])} falls)"
+        if prop and "direct" in bbs:
+            text += "; " + _versus(results, suite, prop, "direct")
+        out.append(text + ".")
+    if "none" in bbs:
+        parts = []
+        for s in suites:
+            best = next((r for r in _rank(results, s) if r[0] != "none"), None)
+            if best is not None:
+                parts.append(_versus(results, s, best[0], "none"))
+        out.append("Against a policy on plain PD (`none`): " + "; ".join(parts) + ".")
+    else:
+        out.append("No policy on plain PD (`none`) was trained in this study.")
+    out.append(f"Seeds {seeds}; every cell trained for the same budget; the evaluation episodes are paired "
+               "(the same draws for every backbone, seed and arm) and were not used for training or tuning.")
+    return "\n\n".join(out)
+
+
+def write_report(study, results: list[dict[str, Any]], path: Path) -> Path:
+    """Write the markdown report and its figures (beside it, named after its stem); returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    suites = list(study.suites)
+    results = sorted(results, key=lambda r: (study.backbones.index(r["backbone"]), r["seed"]))
+    curves = plot_curves(results, study.curve_suite, path.with_name(f"{path.stem}_curves.png"))
+    bars = [plot_suite(results, s, path.with_name(f"{path.stem}_{s}.png")) for s in suites]
+    steps = sorted({r["n_timesteps"] for r in results if r["n_timesteps"] is not None})
+    wall = [r["wall_time_s"] for r in results if r["wall_time_s"] is not None]
+    wall_text = f"Training wall time per trial: {min(wall):.0f}-{max(wall):.0f} s. " if wall else ""
+    commits = sorted({str(r["git_commit"]) for r in results})
+    lines = [
+        f"# The backbone x policy study: `{study.name}`", "",
+        f"{study.algo.upper()} residual policies on `{study.env_id}` {study.env_kwargs or ''}, trained on the "
+        f"`{study.train_scenario}` scenario for {', '.join(map(str, steps))} env steps per cell; backbones "
+        f"{', '.join(f'`{b}`' for b in _backbones(results))} x seeds {sorted({r['seed'] for r in results})}. "
+        f"Each policy and each backbone alone (zero action) is scored on {study.episodes} deterministic episodes "
+        f"per suite, episode i of every cell reset with seed {study.eval_seed} + i. Mean ± s.e. over seeds. "
+        f"{wall_text}Commits: {', '.join(commits)}.",
+        "", "Reproduce: `python -m agents.study <study file>` (configs/studies/); the trials run on Ray Tune.", "",
+        "## Results", "", table(results, suites), "",
+        "The last column counts, per seed, the episodes in which the policy fell and the backbone alone did not.", "",
+        "## Learning curves", "",
+        f"Fall rate of the periodic evaluations ({study.curve_episodes} episodes on `{study.curve_suite}` every "
+        f"{study.eval_freq} steps; a fall is an episode shorter than the time limit).", "",
+        f"![learning curves]({curves.name})", "",
+        "## Falls per suite", "", *[f"![{s}]({b.name})" for s, b in zip(suites, bars)], "",
+        "## Conclusion", "", conclusion(results, suites), "",
+    ]
+    write_text(path, "\n".join(lines))
+    return path

@@ -1,0 +1,25 @@
+# The backbone x policy study of issue 11 (python -m agents.study configs/studies/backbones.yml):
+# a PPO residual policy per backbone x seed, all trained for the same budget on the `train`
+# scenario (a distribution covering every suite), then each policy and each backbone alone scored
+# on every suite with 50 paired episodes. Format: agents.study.StudyConfig.
+# Cost: 15 trials x 1M steps; at the ~350-700 steps/s of one trial on one core, about 0.5-1 h of
+# CPU per trial (2 trials at once on a 2-core machine: ~8-12 h), plus 7 suites x 50 episodes x 2
+# arms of scoring per trial (~12 min).
+name: backbones
+algo: ppo
+env_id: propgc_env/HumanoidBalance-v1
+agent_config: configs/agents/ppo.yml        # its v1 entry (PPO with target_kl)
+backbones: [proportional_blend, proportional, direct, model_only, none]
+seeds: [0, 1, 2]
+n_timesteps: 1000000                         # the budget the issue's 1M-step run used, per cell
+train_scenario: train
+env_kwargs: {robot: hrp4_class}
+suites: [default, paper, pushes, faults, loads, masses, friction, hard]
+episodes: 50
+eval_seed: 20000
+curve_suite: hard
+eval_freq: 50000
+curve_episodes: 10
+checkpoint_freq: 50000
+num_cpus: 2
+report: docs/learning.md
