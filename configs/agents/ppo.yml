@@ -21,6 +21,7 @@ propgc_env/HumanoidBalance-v1: &humanoid   # the stabilised backbone (v1's defau
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
+  target_kl: 0.02                # stop an update's epochs once approx_kl > 1.5 x 0.02 (issue 11: 0.07-0.4 without)
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5

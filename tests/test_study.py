@@ -1,0 +1,110 @@
+"""The backbone x policy study (agents.study) on Ray Tune: the smoke study runs its two trials,
+scores them on paired episodes (the backbone-alone arm is the same episode-for-episode as
+``propgc analyse backbones``), and writes the report from Tune's results; a study killed with
+SIGKILL mid-run finishes with ``--resume`` (a trial continues from its checkpoint); bad study
+files name the field."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("ray.tune")
+
+from agents.study import ROOT, load_study, study_from_dict  # noqa: E402
+from agents.study_report import mean_se  # noqa: E402
+
+SMOKE = ROOT / "configs" / "studies" / "smoke.yml"
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"}
+
+
+def study_cmd(out: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "agents.study", str(SMOKE), "--out", str(out), *extra]
+
+
+def run_study(out: Path, *extra: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    proc = subprocess.run(study_cmd(out, *extra), cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=timeout)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return proc
+
+
+def check_report(out: Path) -> None:
+    from agents.study import collect
+
+    text = (out / "learning.md").read_text()
+    for b in ("proportional_blend", "none"):
+        assert f"| {b} | hard |" in text
+    assert "## Conclusion" in text and "plain PD" in text
+    for png in ("learning_curves.png", "learning_hard.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    results = collect(out / "tune")                       # from Tune's files, not from memory
+    assert sorted(r["name"] for r in results) == ["none_s0", "proportional_blend_s0"]
+    for r in results:
+        assert r["n_timesteps"] == 2048
+        assert r["curve"]["timesteps"] == [1024, 2048]
+        for arm in ("policy", "backbone"):
+            s = r["suites"]["hard"][arm]
+            assert len(s["falls"]) == 2 and s["fall_rate"] == sum(s["falls"]) / 2
+            assert 0.0 < s["posture_rms"] < 0.5            # rad: a standing robot, not NaN
+    return results
+
+
+def test_smoke_study_trains_scores_paired_and_writes_the_report(tmp_path):
+    from propgc_env.experiments.suites import run_cell
+
+    out = tmp_path / "smoke"
+    t = time.perf_counter()
+    run_study(out)
+    print(f"smoke study: {time.perf_counter() - t:.0f} s")
+    results = check_report(out)
+    # The zero-action arm is the backbone alone on the same seeded episodes as the analysis tool.
+    blend = next(r for r in results if r["backbone"] == "proportional_blend")
+    cell = run_cell("proportional_blend", 200, "hard", 2, seed=20_000)
+    assert [int(f) for f in blend["suites"]["hard"]["backbone"]["falls"]] == cell.fell
+    assert blend["suites"]["hard"]["backbone"]["posture_rms"] == pytest.approx(cell.posture_rms, rel=1e-6)
+    # A second start in the same folder is refused, naming --resume.
+    again = subprocess.run(study_cmd(out), cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=60)
+    assert again.returncode == 2 and "not empty; give --resume" in again.stderr
+
+
+@pytest.mark.slow
+def test_a_study_killed_mid_run_finishes_with_resume(tmp_path):
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(study_cmd(out), cwd=ROOT, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 240
+        while not list((out / "runs").glob("*/checkpoints/step_*")):   # a trial has saved a checkpoint
+            assert proc.poll() is None, "the study ended before its first checkpoint"
+            assert time.monotonic() < deadline, "no checkpoint within 240 s"
+            time.sleep(0.2)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)           # the study and the Ray processes it started
+        proc.wait()
+    assert not (out / "learning.md").exists()
+    run_study(out, "--resume")
+    results = check_report(out)
+    assert len(results) == 2
+    resumed = [r for r in results if r["name"] and (out / "runs" / r["name"] / "run.json").read_text().count("from_step")]
+    assert resumed, "no trial continued from its checkpoint"
+
+
+def test_bad_study_files_name_the_field(tmp_path):
+    good = load_study(SMOKE)
+    assert good.backbones == ("proportional_blend", "none") and good.seeds == (0,)
+    raw = {"name": "x", "backbones": ["none"], "seeds": [0], "n_timesteps": 10}
+    with pytest.raises(ValueError, match="unknown field 'seed'"):
+        study_from_dict({**raw, "seed": 1}, "s.yml")
+    with pytest.raises(ValueError, match="'seeds' must be a non-empty list without repeats"):
+        study_from_dict({**raw, "seeds": [0, 0]}, "s.yml")
+    with pytest.raises(ValueError, match="'n_timesteps' must be an integer >= 1"):
+        study_from_dict({**raw, "n_timesteps": 0}, "s.yml")
+    with pytest.raises(ValueError, match="'env_kwargs' must be a mapping without 'backbone'"):
+        study_from_dict({**raw, "env_kwargs": {"backbone": "direct"}}, "s.yml")
+    assert mean_se([0.0, 1.0]) == pytest.approx((0.5, 0.5))
