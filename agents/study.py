@@ -19,18 +19,18 @@ Resuming. After a kill (of the command or of a trial), ``--resume`` restores the
 trial that runs again continues its training from its run folder's latest checkpoint
 (``agents.train --resume``), or starts it afresh if it had none yet; its scores are kept once
 written. Ray runs locally by default (``num_cpus`` CPUs, one per trial, no dashboard; its
-temporary files under ``/tmp/ray-study-*``), or on the cluster at ``--address``, whose nodes need
+temporary files in ``/tmp/ray-study-<hash of OUT>``, removed at the end), or on the cluster at ``--address``, whose nodes need
 this checkout importable (same commit) and ``OUT`` on storage they share.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import os
 import shutil
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -276,13 +276,14 @@ def run_study(study: StudyConfig, out: Path, address: str | None = None, resume:
 
     out = out.resolve()
     temp = None
-    if address is None:
-        temp = tempfile.mkdtemp(prefix="ray-study-", dir="/tmp")  # Ray's socket paths must stay short
+    if address is None:   # short (Ray's socket paths), one per study folder: a resume reuses and removes a killed run's
+        temp = Path("/tmp") / f"ray-study-{hashlib.sha1(str(out).encode()).hexdigest()[:12]}"
+        temp.mkdir(exist_ok=True)
     pythonpath = os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])
     try:
         init = dict(include_dashboard=False, log_to_driver=False, runtime_env={"env_vars": {"PYTHONPATH": pythonpath}})
         if address is None:
-            ray.init(num_cpus=study.num_cpus, _temp_dir=temp, **init)
+            ray.init(num_cpus=study.num_cpus, _temp_dir=str(temp), **init)
         else:
             ray.init(address=address, **init)
         trainable = tune.with_resources(run_trial, {"cpu": 1})

@@ -239,7 +239,7 @@ def test_agents_modules_import_each_other_without_a_circle():
                 deps.update(a.name.split(".")[1] for a in node.names if a.name.startswith("agents."))
         graph[path.stem] = deps
     graphlib.TopologicalSorter(graph).prepare()  # CycleError on a circle
-    assert not any("train" in deps for deps in graph.values())  # nothing depends on the training script
+    assert not any("train" in deps for name, deps in graph.items() if name != "study")  # only the study driver calls it
     assert "evaluate" in graph["train"]  # train evaluates its saved run through evaluate, one way
 
 
