@@ -207,7 +207,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     `step` and `reset`: `tau_gc`, `tau_imp` (the impedance torque now), `tau_motor` (the last
     applied torque), `in_contact` (the backbone's contact rule on faulted readings), `contact`
     (true), `load_mass` (4, kg, as in privileged), `push_force` (3, N), `faults` (active faults,
-    strings), `time`, `base_height`, `tilt`, and in `step` `reward_terms`. With
+    strings), `time`, `base_height`, `tilt`, `posture_error` (RMS of $q - q_{nom}$ over the action
+    joints now, rad), and in `step` `reward_terms`. With
     `diagnostics=True`, `info["diagnostics"]` also holds, from the same readings and contact mask
     as the backbone's last update, the `tau_gc` of every other estimator (`direct`,
     `proportional`, `model_only`, `optimisation`) and `true`: the torque that holds the current
@@ -408,6 +409,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         # constants
         self._mass0 = m.body_mass.copy()
         self._inertia0 = m.body_inertia.copy()
+        self._friction0 = m.dof_frictionloss[idx.dof_ids].copy()
         mm = self.backbone.mm
         self._weight = mm.total_mass * float(np.linalg.norm(m.opt.gravity))
         self._leg = mm.joint_sensor.any(axis=1) | ~mm.compensated     # joints whose subtree holds a foot
@@ -453,10 +455,15 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         super().reset(seed=seed)
         rng = self.np_random
         m, d, std = self.model, self.data, self._standing
-        ep = sample_episode(self.scenario, rng, self._bodies.attach, self._bodies.push_body, self._m, m.nbody)
+        ep = sample_episode(self.scenario, rng, self._bodies.attach, self._bodies.push_body, self._m, m.nbody,
+                            len(self._idx.dof_ids))
         self._episode = ep
         m.body_mass[:] = self._mass0 * ep.mass_factor
         m.body_inertia[:] = self._inertia0 * ep.mass_factor[:, None]
+        friction = self._friction0                # N·m; the controller's model keeps the nominal one
+        if ep.friction_factor is not None:
+            friction = (friction + self.scenario.joint_friction.base) * ep.friction_factor
+        m.dof_frictionloss[self._idx.dof_ids] = friction
 
         mujoco.mj_resetData(m, d)
         d.qpos[:] = std.qpos
@@ -730,6 +737,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             "time": self._step_i * self.model.opt.timestep,
             "base_height": z,
             "tilt": tilt,
+            "posture_error": float(np.sqrt(np.mean((d.qpos[self._qpos_act] - self._q_nom_act) ** 2))),
         }
         if self.config.diagnostics:
             info["diagnostics"] = self._diagnostics()
