@@ -1,14 +1,25 @@
-"""Env throughput: ``propgc_env/HumanoidBalance-v0`` steps/s against the raw physics inside it.
+"""Env throughput: ``propgc_env/HumanoidBalance-v0`` against the raw physics inside it and
+against Gymnasium's ``Humanoid-v5``, in simulated seconds per wall second and in PPO steps/s.
 
-One env step (policy_hz = 50: 20 physics steps of 1 ms, 4 backbone updates at 200 Hz) is timed
-against the raw physics it contains: its ``mj_step`` calls replayed on a copy of its state with
-the same motor commands and applied forces (the same model, with its affine actuators),
-interleaved step by step in the same run; the ratio is the env's overhead factor (target
-<= 1.3). Gymnasium's ``Humanoid-v5``
-steps/s is printed beside it for scale (it steps 5 ms of physics per env step).
+1. Overhead. One env step (at the defaults: 20 physics steps of 1 ms, 4 backbone updates at
+   200 Hz) is timed against the raw physics it contains: its ``mj_step`` calls replayed on a
+   copy of its state with the same motor commands and applied forces (the same model, with its
+   affine actuators), interleaved step by step in the same run; the ratio is the env's overhead
+   factor (target <= 1.3).
+2. Simulated seconds per wall second: env dt (0.02 s) / wall time per env step, zero and random
+   action, beside ``Humanoid-v5``'s (dt 0.015 s, random action) from the same repeats; their
+   ratio per repeat is printed.
+3. PPO: SB3 PPO learning ``--ppo-steps`` env steps with one env (DummyVecEnv + VecNormalize, the
+   hyperparameters of ``configs/agents/ppo.yml`` for HumanoidBalance-v0, used for both envs),
+   ``torch.set_num_threads(1)``; steps/s of the whole ``learn`` call.
+
+With ``--candidate '{"timestep": 0.005, "integrator": "implicitfast"}'`` a second
+configuration of the env (these keywords on top of the others) is measured in the same run,
+interleaved with the first, and the ratios candidate / env are printed.
 
     python benchmarks/bench_env.py [--steps 2000] [--robot hrp4_class] [--backbone proportional]
-                                   [--scenario default] [--repeats 3]
+        [--scenario default] [--repeats 3] [--ppo-steps 4096] [--ppo-repeats 2]
+        [--env-kwargs JSON] [--candidate JSON]
 
 The repeat with the fastest env step is reported (the machine may be shared); the ratio of
 every repeat is printed too. The exit status is 1 when the raw physics did not replay the env's
@@ -18,6 +29,7 @@ state bit for bit: the ratio then compares different physics and is not valid.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 
@@ -108,46 +120,125 @@ def time_reference(env: gym.Env, steps: int, rng: np.random.Generator) -> float:
     return total / steps
 
 
+HUMANOID_V5_DT = 0.015
+"""Humanoid-v5's env step: frame_skip 5 x 3 ms, s."""
+
+
+def time_ppo(make, steps: int, seed: int = 0) -> float:
+    """Steps/s of SB3 PPO learning ``steps`` env steps on one env made by ``make`` (DummyVecEnv +
+    VecNormalize, the HumanoidBalance-v0 hyperparameters of configs/agents/ppo.yml)."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from agents.config import config_path, load_train_config
+
+    torch.set_num_threads(1)
+    cfg = load_train_config(config_path("ppo"), "propgc_env/HumanoidBalance-v0")
+    n = cfg.normalize
+    venv = VecNormalize(DummyVecEnv([make]), norm_obs=n.norm_obs, norm_reward=n.norm_reward, clip_obs=n.clip_obs,
+                        clip_reward=n.clip_reward, gamma=cfg.hyperparams.gamma)
+    model = PPO(cfg.policy, venv, seed=seed, device="cpu", verbose=0, **cfg.algo_kwargs())
+    t = time.perf_counter()
+    model.learn(total_timesteps=steps)
+    wall = time.perf_counter() - t
+    venv.close()
+    return model.num_timesteps / wall
+
+
 def main() -> int:
-    """Print the table; 0, or 1 when the replay check failed (see module docstring)."""
+    """Print the tables; 0, or 1 when the replay check failed (see module docstring)."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--steps", type=positive_int, default=2000, help="env steps per timed run")
     p.add_argument("--robot", default="hrp4_class")
     p.add_argument("--backbone", default="proportional")
     p.add_argument("--scenario", default="default")
     p.add_argument("--repeats", type=positive_int, default=3, help="timed runs per case; the fastest is reported")
+    p.add_argument("--ppo-steps", type=int, default=4096, help="PPO env steps per run (0: no PPO measurement)")
+    p.add_argument("--ppo-repeats", type=positive_int, default=2, help="PPO runs per env; the fastest is reported")
+    p.add_argument("--env-kwargs", type=json.loads, default={}, help="JSON: further keywords of the env")
+    p.add_argument("--candidate", type=json.loads, default=None,
+                   help="JSON: keywords of a second configuration measured beside the first")
     args = p.parse_args()
+    if args.ppo_steps < 0:
+        p.error(f"--ppo-steps must be >= 0, got {args.ppo_steps}")
 
-    env = gym.make("propgc_env/HumanoidBalance-v0", robot=args.robot, backbone=args.backbone,
-                   scenario=args.scenario)
-    u = env.unwrapped
+    base_kwargs = dict(robot=args.robot, backbone=args.backbone, scenario=args.scenario, **args.env_kwargs)
+    configs = {"env": base_kwargs}
+    if args.candidate is not None:
+        configs["candidate"] = {**base_kwargs, **args.candidate}
+    envs = {k: gym.make("propgc_env/HumanoidBalance-v0", **kw) for k, kw in configs.items()}
     rng = np.random.default_rng(0)
-    time_interleaved(env, 200, rng, zero=True)                          # warm-up (JIT, caches)
-    zero = [time_interleaved(env, args.steps, rng, zero=True) for _ in range(args.repeats)]
-    rand = [time_interleaved(env, args.steps, rng, zero=False) for _ in range(args.repeats)]
+    for env in envs.values():
+        time_interleaved(env, 200, rng, zero=True)                       # warm-up (JIT, caches)
     ref = gym.make("Humanoid-v5")
-    ref_step = min(time_reference(ref, args.steps, rng) for _ in range(args.repeats))
+    time_reference(ref, 200, rng)
+    zero = {k: [] for k in envs}
+    rand = {k: [] for k in envs}
+    v5 = []
+    for _ in range(args.repeats):                  # interleaved: every case once per repeat
+        for k, env in envs.items():
+            zero[k].append(time_interleaved(env, args.steps, rng, zero=True))
+        for k, env in envs.items():
+            rand[k].append(time_interleaved(env, args.steps, rng, zero=False))
+        v5.append(time_reference(ref, args.steps, rng))
 
     def best(runs):                                # the repeat with the fastest env step
         return min(runs, key=lambda r: r[0])
 
-    (z_env, z_raw, _), (r_env, r_raw, _) = best(zero), best(rand)
-    print(f"robot {args.robot}, backbone {args.backbone}, scenario {args.scenario}: "
-          f"{u.frame_skip} physics steps ({u.model.opt.timestep * 1e3:g} ms) and "
-          f"{u.backbone_hz // u.policy_hz} backbone updates per env step")
-    print(f"{'':40s}{'steps/s':>10s}{'us/step':>10s}")
-    rows = [("HumanoidBalance-v0, zero action", z_env), (f"  its raw physics (mj_step x {u.frame_skip})", z_raw),
-            ("HumanoidBalance-v0, random action", r_env), (f"  its raw physics (mj_step x {u.frame_skip})", r_raw),
-            ("Gymnasium Humanoid-v5, random action", ref_step)]
-    for name, s in rows:
-        print(f"{name:40s}{1.0 / s:10.0f}{s * 1e6:10.0f}")
     ratios = lambda runs: ", ".join(f"{e / p:.2f}" for e, p, _ in runs)     # noqa: E731
-    print(f"ratio env step / raw physics (target <= 1.3): zero action {z_env / z_raw:.2f} "
-          f"(repeats: {ratios(zero)}), random {r_env / r_raw:.2f} (repeats: {ratios(rand)})")
-    same = all(r[2] for r in zero + rand)
+    same = True
+    for k, env in envs.items():
+        u = env.unwrapped
+        (z_env, z_raw, _), (r_env, r_raw, _) = best(zero[k]), best(rand[k])
+        extra = "" if k == "env" else " " + json.dumps(args.candidate)
+        print(f"{k}{extra}: robot {args.robot}, backbone {args.backbone}, scenario {args.scenario}: "
+              f"{u.frame_skip} physics steps ({u.model.opt.timestep * 1e3:g} ms, "
+              f"{mujoco.mjtIntegrator(u.model.opt.integrator).name}) and "
+              f"{u.backbone_hz // u.policy_hz} backbone updates ({u.backbone_hz} Hz) per env step")
+        print(f"{'':40s}{'steps/s':>10s}{'us/step':>10s}{'sim s/s':>10s}")
+        rows = [("HumanoidBalance-v0, zero action", z_env, u.dt),
+                (f"  its raw physics (mj_step x {u.frame_skip})", z_raw, u.dt),
+                ("HumanoidBalance-v0, random action", r_env, u.dt),
+                (f"  its raw physics (mj_step x {u.frame_skip})", r_raw, u.dt)]
+        for name, sec, dt in rows:
+            print(f"{name:40s}{1.0 / sec:10.0f}{sec * 1e6:10.0f}{dt / sec:10.1f}")
+        print(f"ratio env step / raw physics (target <= 1.3): zero action {z_env / z_raw:.2f} "
+              f"(repeats: {ratios(zero[k])}), random {r_env / r_raw:.2f} (repeats: {ratios(rand[k])})")
+        print(f"overhead per env step: {(z_env - z_raw) * 1e6:.0f} us "
+              f"({(z_env - z_raw) * 1e6 / (u.backbone_hz // u.policy_hz):.0f} us per backbone update)")
+        per = [(u.dt / z[0]) / (HUMANOID_V5_DT / h) for z, h in zip(zero[k], v5)]
+        print(f"simulated s per wall s / Humanoid-v5's (same repeat): zero action "
+              f"{', '.join(f'{x:.2f}' for x in per)}; random "
+              f"{', '.join(f'{(u.dt / r[0]) / (HUMANOID_V5_DT / h):.2f}' for r, h in zip(rand[k], v5))}")
+        print()
+        same = same and all(r[2] for r in zero[k] + rand[k])
+    v5_best = min(v5)
+    print(f"{'Gymnasium Humanoid-v5, random action':40s}{1.0 / v5_best:10.0f}{v5_best * 1e6:10.0f}"
+          f"{HUMANOID_V5_DT / v5_best:10.1f}")
+    if "candidate" in envs:
+        dt_c, dt_e = envs["candidate"].unwrapped.dt, envs["env"].unwrapped.dt
+        sp = [(dt_c / c[0]) / (dt_e / e[0]) for c, e in zip(zero["candidate"], zero["env"])]
+        print(f"candidate / env, simulated s per wall s, zero action (same repeat): {', '.join(f'{x:.2f}' for x in sp)}")
     print(f"raw physics replays the env's state bit for bit: {same}")
-    print(f"overhead per env step: {(z_env - z_raw) * 1e6:.0f} us "
-          f"({(z_env - z_raw) * 1e6 / (u.backbone_hz // u.policy_hz):.0f} us per backbone update)")
+
+    if args.ppo_steps:
+        makers = {k: (lambda kw=kw: gym.make("propgc_env/HumanoidBalance-v0", **kw)) for k, kw in configs.items()}
+        makers["Humanoid-v5"] = lambda: gym.make("Humanoid-v5")
+        ppo = {k: [] for k in makers}
+        for _ in range(args.ppo_repeats):          # interleaved, like the steps above
+            for k, make in makers.items():
+                ppo[k].append(time_ppo(make, args.ppo_steps))
+        print(f"\nPPO, one env, {args.ppo_steps} steps, torch 1 thread (steps/s, fastest of {args.ppo_repeats}; runs):")
+        for k, runs in ppo.items():
+            print(f"  {k:12s}{max(runs):8.0f}   ({', '.join(f'{x:.0f}' for x in runs)})")
+        for k in configs:
+            r = [a / b for a, b in zip(ppo[k], ppo["Humanoid-v5"])]
+            print(f"  {k} / Humanoid-v5 (same repeat): {', '.join(f'{x:.2f}' for x in r)}")
+        if "candidate" in configs:
+            r = [a / b for a, b in zip(ppo["candidate"], ppo["env"])]
+            print(f"  candidate / env (same repeat): {', '.join(f'{x:.2f}' for x in r)}")
+
     if not same:
         print("error: the raw physics did not reproduce the env's state; the ratio above is not valid", file=sys.stderr)
         return 1
