@@ -7,7 +7,7 @@ N·m/rad, ``kd`` in N·m·s/rad, for the impedance law ``tau_imp = -kp (q - q_d)
 
 * :func:`stiff`: the robot's stiff position gains (its YAML / parameter table).
 * :func:`with_impedance`: stiff, with a given impedance ``(K, D)`` on some joints (the paper's
-  Fig. 3 / Fig. 4 protocols).
+  Fig. 3 / Fig. 4 protocols; :func:`named_joints` turns joint names into the mask).
 * :func:`compliant`: the env's rule for the gains of its compliant joints.
 * :func:`configure_actuators`: a model's motors turned into affine actuators that evaluate the
   impedance at every physics step.
@@ -30,7 +30,7 @@ def stiff(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     return robot.kp.copy(), robot.kd.copy()
 
 
-def joint_mask(robot: Robot, joints: tuple[str, ...]) -> np.ndarray:
+def named_joints(robot: Robot, joints: tuple[str, ...]) -> np.ndarray:
     """(n,) bool: the named joints; ValueError naming the robot if one is not a controlled joint."""
     mask = np.array([j in joints for j in robot.joints])
     if mask.sum() != len(set(joints)):

@@ -214,7 +214,7 @@ def test_compliant_rule_scales_the_stiff_gains_on_the_compliant_joints_only():
 
 def test_with_impedance_sets_K_and_D_on_the_named_joints():
     rb = robots.load("hrp4_class")
-    hips = gains.joint_mask(rb, tuple(rb.config.hips))
+    hips = gains.named_joints(rb, tuple(rb.config.hips))
     assert hips.sum() == len(rb.config.hips)
     kp, kd = gains.with_impedance(rb, hips, 100.0, 5.0)
     assert (kp[hips] == 100.0).all() and (kd[hips] == 5.0).all()
@@ -222,7 +222,7 @@ def test_with_impedance_sets_K_and_D_on_the_named_joints():
     skp, skd = gains.stiff(rb)
     assert np.array_equal(skp, rb.kp) and skp is not rb.kp and np.array_equal(skd, rb.kd)
     with pytest.raises(ValueError, match="unknown joints"):
-        gains.joint_mask(rb, ("NO_SUCH_JOINT",))
+        gains.named_joints(rb, ("NO_SUCH_JOINT",))
 
 
 def test_configured_actuators_apply_clipped_impedance_plus_ctrl():

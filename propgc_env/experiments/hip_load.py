@@ -117,7 +117,7 @@ def run(robot: Robot, hold: float = 10.0, ramp: float = 1.0, still_s: float = 5.
         raise ValueError(f"need 0 < still_s < hold, got {still_s}, {hold}")
     bodies = common.body_ids(robot, tuple(robot.config.load_bodies))
     schedule = paper_hip_load_schedule(tuple(int(b) for b in bodies), hold=hold)
-    kp, kd = gains.with_impedance(robot, gains.joint_mask(robot, tuple(robot.config.hips)), K_HIP, D_HIP)
+    kp, kd = gains.with_impedance(robot, gains.named_joints(robot, tuple(robot.config.hips)), K_HIP, D_HIP)
     cols = [robot.joints.index(j) for j in robot.config.hips[:2]]
     out = {}
     for name in runs:

@@ -124,7 +124,7 @@ def run(robot: Robot, K: float = K_KNEE, D: float = D_KNEE, mass: float = 5.0, l
     names = load_bodies(robot, load_at)
     bodies = common.body_ids(robot, names)
     schedule = LoadSchedule((LoadStep(t_load, mass),), tuple(int(b) for b in bodies))
-    kp, kd = gains.with_impedance(robot, gains.joint_mask(robot, tuple(robot.config.knees)), K, D)
+    kp, kd = gains.with_impedance(robot, gains.named_joints(robot, tuple(robot.config.knees)), K, D)
     runs = {}
     for est in in_loop:
         data = common.settled(robot)

@@ -155,7 +155,7 @@ def run(robot: Robot, drop: float = 0.03, t_release: float = 0.5, release_s: flo
         if gain_set == "stiff":
             kp, kd = gains.stiff(robot)
         elif gain_set == "hips":
-            kp, kd = gains.with_impedance(robot, gains.joint_mask(robot, tuple(robot.config.hips)), K_HIP, D_HIP)
+            kp, kd = gains.with_impedance(robot, gains.named_joints(robot, tuple(robot.config.hips)), K_HIP, D_HIP)
         else:
             raise ValueError(f"unknown gain set {gain_set!r}; choose from {GAIN_SETS}")
         for variant in variants:
