@@ -1,4 +1,4 @@
-"""Env throughput: ``propgc_env/HumanoidBalance-v0`` against the raw physics inside it and
+"""Env throughput: ``propgc_env/HumanoidBalance-v1`` against the raw physics inside it and
 against Gymnasium's ``Humanoid-v5``, in simulated seconds per wall second and in PPO steps/s.
 
 1. Overhead. One env step (at the defaults: 20 physics steps of 1 ms, 4 backbone updates at
@@ -10,7 +10,7 @@ against Gymnasium's ``Humanoid-v5``, in simulated seconds per wall second and in
    action, beside ``Humanoid-v5``'s (dt 0.015 s, random action) from the same repeats; their
    ratio per repeat is printed.
 3. PPO: SB3 PPO learning ``--ppo-steps`` env steps with one env (DummyVecEnv + VecNormalize, the
-   hyperparameters of ``configs/agents/ppo.yml`` for HumanoidBalance-v0, used for both envs),
+   hyperparameters of ``configs/agents/ppo.yml`` for HumanoidBalance-v1, used for both envs),
    ``torch.set_num_threads(1)``; steps/s of the whole ``learn`` call.
 
 With ``--candidate '{"timestep": 0.005, "integrator": "implicitfast"}'`` a second
@@ -38,6 +38,7 @@ import mujoco
 import numpy as np
 
 import propgc_env  # noqa: F401  (registers the env)
+from propgc_env.envs import HUMANOID_BALANCE_ID
 
 
 def positive_int(text: str) -> int:
@@ -126,7 +127,7 @@ HUMANOID_V5_DT = 0.015
 
 def time_ppo(make, steps: int, seed: int = 0) -> float:
     """Steps/s of SB3 PPO learning ``steps`` env steps on one env made by ``make`` (DummyVecEnv +
-    VecNormalize, the HumanoidBalance-v0 hyperparameters of configs/agents/ppo.yml)."""
+    VecNormalize, the HumanoidBalance-v1 hyperparameters of configs/agents/ppo.yml)."""
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
@@ -134,7 +135,7 @@ def time_ppo(make, steps: int, seed: int = 0) -> float:
     from agents.config import config_path, load_train_config
 
     torch.set_num_threads(1)
-    cfg = load_train_config(config_path("ppo"), "propgc_env/HumanoidBalance-v0")
+    cfg = load_train_config(config_path("ppo"), HUMANOID_BALANCE_ID)
     n = cfg.normalize
     venv = VecNormalize(DummyVecEnv([make]), norm_obs=n.norm_obs, norm_reward=n.norm_reward, clip_obs=n.clip_obs,
                         clip_reward=n.clip_reward, gamma=cfg.hyperparams.gamma)
@@ -151,7 +152,7 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--steps", type=positive_int, default=2000, help="env steps per timed run")
     p.add_argument("--robot", default="hrp4_class")
-    p.add_argument("--backbone", default="proportional")
+    p.add_argument("--backbone", default="proportional_blend")
     p.add_argument("--scenario", default="default")
     p.add_argument("--repeats", type=positive_int, default=3, help="timed runs per case; the fastest is reported")
     p.add_argument("--ppo-steps", type=int, default=4096, help="PPO env steps per run (0: no PPO measurement)")
@@ -167,7 +168,7 @@ def main() -> int:
     configs = {"env": base_kwargs}
     if args.candidate is not None:
         configs["candidate"] = {**base_kwargs, **args.candidate}
-    envs = {k: gym.make("propgc_env/HumanoidBalance-v0", **kw) for k, kw in configs.items()}
+    envs = {k: gym.make(HUMANOID_BALANCE_ID, **kw) for k, kw in configs.items()}
     rng = np.random.default_rng(0)
     for env in envs.values():
         time_interleaved(env, 200, rng, zero=True)                       # warm-up (JIT, caches)
@@ -197,9 +198,9 @@ def main() -> int:
               f"{mujoco.mjtIntegrator(u.model.opt.integrator).name}) and "
               f"{u.backbone_hz // u.policy_hz} backbone updates ({u.backbone_hz} Hz) per env step")
         print(f"{'':40s}{'steps/s':>10s}{'us/step':>10s}{'sim s/s':>10s}")
-        rows = [("HumanoidBalance-v0, zero action", z_env, u.dt),
+        rows = [("HumanoidBalance-v1, zero action", z_env, u.dt),
                 (f"  its raw physics (mj_step x {u.frame_skip})", z_raw, u.dt),
-                ("HumanoidBalance-v0, random action", r_env, u.dt),
+                ("HumanoidBalance-v1, random action", r_env, u.dt),
                 (f"  its raw physics (mj_step x {u.frame_skip})", r_raw, u.dt)]
         for name, sec, dt in rows:
             print(f"{name:40s}{1.0 / sec:10.0f}{sec * 1e6:10.0f}{dt / sec:10.1f}")
@@ -223,7 +224,7 @@ def main() -> int:
     print(f"raw physics replays the env's state bit for bit: {same}")
 
     if args.ppo_steps:
-        makers = {k: (lambda kw=kw: gym.make("propgc_env/HumanoidBalance-v0", **kw)) for k, kw in configs.items()}
+        makers = {k: (lambda kw=kw: gym.make(HUMANOID_BALANCE_ID, **kw)) for k, kw in configs.items()}
         makers["Humanoid-v5"] = lambda: gym.make("Humanoid-v5")
         ppo = {k: [] for k in makers}
         for _ in range(args.ppo_repeats):          # interleaved, like the steps above
