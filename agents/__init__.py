@@ -11,7 +11,6 @@
 - :mod:`agents.callbacks`   SB3 callbacks of a run: checkpoints, signals, evaluation, episode logs
 - :mod:`agents.episodes`    falls and per-episode reward terms, for evaluation and training logs
 - :mod:`agents.logs`        progress.csv and TensorBoard logs that continue across a resume
-- :mod:`agents.atomic`      atomic file and folder writes
 - :mod:`agents.extras`      optional packages (progress bar, TensorBoard, mp4) and what is lost without them
 - :mod:`agents.cli`         dataclass -> argparse, field docstrings as ``--help``
 - :mod:`agents.jsonio`      strict JSON output

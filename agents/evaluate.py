@@ -36,7 +36,7 @@ from typing import Any, Callable
 import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 
-from agents.atomic import replacing, write_text
+from propgc_env.atomic import replacing, write_text
 from agents.cli import parse_args
 from agents.config import TrainConfig, parse_overrides
 from agents.envs import check_env_kwargs, make_vec_env

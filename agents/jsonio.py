@@ -3,7 +3,7 @@
 ``json.dumps`` would write NaN as the bare token ``NaN`` (not JSON: strict parsers reject the
 file) and cannot encode numpy scalars or arrays; :func:`jsonable` fixes both, and an object it
 does not know is a ``TypeError`` rather than a silently stringified value. Files are written
-atomically (:mod:`agents.atomic`).
+atomically (:mod:`propgc_env.atomic`).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.atomic import write_text
+from propgc_env.atomic import write_text
 
 
 def jsonable(obj: Any) -> Any:

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from stable_baselines3.common.logger import CSVOutputFormat, HumanOutputFormat, KVWriter, Logger, TensorBoardOutputFormat
 
-from agents.atomic import write_text
+from propgc_env.atomic import write_text
 from agents.runs import PROGRESS, TENSORBOARD
 
 STEP_COLUMN = "time/total_timesteps"

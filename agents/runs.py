@@ -15,7 +15,7 @@ and load of its files.
 A *policy folder* (``checkpoints/step_<k>/``, ``best/step_<k>/``) holds ``model.zip``,
 ``vecnormalize.pkl`` (when the run normalises), ``policy.json`` (``num_timesteps`` and what else
 the writer records) and, in a checkpoint of an off-policy algorithm, ``replay_buffer.pkl``. It
-is written into a temporary folder and renamed in one step (:func:`agents.atomic.new_folder`),
+is written into a temporary folder and renamed in one step (:func:`propgc_env.atomic.new_folder`),
 so its files always belong together and a folder named ``step_<k>`` is always complete; of
 several, the one with the largest ``(k, j)`` is the current one, and older ones are removed only
 once a newer one is complete.
@@ -45,7 +45,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-from agents.atomic import new_folder, remove_tree, replacing
+from propgc_env.atomic import new_folder, remove_tree, replacing
 from agents.config import TrainConfig, load_agent_file
 from agents.jsonio import write_json
 

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.atomic import write_text
+from propgc_env.atomic import write_text
 from agents.cli import parse_args
 from agents.jsonio import write_json
 from agents.runs import CHECKPOINTS, EVALUATIONS, RUN_JSON, latest_policy, read_json

@@ -16,7 +16,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from agents.atomic import replacing, write_text
+from propgc_env.atomic import replacing, write_text
 
 METRICS = (("fall_rate", "falls", "{:.0%}"), ("mean_return", "return", "{:.1f}"), ("posture_rms", "posture RMS (rad)", "{:.4f}"))
 """(score key, column name, format of the mean and the s.e.)."""

@@ -10,7 +10,7 @@ evaluate or reproduce the run: ``model.zip`` with its ``vecnormalize.pkl``, the 
 wall time, steps/s, final evaluation of the policy against the zero-action backbone),
 ``evaluations.npz`` and ``best/``, ``progress.csv`` and TensorBoard logs in ``tb/``.
 
-Crash safety. Every file is written atomically (:mod:`agents.atomic`). Every ``--checkpoint-freq``
+Crash safety. Every file is written atomically (:mod:`propgc_env.atomic`). Every ``--checkpoint-freq``
 env steps the model, its VecNormalize statistics and its step count (plus the replay buffer of
 an off-policy algorithm) are saved together in ``checkpoints/step_<k>/``. Ctrl-C (SIGINT) or
 SIGTERM stops at the next env step, saves a checkpoint and exits 0; after a SIGKILL the latest
@@ -47,7 +47,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecEnv
 
-from agents.atomic import remove_tree, write_text
+from propgc_env.atomic import remove_tree, write_text
 from agents.callbacks import Checkpoints, Clock, EpisodeLog, GracefulStop, RunEvalCallback, StopOnSignal
 from agents.cli import parse_args
 from agents.config import TrainConfig, config_path, load_train_config, parse_overrides

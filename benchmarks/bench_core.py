@@ -18,18 +18,11 @@ import mujoco
 import numpy as np
 
 from propgc_env import compensation, estimation, robots, sim
+from propgc_env.cli import positive_int
 from propgc_env.controller import Backbone, apply_torque, settle
 from propgc_env.faults import GaussianNoise
 from propgc_env.optimisation import optimisation
 from propgc_env.robots import Robot, RobotFileError
-
-
-def positive_int(text: str) -> int:
-    """argparse type: an int >= 1."""
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
-    return value
 
 
 def load_robot(name: str) -> Robot | None:

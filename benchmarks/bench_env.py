@@ -38,15 +38,8 @@ import mujoco
 import numpy as np
 
 import propgc_env  # noqa: F401  (registers the env)
+from propgc_env.cli import positive_int
 from propgc_env.envs import HUMANOID_BALANCE_ID
-
-
-def positive_int(text: str) -> int:
-    """argparse type: an int >= 1."""
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
-    return value
 
 
 class _PhysicsRecorder:

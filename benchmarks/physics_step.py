@@ -68,6 +68,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from propgc_env.cli import positive_int
+
 SUITES = ("default", "paper", "hard")
 ROBOTS = ("hrp4_class", "jvrc1", "gym_humanoid", "booster_t1")
 INTEGRATORS = ("euler", "implicitfast", "implicit")
@@ -567,13 +569,6 @@ def _truth(text: str) -> tuple[float, str] | None:
     if not dt > 0 or integrator not in ("euler", "implicitfast", "implicit", "rk4"):
         raise argparse.ArgumentTypeError(f"must be MS:INTEGRATOR (e.g. 0.25:implicitfast) or none, got {text!r}")
     return dt, integrator
-
-
-def positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
-    return value
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -41,9 +41,17 @@ UNIT = Bound(1.0 + 1e-6, "")
 """Entries of unit vectors and rotation matrices (with room for rounding)."""
 
 
+def _number(name: str, value: Any) -> float:
+    """``value`` as a float; ValueError naming ``name`` when it is not a number."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r:.80}") from None
+
+
 def finite(name: str, value: Any) -> float:
     """``value`` as a finite float."""
-    value = float(value)
+    value = _number(name, value)
     if not math.isfinite(value):
         raise ValueError(f"{name} must be finite, got {value}")
     return value
@@ -51,7 +59,7 @@ def finite(name: str, value: Any) -> float:
 
 def non_negative(name: str, value: Any) -> float:
     """``value`` as a finite float >= 0."""
-    value = float(value)
+    value = _number(name, value)
     if not (math.isfinite(value) and value >= 0):
         raise ValueError(f"{name} must be finite and >= 0, got {value}")
     return value
@@ -59,7 +67,7 @@ def non_negative(name: str, value: Any) -> float:
 
 def positive(name: str, value: Any) -> float:
     """``value`` as a finite float > 0."""
-    value = float(value)
+    value = _number(name, value)
     if not (math.isfinite(value) and value > 0):
         raise ValueError(f"{name} must be finite and > 0, got {value}")
     return value
@@ -67,7 +75,7 @@ def positive(name: str, value: Any) -> float:
 
 def probability(name: str, value: Any) -> float:
     """``value`` as a float in [0, 1]."""
-    value = float(value)
+    value = _number(name, value)
     if not 0.0 <= value <= 1.0:
         raise ValueError(f"{name} must be in [0, 1], got {value}")
     return value
@@ -92,7 +100,7 @@ def indices(name: str, values: Any, nonempty: bool = False) -> tuple[int, ...]:
 
 def at_most(name: str, value: Any, bound: Bound, low: float = 0.0) -> float:
     """``value`` as a finite float in ``[low, bound.limit]``."""
-    value = float(value)
+    value = _number(name, value)
     if not (math.isfinite(value) and low <= value <= bound.limit):
         raise ValueError(f"{name} must be finite and in [{low:g}, {bound}], got {value}")
     return value

@@ -25,16 +25,18 @@ import sys
 import time
 from pathlib import Path
 
+from .atomic import write_text
+
 EXPERIMENTS = ("table1", "knee-load", "hip-load", "startup", "push")
 
 
-def _robot(name: str):
+def _robot(name: str, command: str = "reproduce"):
     """Load the robot; None (after a one-line message on stderr) when it cannot be loaded."""
     from .robots import load
     try:
         return load(name)
     except ValueError as e:             # RobotFileError (a bad or absent file) or an unknown name
-        print(f"propgc reproduce: cannot load robot {name!r}: {' '.join(str(e).split())}", file=sys.stderr)
+        print(f"propgc {command}: cannot load robot {name!r}: {' '.join(str(e).split())}", file=sys.stderr)
         return None
 
 
@@ -70,7 +72,7 @@ def _run_one(exp: str, robot, args, out: Path) -> str:
     else:
         raise ValueError(exp)
     report.write_json(out / f"{exp}.json", summary)
-    (out / f"{exp}.md").write_text(md + "\n")
+    write_text(out / f"{exp}.md", md + "\n")
     return md
 
 
@@ -90,22 +92,27 @@ def reproduce(args: argparse.Namespace) -> int:
         print(f"[{exp} on {robot.config.name}: {time.perf_counter() - t0:.0f} s, files in {out}]\n", flush=True)
     if args.experiment == "all":
         cmd = f"propgc reproduce all --robot {args.robot} --seeds {args.seeds}" + (" --quick" if args.quick else "")
-        (out / "report.md").write_text(f"# Reproduction on {robot.config.name}\n\nCommand: `{cmd}`\n\n"
+        write_text(out / "report.md", f"# Reproduction on {robot.config.name}\n\nCommand: `{cmd}`\n\n"
                                        + "\n\n".join(sections) + "\n")
     return 0
 
 
 def analyse(args: argparse.Namespace) -> int:
-    from .robots import load
     from .stability import analysis, report
-    robot = load(args.robot)
+    robot = _robot(args.robot, "analyse")
+    if robot is None:
+        return 1
     t0 = time.perf_counter()
-    if args.quick:
-        rep = analysis.run(robot, stiffness_ratios=(), damping_times=(), frictions=(),
-                           forces=(10.0,), directions_deg=(90.0,), basin_variants=analysis.basin_variants())
-    else:
-        rep = analysis.run(robot, stiffness_ratios=(4.0, 8.0, 12.0), damping_times=(0.02, 0.05, 0.1),
-                           frictions=(0.0, 1.0), basin_variants=analysis.basin_variants())
+    try:
+        if args.quick:
+            rep = analysis.run(robot, stiffness_ratios=(), damping_times=(), frictions=(),
+                               forces=(10.0,), directions_deg=(90.0,), basin_variants=analysis.basin_variants())
+        else:
+            rep = analysis.run(robot, stiffness_ratios=(4.0, 8.0, 12.0), damping_times=(0.02, 0.05, 0.1),
+                               frictions=(0.0, 1.0), basin_variants=analysis.basin_variants())
+    except ValueError as e:             # a robot that cannot stand, a backbone rate its step does not take
+        print(f"propgc analyse stability: {' '.join(str(e).split())}", file=sys.stderr)
+        return 1
     files = report.write(rep, Path(args.out or "out/stability"))
     print(report.markdown(rep))
     print(f"[stability of {robot.config.name}: {time.perf_counter() - t0:.0f} s, files: {', '.join(map(str, files))}]")
@@ -115,12 +122,16 @@ def analyse(args: argparse.Namespace) -> int:
 def backbones(args: argparse.Namespace) -> int:
     import json
     from .experiments import suites
-    cells = suites.run(suites=tuple(args.suites), episodes=args.episodes, seed=args.seed, robot=args.robot)
+    try:
+        cells = suites.run(suites=tuple(args.suites), episodes=args.episodes, seed=args.seed, robot=args.robot)
+    except ValueError as e:             # an unknown robot or suite, a robot that cannot stand
+        print(f"propgc analyse backbones: {' '.join(str(e).split())}", file=sys.stderr)
+        return 1
     md = suites.markdown(cells, args.robot)
     out = Path(args.out or "out/backbones")
     out.mkdir(parents=True, exist_ok=True)
-    (out / "backbones.md").write_text(md)
-    (out / "backbones.json").write_text(json.dumps(suites.to_json(cells), indent=1))
+    write_text(out / "backbones.md", md)
+    write_text(out / "backbones.json", json.dumps(suites.to_json(cells), indent=1))
     print(md)
     print(f"[files in {out}]")
     return 0
@@ -132,7 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("reproduce", help="run the paper's experiments and write tables, data and figures")
     r.add_argument("experiment", choices=(*EXPERIMENTS, "all"))
     r.add_argument("--robot", default="hrp4_class", help="robot name or YAML path (default: hrp4_class)")
-    r.add_argument("--seeds", type=_positive_int, default=5, help="noise seeds for Table I (default: 5)")
+    r.add_argument("--seeds", type=positive_int, default=5, help="noise seeds for Table I (default: 5)")
     r.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")
     r.add_argument("--quick", action="store_true", help="shorter runs, for a smoke test (not for reporting)")
     r.set_defaults(func=reproduce)
@@ -143,14 +154,18 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--quick", action="store_true", help="stability: default gains only, one push (a smoke test)")
     a.add_argument("--suites", nargs="+", default=["default", "pushes", "faults", "loads", "paper", "hard"],
                    help="backbones: scenario suites (default: default pushes faults loads paper hard)")
-    a.add_argument("--episodes", type=_positive_int, default=30, help="backbones: paired episodes per cell (30)")
+    a.add_argument("--episodes", type=positive_int, default=30, help="backbones: paired episodes per cell (30)")
     a.add_argument("--seed", type=int, default=0, help="backbones: seed of episode 0 (episode i: seed + i)")
     a.set_defaults(func=lambda args: analyse(args) if args.analysis == "stability" else backbones(args))
     return p
 
 
-def _positive_int(text: str) -> int:
-    value = int(text)
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1 (the benchmarks' count options use it too)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
     return value

@@ -114,12 +114,8 @@ class Backbone:
         self.faults = faults
         self.min_ratio = _check_min_ratio(min_ratio)
         self.mu = mu
-        if not (math.isfinite(blend_weight) and 0.0 <= blend_weight <= 1.0):
-            raise ValueError(f"blend_weight must be in [0, 1], got {blend_weight!r}")
-        self.blend_weight = float(blend_weight)
-        if not (isinstance(overload, (int, float)) and math.isfinite(overload) and overload > 0.0):
-            raise ValueError(f"overload must be finite and > 0, got {overload!r}")
-        self._max_force = float(overload) * weight
+        self.blend_weight = checks.probability("blend_weight", blend_weight)     # a fraction in [0, 1]
+        self._max_force = checks.positive("overload", overload) * weight
         self.set_sensor_limits(force_limit, torque_limit)
         self.mass_scale = 1.0
         self._half_extent = np.array([c.sole_half_extent for c in robot.config.contacts])
@@ -297,13 +293,14 @@ class Backbone:
             return Estimate(F_w, T_w, in_contact, tau_gc, F_s, T_s, M)
         M, com = supported_mass_and_com(self.mm, readout.body_com, in_contact)
         r = readout.to_base(readout.sensor_pos - com)
-        if flags.any():                              # implausible limbs: the model's wrench
-            F_m, T_m = estimation.model_only(self.mass_scale * M, g_base, r, in_contact)
-            F_s, T_s = np.where(flags[:, None], F_m, F_s), np.where(flags[:, None], T_m, T_s)
         if name == "model_only":
             F_b, T_b = estimation.model_only(self.mass_scale * M, g_base, r, in_contact)
         else:
-            F_b, T_b = self._optimisation(readout, F_s, T_s, M * self.mass_scale, g_base, r, in_contact)
+            F_use, T_use = F_s, T_s
+            if flags.any():                          # implausible limbs: the model's wrench
+                F_m, T_m = estimation.model_only(self.mass_scale * M, g_base, r, in_contact)
+                F_use, T_use = np.where(flags[:, None], F_m, F_s), np.where(flags[:, None], T_m, T_s)
+            F_b, T_b = self._optimisation(readout, F_use, T_use, M * self.mass_scale, g_base, r, in_contact)
         M *= self.mass_scale
         F_w, T_w = readout.to_world(F_b), readout.to_world(T_b)
         tau_gc = gravity_torque(self.mm, readout.anchors, readout.axes, readout.body_com,

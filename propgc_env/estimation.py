@@ -279,10 +279,9 @@ def proportional_blend(F_s: np.ndarray, T_s: np.ndarray, supported_mass: float, 
     """
     F_s, T_s, mask, mass, gravity, r, min_ratio = _check_proportional(
         F_s, T_s, supported_mass, gravity, com_to_sensor, in_contact, mass_scale, min_ratio)
-    if not (isinstance(weight, (int, float)) and math.isfinite(weight) and 0.0 <= weight <= 1.0):
-        raise ValueError(f"weight must be in [0, 1], got {weight!r}")
+    weight = checks.probability("weight", weight)             # a fraction in [0, 1]
     F, T = np.zeros_like(F_s), np.zeros_like(T_s)
-    _proportional_blend(F_s, T_s, mass, gravity, r, mask, min_ratio, float(weight), F, T)
+    _proportional_blend(F_s, T_s, mass, gravity, r, mask, min_ratio, weight, F, T)
     return F, T
 
 
@@ -458,9 +457,12 @@ def implausible(F_s: np.ndarray, T_s: np.ndarray, weight: float, force_limit=mat
 
 def sensor_limits(value, m: int, name: str) -> np.ndarray:
     """(m,) float: a sensor range given as a scalar or per sensor, each > 0 (inf allowed)."""
-    out = np.broadcast_to(np.asarray(value, dtype=float), (m,)).copy() if np.ndim(value) <= 1 else None
-    if out is None or np.isnan(out).any() or not (out > 0).all():
-        raise ValueError(f"{name} must be > 0, a scalar or ({m},), got {value!r}")
+    try:
+        out = np.broadcast_to(np.asarray(value, dtype=float), (m,)).copy()
+    except (TypeError, ValueError):
+        out = None
+    if out is None or not (out > 0).all():                     # NaN compares False
+        raise ValueError(f"{name} must be > 0 (inf: unknown), a scalar or ({m},), got {value!r}")
     return out
 
 

@@ -28,7 +28,7 @@ import pytest
 import torch
 
 from agents import evaluate as ev
-from agents.atomic import new_folder, replacing, write_text
+from propgc_env.atomic import new_folder, replacing, write_text
 from agents.callbacks import EpisodeLog, StopOnSignal
 from agents.cli import field_docs, parse_args
 from agents.config import (

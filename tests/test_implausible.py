@@ -37,3 +37,18 @@ def test_a_dead_or_saturated_sensor_no_longer_makes_the_zero_action_fall(fault, 
         _, _, term, _, info = env.step(a)
         assert not term
     assert info["implausible"].tolist() == ([True, False] if isinstance(fault, Dropout) else [False, True])
+
+
+@pytest.mark.parametrize("value", ["abc", [1.0, 2.0, 3.0], float("nan"), -1.0, 0.0])
+def test_sensor_ranges_are_checked_naming_the_argument(value):
+    with pytest.raises(ValueError, match="force_limit must be > 0"):
+        estimation.sensor_limits(value, 2, "force_limit")
+
+
+@pytest.mark.parametrize("kwargs, name", [({"blend_weight": "x"}, "blend_weight"), ({"blend_weight": 1.5}, "blend_weight"),
+                                          ({"overload": float("nan")}, "overload"), ({"force_limit": [1.0, 2.0, 3.0]}, "force_limit")])
+def test_backbone_refuses_bad_plausibility_and_blend_settings(kwargs, name):
+    from propgc_env import robots
+    from propgc_env.controller import Backbone
+    with pytest.raises(ValueError, match=name):
+        Backbone(robots.load("hrp4_class"), **kwargs)

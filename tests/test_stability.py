@@ -69,3 +69,11 @@ def test_the_stabilised_backbone_is_stable_where_the_papers_rocks(standing):
     blend = _spectrum(plant, d_v, linear.linearise(plant, d_v, v.backbone(plant.robot)), 200)
     assert prop.growth_rate > 0 and 0.5 < prop.frequency < 3.0     # the foot-to-foot rocking mode
     assert blend.radius < 1.0
+
+
+def test_the_cli_says_in_one_line_why_a_robot_cannot_be_analysed(capsys):
+    from propgc_env.cli import main
+    assert main(["analyse", "stability", "--robot", "gym_humanoid", "--quick"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "'gym_humanoid' does not stand" in err
+    assert main(["analyse", "stability", "--robot", "nosuchrobot"]) == 1

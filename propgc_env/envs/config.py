@@ -121,9 +121,7 @@ class EnvConfig:
             raise ValueError(f"gain_rule must be one of {GAIN_RULES}, got {self.gain_rule!r}")
         put("stiffness_ratio", checks.positive("stiffness_ratio", self.stiffness_ratio))
         put("damping_time", checks.non_negative("damping_time", self.damping_time))
-        put("blend_weight", checks.finite("blend_weight", self.blend_weight))
-        if not 0.0 <= self.blend_weight <= 1.0:
-            raise ValueError(f"blend_weight must be in [0, 1], got {self.blend_weight}")
+        put("blend_weight", checks.probability("blend_weight", self.blend_weight))   # a fraction in [0, 1]
         put("impedance_kp_ratio", checks.non_negative("impedance_kp_ratio", self.impedance_kp_ratio))
         put("impedance_kd_ratio", checks.non_negative("impedance_kd_ratio", self.impedance_kd_ratio))
         for term in REWARD_WEIGHTS:

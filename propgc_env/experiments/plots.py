@@ -14,6 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..atomic import replacing  # noqa: E402
 from .common import ROCKING_PTP  # noqa: E402
 from .hip_load import PHASES, HipLoad, variance_reduction  # noqa: E402
 from .knee_load import KneeLoad  # noqa: E402
@@ -33,11 +34,12 @@ def _save(fig, path: Path) -> Path:
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    with Image.open(path) as im:
-        small = im.convert("RGB").quantize(colors=128, method=Image.Quantize.MEDIANCUT)
-    small.save(path, optimize=True)
+    with replacing(path) as tmp:                  # the finished PNG appears under its name, or none
+        fig.savefig(tmp, dpi=DPI)
+        plt.close(fig)
+        with Image.open(tmp) as im:
+            small = im.convert("RGB").quantize(colors=128, method=Image.Quantize.MEDIANCUT)
+        small.save(tmp, optimize=True)
     return path
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import replacing, write_text
 from .hip_load import PHASES, HipLoad, variance_reduction
 from .knee_load import KneeLoad
 from .push import PushResult
@@ -49,16 +50,14 @@ def _jsonable(x):
 
 def write_json(path: Path, obj) -> Path:
     """Write ``obj`` as JSON (numpy arrays as lists, NaN/inf as null)."""
-    path = Path(path)
-    path.write_text(json.dumps(_jsonable(obj), indent=1))
-    return path
+    return write_text(path, json.dumps(_jsonable(obj), indent=1))
 
 
 def write_csv(path: Path, columns: dict[str, np.ndarray]) -> Path:
     """Write equal-length 1-D columns as a CSV with a header row."""
     names = list(columns)
     rows = zip(*(np.asarray(columns[n]) for n in names), strict=True)
-    with open(path, "w", newline="") as f:
+    with replacing(Path(path)) as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(names)
         for row in rows:

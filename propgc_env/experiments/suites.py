@@ -49,7 +49,6 @@ def run_cell(backbone: str, hz: int, suite: str, episodes: int, seed: int = 0, r
 
     env = gym.make("propgc_env/HumanoidBalance-v1", robot=robot, backbone=backbone, backbone_hz=hz,
                    scenario=suite, **(env_kwargs or {}))
-    u = env.unwrapped
     a = np.zeros(env.action_space.shape, dtype=np.float32)
     fell, rets, post, tilts, impl = [], [], [], [], []
     for i in range(episodes):
@@ -58,8 +57,7 @@ def run_cell(backbone: str, hz: int, suite: str, episodes: int, seed: int = 0, r
         while True:
             _, r, term, trunc, info = env.step(a)
             ret += r
-            dq = u.data.qpos[u._qpos_act] - u._q_nom_act
-            sq += float(np.mean(dq ** 2))
+            sq += info["posture_error"] ** 2
             tl += info["tilt"]
             bad += bool(info["implausible"].any())
             n += 1

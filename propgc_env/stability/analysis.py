@@ -313,7 +313,7 @@ def run(robot: Robot, variants: tuple[Variant, ...] | None = None,
         try:
             _, d, recs = analyse_point(robot, kpg, kdg, variants, fr)
             settled = float(np.abs(d.qvel).max())
-        except Exception as e:             # a gain set the robot cannot even stand on
+        except ValueError as e:            # a gain set the robot cannot even stand on (controller.stand)
             rep.grid.append({"stiffness_ratio": s, "damping_time": tau, "friction": fr, "error": str(e)})
             continue
         rep.grid.append({"stiffness_ratio": s, "damping_time": tau, "friction": fr, "equilibrium_qvel": settled,

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from .. import checks
 from ..controller import Backbone, stand
 from ..gains import configure_actuators
 from ..robots.base import Robot
@@ -54,9 +55,7 @@ def make_plant(robot: Robot, kp: np.ndarray, kd: np.ndarray, friction: float | N
     kp, kd = np.broadcast_to(np.asarray(kp, float), (n,)).copy(), np.broadcast_to(np.asarray(kd, float), (n,)).copy()
     bb = Backbone(r, "direct")
     if friction is not None:
-        if not (np.isfinite(friction) and friction >= 0):
-            raise ValueError(f"friction must be finite and >= 0 N·m, got {friction!r}")
-        model.dof_frictionloss[bb.idx.dof_ids] = friction
+        model.dof_frictionloss[bb.idx.dof_ids] = checks.non_negative("friction", friction)
     configure_actuators(model, bb.idx, kp, kd, r.torque_limit)
     return Plant(r, kp, kd, model.dof_frictionloss[bb.idx.dof_ids].copy(), r.q_nominal.copy())
 

@@ -3,20 +3,12 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from ..atomic import replacing, write_text
 from .analysis import StabilityReport
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    os.replace(tmp, path)
 
 
 def markdown(rep: StabilityReport) -> str:
@@ -107,7 +99,8 @@ def plot_map(rep: StabilityReport, path: Path) -> None:
         ax.axis("off")
     fig.colorbar(im, ax=axes, shrink=0.8, label="dominant growth rate (1/s), > 0 unstable")
     fig.suptitle(f"{rep.robot}: standing closed loop, linearised (physics {rep.dt * 1e3:g} ms, no friction)")
-    fig.savefig(path, dpi=110)
+    with replacing(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
 
 
@@ -116,8 +109,8 @@ def write(rep: StabilityReport, out: Path) -> list[Path]:
     folder = Path(out) / rep.robot
     folder.mkdir(parents=True, exist_ok=True)
     js, md, png = folder / "stability.json", folder / "stability.md", folder / "stability_map.png"
-    _atomic_write(js, json.dumps(rep.to_json(), indent=1, default=float))
-    _atomic_write(md, markdown(rep))
+    write_text(js, json.dumps(rep.to_json(), indent=1, default=float))
+    write_text(md, markdown(rep))
     plot_map(rep, png)
     return [js, md, png]
 

@@ -1,7 +1,7 @@
 """Atomic writes: a file or a folder appears under its name complete, or not at all.
 
-The recipe everywhere in agents/: write a hidden temporary sibling in the same folder, flush it to
-disk (``fsync``), then ``os.replace`` it onto its name. POSIX ``rename`` is atomic within one file
+The recipe for every file the project writes (agents/, the CLI's reports): write a hidden
+temporary sibling in the same folder, flush it to disk (``fsync``), then ``os.replace`` it onto its name. POSIX ``rename`` is atomic within one file
 system, so a reader (or a run resumed after a kill) sees the old file or the new one, never half
 of one. A kill leaves at most a hidden ``.<name>.tmp<pid>...`` sibling behind, which no loader reads.
 """
