@@ -19,10 +19,7 @@ def standing():
 
 
 def _spectrum(plant, data, lin, hz):
-    n = int(round(1.0 / (lin.dt * hz)))
-    M = linear.tick_map(lin, n)
-    base_dof = int(plant.model.jnt_dofadr[plant.model.body_jntadr[linear._base_body(plant)]])
-    return linear.spectrum(M, linear.neutral_modes(plant, data, M.shape[0], base_dof), n * lin.dt)
+    return linear.loop_spectrum(plant, data, lin, analysis.Variant("direct", hz).substeps(lin.dt))[1]
 
 
 def test_equilibrium_is_at_rest_and_rigid_motions_are_neutral(standing):
@@ -37,8 +34,8 @@ def test_linear_growth_rate_matches_a_small_push_in_the_nonlinear_loop(standing,
     r, plant, data = standing
     v = analysis.Variant(estimator, 200)
     lin = linear.linearise(plant, data, v.backbone(plant.robot))
-    sp = _spectrum(plant, data, lin, 200)
-    measured = analysis.measured_rate(plant, data, v, lin, sp)
+    M, sp = linear.loop_spectrum(plant, data, lin, v.substeps(lin.dt))
+    measured = analysis.measured_rate(plant, data, v, M, sp)
     assert measured == pytest.approx(sp.growth_rate, rel=0.2)
 
 

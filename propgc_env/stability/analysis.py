@@ -93,24 +93,36 @@ class SpectrumRecord:
     mode: ModeShape | None = None
 
 
+@dataclass
+class Point:
+    """One variant at one set of gains: its equilibrium, linearisation, tick map and spectrum."""
+
+    variant: Variant
+    data: mujoco.MjData
+    lin: linear.Linearisation
+    M: np.ndarray
+    spectrum: linear.Spectrum
+
+
 def analyse_point(robot: Robot, kp: np.ndarray, kd: np.ndarray, variants: tuple[Variant, ...],
-                  friction: float | None = None, shapes: bool = False) -> tuple[Plant, mujoco.MjData, list[SpectrumRecord]]:
-    """The spectrum of each variant at one set of gains and friction."""
+                  friction: float | None = None, shapes: bool = False
+                  ) -> tuple[Plant, mujoco.MjData, list[SpectrumRecord], list[Point]]:
+    """The spectrum of each variant at one set of gains and friction (records for the report,
+    and the points themselves for the checks that reuse them)."""
     plant = make_plant(robot, kp, kd, friction)
     data = equilibrium(plant, robot)
-    base_dof = int(plant.model.jnt_dofadr[plant.model.body_jntadr[linear._base_body(plant)]])
-    out = []
+    out, points = [], []
     for v in variants:
         bb = v.backbone(plant.robot)
-        lin = linear.linearise(plant, own_equilibrium(plant, robot, v, data), bb)
-        n = v.substeps(lin.dt)
-        M = linear.tick_map(lin, n)
-        sp = linear.spectrum(M, linear.neutral_modes(plant, data, M.shape[0], base_dof), n * lin.dt)
+        d_v = own_equilibrium(plant, robot, v, data)
+        lin = linear.linearise(plant, d_v, bb)
+        M, sp = linear.loop_spectrum(plant, d_v, lin, v.substeps(lin.dt))
         rec = SpectrumRecord(v.label, sp.radius, sp.growth_rate, sp.frequency)
         if shapes:
             rec.mode = mode_shape(plant, bb, lin, sp)
         out.append(rec)
-    return plant, data, out
+        points.append(Point(v, d_v, lin, M, sp))
+    return plant, data, out, points
 
 
 EXACT = ("direct", "proportional", "optimisation", "none")
@@ -154,7 +166,7 @@ def push_response(plant: Plant, data0: mujoco.MjData, variant: Variant, force: f
     bb = variant.backbone(plant.robot)
     bb.reset(np.random.default_rng(0), d)
     n = variant.substeps(m.opt.timestep)
-    base = linear._base_body(plant)
+    base = plant.base_body
     f = force * np.array([math.cos(direction), math.sin(direction), 0.0])
     k0, k1 = int(round(t_push / m.opt.timestep)), int(round((t_push + duration) / m.opt.timestep))
     steps = int(round(seconds / m.opt.timestep))
@@ -200,7 +212,7 @@ def outcome(resp: dict, late_s: float = 2.0) -> str:
     return "rocking" if np.nanmax(late) - np.nanmin(late) > 0.05 else "settled"
 
 
-def measured_rate(plant: Plant, data0: mujoco.MjData, variant: Variant, lin: linear.Linearisation,
+def measured_rate(plant: Plant, data0: mujoco.MjData, variant: Variant, M: np.ndarray,
                   sp: linear.Spectrum, force: float = 0.5, window: tuple[float, float] = (1.0, 4.0)) -> float:
     if sp.growth_rate > 0:                # a growing mode: a window it grows e^5 over, a push
         end = min(window[1], 5.0 / sp.growth_rate)       # small enough to stay linear there
@@ -210,16 +222,13 @@ def measured_rate(plant: Plant, data0: mujoco.MjData, variant: Variant, lin: lin
     log-amplitude slope of ``|w^H z(t)|`` (``w`` the dominant left eigenvector) over ``window``
     s after the push, with ``z`` the tick state's deviation from the equilibrium less its
     neutral part (the push leaves the robot a little displaced and turned, which is no mode)."""
-    n = variant.substeps(lin.dt)
-    M = linear.tick_map(lin, n)
     lam, W = np.linalg.eig(M.T)
     w = W[:, np.argmin(np.abs(lam - sp.eigvals[0]))]
     t_push, duration = 0.2, 0.1
     resp = push_response(plant, data0, variant, force, math.pi / 2, window[1] + t_push + duration,
                          duration=duration, t_push=t_push, record_every=1)
     ts = np.array([t for t, _ in resp["states"]]) - (t_push + duration)
-    base_dof = int(plant.model.jnt_dofadr[plant.model.body_jntadr[linear._base_body(plant)]])
-    V = linear.neutral_modes(plant, data0, M.shape[0], base_dof)       # the push also moves the robot:
+    V = linear.neutral_modes(plant, data0, M.shape[0])        # the push also moves the robot:
     amps = np.array([abs(w @ (z - V @ (V.T @ z))) for _, z in resp["states"]])   # drop that drift
     sel = (ts >= window[0]) & (ts <= window[1]) & (amps > 0)
     if sel.sum() < 10:
@@ -249,13 +258,10 @@ def mechanism(plant: Plant, data: mujoco.MjData, hz: int = 200) -> list[dict]:
     proportional or the direct estimator, and of the common-mode rewrite of direct."""
     lin = {e: linear.linearise(plant, data, Backbone(plant.robot, e)) for e in ("direct", "proportional")}
     lin["common mode from the model"] = linear.linearise(plant, data, CommonModeFromModel(plant.robot, "direct"))
-    n = int(round(1.0 / (lin["direct"].dt * hz)))
-    base_dof = int(plant.model.jnt_dofadr[plant.model.body_jntadr[linear._base_body(plant)]])
+    n = Variant("direct", hz).substeps(lin["direct"].dt)
 
     def rate(J_y, J_q) -> tuple[float, float]:
-        l = dataclasses.replace(lin["direct"], J_y=J_y, J_q=J_q)
-        M = linear.tick_map(l, n)
-        sp = linear.spectrum(M, linear.neutral_modes(plant, data, M.shape[0], base_dof), n * l.dt)
+        _, sp = linear.loop_spectrum(plant, data, dataclasses.replace(lin["direct"], J_y=J_y, J_q=J_q), n)
         return sp.growth_rate, sp.frequency
 
     P, D, H = lin["proportional"], lin["direct"], lin["common mode from the model"]
@@ -302,7 +308,7 @@ def run(robot: Robot, variants: tuple[Variant, ...] | None = None,
     mask = compliant_mask(robot)
     rule = gains.DynamicGains()
     kp, kd = gains.compliant(robot, mask, rule, dt)
-    plant, data, default = analyse_point(robot, kp, kd, variants, shapes=True)
+    plant, data, default, checked = analyse_point(robot, kp, kd, variants, shapes=True)
     rep = StabilityReport(robot.config.name, dt, rule.stiffness_ratio, rule.damping_time,
                           {j: float(k) for j, k, c in zip(robot.joints, kp, mask) if c},
                           {j: float(k) for j, k, c in zip(robot.joints, kd, mask) if c}, default)
@@ -311,7 +317,7 @@ def run(robot: Robot, variants: tuple[Variant, ...] | None = None,
     for s, tau, fr in tqdm(points, desc=f"{robot.config.name} map", disable=not progress, leave=False):
         kpg, kdg = gains.compliant(robot, mask, gains.DynamicGains(s, tau), dt)
         try:
-            _, d, recs = analyse_point(robot, kpg, kdg, variants, fr)
+            _, d, recs, _ = analyse_point(robot, kpg, kdg, variants, fr)
             settled = float(np.abs(d.qvel).max())
         except ValueError as e:            # a gain set the robot cannot even stand on (controller.stand)
             rep.grid.append({"stiffness_ratio": s, "damping_time": tau, "friction": fr, "error": str(e)})
@@ -319,18 +325,16 @@ def run(robot: Robot, variants: tuple[Variant, ...] | None = None,
         rep.grid.append({"stiffness_ratio": s, "damping_time": tau, "friction": fr, "equilibrium_qvel": settled,
                          "growth_rate": {r.variant: r.growth_rate for r in recs},
                          "frequency": {r.variant: r.frequency for r in recs}})
-    for v in tqdm(variants, desc=f"{robot.config.name} check", disable=not progress, leave=False):
-        bb = v.backbone(plant.robot)
-        d_v = own_equilibrium(plant, robot, v, data)
-        lin = linear.linearise(plant, d_v, bb)
-        n = v.substeps(dt)
-        M = linear.tick_map(lin, n)
-        base_dof = int(plant.model.jnt_dofadr[plant.model.body_jntadr[linear._base_body(plant)]])
-        sp = linear.spectrum(M, linear.neutral_modes(plant, data, M.shape[0], base_dof), n * dt)
-        rep.check.append({"variant": v.label, "linear": sp.growth_rate, "nonlinear": measured_rate(plant, d_v, v, lin, sp)})
+    for p in tqdm(checked, desc=f"{robot.config.name} check", disable=not progress, leave=False):
+        rep.check.append({"variant": p.variant.label, "linear": p.spectrum.growth_rate,
+                          "nonlinear": measured_rate(plant, p.data, p.variant, p.M, p.spectrum)})
     bvars = variants if basin_variants is None else basin_variants
+    rest = {p.variant: p.data for p in checked}          # each variant's equilibrium, settled once
+    for v in bvars:
+        if v not in rest:
+            rest[v] = own_equilibrium(plant, robot, v, data)
     cases = [(v, f, a) for v in bvars for a in directions_deg for f in forces]
     for v, f, a in tqdm(cases, desc=f"{robot.config.name} basin", disable=not progress, leave=False):
-        resp = push_response(plant, own_equilibrium(plant, robot, v, data), v, f, math.radians(a), 6.0)
+        resp = push_response(plant, rest[v], v, f, math.radians(a), 6.0)
         rep.basin.append({"variant": v.label, "force": f, "direction_deg": a, "outcome": outcome(resp)})
     return rep

@@ -199,10 +199,12 @@ def tick_map(lin: Linearisation, substeps: int, latency: int = 0) -> np.ndarray:
     return M
 
 
-def neutral_modes(plant: Plant, data: mujoco.MjData, dim: int, base_dof: int) -> np.ndarray:
+def neutral_modes(plant: Plant, data: mujoco.MjData, dim: int) -> np.ndarray:
     """(dim, 3) orthonormal basis of the rigid motions no controller acts on: horizontal
     translation of the free base (world x, y) and rotation about the world vertical."""
-    R = data.xmat[_base_body(plant)].reshape(3, 3)
+    m, base = plant.model, plant.base_body
+    base_dof = int(m.jnt_dofadr[m.body_jntadr[base]])
+    R = data.xmat[base].reshape(3, 3)
     V = np.zeros((dim, 3))
     V[base_dof + 0, 0] = 1.0
     V[base_dof + 1, 1] = 1.0
@@ -211,8 +213,12 @@ def neutral_modes(plant: Plant, data: mujoco.MjData, dim: int, base_dof: int) ->
     return q
 
 
-def _base_body(plant: Plant) -> int:
-    return mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_BODY, plant.robot.config.base_body)
+def loop_spectrum(plant: Plant, data: mujoco.MjData, lin: Linearisation, substeps: int,
+                  latency: int = 0) -> tuple[np.ndarray, Spectrum]:
+    """The tick map (:func:`tick_map`) at ``data``'s equilibrium and its :class:`Spectrum`
+    without the neutral rigid motions."""
+    M = tick_map(lin, substeps, latency)
+    return M, spectrum(M, neutral_modes(plant, data, M.shape[0]), substeps * lin.dt)
 
 
 @dataclass

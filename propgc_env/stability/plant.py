@@ -44,6 +44,11 @@ class Plant:
     def model(self) -> mujoco.MjModel:
         return self.robot.model
 
+    @property
+    def base_body(self) -> int:
+        """Body id of the free base."""
+        return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, self.robot.config.base_body)
+
 
 def make_plant(robot: Robot, kp: np.ndarray, kd: np.ndarray, friction: float | None = None) -> Plant:
     """The robot's model copied, its motors turned into the env's affine actuators at (kp, kd),
