@@ -65,7 +65,7 @@ class StudyConfig:
     """Env steps per trial: the same budget for every cell."""
     algo: str = "ppo"
     """``ppo`` or ``sac`` (agents.train's --algo)."""
-    env_id: str = "propgc_env/HumanoidBalance-v1"
+    env_id: str = "propgc_env/HumanoidBalance-v2"
     """Gymnasium id; its entry in the hyperparameter file is used."""
     agent_config: str | None = None
     """Hyperparameter file (default: configs/agents/<algo>.yml)."""

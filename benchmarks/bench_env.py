@@ -1,7 +1,7 @@
-"""Env throughput: ``propgc_env/HumanoidBalance-v1`` against the raw physics inside it and
+"""Env throughput: ``propgc_env/HumanoidBalance-v2`` (or ``--env-id``) against the raw physics inside it and
 against Gymnasium's ``Humanoid-v5``, in simulated seconds per wall second and in PPO steps/s.
 
-1. Overhead. One env step (at the defaults: 20 physics steps of 1 ms, 4 backbone updates at
+1. Overhead. One env step (at v2's defaults: 4 physics steps of 5 ms, 4 backbone updates at
    200 Hz) is timed against the raw physics it contains: its ``mj_step`` calls replayed on a
    copy of its state with the same motor commands and applied forces (the same model, with its
    affine actuators), interleaved step by step in the same run; the ratio is the env's overhead
@@ -9,17 +9,18 @@ against Gymnasium's ``Humanoid-v5``, in simulated seconds per wall second and in
 2. Simulated seconds per wall second: env dt (0.02 s) / wall time per env step, zero and random
    action, beside ``Humanoid-v5``'s (dt 0.015 s, random action) from the same repeats; their
    ratio per repeat is printed.
-3. PPO: SB3 PPO learning ``--ppo-steps`` env steps with one env (DummyVecEnv + VecNormalize, the
-   hyperparameters of ``configs/agents/ppo.yml`` for HumanoidBalance-v1, used for both envs),
-   ``torch.set_num_threads(1)``; steps/s of the whole ``learn`` call.
+3. PPO: SB3 PPO learning ``--ppo-steps`` env steps with each of ``--ppo-envs`` env counts (1:
+   DummyVecEnv; more: SubprocVecEnv, one process per env; VecNormalize, the hyperparameters of
+   ``configs/agents/ppo.yml`` for ``--env-id``, used for both envs), ``torch.set_num_threads(1)``;
+   steps/s of the whole ``learn`` call.
 
-With ``--candidate '{"timestep": 0.005, "integrator": "implicitfast"}'`` a second
+With ``--candidate '{"timestep": 0.001, "integrator": "euler"}'`` (v1's step) a second
 configuration of the env (these keywords on top of the others) is measured in the same run,
 interleaved with the first, and the ratios candidate / env are printed.
 
-    python benchmarks/bench_env.py [--steps 2000] [--robot hrp4_class] [--backbone proportional]
-        [--scenario default] [--repeats 3] [--ppo-steps 4096] [--ppo-repeats 2]
-        [--env-kwargs JSON] [--candidate JSON]
+    python benchmarks/bench_env.py [--env-id ID] [--steps 2000] [--robot hrp4_class]
+        [--backbone proportional_blend] [--scenario default] [--repeats 3] [--ppo-steps 4096]
+        [--ppo-repeats 2] [--ppo-envs 1 2] [--env-kwargs JSON] [--candidate JSON]
 
 The repeat with the fastest env step is reported (the machine may be shared); the ratio of
 every repeat is printed too. The exit status is 1 when the raw physics did not replay the env's
@@ -118,19 +119,21 @@ HUMANOID_V5_DT = 0.015
 """Humanoid-v5's env step: frame_skip 5 x 3 ms, s."""
 
 
-def time_ppo(make, steps: int, seed: int = 0) -> float:
-    """Steps/s of SB3 PPO learning ``steps`` env steps on one env made by ``make`` (DummyVecEnv +
-    VecNormalize, the HumanoidBalance-v1 hyperparameters of configs/agents/ppo.yml)."""
+def time_ppo(make, steps: int, env_id: str, n_envs: int = 1, seed: int = 0) -> float:
+    """Steps/s of SB3 PPO learning ``steps`` env steps on ``n_envs`` envs made by ``make``
+    (1: DummyVecEnv, more: SubprocVecEnv; VecNormalize; the ``env_id`` hyperparameters of
+    configs/agents/ppo.yml)."""
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     from agents.config import config_path, load_train_config
 
     torch.set_num_threads(1)
-    cfg = load_train_config(config_path("ppo"), HUMANOID_BALANCE_ID)
+    cfg = load_train_config(config_path("ppo"), env_id)
     n = cfg.normalize
-    venv = VecNormalize(DummyVecEnv([make]), norm_obs=n.norm_obs, norm_reward=n.norm_reward, clip_obs=n.clip_obs,
+    vec = DummyVecEnv([make]) if n_envs == 1 else SubprocVecEnv([make] * n_envs, start_method="fork")
+    venv = VecNormalize(vec, norm_obs=n.norm_obs, norm_reward=n.norm_reward, clip_obs=n.clip_obs,
                         clip_reward=n.clip_reward, gamma=cfg.hyperparams.gamma)
     model = PPO(cfg.policy, venv, seed=seed, device="cpu", verbose=0, **cfg.algo_kwargs())
     t = time.perf_counter()
@@ -143,6 +146,7 @@ def time_ppo(make, steps: int, seed: int = 0) -> float:
 def main() -> int:
     """Print the tables; 0, or 1 when the replay check failed (see module docstring)."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--env-id", default=HUMANOID_BALANCE_ID, help="the env (default: %(default)s)")
     p.add_argument("--steps", type=positive_int, default=2000, help="env steps per timed run")
     p.add_argument("--robot", default="hrp4_class")
     p.add_argument("--backbone", default="proportional_blend")
@@ -150,6 +154,7 @@ def main() -> int:
     p.add_argument("--repeats", type=positive_int, default=3, help="timed runs per case; the fastest is reported")
     p.add_argument("--ppo-steps", type=int, default=4096, help="PPO env steps per run (0: no PPO measurement)")
     p.add_argument("--ppo-repeats", type=positive_int, default=2, help="PPO runs per env; the fastest is reported")
+    p.add_argument("--ppo-envs", type=positive_int, nargs="+", default=[1], help="PPO env counts (one process each past 1)")
     p.add_argument("--env-kwargs", type=json.loads, default={}, help="JSON: further keywords of the env")
     p.add_argument("--candidate", type=json.loads, default=None,
                    help="JSON: keywords of a second configuration measured beside the first")
@@ -161,7 +166,8 @@ def main() -> int:
     configs = {"env": base_kwargs}
     if args.candidate is not None:
         configs["candidate"] = {**base_kwargs, **args.candidate}
-    envs = {k: gym.make(HUMANOID_BALANCE_ID, **kw) for k, kw in configs.items()}
+    envs = {k: gym.make(args.env_id, **kw) for k, kw in configs.items()}
+    name = args.env_id.split("/")[-1]
     rng = np.random.default_rng(0)
     for env in envs.values():
         time_interleaved(env, 200, rng, zero=True)                       # warm-up (JIT, caches)
@@ -191,9 +197,9 @@ def main() -> int:
               f"{mujoco.mjtIntegrator(u.model.opt.integrator).name}) and "
               f"{u.backbone_hz // u.policy_hz} backbone updates ({u.backbone_hz} Hz) per env step")
         print(f"{'':40s}{'steps/s':>10s}{'us/step':>10s}{'sim s/s':>10s}")
-        rows = [("HumanoidBalance-v1, zero action", z_env, u.dt),
+        rows = [(f"{name}, zero action", z_env, u.dt),
                 (f"  its raw physics (mj_step x {u.frame_skip})", z_raw, u.dt),
-                ("HumanoidBalance-v1, random action", r_env, u.dt),
+                (f"{name}, random action", r_env, u.dt),
                 (f"  its raw physics (mj_step x {u.frame_skip})", r_raw, u.dt)]
         for name, sec, dt in rows:
             print(f"{name:40s}{1.0 / sec:10.0f}{sec * 1e6:10.0f}{dt / sec:10.1f}")
@@ -217,21 +223,23 @@ def main() -> int:
     print(f"raw physics replays the env's state bit for bit: {same}")
 
     if args.ppo_steps:
-        makers = {k: (lambda kw=kw: gym.make(HUMANOID_BALANCE_ID, **kw)) for k, kw in configs.items()}
+        makers = {k: (lambda kw=kw: gym.make(args.env_id, **kw)) for k, kw in configs.items()}
         makers["Humanoid-v5"] = lambda: gym.make("Humanoid-v5")
-        ppo = {k: [] for k in makers}
-        for _ in range(args.ppo_repeats):          # interleaved, like the steps above
-            for k, make in makers.items():
-                ppo[k].append(time_ppo(make, args.ppo_steps))
-        print(f"\nPPO, one env, {args.ppo_steps} steps, torch 1 thread (steps/s, fastest of {args.ppo_repeats}; runs):")
-        for k, runs in ppo.items():
-            print(f"  {k:12s}{max(runs):8.0f}   ({', '.join(f'{x:.0f}' for x in runs)})")
-        for k in configs:
-            r = [a / b for a, b in zip(ppo[k], ppo["Humanoid-v5"])]
-            print(f"  {k} / Humanoid-v5 (same repeat): {', '.join(f'{x:.2f}' for x in r)}")
-        if "candidate" in configs:
-            r = [a / b for a, b in zip(ppo["candidate"], ppo["env"])]
-            print(f"  candidate / env (same repeat): {', '.join(f'{x:.2f}' for x in r)}")
+        for n_envs in args.ppo_envs:
+            ppo = {k: [] for k in makers}
+            for _ in range(args.ppo_repeats):      # interleaved, like the steps above
+                for k, make in makers.items():
+                    ppo[k].append(time_ppo(make, args.ppo_steps, args.env_id, n_envs))
+            print(f"\nPPO, {n_envs} env{'s' if n_envs > 1 else ''}, {args.ppo_steps} steps, torch 1 thread "
+                  f"(steps/s, fastest of {args.ppo_repeats}; runs):")
+            for k, runs in ppo.items():
+                print(f"  {k:12s}{max(runs):8.0f}   ({', '.join(f'{x:.0f}' for x in runs)})")
+            for k in configs:
+                r = [a / b for a, b in zip(ppo[k], ppo["Humanoid-v5"])]
+                print(f"  {k} / Humanoid-v5 (same repeat): {', '.join(f'{x:.2f}' for x in r)}")
+            if "candidate" in configs:
+                r = [a / b for a, b in zip(ppo["candidate"], ppo["env"])]
+                print(f"  candidate / env (same repeat): {', '.join(f'{x:.2f}' for x in r)}")
 
     if not same:
         print("error: the raw physics did not reproduce the env's state; the ratio above is not valid", file=sys.stderr)

@@ -8,7 +8,7 @@ PNG figure. ``all`` also writes ``report.md`` with every section.
 Experiments: ``table1`` (Table I), ``knee-load`` (Fig. 3), ``hip-load`` (Fig. 4), ``startup``
 (Sec. III-C start-up ramp), ``push`` (a lateral-push stability diagnostic of ours), ``all``.
 
-``propgc analyse stability [--robot NAME] [--out DIR] [--quick]`` linearises the standing
+``propgc analyse stability [--robot NAME] [--out DIR] [--quick] [--timestep MS] [--integrator I]`` linearises the standing
 closed loop (plant x backbone, sample and hold) for every backbone, maps its stability over the
 compliant gains and joint friction, checks the linear prediction against the nonlinear loop
 and maps the push basin (:mod:`propgc_env.stability`); writes ``DIR/NAME/stability.{md,json}``
@@ -98,18 +98,26 @@ def reproduce(args: argparse.Namespace) -> int:
 
 
 def analyse(args: argparse.Namespace) -> int:
+    import mujoco
+
     from .stability import analysis, report
     robot = _robot(args.robot, "analyse")
     if robot is None:
         return 1
     t0 = time.perf_counter()
+    physics = None
+    if args.timestep is not None or args.integrator is not None:
+        physics = (robot.model.opt.timestep if args.timestep is None else args.timestep * 1e-3,
+                   robot.model.opt.integrator if args.integrator is None else
+                   int(getattr(mujoco.mjtIntegrator, f"mjINT_{args.integrator.upper()}")))
     try:
         if args.quick:
             rep = analysis.run(robot, stiffness_ratios=(), damping_times=(), frictions=(),
-                               forces=(10.0,), directions_deg=(90.0,), basin_variants=analysis.basin_variants())
+                               forces=(10.0,), directions_deg=(90.0,), basin_variants=analysis.basin_variants(),
+                               physics=physics)
         else:
             rep = analysis.run(robot, stiffness_ratios=(4.0, 8.0, 12.0), damping_times=(0.02, 0.05, 0.1),
-                               frictions=(0.0, 1.0), basin_variants=analysis.basin_variants())
+                               frictions=(0.0, 1.0), basin_variants=analysis.basin_variants(), physics=physics)
     except ValueError as e:             # a robot that cannot stand, a backbone rate its step does not take
         print(f"propgc analyse stability: {' '.join(str(e).split())}", file=sys.stderr)
         return 1
@@ -152,6 +160,10 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--robot", default="hrp4_class", help="robot name or YAML path (default: hrp4_class)")
     a.add_argument("--out", default=None, help="output folder (default: out/stability or out/backbones)")
     a.add_argument("--quick", action="store_true", help="stability: default gains only, one push (a smoke test)")
+    a.add_argument("--timestep", type=positive_float, default=None,
+                   help="stability: physics step, ms (default: the robot model's own; the gains stay the env's)")
+    a.add_argument("--integrator", choices=("euler", "implicitfast", "implicit", "rk4"), default=None,
+                   help="stability: MuJoCo integrator (default: the robot model's own)")
     a.add_argument("--suites", nargs="+", default=["default", "pushes", "faults", "loads", "paper", "hard"],
                    help="backbones: scenario suites (default: default pushes faults loads paper hard)")
     a.add_argument("--episodes", type=positive_int, default=30, help="backbones: paired episodes per cell (30)")
@@ -168,6 +180,17 @@ def positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text!r}") from None
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {value}")
     return value
 
 

@@ -88,7 +88,7 @@ class DynamicGains:
     On each compliant joint ``K = stiffness_ratio * m g l`` (the gravity moment of what the
     joint holds: the scale of its gravity stiffness) and
     ``D = min(damping_time * K, damping_limit * M_ii / dt)`` (``M_ii``: the joint's tree
-    inertia with armature; ``dt``: the physics step, so that explicit integration of the
+    inertia with armature; ``dt``: the step the gains are designed at, so that explicit integration of the
     damping stays stable on a light joint).
 
     Attributes:
@@ -118,13 +118,68 @@ class DynamicGains:
 def compliant(robot: Robot, mask: np.ndarray, params: DynamicGains | ImpedanceRatios,
               dt: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(kp, kd) of the env: ``params``' rule on the compliant joints (``mask``, (n,) bool), the
-    stiff gains elsewhere. ``dt``: the physics step, s (default the robot model's).
+    stiff gains elsewhere. ``dt``: the step the gains are designed at (the damping cap of
+    :class:`DynamicGains`), s; default the robot model's own. The env passes the robot model's
+    own step whatever its physics ``timestep``, so that a change of step does not change the
+    controller; :func:`integration_warning` then says where the step cannot integrate it.
 
     This is the one place the compliant-gain rule lives; the env's manual (Gains) describes it.
     """
     mask = _mask(robot, mask)
     K, D = params.gains(robot, mask, float(robot.model.opt.timestep) if dt is None else dt)
     return np.where(mask, K, robot.kp), np.where(mask, D, robot.kd)
+
+
+EXPLICIT_DAMPING_BOUND = {int(mujoco.mjtIntegrator.mjINT_EULER): 2.0, int(mujoco.mjtIntegrator.mjINT_RK4): 2.785}
+"""Integrator -> the ``kd dt / M_ii`` at which it diverges on a joint whose damping it integrates
+explicitly (the affine actuators' velocity term: explicit under Euler and RK4; ``implicitfast``
+and ``implicit`` integrate it implicitly, with no such bound). Euler: ``|1 - x| < 1``; RK4: the
+real stability limit of its polynomial, 2.785."""
+
+
+STIFFNESS_STEP_LIMIT = 1.0
+"""Largest ``sqrt(kp / M_ii) * dt`` a step is trusted with. Position-dependent actuator forces are
+explicit in every MuJoCo integrator (semi-implicit Euler on the stiffness: it diverges at 2, and
+its frequency error is 5 % at 1, 32 % at 1.9). Measured (``benchmarks/physics_step.py steps``,
+``docs/physics.md``): the Booster T1's ankles reach 1.5 at 4 ms and 1.9 at 5 ms, where its
+default-suite posture error doubles against both 1 ms and a converged 0.25 ms run and the
+proportional loop at 5 ms has a growing mode at the 100 Hz Nyquist rate of its backbone; at
+2.5 ms (0.94) it passes against the converged run. hrp4_class and jvrc1 stay <= 0.96 at 5 ms."""
+
+
+def integration_warning(robot: Robot, kp: np.ndarray, kd: np.ndarray, timestep: float,
+                        integrator: int) -> str | None:
+    """A warning naming the joint where ``integrator`` at ``timestep`` (s) cannot be trusted with
+    the gains ``kp``, ``kd`` ((n,), N·m/rad and N·m·s/rad, actuator order); None where it can.
+    ``M_ii``: the joint's tree inertia with armature at the reference posture (with nothing but
+    its own subtree to move).
+
+    * Damping: ``kd dt / M_ii`` at or above :data:`EXPLICIT_DAMPING_BOUND` under Euler or RK4
+      (implicitfast and implicit integrate it implicitly). Measured: at 5 ms Euler the ankles
+      of hrp4_class and jvrc1 reach 2.5; standing they are still stable (a foot on the ground
+      makes the ankle move far more than its subtree), but jvrc1's hard suite departs (posture
+      +54 %, falls 43 -> 63 %) once feet lift.
+    * Stiffness: ``sqrt(kp / M_ii) dt`` at or above :data:`STIFFNESS_STEP_LIMIT`, any integrator.
+    """
+    dt = checks.positive("timestep", timestep)
+    M = joint_scales(robot).tree_inertia
+    name = mujoco.mjtIntegrator(int(integrator)).name.split("_", 1)[1].lower()
+    where = f"robot {robot.config.name!r}: the {name} integrator at a {dt * 1e3:g} ms step"
+    bound = EXPLICIT_DAMPING_BOUND.get(int(integrator))
+    if bound is not None:
+        ratio = np.asarray(kd, float) * dt / M
+        k = int(np.argmax(ratio))
+        if ratio[k] >= bound:
+            return (f"{where} integrates joint {robot.joints[k]!r}'s damping explicitly at kd dt / M_ii = "
+                    f"{ratio[k]:.2f} >= {bound:g} (stable while its foot is on the ground, past the bound "
+                    "for a foot in the air): integrator='implicitfast' or a smaller timestep has no such limit")
+    omega_dt = np.sqrt(np.asarray(kp, float) / M) * dt
+    k = int(np.argmax(omega_dt))
+    if omega_dt[k] >= STIFFNESS_STEP_LIMIT:
+        return (f"{where} resolves joint {robot.joints[k]!r}'s stiffness at sqrt(kp / M_ii) dt = {omega_dt[k]:.2f} "
+                f">= {STIFFNESS_STEP_LIMIT:g} (explicit in every integrator; semi-implicit Euler diverges at 2): use a timestep <= "
+                f"{1e3 * dt * STIFFNESS_STEP_LIMIT / omega_dt[k]:.2g} ms")
+    return None
 
 
 def configure_actuators(model: mujoco.MjModel, idx: RobotIndex, kp: np.ndarray, kd: np.ndarray,

@@ -7,6 +7,7 @@ import copy
 import inspect
 import math
 import pickle
+import warnings
 
 import mujoco
 import numpy as np
@@ -16,6 +17,7 @@ from gymnasium.error import ResetNeeded
 from propgc_env import gains, robots, sim
 from propgc_env.envs.config import MAX_REWARD_WEIGHT, EnvConfig, Rates
 from propgc_env.envs.humanoid_balance import HumanoidBalanceEnv, standing_state
+from propgc_env.robots.dynamics import joint_scales
 
 # ------------------------------------------------------------------ the typed config
 
@@ -251,3 +253,43 @@ def test_configured_actuators_apply_clipped_impedance_plus_ctrl():
         gains.configure_actuators(m, idx, kp[:-1], kd, limit)
     with pytest.raises(ValueError, match="torque_limit"):
         gains.configure_actuators(m, idx, kp, kd, np.zeros(n))
+
+
+def test_the_gains_do_not_change_with_the_physics_step():
+    """The compliant gains are the controller, designed at the robot model's own step: a
+    longer physics step integrates the same kp, kd (before, v1's damping cap followed the env's
+    step and a 5 ms run had 45 % less leg damping than the 1 ms one it was compared with)."""
+    ref = HumanoidBalanceEnv()
+    env = HumanoidBalanceEnv(timestep=0.005, integrator="implicitfast")
+    assert env.design_timestep == 0.001
+    assert np.array_equal(env.kp, ref.kp) and np.array_equal(env.kd, ref.kd)
+    assert np.array_equal(env.model.actuator_biasprm, ref.model.actuator_biasprm)
+
+
+def test_explicit_damping_past_its_bound_warns_naming_the_joint():
+    """Euler integrates the actuators' damping explicitly: at 5 ms the ankles' kd dt / M_ii is
+    2.5 >= 2, and the env says so; implicitfast integrates it implicitly and does not warn."""
+    with pytest.warns(RuntimeWarning, match=r"euler integrator at a 5 ms step .*ANKLE.*damping.* 2\.50 >= 2"):
+        HumanoidBalanceEnv(timestep=0.005, integrator="euler")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        HumanoidBalanceEnv(timestep=0.005, integrator="implicitfast")
+        HumanoidBalanceEnv(timestep=0.0025, integrator="euler")      # 1.25 at most: inside the bound
+
+
+def test_integration_warning_per_integrator_and_for_stiffness():
+    robot = standing_state("hrp4_class").robot
+    M = joint_scales(robot).tree_inertia
+    dt = 0.001
+    I = mujoco.mjtIntegrator
+    kp, kd = np.zeros(len(robot.joints)), np.zeros(len(robot.joints))
+    kd[3] = 2.5 * M[3] / dt                            # between Euler's bound (2) and RK4's (2.785)
+    assert robot.joints[3] in gains.integration_warning(robot, kp, kd, dt, int(I.mjINT_EULER))
+    assert gains.integration_warning(robot, kp, kd, dt, int(I.mjINT_RK4)) is None
+    assert gains.integration_warning(robot, kp, kd, dt, int(I.mjINT_IMPLICITFAST)) is None
+    assert gains.integration_warning(robot, kp, 0.99 * kd * 2 / 2.5, dt, int(I.mjINT_EULER)) is None
+    kp[5] = (1.2 / dt) ** 2 * M[5]                     # sqrt(kp / M) dt = 1.2: stiffness, any integrator
+    for integ in (I.mjINT_IMPLICITFAST, I.mjINT_IMPLICIT):
+        message = gains.integration_warning(robot, kp, 0 * kd, dt, int(integ))
+        assert robot.joints[5] in message and "1.20 >= 1" in message and "<= 0.83 ms" in message
+    assert gains.integration_warning(robot, 0.6 * kp, 0 * kd, dt, int(I.mjINT_IMPLICITFAST)) is None

@@ -82,11 +82,12 @@ def _same(a, b) -> bool:
 
 def test_registered_without_time_limit_wrapper():
     env = gym.make(HUMANOID_BALANCE_ID)
-    assert env.spec.id == "propgc_env/HumanoidBalance-v1"
+    assert env.spec.id == "propgc_env/HumanoidBalance-v2"
     assert env.spec.max_episode_steps is None          # the env truncates itself
     u = env.unwrapped
     assert isinstance(u, HumanoidBalanceEnv)
-    assert u.dt == pytest.approx(0.02) and u.frame_skip == 20 and u.max_episode_steps == 500
+    assert u.dt == pytest.approx(0.02) and u.frame_skip == 4 and u.max_episode_steps == 500
+    assert u.model.opt.timestep == 0.005 and u.model.opt.integrator == int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST)
     assert env.action_space.shape == (len(u.action_joints),) == (15,)
     assert env.observation_space.shape == (sum(u.observation_structure.values()),)
 

@@ -74,3 +74,21 @@ def test_the_cli_says_in_one_line_why_a_robot_cannot_be_analysed(capsys):
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "'gym_humanoid' does not stand" in err
     assert main(["analyse", "stability", "--robot", "nosuchrobot"]) == 1
+
+
+def test_the_analysis_runs_at_another_physics_step_with_the_same_gains():
+    """``physics=(5 ms, implicitfast)`` (HumanoidBalance-v2's step): the gains are the 1 ms
+    design's, a backbone rate the step does not divide (direct at 1 kHz) is left out, and the
+    linearisation is per 5 ms step."""
+    import mujoco
+    r = robots.load("hrp4_class")
+    variants = (analysis.Variant("direct", 1000), analysis.Variant("proportional_blend", 200, 0.5))
+    ref = analysis.run(r, variants=variants[1:], stiffness_ratios=(), damping_times=(), frictions=(),
+                       forces=(), directions_deg=(), progress=False)
+    rep = analysis.run(r, variants=variants, stiffness_ratios=(), damping_times=(), frictions=(), forces=(),
+                       directions_deg=(), progress=False,
+                       physics=(0.005, int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST)))
+    assert (rep.dt, rep.design_dt, rep.integrator) == (0.005, 0.001, "implicitfast")
+    assert rep.kd == ref.kd and rep.kp == ref.kp
+    assert [s.variant for s in rep.default] == [s.variant for s in ref.default]     # no 1 kHz row
+    assert rep.default[0].growth_rate < 0                                            # stable at 5 ms too

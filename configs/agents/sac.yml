@@ -2,9 +2,9 @@
 # Run-level fields (agents.config.TrainConfig): n_envs, n_timesteps, policy, normalize,
 # policy_kwargs, env_kwargs; every other field is a stable_baselines3.SAC argument
 # (agents.config.SACHyperparams). Unknown fields are an error.
-#   python -m agents.train --algo sac --env-id propgc_env/HumanoidBalance-v1
+#   python -m agents.train --algo sac --env-id propgc_env/HumanoidBalance-v2
 
-propgc_env/HumanoidBalance-v1: &humanoid   # the stabilised backbone (v1's defaults)
+propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms step (v2's defaults)
   n_envs: 1
   n_timesteps: 200000
   policy: MlpPolicy
@@ -22,6 +22,10 @@ propgc_env/HumanoidBalance-v1: &humanoid   # the stabilised backbone (v1's defau
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto
+
+# v1: v2's controller on the 1 ms Euler step.
+propgc_env/HumanoidBalance-v1:
+  <<: *humanoid
 
 # v0 (the paper's proportional backbone, damped gains): what the shipped policy was trained on.
 propgc_env/HumanoidBalance-v0:

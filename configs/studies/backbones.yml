@@ -7,7 +7,7 @@
 # arms of scoring per trial (~12 min).
 name: backbones
 algo: ppo
-env_id: propgc_env/HumanoidBalance-v1
+env_id: propgc_env/HumanoidBalance-v2
 agent_config: configs/agents/ppo.yml        # its v1 entry (PPO with target_kl)
 backbones: [proportional_blend, proportional, direct, model_only, none]
 seeds: [0, 1, 2]

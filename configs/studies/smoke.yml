@@ -2,7 +2,7 @@
 # Minutes on a 2-core CPU; its numbers mean nothing, it checks that the machinery runs.
 name: smoke
 algo: ppo
-env_id: propgc_env/HumanoidBalance-v1
+env_id: propgc_env/HumanoidBalance-v2
 agent_config: configs/studies/smoke_ppo.yml
 backbones: [proportional_blend, none]
 seeds: [0]

@@ -1,6 +1,6 @@
 # Tiny PPO hyperparameters for the smoke study (configs/studies/smoke.yml): one env, 256-step
 # rollouts, a small network. Format: configs/agents/ppo.yml.
-propgc_env/HumanoidBalance-v1:
+propgc_env/HumanoidBalance-v2:
   n_envs: 1
   n_timesteps: 2048
   policy: MlpPolicy

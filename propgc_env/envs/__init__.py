@@ -1,9 +1,12 @@
 """Gymnasium environments; importing ``propgc_env`` registers them.
 
-* ``propgc_env/HumanoidBalance-v1``: :class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv`
-  with its defaults (residual balance on top of the compliant, gravity-compensated backbone;
-  its docstring is the manual): the stabilised backbone (``proportional_blend``) and compliant
-  gains from the robot's dynamics.
+* ``propgc_env/HumanoidBalance-v2``: :class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv`
+  (residual balance on top of the compliant, gravity-compensated backbone; its docstring is the
+  manual) on a 5 ms ``implicitfast`` physics step: v1's controller, 3.2x the simulated seconds
+  per wall second, chosen by ``benchmarks/physics_step.py`` (``docs/physics.md``).
+* ``propgc_env/HumanoidBalance-v1``: the class with its defaults: the stabilised backbone
+  (``proportional_blend``) and compliant gains from the robot's dynamics, on the robot model's
+  own step (1 ms Euler for the built-in robots).
 * ``propgc_env/HumanoidBalance-v0``: the same class with v0's defaults pinned (the paper's
   ``proportional`` backbone, compliant gains 0.1 x stiff kp and 3 x stiff kd), kept so that
   runs and models made on v0 reproduce.
@@ -17,15 +20,20 @@ from __future__ import annotations
 
 import gymnasium
 
-HUMANOID_BALANCE_ID = "propgc_env/HumanoidBalance-v1"
+HUMANOID_BALANCE_ID = "propgc_env/HumanoidBalance-v2"
+HUMANOID_BALANCE_V1_ID = "propgc_env/HumanoidBalance-v1"
 HUMANOID_BALANCE_V0_ID = "propgc_env/HumanoidBalance-v0"
+
+V2_KWARGS = {"timestep": 0.005, "integrator": "implicitfast"}
+"""v2's defaults where they differ from the class's (v1's): the physics step (issue 9)."""
 
 V0_KWARGS = {"backbone": "proportional", "gain_rule": "ratios", "impedance_kp_ratio": 0.1, "impedance_kd_ratio": 3.0}
 """v0's defaults where they differ from the class's (v1's)."""
 
 _ENTRY = "propgc_env.envs.humanoid_balance:HumanoidBalanceEnv"
-for _id, _kwargs in ((HUMANOID_BALANCE_ID, {}), (HUMANOID_BALANCE_V0_ID, V0_KWARGS)):
+for _id, _kwargs in ((HUMANOID_BALANCE_ID, V2_KWARGS), (HUMANOID_BALANCE_V1_ID, {}),
+                     (HUMANOID_BALANCE_V0_ID, V0_KWARGS)):
     if _id not in gymnasium.registry:
         gymnasium.register(id=_id, entry_point=_ENTRY, kwargs=dict(_kwargs))
 
-__all__ = ["HUMANOID_BALANCE_ID", "HUMANOID_BALANCE_V0_ID"]
+__all__ = ["HUMANOID_BALANCE_ID", "HUMANOID_BALANCE_V1_ID", "HUMANOID_BALANCE_V0_ID"]

@@ -1,4 +1,4 @@
-"""``propgc_env/HumanoidBalance-v1`` (and ``-v0``): learn a residual on top of a compliant, gravity-compensated
+"""``propgc_env/HumanoidBalance-v2`` (and ``-v1``, ``-v0``): learn a residual on top of a compliant, gravity-compensated
 humanoid that stands under loads, pushes, sensor faults and model errors.
 
 The class docstring of :class:`HumanoidBalanceEnv` is the user manual.
@@ -7,6 +7,7 @@ The class docstring of :class:`HumanoidBalanceEnv` is the user manual.
 from __future__ import annotations
 
 import copy
+import warnings
 import math
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -116,9 +117,10 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     $K = \texttt{stiffness\_ratio} \cdot m g l$, with $m g l$ the gravity moment of what the
     joint holds (a leg joint: its share of the body above it; any other joint: what hangs from
     it), and $D = \min(\texttt{damping\_time} \cdot K,\ 0.5\, M_{ii} / dt)$ with $M_{ii}$ the
-    joint's tree inertia incl. armature (explicit damping stays stable on a light joint).
-    Defaults: K = 4 m g l, D/K = 0.05 s, the paper's hip ratio (K = 100, D = 5); on hrp4_class
-    the hips get K = 60-118 N·m/rad, knees 310, ankles 510, torso 16-96. With
+    joint's tree inertia incl. armature and $dt$ the robot model's own step (1 ms; not the env's
+    `timestep`: the gains are the controller, the same at every physics step).
+    Defaults: K = 12 m g l, D/K = 0.05 s, the paper's hip ratio (K = 100, D = 5); on hrp4_class
+    the hips get K = 180-350 N·m/rad, knees 930, ankles 1530, waist and chest 48-290. With
     `gain_rule="ratios"` (v0) they get `impedance_kp_ratio` x the stiff kp and
     `impedance_kd_ratio` x the stiff kd (v0: 0.1 and 3, D/K = 0.3 s: v0 needed that much
     damping because its proportional backbone rocks from foot to foot at lower damping, see
@@ -246,8 +248,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `render_mode` | **str / None** | `None` | `"rgb_array"` or `"human"` (headless: `MUJOCO_GL=egl`) |
     | `width`, `height` | **int** | `480` | render size, px |
     | `camera` | **str / int / None** | `None` | model camera name or id; None: a camera tracking the base |
-    | `timestep` | **float / None** | `None` | physics step, s; None: the robot model's own (hrp4_class, jvrc1: 0.001; gym_humanoid: 0.003, which no `backbone_hz` >= 200 divides: give it one) |
-    | `integrator` | **str / None** | `None` | `"euler"`, `"implicitfast"`, `"implicit"` or `"rk4"`; None: the robot model's own (hrp4_class, jvrc1: Euler; gym_humanoid: RK4) |
+    | `timestep` | **float / None** | v2: `0.005`; v1, v0: `None` | physics step, s; None: the robot model's own (hrp4_class, jvrc1: 0.001; gym_humanoid: 0.003, which no `backbone_hz` >= 200 divides: give it one). The gains do not change with it (see Gains) |
+    | `integrator` | **str / None** | v2: `"implicitfast"`; v1, v0: `None` | `"euler"`, `"implicitfast"`, `"implicit"` or `"rk4"`; None: the robot model's own (hrp4_class, jvrc1: Euler; gym_humanoid: RK4). Euler or RK4 on a step where a joint's `kd dt / M_ii` passes their explicit bound, or any integrator where `sqrt(kp / M_ii) dt >= 1`, warns naming the joint (`gains.integration_warning`; booster_t1 at 5 ms: use 0.0025) |
 
     The keywords are held, checked, in `env.unwrapped.config` (`propgc_env.envs.config.EnvConfig`);
     a bad value raises `ValueError` naming the keyword. `step` before the first `reset` raises
@@ -257,10 +259,15 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     The env pickles through `EzPickle` (its constructor arguments), so it runs in
     `gymnasium.vector.SyncVectorEnv`, SB3's `DummyVecEnv` and `SubprocVecEnv`. In worker
     processes that have not imported `propgc_env`, make it as
-    `gym.make("propgc_env:propgc_env/HumanoidBalance-v1")` (Gymnasium imports the module first).
+    `gym.make("propgc_env:propgc_env/HumanoidBalance-v2")` (Gymnasium imports the module first).
     The settled standing state is computed once per process and robot (about 1 s).
 
     ## Version History
+    * v2: v1 on a 5 ms `implicitfast` physics step (4 physics steps per env step instead of 20 of
+      1 ms Euler; 3.2x the simulated seconds per wall second on hrp4_class), chosen by
+      `benchmarks/physics_step.py steps` against 1 ms Euler on the default, paper and hard suites
+      (`docs/physics.md`). Since (all versions): the compliant gains are designed at the robot
+      model's own step whatever `timestep` is, so that the step changes only the integration.
     * v1: the stabilised backbone `proportional_blend` and compliant gains from the robot's
       dynamics by default; implausible readings replaced by the model's wrench
       (`info["implausible"]`); a robot that does not stand after settling is an error.
@@ -357,6 +364,12 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         return self.rates.max_episode_steps
 
     @property
+    def design_timestep(self) -> float:
+        """The step the compliant gains are designed at, s: the robot model's own (1 ms for the
+        built-in robots), whatever the env's ``timestep``."""
+        return float(self._standing.robot.model.opt.timestep)
+
+    @property
     def backbone_hz(self) -> int:
         return self.config.backbone_hz
 
@@ -381,7 +394,13 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
                                 cfg.action_groups if cfg.compliant_groups is None else cfg.compliant_groups)
         self._act_idx = np.flatnonzero(self._act_mask)
         self.action_joints = tuple(rb.joints[i] for i in self._act_idx)
-        self.kp, self.kd = gains.compliant(rb, compliant, cfg.impedance, float(self.model.opt.timestep))
+        # The gains are the controller: designed at the robot model's own step (its damping cap),
+        # not at the env's ``timestep``, so that every physics step runs the same controller.
+        self.kp, self.kd = gains.compliant(rb, compliant, cfg.impedance, self.design_timestep)
+        message = gains.integration_warning(rb, self.kp, self.kd, float(self.model.opt.timestep),
+                                            int(self.model.opt.integrator))
+        if message is not None:
+            warnings.warn(message, RuntimeWarning, stacklevel=3)
         self._q_nom = rb.q_nominal.copy()
 
     def _set_spaces(self) -> None:

@@ -105,11 +105,12 @@ class Point:
 
 
 def analyse_point(robot: Robot, kp: np.ndarray, kd: np.ndarray, variants: tuple[Variant, ...],
-                  friction: float | None = None, shapes: bool = False
+                  friction: float | None = None, shapes: bool = False, physics: tuple[float, int] | None = None
                   ) -> tuple[Plant, mujoco.MjData, list[SpectrumRecord], list[Point]]:
     """The spectrum of each variant at one set of gains and friction (records for the report,
-    and the points themselves for the checks that reuse them)."""
-    plant = make_plant(robot, kp, kd, friction)
+    and the points themselves for the checks that reuse them); ``physics``: (timestep s,
+    ``mjtIntegrator``) of the plant, None for the robot model's own."""
+    plant = make_plant(robot, kp, kd, friction, *(physics or (None, None)))
     data = equilibrium(plant, robot)
     out, points = [], []
     for v in variants:
@@ -123,6 +124,15 @@ def analyse_point(robot: Robot, kp: np.ndarray, kd: np.ndarray, variants: tuple[
         out.append(rec)
         points.append(Point(v, d_v, lin, M, sp))
     return plant, data, out, points
+
+
+def _divides(variant: Variant, dt: float) -> bool:
+    """Whether ``variant``'s backbone rate divides the physics rate of a ``dt`` s step."""
+    try:
+        variant.substeps(dt)
+    except ValueError:
+        return False
+    return True
 
 
 EXACT = ("direct", "proportional", "optimisation", "none")
@@ -291,6 +301,9 @@ class StabilityReport:
     check: list[dict] = field(default_factory=list)
     basin: list[dict] = field(default_factory=list)
     mechanism: list[dict] = field(default_factory=list)
+    integrator: str = "euler"
+    design_dt: float | None = None
+    """The step the gains are designed at, s (None: ``dt``)."""
 
     def to_json(self) -> dict:
         return asdict(self)
@@ -301,23 +314,33 @@ def run(robot: Robot, variants: tuple[Variant, ...] | None = None,
         damping_times: tuple[float, ...] = (0.01, 0.02, 0.05, 0.1),
         frictions: tuple[float, ...] = (0.0, 1.0), forces: tuple[float, ...] = (5.0, 10.0, 20.0, 40.0, 80.0, 120.0),
         directions_deg: tuple[float, ...] = (90.0, 0.0), basin_variants: tuple[Variant, ...] | None = None,
-        progress: bool = True) -> StabilityReport:
-    """The whole analysis for one robot (module docstring)."""
+        progress: bool = True, physics: tuple[float, int] | None = None) -> StabilityReport:
+    """The whole analysis for one robot (module docstring). ``physics``: (timestep s,
+    ``mjtIntegrator``) to run the loop at instead of the robot model's own; the gains stay
+    designed at the model's own step (as the env's), and the variants whose backbone rate the
+    new step does not divide (direct at 1 kHz on a 5 ms step) are left out."""
     variants = default_variants() if variants is None else variants
-    dt = float(robot.model.opt.timestep)
+    design_dt = float(robot.model.opt.timestep)
+    dt = design_dt if physics is None else float(physics[0])
+    integrator = int(robot.model.opt.integrator if physics is None else physics[1])
+    variants = tuple(v for v in variants if _divides(v, dt))
+    if basin_variants is not None:
+        basin_variants = tuple(v for v in basin_variants if _divides(v, dt))
     mask = compliant_mask(robot)
     rule = gains.DynamicGains()
-    kp, kd = gains.compliant(robot, mask, rule, dt)
-    plant, data, default, checked = analyse_point(robot, kp, kd, variants, shapes=True)
+    kp, kd = gains.compliant(robot, mask, rule, design_dt)
+    plant, data, default, checked = analyse_point(robot, kp, kd, variants, shapes=True, physics=physics)
     rep = StabilityReport(robot.config.name, dt, rule.stiffness_ratio, rule.damping_time,
                           {j: float(k) for j, k, c in zip(robot.joints, kp, mask) if c},
                           {j: float(k) for j, k, c in zip(robot.joints, kd, mask) if c}, default)
+    rep.integrator = mujoco.mjtIntegrator(integrator).name.split("_", 1)[1].lower()
+    rep.design_dt = design_dt
     rep.mechanism = mechanism(plant, data)
     points = [(s, tau, fr) for fr in frictions for s in stiffness_ratios for tau in damping_times]
     for s, tau, fr in tqdm(points, desc=f"{robot.config.name} map", disable=not progress, leave=False):
-        kpg, kdg = gains.compliant(robot, mask, gains.DynamicGains(s, tau), dt)
+        kpg, kdg = gains.compliant(robot, mask, gains.DynamicGains(s, tau), design_dt)
         try:
-            _, d, recs, _ = analyse_point(robot, kpg, kdg, variants, fr)
+            _, d, recs, _ = analyse_point(robot, kpg, kdg, variants, fr, physics=physics)
             settled = float(np.abs(d.qvel).max())
         except ValueError as e:            # a gain set the robot cannot even stand on (controller.stand)
             rep.grid.append({"stiffness_ratio": s, "damping_time": tau, "friction": fr, "error": str(e)})

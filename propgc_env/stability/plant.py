@@ -50,11 +50,17 @@ class Plant:
         return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, self.robot.config.base_body)
 
 
-def make_plant(robot: Robot, kp: np.ndarray, kd: np.ndarray, friction: float | None = None) -> Plant:
+def make_plant(robot: Robot, kp: np.ndarray, kd: np.ndarray, friction: float | None = None,
+               timestep: float | None = None, integrator: int | None = None) -> Plant:
     """The robot's model copied, its motors turned into the env's affine actuators at (kp, kd),
     and ``friction`` N·m of joint friction loss on every actuated joint (None: the model's own,
-    as the env runs it)."""
+    as the env runs it); ``timestep`` (s) and ``integrator`` (``mjtIntegrator``) written into
+    the copy where not None, as the env's keywords of those names do."""
     model = copy.deepcopy(robot.model)
+    if timestep is not None:
+        model.opt.timestep = checks.positive("timestep", timestep)
+    if integrator is not None:
+        model.opt.integrator = int(integrator)
     r = Robot(robot.config, model)
     n = len(r.joints)
     kp, kd = np.broadcast_to(np.asarray(kp, float), (n,)).copy(), np.broadcast_to(np.asarray(kd, float), (n,)).copy()

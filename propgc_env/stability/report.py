@@ -11,11 +11,22 @@ from ..atomic import replacing, write_text
 from .analysis import StabilityReport
 
 
+def _physics(rep: StabilityReport) -> str:
+    return f"{rep.dt * 1e3:g} ms" + ("" if rep.integrator == "euler" else f" {rep.integrator}")
+
+
+def _design(rep: StabilityReport) -> str:
+    """The design step where it is not the physics step (the gains are the env's at any step)."""
+    if rep.design_dt is None or rep.design_dt == rep.dt:
+        return ""
+    return f", dt = {rep.design_dt * 1e3:g} ms: the step the gains are designed at, as in the env"
+
+
 def markdown(rep: StabilityReport) -> str:
     """The report's tables (growth rates in 1/s, frequencies in Hz, gains N·m/rad, N·m·s/rad)."""
     lines = [f"## {rep.robot}: linearised standing loop", "",
-             f"Physics step {rep.dt * 1e3:g} ms. Compliant gains (legs and torso): K = {rep.stiffness_ratio:g} x m g l, "
-             f"D = {rep.damping_time:g} s x K (capped at 0.5 M_ii / dt); other joints stiff.", "",
+             f"Physics step {_physics(rep)}. Compliant gains (legs and torso): K = {rep.stiffness_ratio:g} x m g l, "
+             f"D = {rep.damping_time:g} s x K (capped at 0.5 M_ii / dt{_design(rep)}); other joints stiff.", "",
              "| joint | K (N·m/rad) | D (N·m·s/rad) |", "| --- | --- | --- |"]
     lines += [f"| {j} | {rep.kp[j]:.1f} | {rep.kd[j]:.2f} |" for j in rep.kp]
     lines += ["", "| backbone | spectral radius (per update) | growth rate (1/s) | frequency (Hz) | dominant mode: largest joint components | feet Fz ratio, phase |",
@@ -98,7 +109,7 @@ def plot_map(rep: StabilityReport, path: Path) -> None:
     for ax in list(axes.flat)[len(variants):]:
         ax.axis("off")
     fig.colorbar(im, ax=axes, shrink=0.8, label="dominant growth rate (1/s), > 0 unstable")
-    fig.suptitle(f"{rep.robot}: standing closed loop, linearised (physics {rep.dt * 1e3:g} ms, no friction)")
+    fig.suptitle(f"{rep.robot}: standing closed loop, linearised (physics {_physics(rep)}, no friction)")
     with replacing(path) as tmp:
         fig.savefig(tmp, dpi=110)
     plt.close(fig)
