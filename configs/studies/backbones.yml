@@ -2,16 +2,16 @@
 # a PPO residual policy per backbone x seed, all trained for the same budget on the `train`
 # scenario (a distribution covering every suite), then each policy and each backbone alone scored
 # on every suite with 50 paired episodes. Format: agents.study.StudyConfig.
-# Cost: 15 trials x 1M steps; at the ~350-700 steps/s of one trial on one core, about 0.5-1 h of
-# CPU per trial (2 trials at once on a 2-core machine: ~8-12 h), plus 7 suites x 50 episodes x 2
-# arms of scoring per trial (~12 min).
+# Budget: 400k env steps per cell, the shipped v0 policy's (401k). Cost on HumanoidBalance-v2
+# (5 ms physics) on a 2-core machine, 2 trials at a time: ~7 min of training per trial at ~900
+# steps/s and ~3 min of scoring (8 suites x 50 episodes x 2 arms): about 1.5 h for 15 trials.
 name: backbones
 algo: ppo
 env_id: propgc_env/HumanoidBalance-v2
 agent_config: configs/agents/ppo.yml        # its v1 entry (PPO with target_kl)
 backbones: [proportional_blend, proportional, direct, model_only, none]
 seeds: [0, 1, 2]
-n_timesteps: 1000000                         # the budget the issue's 1M-step run used, per cell
+n_timesteps: 400000
 train_scenario: train
 env_kwargs: {robot: hrp4_class}
 suites: [default, paper, pushes, faults, loads, masses, friction, hard]
