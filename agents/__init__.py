@@ -5,6 +5,10 @@
   checkpoints, ``--resume``, Ctrl-C safe
 - :mod:`agents.evaluate`    ``python -m agents.evaluate RUN_DIR``: policy vs zero-action backbone,
   results to ``--out`` (never into the run folder)
+- :mod:`agents.study`       ``python -m agents.study STUDY.yml``: the backbone x policy study on Ray Tune;
+  :mod:`agents.study_report` its report
+- :mod:`agents.ship`        ``python -m agents.ship STUDY_DIR TRIAL --out models/NAME``: a study trial as a
+  shipped policy folder with its card
 - :mod:`agents.runs`        the run folder: layout, every save and load of its files (pickles: trusted sources only)
 - :mod:`agents.envs`        checked env construction, the vectorised / normalised env stack
 - :mod:`agents.fingerprint` behavioural env fingerprint (hash of a seeded zero-action rollout)

@@ -335,7 +335,7 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(2)
     t = time.perf_counter()
     results = run_study(study, out, args.address, args.resume)
-    report = write_report(study, results, report_path(study, out, args))
+    report = write_report(study, results, report_path(study, out, args), runs_dir=out / RUNS_DIR)
     print(f"[study] {len(results)} trials in {time.perf_counter() - t:.0f} s; wrote {report}", flush=True)
 
 

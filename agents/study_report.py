@@ -171,8 +171,72 @@ def conclusion(results: list[dict[str, Any]], suites: Sequence[str]) -> str:
     return "\n\n".join(out)
 
 
-def write_report(study, results: list[dict[str, Any]], path: Path) -> Path:
-    """Write the markdown report and its figures (beside it, named after its stem); returns the path."""
+TARGETS = {"falls": 0.05, "posture_ratio": 0.5, "worse": 0}
+"""Issue 11's policy targets on ``hard``, per seed: falls <= 5 %, posture RMS <= 0.5 x the
+backbone alone's, and no episode that falls where the backbone alone stands."""
+
+KL_TARGET, CLIP_TARGET = 0.05, 0.3
+"""Sane PPO updates: approx_kl mostly below 0.05, clip fraction below 0.3."""
+
+
+def targets(results: list[dict[str, Any]], suite: str = "hard") -> str:
+    """Per backbone and seed on ``suite``: the policy's falls, its posture RMS over the backbone
+    alone's, the episodes it made fall, and whether each target is met."""
+    lines = [f"| backbone | seed | falls (target <= {TARGETS['falls']:.0%}) | posture RMS / backbone alone's "
+             f"(target <= {TARGETS['posture_ratio']:g}) | fell, backbone alone did not (target 0) | all met |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for r in results:
+        sc = r["suites"].get(suite)
+        if sc is None:
+            continue
+        pol, bb = sc["policy"], sc["backbone"]
+        ratio = pol["posture_rms"] / bb["posture_rms"] if bb["posture_rms"] else float("nan")
+        worse = sum(p and not z for p, z in zip(pol["falls"], bb["falls"]))
+        met = pol["fall_rate"] <= TARGETS["falls"] and ratio <= TARGETS["posture_ratio"] and worse <= TARGETS["worse"]
+        lines.append(f"| {r['backbone']} | {r['seed']} | {pol['fall_rate']:.0%} | {ratio:.2f} | {worse} | "
+                     f"{'yes' if met else 'no'} |")
+    return "\n".join(lines)
+
+
+def _progress(run_dir: Path) -> dict[str, np.ndarray]:
+    """The training log's ``train/approx_kl`` and ``train/clip_fraction`` (one value per update)."""
+    import csv
+
+    path = run_dir / "progress.csv"
+    cols: dict[str, list[float]] = {"train/approx_kl": [], "train/clip_fraction": []}
+    if not path.is_file():
+        return {k: np.array([]) for k in cols}
+    with path.open(newline="") as f:
+        for row in csv.DictReader(f):
+            for k in cols:
+                if row.get(k) not in (None, ""):
+                    cols[k].append(float(row[k]))
+    return {k: np.asarray(v) for k, v in cols.items()}
+
+
+def update_health(results: list[dict[str, Any]], runs_dir: Path) -> str:
+    """Per backbone (all seeds' updates together): approx_kl and clip fraction, median and the
+    share of updates under the targets; and the training throughput."""
+    lines = [f"| backbone | updates | approx_kl median | share < {KL_TARGET:g} | clip fraction median | "
+             f"share < {CLIP_TARGET:g} | training steps/s (per trial) |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for b in _backbones(results):
+        logs = [_progress(runs_dir / r["name"]) for r in results if r["backbone"] == b]
+        kl = np.concatenate([g["train/approx_kl"] for g in logs])
+        clip = np.concatenate([g["train/clip_fraction"] for g in logs])
+        fps = [r["steps_per_s"] for r in results if r["backbone"] == b and r.get("steps_per_s")]
+        if kl.size == 0:
+            lines.append(f"| {b} | 0 | n/a | n/a | n/a | n/a | n/a |")
+            continue
+        lines.append(f"| {b} | {kl.size} | {np.median(kl):.4f} | {np.mean(kl < KL_TARGET):.0%} | "
+                     f"{np.median(clip):.3f} | {np.mean(clip < CLIP_TARGET):.0%} | "
+                     f"{', '.join(f'{x:.0f}' for x in fps)} |")
+    return "\n".join(lines)
+
+
+def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Path | None = None) -> Path:
+    """Write the markdown report and its figures (beside it, named after its stem); returns the
+    path. ``runs_dir``: the study's trial run folders (OUT/runs), for the PPO update statistics
+    (left out when None)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     suites = list(study.suites)
@@ -201,5 +265,12 @@ def write_report(study, results: list[dict[str, Any]], path: Path) -> Path:
         "## Falls per suite", "", *[f"![{s}]({b.name})" for s, b in zip(suites, bars)], "",
         "## Conclusion", "", conclusion(results, suites), "",
     ]
+    if study.curve_suite in suites or "hard" in suites:
+        suite = "hard" if "hard" in suites else study.curve_suite
+        lines += ["## Policy targets", "", f"On `{suite}`, per trial (issue 11: every seed of the best backbone "
+                  "should meet all three):", "", targets(results, suite), ""]
+    if runs_dir is not None:
+        lines += ["## PPO updates", "", "From each trial's `progress.csv` (every update of every seed):", "",
+                  update_health(results, runs_dir), ""]
     write_text(path, "\n".join(lines))
     return path

@@ -167,7 +167,7 @@ def main() -> int:
     if args.candidate is not None:
         configs["candidate"] = {**base_kwargs, **args.candidate}
     envs = {k: gym.make(args.env_id, **kw) for k, kw in configs.items()}
-    name = args.env_id.split("/")[-1]
+    env_name = args.env_id.split("/")[-1]
     rng = np.random.default_rng(0)
     for env in envs.values():
         time_interleaved(env, 200, rng, zero=True)                       # warm-up (JIT, caches)
@@ -197,9 +197,9 @@ def main() -> int:
               f"{mujoco.mjtIntegrator(u.model.opt.integrator).name}) and "
               f"{u.backbone_hz // u.policy_hz} backbone updates ({u.backbone_hz} Hz) per env step")
         print(f"{'':40s}{'steps/s':>10s}{'us/step':>10s}{'sim s/s':>10s}")
-        rows = [(f"{name}, zero action", z_env, u.dt),
+        rows = [(f"{env_name}, zero action", z_env, u.dt),
                 (f"  its raw physics (mj_step x {u.frame_skip})", z_raw, u.dt),
-                (f"{name}, random action", r_env, u.dt),
+                (f"{env_name}, random action", r_env, u.dt),
                 (f"  its raw physics (mj_step x {u.frame_skip})", r_raw, u.dt)]
         for name, sec, dt in rows:
             print(f"{name:40s}{1.0 / sec:10.0f}{sec * 1e6:10.0f}{dt / sec:10.1f}")

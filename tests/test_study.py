@@ -65,7 +65,7 @@ def test_smoke_study_trains_scores_paired_and_writes_the_report(tmp_path):
     results = check_report(out)
     # The zero-action arm is the backbone alone on the same seeded episodes as the analysis tool.
     blend = next(r for r in results if r["backbone"] == "proportional_blend")
-    cell = run_cell("proportional_blend", 200, "hard", 2, seed=20_000)
+    cell = run_cell("proportional_blend", 200, "hard", 2, seed=20_000, env_id=load_study(SMOKE).env_id)
     assert [int(f) for f in blend["suites"]["hard"]["backbone"]["falls"]] == cell.fell
     assert blend["suites"]["hard"]["backbone"]["posture_rms"] == pytest.approx(cell.posture_rms, rel=1e-6)
     # A second start in the same folder is refused, naming --resume.
@@ -108,3 +108,23 @@ def test_bad_study_files_name_the_field(tmp_path):
     with pytest.raises(ValueError, match="'env_kwargs' must be a mapping without 'backbone'"):
         study_from_dict({**raw, "env_kwargs": {"backbone": "direct"}}, "s.yml")
     assert mean_se([0.0, 1.0]) == pytest.approx((0.5, 0.5))
+
+
+def test_the_report_checks_the_policy_targets_per_seed():
+    """Issue 11's targets on hard: falls <= 5 %, posture RMS <= 0.5 x the backbone alone's, no
+    episode made to fall that the backbone alone survives; all three or the row says no."""
+    from agents.study_report import targets
+
+    def trial(seed, falls, posture, bb_falls):
+        n = len(falls)
+        return {"backbone": "direct", "seed": seed, "suites": {"hard": {
+            "policy": {"fall_rate": sum(falls) / n, "posture_rms": posture, "falls": falls},
+            "backbone": {"fall_rate": sum(bb_falls) / n, "posture_rms": 0.1, "falls": bb_falls}}}}
+
+    ok = trial(0, [0] * 20, 0.04, [1] * 5 + [0] * 15)
+    worse = trial(1, [0] * 19 + [1], 0.04, [0] * 20)                 # 5 % but a new fall
+    loose = trial(2, [0] * 20, 0.06, [0] * 20)                       # posture 0.6 x
+    rows = targets([ok, worse, loose]).splitlines()[2:]
+    assert rows[0] == "| direct | 0 | 0% | 0.40 | 0 | yes |"
+    assert rows[1] == "| direct | 1 | 5% | 0.40 | 1 | no |"
+    assert rows[2] == "| direct | 2 | 0% | 0.60 | 0 | no |"

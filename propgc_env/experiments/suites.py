@@ -43,11 +43,15 @@ class Cell:
     implausible_steps: float
 
 
+ENV_ID = "propgc_env/HumanoidBalance-v1"
+"""The env of the comparison: v1, on the 1 ms step that direct at 1 kHz needs."""
+
+
 def run_cell(backbone: str, hz: int, suite: str, episodes: int, seed: int = 0, robot: str = "hrp4_class",
-             env_kwargs: dict | None = None) -> Cell:
+             env_kwargs: dict | None = None, env_id: str = ENV_ID) -> Cell:
     import gymnasium as gym
 
-    env = gym.make("propgc_env/HumanoidBalance-v1", robot=robot, backbone=backbone, backbone_hz=hz,
+    env = gym.make(env_id, robot=robot, backbone=backbone, backbone_hz=hz,
                    scenario=suite, **(env_kwargs or {}))
     a = np.zeros(env.action_space.shape, dtype=np.float32)
     fell, rets, post, tilts, impl = [], [], [], [], []
