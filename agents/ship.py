@@ -62,17 +62,22 @@ def card(study: dict[str, Any], scores: dict[str, Any], run: dict[str, Any], nam
     rows = ["| suite | policy falls | backbone alone falls | policy return | backbone return | policy posture RMS (rad) "
             "| backbone posture RMS (rad) | fell where the backbone alone did not |",
             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    failures = []
+    failures, calm = [], []
     for suite, s in suites.items():
         p, b = s["policy"], s["backbone"]
         worse = [i for i, (fp, fb) in enumerate(zip(p["falls"], b["falls"])) if fp and not fb]
         rows.append(f"| {suite} | {_pct(p['fall_rate'])} | {_pct(b['fall_rate'])} | {p['mean_return']:.1f} | "
                     f"{b['mean_return']:.1f} | {p['posture_rms']:.4f} | {b['posture_rms']:.4f} | {len(worse)} |")
+        if b["fall_rate"] == 0 and p["mean_return"] < b["mean_return"]:
+            calm.append(f"{suite} {p['mean_return']:.0f} / {b['mean_return']:.0f}")
         if p["fall_rate"] > 0.05 or worse:
             seeds = ", ".join(str(study["eval_seed"] + i) for i in worse)
             failures.append(f"- `{suite}`: falls in {_pct(p['fall_rate'])} of the episodes (backbone alone "
                             f"{_pct(b['fall_rate'])})" + (f"; falls where the backbone alone stands in episodes "
                                                           f"with reset seeds {seeds}" if worse else "") + ".")
+    if calm:
+        failures.append("- Where the backbone alone never falls, the policy's return is lower than the backbone "
+                        f"alone's (policy / backbone): {', '.join(calm)}.")
     env_kwargs = {**study.get("env_kwargs", {}), "backbone": scores["backbone"], "scenario": study["train_scenario"]}
     wall = run.get("wall_time_s")
     commit = run.get("git_commit") or "unknown"
@@ -86,9 +91,11 @@ def card(study: dict[str, Any], scores: dict[str, Any], run: dict[str, Any], nam
         f"| algorithm | SB3 {study['algo'].upper()}, hyperparameters in [`config.yml`](config.yml) |",
         f"| seed | {scores['seed']} |",
         f"| budget | {scores['n_timesteps']:,} env steps |",
-        f"| wall time | {wall:.0f} s at {scores['steps_per_s']:.0f} steps/s (2-core CPU, one CPU per trial)"
+        f"| wall time | {wall:.0f} s at {scores['steps_per_s']:.0f} steps/s (2-core CPU, one CPU per trial) |"
         if wall else "| wall time | not recorded |",
-        f"| code | git commit `{str(commit)[:12]}`; env fingerprint in [`run.json`](run.json) |", "",
+        f"| code | git commit `{str(commit)[:12]}`"
+        + (" with uncommitted changes in the working tree" if str(commit).endswith("-dirty") else "")
+        + "; env fingerprint in [`run.json`](run.json) |", "",
         "## Scores", "",
         f"{study['episodes']} deterministic episodes per suite, episode i reset with seed {study['eval_seed']} + i for "
         "both arms (policy and the backbone alone, zero action): paired.", "",

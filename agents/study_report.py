@@ -152,7 +152,13 @@ def conclusion(results: list[dict[str, Any]], suites: Sequence[str]) -> str:
         if suite not in suites:
             out.append(f"{what}: suite `{suite}` was not evaluated.")
             continue
-        best = _rank(results, suite)[0]
+        ranked = _rank(results, suite)
+        best = ranked[0]
+        if all(r[1] == 0 for r in ranked):
+            by_return = sorted(ranked, key=lambda r: -r[3])
+            out.append(f"{what}: no backbone + policy falls on `{suite}`, so the suite does not separate them by "
+                       f"falls; by return: {', '.join(f'{r[0]} {r[3]:.0f}' for r in by_return)}.")
+            continue
         text = f"{what}, the best backbone + policy is {best[0]} ({_fmt('{:.0%}', best[1], best[2])} falls)"
         if prop and "direct" in bbs:
             text += "; " + _versus(results, suite, prop, "direct")
@@ -164,8 +170,18 @@ def conclusion(results: list[dict[str, Any]], suites: Sequence[str]) -> str:
             if best is not None:
                 parts.append(_versus(results, s, best[0], "none"))
         out.append("Against a policy on plain PD (`none`): " + "; ".join(parts) + ".")
+        if prop:
+            out.append("The proportional backbone against plain PD: "
+                       + "; ".join(_versus(results, s, prop, "none") for s in suites if s in ("faults", "loads", "hard"))
+                       + ".")
     else:
         out.append("No policy on plain PD (`none`) was trained in this study.")
+    calm = [(b, su) for b in bbs for su in suites if cell(results, b, su, "backbone", "fall_rate")[0] == 0]
+    lower = [(b, su) for b, su in calm
+             if cell(results, b, su, "policy", "mean_return")[0] < cell(results, b, su, "backbone", "mean_return")[0]]
+    if calm:
+        out.append(f"Where the backbone alone never falls ({len(calm)} backbone x suite cells), the policy's return is "
+                   f"below the backbone alone's in {len(lower)}: what a residual policy costs where it is not needed.")
     out.append(f"Seeds {seeds}; every cell trained for the same budget; the evaluation episodes are paired "
                "(the same draws for every backbone, seed and arm) and were not used for training or tuning.")
     return "\n\n".join(out)

@@ -1,4 +1,4 @@
-"""The physics step of ``HumanoidBalance-v0``, chosen by measurement (issue 9).
+"""The physics step of ``HumanoidBalance``, chosen by measurement (issue 9; v2 is its result).
 
 Three studies against the same reference, the env at a 1 ms Euler step with the backbone at its
 default 200 Hz, on the same seeds:

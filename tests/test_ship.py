@@ -44,6 +44,10 @@ def test_ship_copies_the_policy_and_writes_a_card_from_the_scores(tmp_path):
     assert "falls where the backbone alone stands in episodes with reset seeds 20001" in text
     assert "`backbone=direct`" in text and "`scenario=train`" in text and "| seed | 1 |" in text
     assert card(study, scores, {}, "x").count("not recorded") == 1
+    assert "never falls" not in text                     # default: policy 1200 >= backbone 1190
+    scores["suites"]["default"]["policy"]["mean_return"] = 1100.0
+    assert "never falls, the policy's return is lower than the backbone alone's (policy / backbone): default 1100 / 1190" \
+        in card(study, scores, {"git_commit": "abc-dirty"}, "x")
 
 
 def test_ship_refuses_an_existing_folder_and_a_missing_trial(tmp_path, capsys):
