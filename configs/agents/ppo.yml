@@ -6,7 +6,7 @@
 
 propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms step (v2's defaults)
   n_envs: 2                      # 2-core CPU machine: SubprocVecEnv with one env per core
-  n_timesteps: 400000           # ~15 min at ~450 steps/s on 2 CPU cores
+  n_timesteps: 400000           # v2: ~6 min at ~1100 steps/s with 2 envs on 2 CPU cores (bench_env --ppo-envs 2)
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0, clip_reward: 10.0}
   policy_kwargs:

@@ -2,9 +2,9 @@
 # a PPO residual policy per backbone x seed, all trained for the same budget on the `train`
 # scenario (a distribution covering every suite), then each policy and each backbone alone scored
 # on every suite with 50 paired episodes. Format: agents.study.StudyConfig.
-# Budget: 400k env steps per cell, the shipped v0 policy's (401k). Cost on HumanoidBalance-v2
-# (5 ms physics) on a 2-core machine, 2 trials at a time: ~7 min of training per trial at ~900
-# steps/s and ~3 min of scoring (8 suites x 50 episodes x 2 arms): about 1.5 h for 15 trials.
+# Budget: 400k env steps per cell, the shipped v0 policy's (401k). Measured on HumanoidBalance-v2
+# (5 ms physics) on a 2-core machine, 2 trials at a time: 6-9 min of training per trial at
+# 715-1134 steps/s plus the scoring (8 suites x 50 episodes x 2 arms): 95 min for the 15 trials.
 name: backbones
 algo: ppo
 env_id: propgc_env/HumanoidBalance-v2
