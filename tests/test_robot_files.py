@@ -102,13 +102,6 @@ JVRC_DEFECTS = [
 ]
 
 
-@pytest.mark.parametrize("edit, field, also", JVRC_DEFECTS, ids=[d[1] + ":" + d[2] for d in JVRC_DEFECTS])
-def test_jvrc1_defect_is_an_error_naming_file_and_field(tmp_path, edit, field, also):
-    raw = raw_of("jvrc1")
-    edit(raw)
-    fails_naming(write(tmp_path, raw), field, also)
-
-
 def test_jvrc1_contacts_sharing_a_sensor_body_is_an_error(tmp_path):
     raw = raw_of("jvrc1")
     left = raw["contacts"][1]
@@ -142,9 +135,12 @@ GYM_DEFECTS = [
 ]
 
 
-@pytest.mark.parametrize("edit, field, also", GYM_DEFECTS, ids=[d[1] + ":" + d[2] for d in GYM_DEFECTS])
-def test_gym_humanoid_defect_is_an_error_naming_file_and_field(tmp_path, edit, field, also):
-    raw = raw_of("gym_humanoid")
+DEFECTS = [("jvrc1", *d) for d in JVRC_DEFECTS] + [("gym_humanoid", *d) for d in GYM_DEFECTS]
+
+
+@pytest.mark.parametrize("robot, edit, field, also", DEFECTS, ids=[f"{d[0]}:{d[2]}:{d[3]}" for d in DEFECTS])
+def test_a_robot_file_defect_is_an_error_naming_file_and_field(tmp_path, robot, edit, field, also):
+    raw = raw_of(robot)
     edit(raw)
     fails_naming(write(tmp_path, raw), field, also)
 
