@@ -281,8 +281,8 @@ def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Pat
         "## Falls per suite", "", *[f"![{s}]({b.name})" for s, b in zip(suites, bars)], "",
         "## Conclusion", "", conclusion(results, suites), "",
     ]
-    if study.curve_suite in suites or "hard" in suites:
-        suite = "hard" if "hard" in suites else study.curve_suite
+    suite = next((s for s in ("hard", study.curve_suite) if s in suites), None)   # the targets' suite
+    if suite is not None:
         lines += ["## Policy targets", "", f"On `{suite}`, per trial (issue 11: every seed of the best backbone "
                   "should meet all three):", "", targets(results, suite), ""]
     if runs_dir is not None:

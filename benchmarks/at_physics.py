@@ -20,10 +20,7 @@ from __future__ import annotations
 import functools
 import os
 
-import mujoco
-
-INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER, "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
-               "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT, "rk4": mujoco.mjtIntegrator.mjINT_RK4}
+from propgc_env.sim import INTEGRATORS
 
 
 def _setting() -> dict[str, str]:

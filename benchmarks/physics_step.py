@@ -69,10 +69,12 @@ import mujoco
 import numpy as np
 
 from propgc_env.cli import positive_int
+from propgc_env.sim import INTEGRATORS as ALL_INTEGRATORS
 
 SUITES = ("default", "paper", "hard")
 ROBOTS = ("hrp4_class", "jvrc1", "gym_humanoid", "booster_t1")
 INTEGRATORS = ("euler", "implicitfast", "implicit")
+"""The grid's default integrators (of :data:`ALL_INTEGRATORS`)."""
 TIMESTEPS_MS = (1.0, 2.0, 2.5, 4.0, 5.0)
 MIN_BACKBONE_HZ = 200
 JITTER = 1e-6
@@ -566,7 +568,7 @@ def _truth(text: str) -> tuple[float, str] | None:
         dt = float(ms) * 1e-3
     except ValueError:
         dt = float("nan")
-    if not dt > 0 or integrator not in ("euler", "implicitfast", "implicit", "rk4"):
+    if not dt > 0 or integrator not in ALL_INTEGRATORS:
         raise argparse.ArgumentTypeError(f"must be MS:INTEGRATOR (e.g. 0.25:implicitfast) or none, got {text!r}")
     return dt, integrator
 
@@ -576,7 +578,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("mode", choices=("steps", "solver", "profile"))
     p.add_argument("--robots", nargs="+", default=list(ROBOTS), help="robot names or robot YAML paths")
     p.add_argument("--timesteps", nargs="+", type=float, default=list(TIMESTEPS_MS), help="steps: ms")
-    p.add_argument("--integrators", nargs="+", choices=("euler", "implicitfast", "implicit", "rk4"),
+    p.add_argument("--integrators", nargs="+", choices=ALL_INTEGRATORS,
                    default=list(INTEGRATORS), help="steps: integrators")
     p.add_argument("--timestep", type=float, default=1.0, help="solver: the base setting's step, ms")
     p.add_argument("--integrator", default="euler", help="solver: the base setting's integrator")

@@ -98,8 +98,7 @@ def reproduce(args: argparse.Namespace) -> int:
 
 
 def analyse(args: argparse.Namespace) -> int:
-    import mujoco
-
+    from .sim import INTEGRATORS
     from .stability import analysis, report
     robot = _robot(args.robot, "analyse")
     if robot is None:
@@ -109,7 +108,7 @@ def analyse(args: argparse.Namespace) -> int:
     if args.timestep is not None or args.integrator is not None:
         physics = (robot.model.opt.timestep if args.timestep is None else args.timestep * 1e-3,
                    robot.model.opt.integrator if args.integrator is None else
-                   int(getattr(mujoco.mjtIntegrator, f"mjINT_{args.integrator.upper()}")))
+                   int(INTEGRATORS[args.integrator]))
     try:
         if args.quick:
             rep = analysis.run(robot, stiffness_ratios=(), damping_times=(), frictions=(),
@@ -146,6 +145,8 @@ def backbones(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .sim import INTEGRATORS
+
     p = argparse.ArgumentParser(prog="propgc", description="Proportional gravity compensation: experiments.")
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("reproduce", help="run the paper's experiments and write tables, data and figures")
@@ -162,7 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--quick", action="store_true", help="stability: default gains only, one push (a smoke test)")
     a.add_argument("--timestep", type=positive_float, default=None,
                    help="stability: physics step, ms (default: the robot model's own; the gains stay the env's)")
-    a.add_argument("--integrator", choices=("euler", "implicitfast", "implicit", "rk4"), default=None,
+    a.add_argument("--integrator", choices=tuple(INTEGRATORS), default=None,
                    help="stability: MuJoCo integrator (default: the robot model's own)")
     a.add_argument("--suites", nargs="+", default=["default", "pushes", "faults", "loads", "paper", "hard"],
                    help="backbones: scenario suites (default: default pushes faults loads paper hard)")

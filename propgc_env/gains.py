@@ -25,7 +25,7 @@ import numpy as np
 from . import checks
 from .robots.base import Robot
 from .robots.dynamics import joint_scales
-from .sim import RobotIndex
+from .sim import RobotIndex, integrator_name
 
 
 def stiff(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
@@ -163,8 +163,7 @@ def integration_warning(robot: Robot, kp: np.ndarray, kd: np.ndarray, timestep: 
     """
     dt = checks.positive("timestep", timestep)
     M = joint_scales(robot).tree_inertia
-    name = mujoco.mjtIntegrator(int(integrator)).name.split("_", 1)[1].lower()
-    where = f"robot {robot.config.name!r}: the {name} integrator at a {dt * 1e3:g} ms step"
+    where = f"robot {robot.config.name!r}: the {integrator_name(integrator)} integrator at a {dt * 1e3:g} ms step"
     bound = EXPLICIT_DAMPING_BOUND.get(int(integrator))
     if bound is not None:
         ratio = np.asarray(kd, float) * dt / M

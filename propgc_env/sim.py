@@ -29,6 +29,17 @@ from .compensation import MassModel
 from .estimation import _FLOAT_MAX, _check_array, _within
 from .robots.base import Robot, subtree_mask
 
+INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
+               "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+               "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+               "rk4": mujoco.mjtIntegrator.mjINT_RK4}
+"""Integrator name (the env's ``integrator`` keyword, the CLIs' choices) -> MuJoCo's integrator."""
+
+
+def integrator_name(integrator: int) -> str:
+    """The :data:`INTEGRATORS` name of a ``mjtIntegrator`` value (``model.opt.integrator``)."""
+    return mujoco.mjtIntegrator(int(integrator)).name.split("_", 1)[1].lower()
+
 
 @dataclass(frozen=True)
 class RobotIndex:

@@ -92,3 +92,9 @@ def test_the_analysis_runs_at_another_physics_step_with_the_same_gains():
     assert rep.kd == ref.kd and rep.kp == ref.kp
     assert [s.variant for s in rep.default] == [s.variant for s in ref.default]     # no 1 kHz row
     assert rep.default[0].growth_rate < 0                                            # stable at 5 ms too
+
+
+@pytest.mark.parametrize("dt", [0.0, float("nan"), -0.005])
+def test_the_analysis_refuses_a_bad_physics_step_naming_it(dt):
+    with pytest.raises(ValueError, match="timestep must be finite and > 0"):
+        analysis.run(robots.load("hrp4_class"), physics=(dt, 0), progress=False)

@@ -23,6 +23,7 @@ from .. import checks
 from ..controller import ESTIMATORS
 from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO, DynamicGains, ImpedanceRatios
+from ..sim import INTEGRATORS
 from .scenario import ScenarioConfig
 
 RENDER_MODES = ("human", "rgb_array")
@@ -33,12 +34,6 @@ so the reward stays finite (below 6e3 in magnitude)."""
 
 MIN_BACKBONE_HZ = 200
 POLICY_HZ_RANGE = (25, 50)
-
-INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
-               "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
-               "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
-               "rk4": mujoco.mjtIntegrator.mjINT_RK4}
-"""``integrator`` keyword -> MuJoCo's integrator."""
 
 GAIN_RULES = ("dynamics", "ratios")
 """``gain_rule`` keyword: the compliant gains from the robot's dynamics (``gains.DynamicGains``) or

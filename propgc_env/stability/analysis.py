@@ -28,7 +28,8 @@ from tqdm import tqdm
 from ..controller import Backbone
 from ..robots.base import Robot
 from . import linear
-from .. import gains
+from .. import checks, gains
+from ..sim import integrator_name
 from .plant import Plant, equilibrium, make_plant
 
 
@@ -321,7 +322,7 @@ def run(robot: Robot, variants: tuple[Variant, ...] | None = None,
     new step does not divide (direct at 1 kHz on a 5 ms step) are left out."""
     variants = default_variants() if variants is None else variants
     design_dt = float(robot.model.opt.timestep)
-    dt = design_dt if physics is None else float(physics[0])
+    dt = design_dt if physics is None else checks.positive("timestep", physics[0])
     integrator = int(robot.model.opt.integrator if physics is None else physics[1])
     variants = tuple(v for v in variants if _divides(v, dt))
     if basin_variants is not None:
@@ -333,7 +334,7 @@ def run(robot: Robot, variants: tuple[Variant, ...] | None = None,
     rep = StabilityReport(robot.config.name, dt, rule.stiffness_ratio, rule.damping_time,
                           {j: float(k) for j, k, c in zip(robot.joints, kp, mask) if c},
                           {j: float(k) for j, k, c in zip(robot.joints, kd, mask) if c}, default)
-    rep.integrator = mujoco.mjtIntegrator(integrator).name.split("_", 1)[1].lower()
+    rep.integrator = integrator_name(integrator)
     rep.design_dt = design_dt
     rep.mechanism = mechanism(plant, data)
     points = [(s, tau, fr) for fr in frictions for s in stiffness_ratios for tau in damping_times]
