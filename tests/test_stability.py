@@ -98,3 +98,10 @@ def test_the_analysis_runs_at_another_physics_step_with_the_same_gains():
 def test_the_analysis_refuses_a_bad_physics_step_naming_it(dt):
     with pytest.raises(ValueError, match="timestep must be finite and > 0"):
         analysis.run(robots.load("hrp4_class"), physics=(dt, 0), progress=False)
+
+
+def test_a_plant_refuses_an_integrator_mujoco_does_not_have():
+    r = robots.load("hrp4_class")
+    kp, kd = gains.stiff(r)
+    with pytest.raises(ValueError, match="integrator must be one of"):
+        make_plant(r, kp, kd, integrator=7)

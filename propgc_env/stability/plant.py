@@ -21,6 +21,7 @@ from .. import checks
 from ..controller import Backbone, stand
 from ..gains import configure_actuators
 from ..robots.base import Robot
+from ..sim import INTEGRATORS
 
 
 @dataclass
@@ -60,6 +61,8 @@ def make_plant(robot: Robot, kp: np.ndarray, kd: np.ndarray, friction: float | N
     if timestep is not None:
         model.opt.timestep = checks.positive("timestep", timestep)
     if integrator is not None:
+        if int(integrator) not in {int(v) for v in INTEGRATORS.values()}:
+            raise ValueError(f"integrator must be one of {list(INTEGRATORS)} (as mjtIntegrator), got {integrator!r}")
         model.opt.integrator = int(integrator)
     r = Robot(robot.config, model)
     n = len(r.joints)
