@@ -322,6 +322,19 @@ def collect(path: Path) -> list[dict[str, Any]]:
     return sorted(results, key=lambda r: r["name"])
 
 
+def capture_ratios(study: StudyConfig) -> list[float] | None:
+    """Per paired episode of the study's targets suite (``hard``, else the curve suite): its
+    strongest push's capture ratio (:func:`propgc_env.experiments.suites.capture_ratios`); None
+    when the study scores neither."""
+    from agents.study_report import targets_suite
+    from propgc_env.experiments.suites import capture_ratios as ratios
+
+    suite = targets_suite(study)
+    if suite is None:
+        return None
+    return ratios(suite, study.episodes, study.eval_seed, study.env_id, dict(study.env_kwargs))
+
+
 def main(argv: list[str] | None = None) -> None:
     from agents.study_report import write_report
 
@@ -335,7 +348,8 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(2)
     t = time.perf_counter()
     results = run_study(study, out, args.address, args.resume)
-    report = write_report(study, results, report_path(study, out, args), runs_dir=out / RUNS_DIR)
+    report = write_report(study, results, report_path(study, out, args), runs_dir=out / RUNS_DIR,
+                          capture=capture_ratios(study))
     print(f"[study] {len(results)} trials in {time.perf_counter() - t:.0f} s; wrote {report}", flush=True)
 
 

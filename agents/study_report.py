@@ -195,6 +195,12 @@ KL_TARGET, CLIP_TARGET = 0.05, 0.3
 """Sane PPO updates: approx_kl mostly below 0.05, clip fraction below 0.3."""
 
 
+def targets_suite(study) -> str | None:
+    """The suite the policy targets are checked on: ``hard``, else the curve suite, if the study
+    scores it; None otherwise."""
+    return next((s for s in ("hard", study.curve_suite) if s in study.suites), None)
+
+
 def targets(results: list[dict[str, Any]], suite: str = "hard") -> str:
     """Per backbone and seed on ``suite``: the policy's falls, its posture RMS over the backbone
     alone's, the episodes it made fall, and whether each target is met."""
@@ -212,6 +218,73 @@ def targets(results: list[dict[str, Any]], suite: str = "hard") -> str:
         lines.append(f"| {r['backbone']} | {r['seed']} | {pol['fall_rate']:.0%} | {ratio:.2f} | {worse} | "
                      f"{'yes' if met else 'no'} |")
     return "\n".join(lines)
+
+
+CAPTURE_BINS = (0.25, 0.5, 0.75, 1.0)
+"""Edges of the capture-ratio bins of :func:`capture_table` (1: the capture-point bound)."""
+
+
+def _capture_bin(ratio: float) -> str:
+    if ratio == 0.0:
+        return "no push"
+    edges = (0.0, *CAPTURE_BINS)
+    for lo, hi in zip(edges, edges[1:]):
+        if ratio < hi:
+            return f"{lo:g}-{hi:g}"
+    return f">= {CAPTURE_BINS[-1]:g}"
+
+
+def _fell_fractions(results: list[dict[str, Any]], suite: str) -> tuple[np.ndarray, np.ndarray]:
+    """Per episode of ``suite``: the fraction of trials whose policy fell, and of backbones alone
+    (one per backbone: deterministic given the paired seeds) that fell."""
+    pol = np.array([r["suites"][suite]["policy"]["falls"] for r in results], dtype=float)
+    first = {r["backbone"]: r for r in results}
+    alone = np.array([r["suites"][suite]["backbone"]["falls"] for r in first.values()], dtype=float)
+    return pol.mean(axis=0), alone.mean(axis=0)
+
+
+def capture_table(results: list[dict[str, Any]], suite: str, ratios: Sequence[float]) -> str:
+    """Falls of ``suite``'s episodes binned by their strongest push's capture ratio (``ratios``,
+    one per episode, :func:`propgc_env.experiments.suites.capture_ratios`): episodes per bin and
+    the share of (trial, episode) pairs that fell, policies and backbones alone."""
+    pol, alone = _fell_fractions(results, suite)
+    if len(ratios) != len(pol):
+        raise ValueError(f"ratios: one per episode of {suite!r} ({len(pol)}), got {len(ratios)}")
+    bins = np.array([_capture_bin(float(x)) for x in ratios])
+    order = ["no push", *(_capture_bin(e - 1e-9) for e in CAPTURE_BINS), _capture_bin(CAPTURE_BINS[-1])]
+    lines = ["| strongest push / capture bound | episodes | policy falls (all trials) | backbone-alone falls (all backbones) |",
+             "| --- | --- | --- | --- |"]
+    for b in order:
+        k = bins == b
+        if k.any():
+            lines.append(f"| {b} | {int(k.sum())} | {pol[k].mean():.0%} | {alone[k].mean():.0%} |")
+    return "\n".join(lines)
+
+
+def plot_capture(results: list[dict[str, Any]], suite: str, ratios: Sequence[float], path: Path) -> Path:
+    """Per episode of ``suite``: the share of policies and of backbones alone that fell, against
+    the strongest push's capture ratio."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pol, alone = _fell_fractions(results, suite)
+    r = np.asarray(ratios, dtype=float)
+    fig, ax = plt.subplots(figsize=(6, 3.8))
+    ax.scatter(r, pol, s=30, label=f"policies ({len(results)} trials)")
+    ax.scatter(r, alone, s=60, facecolors="none", edgecolors="C3", label="backbones alone")
+    ax.axvline(1.0, color="k", lw=0.8, ls="--")
+    ax.set_xlabel("strongest push / capture-point bound (0: no push)")
+    ax.set_ylabel("share that fell")
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_title(f"{suite}: falls per episode against the push's capture ratio")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    with replacing(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)
+    return path
 
 
 def _progress(run_dir: Path) -> dict[str, np.ndarray]:
@@ -249,10 +322,12 @@ def update_health(results: list[dict[str, Any]], runs_dir: Path) -> str:
     return "\n".join(lines)
 
 
-def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Path | None = None) -> Path:
+def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Path | None = None,
+                 capture: Sequence[float] | None = None) -> Path:
     """Write the markdown report and its figures (beside it, named after its stem); returns the
     path. ``runs_dir``: the study's trial run folders (OUT/runs), for the PPO update statistics
-    (left out when None)."""
+    (left out when None or for another algorithm). ``capture``: per episode of the targets' suite,
+    its strongest push's capture ratio (the falls-against-the-bound section; left out when None)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     suites = list(study.suites)
@@ -281,11 +356,20 @@ def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Pat
         "## Falls per suite", "", *[f"![{s}]({b.name})" for s, b in zip(suites, bars)], "",
         "## Conclusion", "", conclusion(results, suites), "",
     ]
-    suite = next((s for s in ("hard", study.curve_suite) if s in suites), None)   # the targets' suite
+    suite = targets_suite(study)
     if suite is not None:
         lines += ["## Policy targets", "", f"On `{suite}`, per trial (issue 11: every seed of the best backbone "
                   "should meet all three):", "", targets(results, suite), ""]
-    if runs_dir is not None:
+    if suite is not None and capture is not None:
+        fig = plot_capture(results, suite, capture, path.with_name(f"{path.stem}_capture.png"))
+        lines += ["## Falls against the push capture bound", "",
+                  f"Each `{suite}` episode's strongest push as a fraction of the capture-point bound "
+                  "(`propgc_env.capture`: the linear inverted pendulum's capture point reaching the support "
+                  "polygon's edge; 1 = a push no ankle strategy stops without a step, under the bound's "
+                  "optimistic assumptions: an instantaneous push, the centre of pressure at the edge at once, "
+                  "no rotation from the push's height), against the share of trials that fell in that episode:",
+                  "", capture_table(results, suite, capture), "", f"![capture]({fig.name})", ""]
+    if runs_dir is not None and study.algo == "ppo":
         lines += ["## PPO updates", "", "From each trial's `progress.csv` (every update of every seed):", "",
                   update_health(results, runs_dir), ""]
     write_text(path, "\n".join(lines))

@@ -394,3 +394,12 @@ def apply_body_forces(data: mujoco.MjData, bodies: np.ndarray, forces: np.ndarra
     ids = ids.astype(np.intp)
     data.xfrc_applied[ids, :3] = forces
     data.xfrc_applied[ids, 3:] = 0.0
+
+
+def floor_contact_points(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """(k, 2) horizontal positions (world, m) of the active contacts between the robot and a
+    world-body geom (the floor): the corners of the support polygon
+    (:func:`propgc_env.capture.support_polygon`). Needs ``mj_forward`` (or a step) on ``data``."""
+    con = data.contact[:data.ncon]
+    on_floor = (model.geom_bodyid[con.geom1] == 0) | (model.geom_bodyid[con.geom2] == 0)
+    return np.array(con.pos[on_floor, :2], dtype=float).reshape(-1, 2)

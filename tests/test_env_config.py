@@ -44,6 +44,8 @@ def test_config_defaults_are_the_env_signature_defaults():
     ({"policy_hz": 20, "backbone_hz": 200}, "policy_hz"),
     ({"action_scale": 0.0}, "action_scale"),
     ({"action_scale": float("nan")}, "action_scale"),
+    ({"posture_sigma": 0.0}, "posture_sigma"),
+    ({"posture_sigma": float("inf")}, "posture_sigma"),
     ({"action_groups": "legs"}, "action_groups must be a tuple of group names, got 'legs'"),
     ({"action_groups": ()}, "action_groups"),
     ({"action_groups": ("legs", 3)}, "action_groups"),

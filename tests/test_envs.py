@@ -173,7 +173,7 @@ def _numpy_reward_terms(env, r, prev, action, prev_action):
     W = bb.mm.total_mass * np.linalg.norm(r.gravity)
     contact = r.F_s @ (-r.to_base(r.gravity) / np.linalg.norm(r.gravity)) > 0.05 * W
     act = env.robot.joint_mask("legs", "torso")
-    posture = w["posture"] * np.exp(-np.mean((r.q[act] - env.robot.q_nominal[act]) ** 2) / 0.2 ** 2)
+    posture = w["posture"] * np.exp(-np.mean((r.q[act] - env.robot.q_nominal[act]) ** 2) / env.config.posture_sigma ** 2)
     torso_tilt = np.arccos(np.clip(d.xmat[env._bodies.torso][8], -1, 1))
     support = r.sole_pos[contact, :2].mean(axis=0) if contact.any() else r.sole_pos[:, :2].mean(axis=0)
     com = w["com"] * np.exp(-np.sum((d.subtree_com[0, :2] - support) ** 2) / 0.05 ** 2)
@@ -187,12 +187,15 @@ def _numpy_reward_terms(env, r, prev, action, prev_action):
     return terms, (contact, r.sole_pos.copy())
 
 
-def test_compiled_observation_and_reward_match_the_manuals_formulas():
+@pytest.mark.parametrize("posture_sigma", [None, 0.03])
+def test_compiled_observation_and_reward_match_the_manuals_formulas(posture_sigma):
     """The env builds its observation and reward in compiled kernels; here they are held
-    against the manual's tables restated in numpy, through faults, loads, pushes and falls."""
+    against the manual's tables restated in numpy, through faults, loads, pushes and falls
+    (with the default posture width, 0.2 rad, and a narrower one)."""
     from propgc_env import sim
     quiet = {**EVERY_FAULT, "name": "no_obs_noise", "obs_noise": {}}
-    env = HumanoidBalanceEnv(scenario=quiet)
+    env = HumanoidBalanceEnv(scenario=quiet, **({} if posture_sigma is None else {"posture_sigma": posture_sigma}))
+    assert env.config.posture_sigma == (0.2 if posture_sigma is None else posture_sigma)
     rng = np.random.default_rng(5)
     for seed in range(2):
         obs, info = env.reset(seed=seed)

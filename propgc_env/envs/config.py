@@ -24,6 +24,7 @@ from ..controller import ESTIMATORS
 from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO, DynamicGains, ImpedanceRatios
 from ..sim import INTEGRATORS
+from .reward import SIGMA_POSTURE
 from .scenario import ScenarioConfig
 
 RENDER_MODES = ("human", "rgb_array")
@@ -66,6 +67,7 @@ class EnvConfig:
     impedance_kd_ratio: float = 3.0
     blend_weight: float = DEFAULT_BLEND_WEIGHT
     posture_weight: float = 0.5
+    posture_sigma: float = SIGMA_POSTURE
     upright_weight: float = 1.0
     com_weight: float = 1.0
     feet_weight: float = 0.5
@@ -119,6 +121,7 @@ class EnvConfig:
         put("blend_weight", checks.probability("blend_weight", self.blend_weight))   # a fraction in [0, 1]
         put("impedance_kp_ratio", checks.non_negative("impedance_kp_ratio", self.impedance_kp_ratio))
         put("impedance_kd_ratio", checks.non_negative("impedance_kd_ratio", self.impedance_kd_ratio))
+        put("posture_sigma", checks.positive("posture_sigma", self.posture_sigma))
         for term in REWARD_WEIGHTS:
             name = f"{term}_weight"
             w = checks.finite(name, getattr(self, name))
@@ -209,7 +212,7 @@ class Rates:
                    max_episode_steps=max(1, int(round(config.max_episode_seconds * config.policy_hz))))
 
 
-_REALS = ("action_scale", "stiffness_ratio", "damping_time", "blend_weight", "impedance_kp_ratio", "impedance_kd_ratio", *(f"{t}_weight" for t in REWARD_WEIGHTS),
+_REALS = ("action_scale", "posture_sigma", "stiffness_ratio", "damping_time", "blend_weight", "impedance_kp_ratio", "impedance_kd_ratio", *(f"{t}_weight" for t in REWARD_WEIGHTS),
           "fall_height_ratio", "fall_tilt", "max_episode_seconds", "reset_noise_scale")
 """Keywords that must be real numbers (``timestep`` too, where not None)."""
 

@@ -32,7 +32,7 @@ from ..robots.base import Robot
 from .bodies import Bodies
 from .config import RENDER_MODES, EnvConfig, Rates
 from .observation import OBS_CLIP, STANDARD_GRAVITY, TORQUE_LENGTH, VEL_SCALE, observation
-from .reward import REWARD_TERMS, reward_terms, sole_centres, true_contact
+from .reward import REWARD_TERMS, SIGMA_POSTURE, reward_terms, sole_centres, true_contact
 from .scenario import Episode, ScenarioConfig, check_sensors, load_scenario, sample_episode
 
 SETTLE_SECONDS = 3.0
@@ -179,7 +179,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
 
     | Term | Formula | Weight kwarg (default) |
     | --- | --- | --- |
-    | `posture` | $w \exp(-\overline{(q - q_{nom})^2}/0.2^2)$ over the action joints | `posture_weight` (0.5) |
+    | `posture` | $w \exp(-\overline{(q - q_{nom})^2}/\sigma_q^2)$ over the action joints, $\sigma_q$ = `posture_sigma` (0.2 rad) | `posture_weight` (0.5) |
     | `upright` | $w \exp(-(\theta_{torso}/0.2)^2)$, torso tilt from vertical (rad) | `upright_weight` (1.0) |
     | `com` | $w \exp(-(d/0.05)^2)$, $d$ = horizontal distance (m) of the COM from the support centre (mean of the in-contact soles) | `com_weight` (1.0) |
     | `feet` | $-w \cdot \frac1m \sum_j c_j (1 - \exp(-(\theta_j/0.1)^2 - (v_j/0.05)^2))$, sole tilt $\theta_j$ (rad) and horizontal speed $v_j$ (m/s) of the feet in contact ($c_j$) | `feet_weight` (0.5) |
@@ -239,6 +239,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `impedance_kd_ratio` | **float** | `3.0` | `ratios`: compliant kd / stiff kd (hrp4_class legs 90 N·m·s/rad) |
     | `blend_weight` | **float** | `0.5` | weight of the proportional part in `proportional_blend`, [0, 1] |
     | `posture_weight` ... `action_rate_weight` | **float** | see Rewards | reward weights, finite, \|w\| <= 1000 |
+    | `posture_sigma` | **float** | `0.2` | width of the posture term, rad, > 0 (see Rewards) |
     | `fall_height_ratio` | **float** | `0.7` | termination below this fraction of the standing base height |
     | `fall_tilt` | **float** | `0.6` | termination above this base tilt, rad |
     | `max_episode_seconds` | **float** | `10.0` | truncation time, s |
@@ -296,6 +297,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         impedance_kd_ratio: float = 3.0,
         blend_weight: float = DEFAULT_BLEND_WEIGHT,
         posture_weight: float = 0.5,
+        posture_sigma: float = SIGMA_POSTURE,
         upright_weight: float = 1.0,
         com_weight: float = 1.0,
         feet_weight: float = 0.5,
@@ -319,7 +321,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             action_scale=action_scale, action_groups=action_groups, compliant_groups=compliant_groups,
             gain_rule=gain_rule, stiffness_ratio=stiffness_ratio, damping_time=damping_time,
             impedance_kp_ratio=impedance_kp_ratio, impedance_kd_ratio=impedance_kd_ratio, blend_weight=blend_weight,
-            posture_weight=posture_weight, upright_weight=upright_weight, com_weight=com_weight,
+            posture_weight=posture_weight, posture_sigma=posture_sigma, upright_weight=upright_weight, com_weight=com_weight,
             feet_weight=feet_weight, torque_weight=torque_weight, action_rate_weight=action_rate_weight,
             fall_height_ratio=fall_height_ratio, fall_tilt=fall_tilt, max_episode_seconds=max_episode_seconds,
             reset_noise_scale=reset_noise_scale, diagnostics=diagnostics, privileged_obs=privileged_obs,
@@ -368,6 +370,12 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         """The step the compliant gains are designed at, s: the robot model's own (1 ms for the
         built-in robots), whatever the env's ``timestep``."""
         return float(self._standing.robot.model.opt.timestep)
+
+    @property
+    def episode(self) -> Episode | None:
+        """This episode's draw from the scenario (loads, pushes, faults, mass and friction
+        factors), fixed at ``reset``; None before the first reset. Read-only: the env keeps it."""
+        return self._episode
 
     @property
     def backbone_hz(self) -> int:
@@ -737,7 +745,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         reward_terms(d.qpos, self._qpos_act, self._q_nom_act, d.xmat, self._bodies.torso, d.subtree_com[0, :2],
                      self._sole, self._idx.sole_body, self._contact, self._sole_prev, self._contact_prev,
                      self.dt, d.actuator_force, self._torque_scale, self._action, self._prev_action,
-                     self._weight_vec, self._terms)
+                     self._weight_vec, self.config.posture_sigma, self._terms)
         return dict(zip(REWARD_TERMS, self._terms.tolist()))
 
     def _get_info(self, z_tilt: tuple[float, float] | None = None) -> dict[str, Any]:

@@ -15,7 +15,7 @@ from numba import njit
 REWARD_TERMS = ("posture", "upright", "com", "feet", "torque", "action_rate")
 """The terms, in the order of the kernel's output and of ``info["reward_terms"]``."""
 
-SIGMA_POSTURE = 0.2     # rad, RMS set-point error of the action joints
+SIGMA_POSTURE = 0.2     # rad, RMS set-point error of the action joints (the default of the env's posture_sigma)
 SIGMA_TILT = 0.2        # rad, torso tilt from vertical
 SIGMA_COM = 0.05        # m, horizontal COM distance from the support centre
 SIGMA_FOOT_TILT = 0.1   # rad, sole tilt from the floor
@@ -52,7 +52,7 @@ def sole_centres(xpos, xmat, sole_body, sole_center, out):  # pragma: no cover -
 @njit(cache=True, error_model="numpy")
 def reward_terms(qpos, qpos_act, q_nom_act, xmat, torso, com, sole, sole_body, contact, sole_prev,
                  contact_prev, dt, actuator_force, torque_scale, action, prev_action, weights,
-                 out):  # pragma: no cover - compiled
+                 posture_sigma, out):  # pragma: no cover - compiled
     """The six terms of :data:`REWARD_TERMS` into ``out`` (6,), from the state at the end of a step.
 
     Args:
@@ -67,13 +67,14 @@ def reward_terms(qpos, qpos_act, q_nom_act, xmat, torso, com, sole, sole_body, c
         actuator_force, torque_scale: MuJoCo's ``actuator_force`` and gear / torque limit.
         action, prev_action: (n_a,) this step's and the previous step's actions.
         weights: (6,) the term weights, in :data:`REWARD_TERMS` order.
+        posture_sigma: the posture term's width, rad (RMS error at which it is ``exp(-1)``).
     """
     na = qpos_act.shape[0]
     e2 = 0.0
     for i in range(na):
         e = qpos[qpos_act[i]] - q_nom_act[i]
         e2 += e * e
-    out[0] = weights[0] * math.exp(-e2 / na / SIGMA_POSTURE ** 2)
+    out[0] = weights[0] * math.exp(-e2 / na / posture_sigma ** 2)
     tilt = math.acos(min(1.0, max(-1.0, xmat[torso, 8])))
     out[1] = weights[1] * math.exp(-(tilt / SIGMA_TILT) ** 2)
     m = sole.shape[0]

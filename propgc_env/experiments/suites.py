@@ -104,3 +104,37 @@ def markdown(cells: list[Cell], robot: str) -> str:
 
 def to_json(cells: list[Cell]) -> list[dict]:
     return [asdict(c) for c in cells]
+
+
+def capture_ratios(suite: str, episodes: int, seed: int = 0, env_id: str = ENV_ID,
+                   env_kwargs: dict | None = None) -> list[float]:
+    """Per paired episode ``i`` of ``suite`` (reset with ``seed + i``, the draws every arm of a
+    comparison meets): the largest :func:`propgc_env.capture.capture_ratio` of its pushes, 0
+    without one.
+
+    Each push is taken alone on the standing robot as reset: its impulse (force x duration,
+    horizontal), the robot's simulated mass (with the episode's mass errors) plus the load hung
+    when the push starts, the COM shifted by that load (hung at the COMs of its bodies, as the
+    env applies it) and the support polygon of the feet's floor contacts at reset.
+    """
+    import gymnasium as gym
+
+    from .. import capture, sim
+
+    env = gym.make(env_id, scenario=suite, **(env_kwargs or {}))
+    u = env.unwrapped
+    g = float(np.linalg.norm(u.model.opt.gravity))
+    out = []
+    for i in range(episodes):
+        env.reset(seed=seed + i)
+        m, d, ep = u.model, u.data, u.episode
+        polygon = capture.support_polygon(sim.floor_contact_points(m, d))
+        mass, com = float(m.body_subtreemass[0]), d.subtree_com[0].copy()
+        worst = 0.0
+        for p in ep.pushes.pushes:
+            load = ep.loads.mass_at(p.t_start) if ep.loads is not None else 0.0
+            c = com if load == 0.0 else (mass * com + load * d.xipos[list(ep.loads.bodies)].mean(axis=0)) / (mass + load)
+            worst = max(worst, capture.capture_ratio(np.asarray(p.force[:2]) * p.duration, mass + load, c, polygon, g))
+        out.append(worst)
+    env.close()
+    return out
