@@ -128,3 +128,21 @@ def test_the_report_checks_the_policy_targets_per_seed():
     assert rows[0] == "| direct | 0 | 0% | 0.40 | 0 | yes |"
     assert rows[1] == "| direct | 1 | 5% | 0.40 | 1 | no |"
     assert rows[2] == "| direct | 2 | 0% | 0.60 | 0 | no |"
+
+
+def test_the_capture_section_bins_episodes_by_their_strongest_push():
+    """Per bin of the capture ratio: the episodes in it and the share of (trial, episode) pairs
+    that fell, policies over every trial, backbones alone once per backbone."""
+    from agents.study_report import capture_table
+
+    def trial(backbone, seed, falls, bb_falls):
+        return {"backbone": backbone, "seed": seed, "suites": {"hard": {
+            "policy": {"falls": falls}, "backbone": {"falls": bb_falls}}}}
+
+    results = [trial("direct", 0, [0, 0, 1, 1], [0, 1, 1, 1]), trial("direct", 1, [0, 1, 0, 1], [0, 1, 1, 1]),
+               trial("none", 0, [0, 0, 0, 1], [0, 0, 1, 1])]
+    rows = capture_table(results, "hard", [0.0, 0.1, 0.8, 1.2]).splitlines()[2:]
+    assert rows == ["| no push | 1 | 0% | 0% |", "| 0-0.25 | 1 | 33% | 50% |",
+                    "| 0.75-1 | 1 | 33% | 100% |", "| >= 1 | 1 | 100% | 100% |"]
+    with pytest.raises(ValueError, match="one per episode"):
+        capture_table(results, "hard", [0.0])

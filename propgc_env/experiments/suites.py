@@ -8,6 +8,7 @@ every cell is reset with seed ``seed + i``, so every backbone meets the same dra
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import Any, Mapping
 
 import numpy as np
 from tqdm import tqdm
@@ -106,9 +107,9 @@ def to_json(cells: list[Cell]) -> list[dict]:
     return [asdict(c) for c in cells]
 
 
-def capture_ratios(suite: str, episodes: int, seed: int = 0, env_id: str = ENV_ID,
+def capture_ratios(suite: str | Mapping[str, Any], episodes: int, seed: int = 0, env_id: str = ENV_ID,
                    env_kwargs: dict | None = None) -> list[float]:
-    """Per paired episode ``i`` of ``suite`` (reset with ``seed + i``, the draws every arm of a
+    """Per paired episode ``i`` of ``suite`` (a scenario name, path or mapping; reset with ``seed + i``, the draws every arm of a
     comparison meets): the largest :func:`propgc_env.capture.capture_ratio` of its pushes, 0
     without one.
 
