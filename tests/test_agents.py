@@ -705,3 +705,19 @@ def test_humanoid_entry_builds_its_env_with_a_matching_action_box():
         assert np.isfinite(reward) and "reward_terms" in info
     finally:
         env.close()
+
+
+def test_chatter_separates_the_policys_stance_from_its_motion():
+    """agents.chatter on a shipped policy: the zero action and the held mean stance do not move
+    (chatter 0), the policy does; the reward terms add up to each arm's return."""
+    from agents.chatter import arms, chatter
+
+    assert chatter(np.array([[0.0, 1.0], [0.5, 0.0], [0.5, 0.5]])) == pytest.approx((0.5 + 1 + 0 + 0.5) / 4)
+    assert chatter(np.zeros((1, 3))) == 0.0
+    rows = arms(str(ROOT / "models" / "ppo_hrp4_class_v2_model_only"), "default", 1, 20000)
+    assert set(rows) == {"policy", "zero action", "held mean stance"}
+    assert rows["zero action"]["chatter"] == 0.0 and rows["held mean stance"]["chatter"] == 0.0
+    assert rows["policy"]["chatter"] > 0.0
+    for row in rows.values():
+        terms = sum(v for k, v in row.items() if k not in ("return", "chatter"))
+        assert terms == pytest.approx(row["return"])
