@@ -63,12 +63,27 @@ def table(results: list[dict[str, Any]], suites: Sequence[str]) -> str:
     return "\n".join(lines)
 
 
-def plot_curves(results: list[dict[str, Any]], curve_suite: str, path: Path) -> Path:
+def _pyplot():
+    """matplotlib.pyplot on the Agg backend (files only, no display)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def _save(fig, path: Path) -> Path:
+    """Write ``fig`` as a PNG at ``path`` atomically, close it, return ``path``."""
+    fig.tight_layout()
+    with replacing(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    _pyplot().close(fig)
+    return path
+
+
+def plot_curves(results: list[dict[str, Any]], curve_suite: str, path: Path) -> Path:
+    plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     for b in _backbones(results):
         curves = [r["curve"] for r in results if r["backbone"] == b and r["curve"]["timesteps"]]
@@ -86,19 +101,11 @@ def plot_curves(results: list[dict[str, Any]], curve_suite: str, path: Path) -> 
     ax.set_ylim(-0.02, 1.02)
     ax.legend(fontsize=8)
     ax.set_title("learning curves (mean ± s.e. over seeds)")
-    fig.tight_layout()
-    with replacing(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_suite(results: list[dict[str, Any]], suite: str, path: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     bbs = _backbones(results)
     x = np.arange(len(bbs))
     fig, ax = plt.subplots(figsize=(1.4 * len(bbs) + 2, 3.5))
@@ -111,11 +118,7 @@ def plot_suite(results: list[dict[str, Any]], suite: str, path: Path) -> Path:
     ax.set_ylim(0, 1.05)
     ax.set_title(f"{suite}: falls (mean ± s.e. over seeds)")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    with replacing(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _rank(results: list[dict[str, Any]], suite: str) -> list[tuple[str, float, float, float]]:
@@ -264,11 +267,7 @@ def capture_table(results: list[dict[str, Any]], suite: str, ratios: Sequence[fl
 def plot_capture(results: list[dict[str, Any]], suite: str, ratios: Sequence[float], path: Path) -> Path:
     """Per episode of ``suite``: the share of policies and of backbones alone that fell, against
     the strongest push's capture ratio."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     pol, alone = _fell_fractions(results, suite)
     r = np.asarray(ratios, dtype=float)
     fig, ax = plt.subplots(figsize=(6, 3.8))
@@ -280,11 +279,7 @@ def plot_capture(results: list[dict[str, Any]], suite: str, ratios: Sequence[flo
     ax.set_ylim(-0.05, 1.05)
     ax.set_title(f"{suite}: falls per episode against the push's capture ratio")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    with replacing(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _progress(run_dir: Path) -> dict[str, np.ndarray]:
