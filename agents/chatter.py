@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from agents.cli import parse_args
+from agents.episodes import play
 from agents.evaluate import load_run, make_eval_env
 
 SETTLE_STEPS = 50
@@ -44,22 +45,6 @@ class Args:
             raise ValueError(f"--episodes must be >= 1, got {self.episodes}")
 
 
-def episode(venv, policy, seed: int) -> tuple[dict[str, float], np.ndarray]:
-    """One episode on a one-env VecEnv: the summed reward terms and the (steps, n_a) actions."""
-    venv.seed(seed)
-    obs = venv.reset()
-    terms: dict[str, float] = {}
-    actions = []
-    while True:
-        a = policy(obs)
-        obs, _, dones, infos = venv.step(a)
-        actions.append(np.asarray(a[0], dtype=float))
-        for k, v in infos[0]["reward_terms"].items():
-            terms[k] = terms.get(k, 0.0) + v
-        if dones[0]:
-            return terms, np.asarray(actions)
-
-
 def chatter(actions: np.ndarray) -> float:
     """Mean |a_t - a_{t-1}| over steps and entries (0 for a single step)."""
     return float(np.abs(np.diff(actions, axis=0)).mean()) if len(actions) > 1 else 0.0
@@ -74,10 +59,10 @@ def arms(run_dir: str, scenario: str, episodes: int, seed: int) -> dict[str, dic
         shape = (1, *venv.action_space.shape)
         policies = {"policy": lambda o: run.model.predict(o, deterministic=True)[0],
                     "zero action": lambda o: np.zeros(shape, dtype=np.float32)}
-        runs = {name: [episode(venv, p, seed + i) for i in range(episodes)] for name, p in policies.items()}
+        runs = {name: [play(venv, p, seed + i)[:2] for i in range(episodes)] for name, p in policies.items()}
         stance = np.concatenate([a[SETTLE_STEPS:] for _, a in runs["policy"]]).mean(axis=0)
         held = np.broadcast_to(stance.astype(np.float32), shape)
-        runs["held mean stance"] = [episode(venv, lambda o: held, seed + i) for i in range(episodes)]
+        runs["held mean stance"] = [play(venv, lambda o: held, seed + i)[:2] for i in range(episodes)]
     finally:
         venv.close()
     out = {}

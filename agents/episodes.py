@@ -11,6 +11,8 @@ from __future__ import annotations
 from collections import defaultdict
 from typing import Any, Sequence
 
+import numpy as np
+
 
 def fell(info: dict[str, Any]) -> bool:
     """Whether the episode that just ended (its VecEnv ``done`` is set) was a fall, i.e. ended by
@@ -39,3 +41,20 @@ class EpisodeTracker:
                 ended.append((dict(self._sums[i]), fell(info)))
                 self._sums[i] = defaultdict(float)
         return ended
+
+
+def play(venv, policy, seed: int) -> tuple[dict[str, float], np.ndarray, bool]:
+    """One episode of ``policy`` (observations -> actions, batched) on a one-env VecEnv reset with
+    ``seed``: the summed reward terms, the (steps, n_a) actions sent, and whether it fell."""
+    venv.seed(seed)
+    obs = venv.reset()
+    tracker = EpisodeTracker(1)
+    actions = []
+    while True:
+        a = policy(obs)
+        obs, _, dones, infos = venv.step(a)
+        actions.append(np.asarray(a[0], dtype=float))
+        ended = tracker.step(infos, dones)
+        if ended:
+            terms, fall = ended[0]
+            return terms, np.asarray(actions), fall

@@ -721,3 +721,16 @@ def test_chatter_separates_the_policys_stance_from_its_motion():
     for row in rows.values():
         terms = sum(v for k, v in row.items() if k not in ("return", "chatter"))
         assert terms == pytest.approx(row["return"])
+
+
+def test_push_limit_finds_the_falling_force_below_the_capture_bound():
+    """agents.push_limit on a shipped policy, one direction: the capture-point bound is
+    optimistic, so the backbone alone falls from a push below it (and survives 0.3 of it, as
+    tests/test_capture.py shows); the bisection brackets the policy's limit too."""
+    from agents.push_limit import FORCE_RANGE, limits, markdown
+
+    (row,) = limits(str(ROOT / "models" / "ppo_hrp4_class_v2_model_only"), directions=1)
+    assert 0.3 < row["backbone"] / row["bound"] < 1.0, row
+    assert FORCE_RANGE[0] < row["policy"] < FORCE_RANGE[1], row
+    assert -180.0 <= row["azimuth"] <= 180.0
+    assert markdown([row], 0.1).splitlines()[2].startswith(f"| 0 | {row['azimuth']:.0f} |")
