@@ -51,15 +51,21 @@ def support_polygon(points: np.ndarray) -> np.ndarray:
 def edge_distance(polygon: np.ndarray, point: np.ndarray, direction: np.ndarray) -> float:
     """Distance (m) from ``point`` (2,) along ``direction`` (2,, any length > 0) to the edge of
     ``polygon`` (:func:`support_polygon`'s half-planes); 0 when ``point`` is outside it."""
+    H = np.asarray(polygon, dtype=float)
+    if H.ndim != 2 or H.shape[1] != 3 or len(H) < 3 or not np.isfinite(H).all():
+        raise ValueError(f"polygon must be support_polygon's finite (h >= 3, 3) half-planes, got shape {H.shape}")
+    p = np.asarray(point, dtype=float)
+    if p.shape != (2,) or not np.isfinite(p).all():
+        raise ValueError(f"point must be a finite (2,) array, got {point!r}")
     u = np.asarray(direction, dtype=float)
     n = float(np.hypot(*u))
     if not n > 0 or not np.isfinite(n):
         raise ValueError(f"direction must be finite and non-zero, got {direction!r}")
     u = u / n
-    slack = -(polygon[:, :2] @ point + polygon[:, 2])       # >= 0 inside, per half-plane
+    slack = -(H[:, :2] @ p + H[:, 2])                       # >= 0 inside, per half-plane
     if (slack < 0).any():
         return 0.0
-    rate = polygon[:, :2] @ u                               # approach speed to each edge line
+    rate = H[:, :2] @ u                               # approach speed to each edge line
     ahead = rate > 0
     return float(np.min(slack[ahead] / rate[ahead]))       # a bounded polygon has an edge ahead
 

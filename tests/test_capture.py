@@ -54,6 +54,8 @@ def test_no_push_is_zero_and_a_com_outside_the_support_is_infinite():
     (lambda: capture_ratio(np.array([1.0, 0.0]), 40.0, np.array([0, 0, 0.0]), SQUARE), "com"),
     (lambda: capture_ratio(np.array([1.0, 0.0]), 40.0, np.array([0, 0, 0.8]), SQUARE, gravity=-9.81), "gravity"),
     (lambda: edge_distance(SQUARE, np.zeros(2), np.zeros(2)), "direction"),
+    (lambda: edge_distance(SQUARE, np.array([np.nan, 0.0]), np.ones(2)), "point"),
+    (lambda: edge_distance(SQUARE[:, :2], np.zeros(2), np.ones(2)), "polygon"),
     (lambda: support_polygon(np.array([[0.0, 0.0], [0.1, 0.0]])), "lost contact"),
     (lambda: support_polygon(np.array([[0.0, 0.0], [0.1, 0.0], [0.2, 0.0]])), "one line"),
     (lambda: support_polygon(np.array([[0.0, 0.0], [0.1, np.nan], [0.2, 0.1]])), "finite"),
