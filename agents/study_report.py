@@ -227,14 +227,9 @@ CAPTURE_BINS = (0.25, 0.5, 0.75, 1.0)
 """Edges of the capture-ratio bins of :func:`capture_table` (1: the capture-point bound)."""
 
 
-def _capture_bin(ratio: float) -> str:
-    if ratio == 0.0:
-        return "no push"
-    edges = (0.0, *CAPTURE_BINS)
-    for lo, hi in zip(edges, edges[1:]):
-        if ratio < hi:
-            return f"{lo:g}-{hi:g}"
-    return f">= {CAPTURE_BINS[-1]:g}"
+CAPTURE_LABELS = ("no push", *(f"{lo:g}-{hi:g}" for lo, hi in zip((0.0, *CAPTURE_BINS), CAPTURE_BINS)),
+                  f">= {CAPTURE_BINS[-1]:g}")
+"""The bins' labels, in order: ratio 0, then [lo, hi) between the edges, then the last edge and up."""
 
 
 def _fell_fractions(results: list[dict[str, Any]], suite: str) -> tuple[np.ndarray, np.ndarray]:
@@ -251,16 +246,16 @@ def capture_table(results: list[dict[str, Any]], suite: str, ratios: Sequence[fl
     one per episode, :func:`propgc_env.experiments.suites.capture_ratios`): episodes per bin and
     the share of (trial, episode) pairs that fell, policies and backbones alone."""
     pol, alone = _fell_fractions(results, suite)
-    if len(ratios) != len(pol):
-        raise ValueError(f"ratios: one per episode of {suite!r} ({len(pol)}), got {len(ratios)}")
-    bins = np.array([_capture_bin(float(x)) for x in ratios])
-    order = ["no push", *(_capture_bin(e - 1e-9) for e in CAPTURE_BINS), _capture_bin(CAPTURE_BINS[-1])]
+    r = np.asarray(ratios, dtype=float)
+    if r.shape != pol.shape or np.isnan(r).any() or (r < 0).any():
+        raise ValueError(f"ratios: one per episode of {suite!r} ({len(pol)}), each >= 0 (inf allowed), got {list(ratios)!r}")
+    bins = np.where(r == 0.0, 0, 1 + np.searchsorted(CAPTURE_BINS, r, side="right"))
     lines = ["| strongest push / capture bound | episodes | policy falls (all trials) | backbone-alone falls (all backbones) |",
              "| --- | --- | --- | --- |"]
-    for b in order:
-        k = bins == b
+    for i, label in enumerate(CAPTURE_LABELS):
+        k = bins == i
         if k.any():
-            lines.append(f"| {b} | {int(k.sum())} | {pol[k].mean():.0%} | {alone[k].mean():.0%} |")
+            lines.append(f"| {label} | {int(k.sum())} | {pol[k].mean():.0%} | {alone[k].mean():.0%} |")
     return "\n".join(lines)
 
 

@@ -144,5 +144,8 @@ def test_the_capture_section_bins_episodes_by_their_strongest_push():
     rows = capture_table(results, "hard", [0.0, 0.1, 0.8, 1.2]).splitlines()[2:]
     assert rows == ["| no push | 1 | 0% | 0% |", "| 0-0.25 | 1 | 33% | 50% |",
                     "| 0.75-1 | 1 | 33% | 100% |", "| >= 1 | 1 | 100% | 100% |"]
-    with pytest.raises(ValueError, match="one per episode"):
-        capture_table(results, "hard", [0.0])
+    for bad in ([0.0], [0.0, 0.1, float("nan"), 1.2], [0.0, -0.1, 0.8, 1.2]):
+        with pytest.raises(ValueError, match="one per episode"):
+            capture_table(results, "hard", bad)
+    assert capture_table(results, "hard", [0.0, 0.25, 1.0, float("inf")]).splitlines()[2:] == [
+        "| no push | 1 | 0% | 0% |", "| 0.25-0.5 | 1 | 33% | 50% |", "| >= 1 | 2 | 67% | 100% |"]
