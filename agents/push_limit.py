@@ -60,6 +60,8 @@ def push_scenario(force: float, duration: float) -> dict:
 def limits(run_dir: str, directions: int = 8, duration: float = 0.1, seed: int = 0) -> list[dict[str, float]]:
     """Per direction (reset seed): the push's azimuth (deg, world, 0 = +x forward, 90 = +y left),
     the bound's force and the smallest falling force, policy and zero action, N."""
+    import gymnasium as gym
+
     from propgc_env.experiments.suites import capture_ratios
 
     run = load_run(run_dir)
@@ -82,16 +84,14 @@ def limits(run_dir: str, directions: int = 8, duration: float = 0.1, seed: int =
             lo, hi = (lo, mid) if falls(mid, s, policy) else (mid, hi)
         return (lo + hi) / 2
 
-    import gymnasium as gym
-
     env_kwargs = {k: v for k, v in run.config.env_kwargs.items() if k != "scenario"}
-    probe = 100.0
+    probe = 100.0                                 # N: the bound's force is probe / its ratio
+    ratios = capture_ratios(push_scenario(probe, duration), directions, seed, run.config.env_id, env_kwargs)
     env = gym.make(run.config.env_id, scenario=push_scenario(probe, duration), **env_kwargs)
     rows = []
-    for s in range(seed, seed + directions):
+    for s, ratio in zip(range(seed, seed + directions), ratios):
         env.reset(seed=s)
         fx, fy = env.unwrapped.episode.pushes.pushes[0].force[:2]
-        ratio = capture_ratios(push_scenario(probe, duration), 1, s, run.config.env_id, env_kwargs)[0]
         rows.append({"seed": s, "azimuth": float(np.degrees(np.arctan2(fy, fx))), "bound": probe / ratio,
                      "backbone": smallest_falling(s, False), "policy": smallest_falling(s, True)})
     env.close()
