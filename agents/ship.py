@@ -84,7 +84,8 @@ def card(study: dict[str, Any], scores: dict[str, Any], run: dict[str, Any], nam
     lines = [
         f"# `{name}`: {study['algo'].upper()} residual policy on the `{scores['backbone']}` backbone", "",
         f"Shipped from trial `{scores['name']}` of the study `{study['name']}` (`python -m agents.study "
-        f"configs/studies/{study['name']}.yml`; report: `docs/learning.md`) with `python -m agents.ship`.", "",
+        f"configs/studies/{study['name']}.yml`; report: `{study.get('report') or 'learning.md in the study folder'}`) "
+        "with `python -m agents.ship`.", "",
         "| | |", "| --- | --- |",
         f"| env id | `{study['env_id']}` |",
         f"| trained on | {', '.join(f'`{k}={v}`' for k, v in env_kwargs.items())} |",
