@@ -15,6 +15,7 @@ reward term, the return and the chatter (means over the episodes).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -65,6 +66,9 @@ def arms(run_dir: str, scenario: str, episodes: int, seed: int) -> dict[str, dic
         runs["held mean stance"] = [play(venv, lambda o: held, seed + i)[:2] for i in range(episodes)]
     finally:
         venv.close()
+    if not runs["policy"][0][0]:
+        raise ValueError(f"{run_dir}: its env ({config.env_id}) reports no info['reward_terms']; "
+                         "agents.chatter needs a HumanoidBalance env")
     out = {}
     for name, eps in runs.items():
         keys = list(eps[0][0])
@@ -89,7 +93,11 @@ def markdown(results: dict[str, dict[str, dict[str, float]]]) -> str:
 
 def main(argv: list[str] | None = None) -> dict[str, dict[str, dict[str, float]]]:
     args = parse_args(Args, argv, description=__doc__.splitlines()[0])
-    results = {r.rstrip("/").split("/")[-1]: arms(r, args.scenario, args.episodes, args.seed) for r in args.runs}
+    try:
+        results = {r.rstrip("/").split("/")[-1]: arms(r, args.scenario, args.episodes, args.seed) for r in args.runs}
+    except ValueError as e:
+        print(f"agents.chatter: error: {e}", file=sys.stderr)
+        sys.exit(2)
     print(f"{args.scenario}, {args.episodes} paired episodes (seed {args.seed} + i):\n")
     print(markdown(results))
     return results

@@ -15,11 +15,13 @@ harder push never fells the robot less. Prints a markdown table; writes nothing.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from agents.cli import parse_args
+from agents.envs import check_env_kwargs
 from agents.episodes import play
 from agents.evaluate import load_run, make_eval_env
 
@@ -65,6 +67,7 @@ def limits(run_dir: str, directions: int = 8, duration: float = 0.1, seed: int =
     from propgc_env.experiments.suites import capture_ratios
 
     run = load_run(run_dir)
+    check_env_kwargs(run.config.env_id, {**run.config.env_kwargs, "scenario": None})   # a HumanoidBalance run
 
     def falls(force: float, s: int, policy: bool) -> bool:
         kwargs = {**run.config.env_kwargs, "scenario": push_scenario(force, duration),
@@ -110,7 +113,11 @@ def markdown(rows: list[dict[str, float]], duration: float) -> str:
 
 def main(argv: list[str] | None = None) -> list[dict[str, float]]:
     args = parse_args(Args, argv, description=__doc__.splitlines()[0])
-    rows = limits(args.run, args.directions, args.duration, args.seed)
+    try:
+        rows = limits(args.run, args.directions, args.duration, args.seed)
+    except ValueError as e:                       # a run folder that is not one, an env that is not a HumanoidBalance
+        print(f"agents.push_limit: error: {e}", file=sys.stderr)
+        sys.exit(2)
     print(f"{args.run}: one {args.duration:g} s torso push, nothing else; (fraction of the capture-point bound)\n")
     print(markdown(rows, args.duration))
     return rows

@@ -734,3 +734,13 @@ def test_push_limit_finds_the_falling_force_below_the_capture_bound():
     assert FORCE_RANGE[0] < row["policy"] < FORCE_RANGE[1], row
     assert -180.0 <= row["azimuth"] <= 180.0
     assert markdown([row], 0.1).splitlines()[2].startswith(f"| 0 | {row['azimuth']:.0f} |")
+
+
+@pytest.mark.parametrize("module", ["agents.chatter", "agents.push_limit"])
+def test_chatter_and_push_limit_refuse_a_run_that_is_not_a_humanoid_balance_run(module, ppo_run, tmp_path):
+    """A Pendulum run (no scenario, no reward terms) and a folder that is no run: one line, exit 2."""
+    for run in (ppo_run, tmp_path):
+        proc = subprocess.run([sys.executable, "-m", module, str(run)], cwd=ROOT, env=SUBPROCESS_ENV,
+                              capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 2, proc.stderr[-2000:]
+        assert proc.stderr.strip().splitlines()[-1].startswith(f"{module}: error: "), proc.stderr[-2000:]

@@ -65,6 +65,14 @@ def test_bad_input_is_a_clear_error(call, name):
         call()
 
 
+@pytest.mark.parametrize("episodes", [0, -1, 2.5])
+def test_capture_ratios_of_no_episodes_is_an_error(episodes):
+    from propgc_env.experiments.suites import capture_ratios
+
+    with pytest.raises(ValueError, match="episodes"):
+        capture_ratios("hard", episodes)
+
+
 def test_the_standing_robots_support_polygon_is_its_two_soles_with_toes():
     """hrp4_class's soles: boxes 0.16 x 0.10 m at y = +-0.075 with 0.06 m toe boxes ahead."""
     from propgc_env import sim

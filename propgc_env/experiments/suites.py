@@ -122,6 +122,8 @@ def capture_ratios(suite: str | Mapping[str, Any], episodes: int, seed: int = 0,
 
     from .. import capture, sim
 
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
     env = gym.make(env_id, scenario=suite, **(env_kwargs or {}))
     u = env.unwrapped
     g = float(np.linalg.norm(u.model.opt.gravity))
