@@ -14,6 +14,11 @@ compliant gains and joint friction, checks the linear prediction against the non
 and maps the push basin (:mod:`propgc_env.stability`); writes ``DIR/NAME/stability.{md,json}``
 and ``stability_map.png``.
 
+``propgc analyse basin [--robot NAME] [--seeds N] [--out DIR] [--quick]`` maps the zero-action
+push basin of the backbones (direction x magnitude, settled and perturbed stance) and traces the
+forward push behind the gap to direct compensation (:mod:`propgc_env.experiments.basin`); writes
+``DIR/NAME/basin.{md,json,png}`` and ``forward_push.png``.
+
 A robot that cannot be loaded (an unknown name, a bad robot file, model files that are absent)
 is a one-line error on stderr and exit code 1; nothing is written.
 """
@@ -144,6 +149,37 @@ def backbones(args: argparse.Namespace) -> int:
     return 0
 
 
+def basin(args: argparse.Namespace) -> int:
+    import json
+    from .experiments import basin as bn, plots
+    robot = _robot(args.robot, "analyse")
+    if robot is None:
+        return 1
+    t0 = time.perf_counter()
+    grid = dict(directions=(0.0, 90.0, 180.0, 270.0), forces=(80.0, 120.0, 160.0), seeds=1) if args.quick else \
+        dict(seeds=args.seeds)
+    try:
+        bm = bn.run(args.robot, seed=args.seed, **grid)
+        blend = bn.forward_push(args.robot, "proportional_blend", seed=args.seed)
+        direct = bn.forward_push(args.robot, "direct", seed=args.seed)
+        windows = {w: bn.direct_window(args.robot, *w, seed=args.seed) for w in bn.WINDOWS}
+    except ValueError as e:             # a robot that cannot stand
+        print(f"propgc analyse basin: {' '.join(str(e).split())}", file=sys.stderr)
+        return 1
+    out = Path(args.out or "out/basin") / robot.config.name
+    out.mkdir(parents=True, exist_ok=True)
+    md = bn.markdown(bm) + "\n" + bn.mechanism_markdown(blend, direct, windows)
+    write_text(out / "basin.md", md + "\n")
+    write_text(out / "basin.json", json.dumps({"map": bm.to_json(), "summary": bn.summary(bm),
+                                               "windows": {f"{a:g}-{b:g}": t for (a, b), t in windows.items()}},
+                                              indent=1, default=float) + "\n")
+    plots.basin_figure(bm, out / "basin.png")
+    plots.basin_mechanism_figure(blend, direct, out / "forward_push.png")
+    print(md)
+    print(f"[basin of {robot.config.name}: {time.perf_counter() - t0:.0f} s, files in {out}]")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .sim import INTEGRATORS
 
@@ -157,7 +193,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quick", action="store_true", help="shorter runs, for a smoke test (not for reporting)")
     r.set_defaults(func=reproduce)
     a = sub.add_parser("analyse", help="closed-loop analyses of the backbone")
-    a.add_argument("analysis", choices=("stability", "backbones"))
+    a.add_argument("analysis", choices=("stability", "backbones", "basin"))
     a.add_argument("--robot", default="hrp4_class", help="robot name or YAML path (default: hrp4_class)")
     a.add_argument("--out", default=None, help="output folder (default: out/stability or out/backbones)")
     a.add_argument("--quick", action="store_true", help="stability: default gains only, one push (a smoke test)")
@@ -168,8 +204,10 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--suites", nargs="+", default=["default", "pushes", "faults", "loads", "paper", "hard"],
                    help="backbones: scenario suites (default: default pushes faults loads paper hard)")
     a.add_argument("--episodes", type=positive_int, default=30, help="backbones: paired episodes per cell (30)")
-    a.add_argument("--seed", type=int, default=0, help="backbones: seed of episode 0 (episode i: seed + i)")
-    a.set_defaults(func=lambda args: analyse(args) if args.analysis == "stability" else backbones(args))
+    a.add_argument("--seed", type=int, default=0, help="backbones, basin: seed of episode 0 (episode i: seed + i)")
+    a.add_argument("--seeds", type=positive_int, default=3,
+                   help="basin: seeded episodes per cell on the perturbed stance (default: 3)")
+    a.set_defaults(func=lambda args: {"stability": analyse, "backbones": backbones, "basin": basin}[args.analysis](args))
     return p
 
 

@@ -225,6 +225,7 @@ def sample_pushes(
     force_range: tuple[float, float],
     duration_range: tuple[float, float],
     t_range: tuple[float, float],
+    azimuth_range: tuple[float, float] = (0.0, 2.0 * np.pi),
 ) -> PushSchedule:
     """``n`` random horizontal pushes on ``body`` for a randomised episode.
 
@@ -235,6 +236,8 @@ def sample_pushes(
         force_range: ``(lo, hi)`` of the push magnitude, N, ``0 <= lo``.
         duration_range: ``(lo, hi)`` of the push duration, s, ``0 < lo``.
         t_range: ``(lo, hi)`` window of the push start times, s.
+        azimuth_range: ``(lo, hi)`` of the push direction's azimuth, rad, world frame (0: +x,
+            the robot's forward; pi/2: +y, its left); the default draws every direction.
     """
     if n < 0:
         raise ValueError(f"n must be non-negative, got {n}")
@@ -243,10 +246,11 @@ def sample_pushes(
     if d_lo <= 0.0:
         raise ValueError(f"duration_range must have a positive lower bound, got {duration_range!r}")
     t_lo, t_hi = checks.interval("t_range", t_range)
+    a_lo, a_hi = checks.interval("azimuth_range", azimuth_range)
     starts = np.sort(rng.uniform(t_lo, t_hi, size=n))  # start times: sorted U(t_lo, t_hi)
     durations = rng.uniform(d_lo, d_hi, size=n)  # duration: U(d_lo, d_hi)
     magnitudes = rng.uniform(f_lo, f_hi, size=n)  # magnitude: U(f_lo, f_hi)
-    azimuths = rng.uniform(0.0, 2.0 * np.pi, size=n)  # direction: horizontal, azimuth U(0, 2 pi)
+    azimuths = rng.uniform(a_lo, a_hi, size=n)  # direction: horizontal, azimuth U(azimuth_range)
     forces = magnitudes[:, None] * np.stack(
         [np.cos(azimuths), np.sin(azimuths), np.zeros(n)], axis=1
     )

@@ -162,3 +162,31 @@ def test_sample_pushes_rejects_bad_ranges(kwargs, match):
 def test_sample_load_schedule_rejects_negative_max_mass():
     with pytest.raises(ValueError, match="max_mass"):
         sample_load_schedule(np.random.default_rng(0), (1,), -1.0, 2, (0.0, 1.0))
+
+
+def test_default_push_azimuths_are_the_full_circle_draw_as_before():
+    """The ``azimuth_range`` default draws exactly what the fixed U(0, 2 pi) draw gave, so every
+    seeded episode of an existing scenario is unchanged."""
+    rng = np.random.default_rng(7)
+    schedule = sample_pushes(np.random.default_rng(7), body=3, n=5, force_range=(10.0, 20.0),
+                             duration_range=(0.1, 0.2), t_range=(0.0, 5.0))
+    rng.uniform(0.0, 5.0, size=5), rng.uniform(0.1, 0.2, size=5)
+    magnitudes = rng.uniform(10.0, 20.0, size=5)
+    azimuths = rng.uniform(0.0, 2.0 * np.pi, size=5)          # the draw before the range existed
+    forces = np.array([p.force for p in schedule.pushes])     # in draw order (only the starts are sorted)
+    np.testing.assert_array_equal(forces[:, 0], magnitudes * np.cos(azimuths))
+    np.testing.assert_array_equal(forces[:, 1], magnitudes * np.sin(azimuths))
+
+
+@pytest.mark.parametrize("azimuth", [0.0, np.pi / 2, -np.pi / 4, np.pi])
+def test_a_fixed_azimuth_pushes_along_that_direction(azimuth):
+    schedule = sample_pushes(np.random.default_rng(0), body=3, n=3, force_range=(50.0, 50.0),
+                             duration_range=(0.1, 0.1), t_range=(1.0, 2.0), azimuth_range=(azimuth, azimuth))
+    for p in schedule.pushes:
+        np.testing.assert_allclose(p.force, [50.0 * np.cos(azimuth), 50.0 * np.sin(azimuth), 0.0], atol=1e-12)
+
+
+def test_a_reversed_or_infinite_azimuth_range_is_an_error_naming_it():
+    for bad in [(1.0, 0.0), (0.0, np.inf)]:
+        with pytest.raises(ValueError, match="azimuth_range"):
+            sample_pushes(np.random.default_rng(0), 3, 1, (1.0, 2.0), (0.1, 0.2), (0.0, 1.0), azimuth_range=bad)

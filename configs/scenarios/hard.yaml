@@ -18,6 +18,7 @@ pushes:
   force_range: [20.0, 80.0]
   duration_range: [0.05, 0.25]
   t_range: [1.0, 9.0]
+  azimuth_range: [0.0, 6.283185307179586]   # rad, every direction (the default)
 fault_selection: independent
 faults:
   - kind: uniform_noise

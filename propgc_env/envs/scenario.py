@@ -147,9 +147,11 @@ class PushConfig:
         probability: chance per episode that pushes are drawn.
         body: ``torso`` (the body of the last torso joint), ``base`` or a body name.
         n: number of pushes, integer U[lo, hi].
-        force_range: push magnitude, N, U(lo, hi); direction horizontal, azimuth U(0, 2 pi).
+        force_range: push magnitude, N, U(lo, hi); direction horizontal.
         duration_range: push duration, s, U(lo, hi), lo > 0.
         t_range: push start times, s, U(lo, hi).
+        azimuth_range: push direction, rad, world frame (0: +x, forward; pi/2: +y, left),
+            U(lo, hi); default every direction, U(0, 2 pi). A fixed direction: ``[a, a]``.
     """
 
     probability: float = 0.0
@@ -158,10 +160,12 @@ class PushConfig:
     force_range: tuple[float, float] = (0.0, 50.0)
     duration_range: tuple[float, float] = (0.05, 0.2)
     t_range: tuple[float, float] = (1.0, 8.0)
+    azimuth_range: tuple[float, float] = (0.0, 2.0 * math.pi)
 
     def __post_init__(self) -> None:
         checks.probability("field 'probability'", self.probability)
         _count_range("field 'n'", self.n)
+        checks.interval("field 'azimuth_range'", self.azimuth_range)
         checks.interval("field 'force_range'", self.force_range, low=0.0)
         checks.interval("field 'duration_range'", self.duration_range, low=1e-6)
         checks.interval("field 't_range'", self.t_range)
@@ -585,7 +589,7 @@ def sample_episode(cfg: ScenarioConfig, rng: np.random.Generator, attach_bodies:
     pc = cfg.pushes
     if rng.random() < pc.probability:
         n = int(rng.integers(pc.n[0], pc.n[1] + 1))
-        pushes = sample_pushes(rng, push_body, n, pc.force_range, pc.duration_range, pc.t_range)
+        pushes = sample_pushes(rng, push_body, n, pc.force_range, pc.duration_range, pc.t_range, pc.azimuth_range)
     else:
         pushes = PushSchedule()
 

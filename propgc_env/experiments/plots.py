@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..atomic import replacing  # noqa: E402
+from .basin import BasinMap  # noqa: E402
 from .common import ROCKING_PTP  # noqa: E402
 from .hip_load import PHASES, HipLoad, variance_reduction  # noqa: E402
 from .knee_load import KneeLoad  # noqa: E402
@@ -202,5 +203,64 @@ def push_figure(res: PushResult, path: Path) -> Path:
            ylabel=f"asymmetry peak-to-peak, last {res.late_s:g} s",
            title=f"{res.robot}: stiff gains, {res.run_s:g} s runs")
     ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def basin_figure(bm: BasinMap, path: Path) -> Path:
+    """Polar maps, one per arm (columns) and stance (rows): the fraction of seeds that fell at
+    each direction (angle, 0 = forward) and push force (radius)."""
+    arms = list(dict.fromkeys(c.arm for c in bm.cells))
+    stances = list(dict.fromkeys(c.stance for c in bm.cells))
+    fig, axes = plt.subplots(len(stances), len(arms), subplot_kw={"projection": "polar"},
+                             figsize=(3.2 * len(arms), 3.4 * len(stances)), squeeze=False)
+    th = np.radians(bm.directions)
+    width = 2 * np.pi / max(len(th), 1)
+    edges = np.concatenate([[0.0], np.asarray(bm.forces)])
+    for r, s in enumerate(stances):
+        for c, arm in enumerate(arms):
+            ax, f = axes[r, c], bm.falls(arm, s)
+            for j in range(len(bm.forces)):
+                ax.bar(th, edges[j + 1] - edges[j], width=width, bottom=edges[j], color=plt.cm.Reds(0.1 + 0.85 * f[:, j]),
+                       edgecolor="white", linewidth=0.3)
+            ax.set_theta_zero_location("N")       # forward up, left to the left
+            ax.set_title(f"{arm}\n{s}", fontsize=8)
+            ax.set_xticks(np.radians([0, 90, 180, 270]), ["fwd", "left", "back", "right"], fontsize=7)
+            ax.set_yticks(bm.forces, [f"{x:.0f}" for x in bm.forces], fontsize=6)
+            ax.set_rlabel_position(112.5)         # the force labels between left and back
+    fig.suptitle(f"{bm.robot}: falls after one {bm.duration:g} s torso push (red: every seed fell; radius: N)",
+                 fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def basin_mechanism_figure(blend: dict, direct: dict, path: Path) -> Path:
+    """Three panels over the push episode, the blend (solid) and direct in the loop (dashed):
+    tilt and the COM against the toe edge; each foot's CoP against the sole's half length; the
+    leg's pitch ``tau_gc``, with direct's estimate from the blend's own readings (dotted) and
+    MuJoCo's static torque (thin)."""
+    fig, ax = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
+    t0 = 2.0
+    for a in ax:
+        a.axvspan(t0, t0 + 0.1, color="0.85")
+    for tr, ls in ((blend, "-"), (direct, "--")):
+        lab = f"{tr['backbone']} ({'falls' if tr['fell'] else 'stands'})"
+        ax[0].plot(tr["t"], tr["tilt"], "k" + ls, label=f"tilt, rad: {lab}")
+        ax[0].plot(tr["t"], tr["com_past_edge"], "C3" + ls, label=f"COM x - soles' front edge, m: {lab}")
+        ax[1].plot(tr["t"], tr["cop"][:, 0] / tr["half_length"][0], "C0" + ls, label=f"right CoP / half length: {lab}")
+    ax[0].axhline(0, color="0.5", lw=0.5)
+    ax[1].axhline(1, color="0.5", lw=0.5)
+    for k, name in enumerate(blend["joints"]):
+        ax[2].plot(blend["t"], blend["tau_gc"][:, k], f"C{k}-", label=f"{name}: blend in the loop")
+        ax[2].plot(blend["t"], blend["direct"][:, k], f"C{k}:", label=f"{name}: direct, same readings")
+        ax[2].plot(blend["t"], blend["true"][:, k], f"C{k}-", lw=0.5, alpha=0.7)
+    ax[0].set_title(f"{blend['robot']}: {blend['force']:g} N x 0.1 s push at azimuth {blend['azimuth']:g}° "
+                    f"(grey), zero action, seed {blend['seed']}, {blend['stance']} stance", fontsize=9)
+    ax[2].set_ylabel("tau_gc, N·m (thin: MuJoCo static)")
+    ax[2].set_xlabel("t, s")
+    for a in ax:
+        a.legend(fontsize=6, loc="upper left")
+    t_end = max(blend["t"][-1], 2.0) + 0.3
+    ax[2].set_xlim(1.5, min(t_end, direct["t"][-1]))
     fig.tight_layout()
     return _save(fig, path)

@@ -1,0 +1,119 @@
+"""The push basin and the forward-push mechanism (issue 16), as measured on HumanoidBalance-v2.
+
+The claims of ``docs/reproduction.md`` §8 (push basin): on hrp4_class, with a zero action and
+the default scenario's perturbations (seed 0), one 120 N x 0.1 s forward torso push fells the
+stabilised default backbone (``proportional_blend``) and not direct compensation on the same
+env; direct compensation substituted during the 0.1 s push alone keeps the blend standing, and
+substituted from the push's end on does not: the fall is decided while the push acts.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+import propgc_env  # noqa: F401  (registers the env ids)
+from propgc_env import sim
+from propgc_env.cli import main
+from propgc_env.envs.scenario import PushConfig, load_scenario
+from propgc_env.experiments import basin
+
+BLEND, DIRECT = basin.ARMS[0], basin.ARMS[1]
+
+
+def test_the_blend_falls_from_a_forward_push_that_direct_survives():
+    """The defect of issue 16, held as measured (seed 0, perturbed stance). When the backbone is
+    fixed this test changes with it."""
+    t_blend = basin.episode(BLEND, "hrp4_class", "perturbed", 120.0, 0.0, seed=0)
+    t_direct = basin.episode(DIRECT, "hrp4_class", "perturbed", 120.0, 0.0, seed=0)
+    assert 3.0 < t_blend < 4.5                    # a slow fall, 1-2.5 s after the push at t = 2 s
+    assert math.isnan(t_direct)
+
+
+def test_the_fall_is_decided_while_the_push_acts():
+    assert math.isnan(basin.direct_window("hrp4_class", 2.0, 2.1, seed=0))
+    assert not math.isnan(basin.direct_window("hrp4_class", 2.1, 6.0, seed=0))
+
+
+def test_a_sideways_push_of_the_same_size_leaves_both_standing():
+    for arm in (BLEND, DIRECT):
+        assert math.isnan(basin.episode(arm, "hrp4_class", "perturbed", 120.0, 90.0, seed=0))
+
+
+def test_the_forward_trace_shows_the_heel_lift_and_the_lagging_model_moment():
+    tr = basin.forward_push("hrp4_class", "proportional_blend", seed=0)
+    assert tr["fell"]
+    push = (tr["t"] > 2.0) & (tr["t"] < 2.2)
+    ankle = tr["joints"].index("R_ANKLE_P")
+    # the CoP reaches the toe edge within 0.2 s of the push (the heel lifts) ...
+    assert (tr["cop"][push, 0] / tr["half_length"][0]).max() > 0.95
+    # ... where direct's ankle torque from the same readings follows MuJoCo's static torque
+    # and the blend's (the model's moment about the COM) lags it by more than 10 N·m
+    gap = tr["true"][push, ankle] - tr["tau_gc"][push, ankle]
+    assert gap.max() > 10.0
+    assert np.abs(tr["true"][push, ankle] - tr["direct"][push, ankle]).max() < 0.5 * gap.max()
+
+
+def test_the_centre_of_pressure_from_the_readings_matches_mujocos_contact_forces():
+    """basin._cop_x against the CoP of MuJoCo's own floor contact forces, standing still."""
+    import gymnasium as gym
+    env = gym.make("propgc_env/HumanoidBalance-v2", scenario=basin.push_scenario("settled", 0.0, 0.0),
+                   reset_noise_scale=0.0)
+    u = env.unwrapped
+    env.reset(seed=0)
+    for _ in range(50):
+        env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    m, d, idx = u.model, u.data, u.backbone.idx
+    r = sim.read(m, d, idx, soles=True)
+    cop = basin._cop_x(r, r.F_s, r.T_s)
+    f6 = np.zeros(6)
+    for j, body in enumerate(idx.sole_body):
+        feet = {body, *np.flatnonzero(m.body_parentid == body)}         # the sole and its toe
+        num, den = np.zeros(3), 0.0
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if {m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]} & feet:
+                mujoco.mj_contactForce(m, d, i, f6)
+                num += f6[0] * c.pos
+                den += f6[0]
+        x_true = (r.sole_rotation[j].T @ (num / den - r.sole_pos[j]))[0]
+        assert abs(cop[j] - x_true) < 2e-3, (j, cop[j], x_true)        # m; the below-sensor mass's share
+    env.close()
+
+
+def test_a_tiny_map_has_every_cell_and_names_where_direct_stands():
+    bm = basin.run("hrp4_class", arms=(BLEND, DIRECT), stances=("settled",), directions=(0.0, 90.0),
+                   forces=(120.0,), seeds=1, workers=1, progress=False)
+    assert len(bm.cells) == 4
+    f = bm.falls(BLEND.label, "settled")
+    assert f.shape == (2, 1) and f[0, 0] == 1.0 and f[1, 0] == 0.0
+    rows = {r["arm"]: r for r in basin.summary(bm)}
+    assert rows[BLEND.label]["falls_where_reference_stands"] == [(0.0, 120.0)]
+    assert rows[DIRECT.label]["falls_where_reference_stands"] == []
+    md = basin.markdown(bm)
+    assert "(0, 120)" in md and "| 0 | # |" in md
+
+
+@pytest.mark.parametrize("kwargs, match", [({"seeds": 0}, "seeds"), ({"stances": ("upside_down",)}, "stance"),
+                                          ({"duration": 5.0}, "duration")])
+def test_bad_grid_arguments_are_errors_naming_them(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        basin.run("hrp4_class", progress=False, **kwargs)
+
+
+def test_a_robot_that_cannot_be_loaded_is_one_line_and_exit_1(tmp_path, capsys):
+    assert main(["analyse", "basin", "--robot", "no_such_robot", "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("propgc analyse: cannot load robot") and "\n" not in err
+    assert not any(tmp_path.iterdir())
+
+
+def test_scenario_azimuth_range_reads_from_yaml_and_is_checked():
+    sc = load_scenario({"name": "x", "pushes": {"probability": 1.0, "azimuth_range": [0.5, 0.5]}})
+    assert sc.pushes.azimuth_range == (0.5, 0.5)
+    assert load_scenario("hard").pushes.azimuth_range == PushConfig().azimuth_range
+    with pytest.raises(ValueError, match="azimuth_range"):
+        load_scenario({"name": "x", "pushes": {"azimuth_range": [1.0, 0.0]}})
