@@ -195,8 +195,9 @@ def build_parser() -> argparse.ArgumentParser:
     a = sub.add_parser("analyse", help="closed-loop analyses of the backbone")
     a.add_argument("analysis", choices=("stability", "backbones", "basin"))
     a.add_argument("--robot", default="hrp4_class", help="robot name or YAML path (default: hrp4_class)")
-    a.add_argument("--out", default=None, help="output folder (default: out/stability or out/backbones)")
-    a.add_argument("--quick", action="store_true", help="stability: default gains only, one push (a smoke test)")
+    a.add_argument("--out", default=None, help="output folder (default: out/stability, out/backbones or out/basin)")
+    a.add_argument("--quick", action="store_true",
+                   help="stability: default gains only, one push; basin: 4 directions x 3 forces, one seed (smoke tests)")
     a.add_argument("--timestep", type=positive_float, default=None,
                    help="stability: physics step, ms (default: the robot model's own; the gains stay the env's)")
     a.add_argument("--integrator", choices=tuple(INTEGRATORS), default=None,

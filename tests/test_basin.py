@@ -98,10 +98,18 @@ def test_a_tiny_map_has_every_cell_and_names_where_direct_stands():
 
 
 @pytest.mark.parametrize("kwargs, match", [({"seeds": 0}, "seeds"), ({"stances": ("upside_down",)}, "stance"),
-                                          ({"duration": 5.0}, "duration")])
+                                          ({"duration": 5.0}, "duration"), ({"directions": ()}, "directions"),
+                                          ({"forces": (float("nan"),)}, "forces"), ({"forces": (-1.0,)}, "forces"),
+                                          ({"directions": (float("inf"),)}, "directions"), ({"workers": 0}, "workers")])
 def test_bad_grid_arguments_are_errors_naming_them(kwargs, match):
     with pytest.raises(ValueError, match=match):
         basin.run("hrp4_class", progress=False, **kwargs)
+
+
+def test_a_reversed_or_nan_window_is_an_error_naming_it():
+    for t_on, t_off in [(2.1, 2.0), (float("nan"), 2.0)]:
+        with pytest.raises(ValueError, match="window"):
+            basin.direct_window("hrp4_class", t_on, t_off)
 
 
 def test_a_robot_that_cannot_be_loaded_is_one_line_and_exit_1(tmp_path, capsys):

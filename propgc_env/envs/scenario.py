@@ -165,10 +165,10 @@ class PushConfig:
     def __post_init__(self) -> None:
         checks.probability("field 'probability'", self.probability)
         _count_range("field 'n'", self.n)
-        checks.interval("field 'azimuth_range'", self.azimuth_range)
         checks.interval("field 'force_range'", self.force_range, low=0.0)
         checks.interval("field 'duration_range'", self.duration_range, low=1e-6)
         checks.interval("field 't_range'", self.t_range)
+        checks.interval("field 'azimuth_range'", self.azimuth_range)
 
 
 @dataclass(frozen=True)

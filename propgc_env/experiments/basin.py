@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from .. import checks
 from ..controller import Backbone
 from ..sim import read
 
@@ -75,8 +76,8 @@ def push_scenario(stance: str, force: float, azimuth_deg: float, duration: float
                                      "t_range": [push_time, push_time], "azimuth_range": [a, a]}}
     if stance == "perturbed":                     # the default scenario's perturbations, no loads
         from ..envs.scenario import SCENARIO_DIR
-        from ..yamlfile import read
-        default = read(SCENARIO_DIR / "default.yaml")
+        from ..yamlfile import read as read_yaml
+        default = read_yaml(SCENARIO_DIR / "default.yaml")
         for key in ("faults", "link_mass", "obs_noise"):
             sc[key] = default[key]
     else:
@@ -100,16 +101,20 @@ class Cell:
 def episode(arm: Arm, robot: str, stance: str, force: float, azimuth_deg: float, seed: int,
             duration: float = 0.1, push_time: float = 2.0, seconds: float = 6.0) -> float:
     """One zero-action episode of a basin cell: the time of the fall, s, or NaN if it stood."""
+    env = _push_env(arm.env_id, dict(arm.kwargs), robot, stance, force, azimuth_deg, duration, push_time, seconds)
+    return _fall_time(env, seed)
+
+
+def _push_env(env_id: str, kwargs: dict[str, Any], robot: str, stance: str, force: float, azimuth_deg: float,
+              duration: float = 0.1, push_time: float = 2.0, seconds: float = 6.0, diagnostics: bool = False):
+    """The env of one basin cell (:func:`push_scenario`; no reset noise on the settled stance)."""
     import gymnasium as gym
 
     import propgc_env  # noqa: F401  (registers the ids in a worker process)
 
-    kw = dict(arm.kwargs)
-    if stance == "settled":
-        kw["reset_noise_scale"] = 0.0
-    env = gym.make(arm.env_id, robot=robot, scenario=push_scenario(stance, force, azimuth_deg, duration, push_time),
-                   max_episode_seconds=seconds, **kw)
-    return _fall_time(env, seed)
+    kw = {**kwargs, "reset_noise_scale": 0.0} if stance == "settled" else dict(kwargs)
+    return gym.make(env_id, robot=robot, scenario=push_scenario(stance, force, azimuth_deg, duration, push_time),
+                    max_episode_seconds=seconds, diagnostics=diagnostics, **kw)
 
 
 def _fall_time(env, seed: int) -> float:
@@ -168,6 +173,12 @@ def run(robot: str = "hrp4_class", arms: tuple[Arm, ...] = ARMS, stances: tuple[
         raise ValueError(f"seeds must be an integer >= 1, got {seeds!r}")
     if not (0 < duration and push_time + duration < seconds):
         raise ValueError(f"need 0 < duration and push_time + duration < seconds, got {duration}, {push_time}, {seconds}")
+    if not directions or not forces:
+        raise ValueError(f"directions and forces must be non-empty, got {directions!r}, {forces!r}")
+    directions = tuple(checks.finite("directions", a) for a in directions)
+    forces = tuple(checks.non_negative("forces", f) for f in forces)
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers must be an integer >= 1 or None, got {workers!r}")
     for s in stances:
         push_scenario(s, 0.0, 0.0)                # an unknown stance is an error before any work
     n_seeds = {s: 1 if s == "settled" else seeds for s in stances}
@@ -238,15 +249,6 @@ def _mark(x: float) -> str:
 # ---------------------------------------------------------------------------- the mechanism
 
 
-def _push_env(backbone: str, robot: str, force: float, azimuth_deg: float, seconds: float, stance: str,
-              env_id: str = ARMS[0].env_id, diagnostics: bool = True):
-    import gymnasium as gym
-
-    kw = {"reset_noise_scale": 0.0} if stance == "settled" else {}
-    return gym.make(env_id, robot=robot, backbone=backbone, scenario=push_scenario(stance, force, azimuth_deg),
-                    max_episode_seconds=seconds, diagnostics=diagnostics, **kw)
-
-
 def _pitch_leg_joints(u) -> np.ndarray:
     """Indices (in the robot's joint order) of the first foot's leg joints whose axis is the
     base's pitch axis (y) at reset."""
@@ -266,7 +268,8 @@ def forward_push(robot: str = "hrp4_class", backbone: str = "proportional_blend"
     sole centre) and the sole's half length, and, for the first foot's pitch joints of the leg,
     the ``tau_gc`` in the loop beside direct's and MuJoCo's static torque from the same state
     and readings (N·m)."""
-    env = _push_env(backbone, robot, force, azimuth_deg, seconds, stance)
+    env = _push_env(ARMS[0].env_id, {"backbone": backbone}, robot, stance, force, azimuth_deg, seconds=seconds,
+                    diagnostics=True)
     u = env.unwrapped
     zero = np.zeros(env.action_space.shape, dtype=np.float32)
     env.reset(seed=seed)
@@ -294,8 +297,9 @@ def forward_push(robot: str = "hrp4_class", backbone: str = "proportional_blend"
     names = [u.robot.joints[i] for i in joints]
     env.close()
     out = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
+    push = u.episode.pushes.pushes[0]
     out.update(joints=names, half_length=half, fell=fell, backbone=backbone, force=force, azimuth=azimuth_deg,
-               seed=seed, robot=robot, stance=stance)
+               seed=seed, robot=robot, stance=stance, push_time=push.t_start, push_duration=push.duration)
     return out
 
 
@@ -317,7 +321,9 @@ def direct_window(robot: str = "hrp4_class", t_on: float = 2.0, t_off: float = 2
                   azimuth_deg: float = 0.0, seed: int = 0, stance: str = "perturbed", seconds: float = 6.0) -> float:
     """The blend's push episode with direct compensation substituted for ``t_on <= t < t_off``
     only (same readings, same contact state): the time of the fall, s, or NaN if it stood."""
-    env = _push_env("proportional_blend", robot, force, azimuth_deg, seconds, stance, diagnostics=False)
+    t_on, t_off = checks.interval("window (t_on, t_off)", (t_on, t_off))
+    env = _push_env(ARMS[0].env_id, {"backbone": "proportional_blend"}, robot, stance, force, azimuth_deg,
+                    seconds=seconds)
     u = env.unwrapped
     u.backbone.__class__ = _DirectDuring          # the same object, one overridden method
     u.backbone.window = (t_on, t_off)
@@ -354,9 +360,10 @@ def mechanism_markdown(blend: dict[str, Any], direct: dict[str, Any], windows: d
     def outcome(tr):
         return f"falls at {tr['t'][-1]:.2f} s" if tr["fell"] else "stands"
 
-    push = (blend["t"] >= 2.0) & (blend["t"] <= 2.12)
-    lines = [f"### Forward push — {blend['robot']}: {blend['force']:g} N x 0.1 s at azimuth {blend['azimuth']:g}° "
-             f"at t = 2 s, zero action, seed {blend['seed']}, {blend['stance']} stance", "",
+    t0, t1 = blend["push_time"], blend["push_time"] + blend["push_duration"]
+    push = (blend["t"] >= t0) & (blend["t"] <= t1 + 0.02)       # the push and the tick after it
+    lines = [f"### Forward push — {blend['robot']}: {blend['force']:g} N x {blend['push_duration']:g} s at azimuth "
+             f"{blend['azimuth']:g}° at t = {t0:g} s, zero action, seed {blend['seed']}, {blend['stance']} stance", "",
              "| | proportional_blend in the loop | direct in the loop |", "| --- | --- | --- |",
              f"| outcome | {outcome(blend)} | {outcome(direct)} |",
              f"| right foot's CoP first at >= 95 % of the sole's half length (heel lifting) | "
@@ -366,7 +373,7 @@ def mechanism_markdown(blend: dict[str, Any], direct: dict[str, Any], windows: d
              f"{when(direct, 'com_past_edge', lambda x: x > 0)} |",
              f"| peak tilt, rad | {blend['tilt'].max():.3f} | {direct['tilt'].max():.3f} |", "",
              "The blend's leg pitch `tau_gc` against direct's estimate from the same readings (N·m; "
-             "mean |difference| during the push, t = 2.0-2.12 s):", "",
+             f"mean |difference| during the push, t = {t0:g}-{t1 + 0.02:g} s):", "",
              "| joint | blend - direct, during the push | blend - MuJoCo static, during the push |",
              "| --- | --- | --- |"]
     for k, name in enumerate(blend["joints"]):

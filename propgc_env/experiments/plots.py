@@ -240,9 +240,9 @@ def basin_mechanism_figure(blend: dict, direct: dict, path: Path) -> Path:
     leg's pitch ``tau_gc``, with direct's estimate from the blend's own readings (dotted) and
     MuJoCo's static torque (thin)."""
     fig, ax = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
-    t0 = 2.0
+    t0 = blend["push_time"]
     for a in ax:
-        a.axvspan(t0, t0 + 0.1, color="0.85")
+        a.axvspan(t0, t0 + blend["push_duration"], color="0.85")
     for tr, ls in ((blend, "-"), (direct, "--")):
         lab = f"{tr['backbone']} ({'falls' if tr['fell'] else 'stands'})"
         ax[0].plot(tr["t"], tr["tilt"], "k" + ls, label=f"tilt, rad: {lab}")
@@ -254,13 +254,13 @@ def basin_mechanism_figure(blend: dict, direct: dict, path: Path) -> Path:
         ax[2].plot(blend["t"], blend["tau_gc"][:, k], f"C{k}-", label=f"{name}: blend in the loop")
         ax[2].plot(blend["t"], blend["direct"][:, k], f"C{k}:", label=f"{name}: direct, same readings")
         ax[2].plot(blend["t"], blend["true"][:, k], f"C{k}-", lw=0.5, alpha=0.7)
-    ax[0].set_title(f"{blend['robot']}: {blend['force']:g} N x 0.1 s push at azimuth {blend['azimuth']:g}° "
+    ax[0].set_title(f"{blend['robot']}: {blend['force']:g} N x {blend['push_duration']:g} s push at azimuth {blend['azimuth']:g}° "
                     f"(grey), zero action, seed {blend['seed']}, {blend['stance']} stance", fontsize=9)
     ax[2].set_ylabel("tau_gc, N·m (thin: MuJoCo static)")
     ax[2].set_xlabel("t, s")
     for a in ax:
         a.legend(fontsize=6, loc="upper left")
-    t_end = max(blend["t"][-1], 2.0) + 0.3
-    ax[2].set_xlim(1.5, min(t_end, direct["t"][-1]))
+    t_end = max(blend["t"][-1], t0) + 0.3
+    ax[2].set_xlim(t0 - 0.5, min(t_end, direct["t"][-1]))
     fig.tight_layout()
     return _save(fig, path)
