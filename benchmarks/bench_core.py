@@ -66,6 +66,10 @@ def bench(robot: Robot, number: int, repeat: int) -> list[tuple[str, float]]:
     out = np.empty(len(robot.joints))
     noisy = Backbone(robot, "proportional", faults=GaussianNoise(1.0, 0.1))
     noisy.reset(np.random.default_rng(0), data)
+    blend = Backbone(robot, "proportional_blend")
+    banded = Backbone(robot, "proportional_blend", direct_band_hz=robot.config.direct_band_hz, rate_hz=200.0)
+    for b in (blend, banded):
+        b.reset(np.random.default_rng(0), data)
     # mj_step baseline: the settled robot holding its standing torques (it stays standing
     # for the ``number`` steps of one run; each run starts again from the settled state)
     step_data = mujoco.MjData(m)
@@ -87,6 +91,8 @@ def bench(robot: Robot, number: int, repeat: int) -> list[tuple[str, float]]:
         ("sim.read", lambda: sim.read(m, data, bb.idx)),
         ("backbone update (Backbone.update)", lambda: bb.update(data)),
         ("  with a Gaussian noise fault", lambda: noisy.update(data)),
+        ("  proportional_blend (v2's backbone)", lambda: blend.update(data)),
+        ("  blend + direct band (v3's backbone)", lambda: banded.update(data)),
     ]
     step = ("mj_step", median_us(lambda: mujoco.mj_step(m, step_data), number, repeat, restart))
     return [step] + [(label, median_us(fn, number, repeat)) for label, fn in cases]

@@ -14,10 +14,11 @@ compliant gains and joint friction, checks the linear prediction against the non
 and maps the push basin (:mod:`propgc_env.stability`); writes ``DIR/NAME/stability.{md,json}``
 and ``stability_map.png``.
 
-``propgc analyse basin [--robot NAME] [--seeds N] [--out DIR] [--quick]`` maps the zero-action
-push basin of the backbones (direction x magnitude, settled and perturbed stance) and traces the
-forward push behind the gap to direct compensation (:mod:`propgc_env.experiments.basin`); writes
-``DIR/NAME/basin.{md,json,png}`` and ``forward_push.png``.
+``propgc analyse basin [--robot NAME] [--seeds N] [--random-seeds N] [--out DIR] [--quick]`` maps
+the zero-action push basin of the backbones (direction x magnitude, settled and perturbed
+stance), traces the forward push behind v2's gap to direct compensation and v3's fix, and runs
+the random-azimuth 120 N test (:mod:`propgc_env.experiments.basin`); writes
+``DIR/NAME/basin.{md,json,png}``, ``forward_push.png`` (v2) and ``forward_push_v3.png``.
 
 A robot that cannot be loaded (an unknown name, a bad robot file, model files that are absent)
 is a one-line error on stderr and exit code 1; nothing is written.
@@ -160,21 +161,24 @@ def basin(args: argparse.Namespace) -> int:
         dict(seeds=args.seeds)
     try:
         bm = bn.run(args.robot, seed=args.seed, **grid)
-        blend = bn.forward_push(args.robot, "proportional_blend", seed=args.seed)
-        direct = bn.forward_push(args.robot, "direct", seed=args.seed)
+        blend, direct, banded = (bn.forward_push(args.robot, arm, seed=args.seed)
+                                 for arm in (bn.BLEND_V2, bn.DIRECT, bn.DEFAULT))
         windows = {w: bn.direct_window(args.robot, *w, seed=args.seed) for w in bn.WINDOWS}
+        falls = bn.random_pushes(args.robot, seeds=10 if args.quick else args.random_seeds, seed=args.seed)
     except ValueError as e:             # a robot that cannot stand
         print(f"propgc analyse basin: {' '.join(str(e).split())}", file=sys.stderr)
         return 1
     out = Path(args.out or "out/basin") / robot.config.name
     out.mkdir(parents=True, exist_ok=True)
-    md = bn.markdown(bm) + "\n" + bn.mechanism_markdown(blend, direct, windows)
+    md = "\n".join([bn.markdown(bm), bn.mechanism_markdown(blend, direct, windows),
+                    bn.mechanism_markdown(banded, direct), bn.random_markdown(falls)])
     write_text(out / "basin.md", md + "\n")
     write_text(out / "basin.json", json.dumps({"map": bm.to_json(), "summary": bn.summary(bm),
-                                               "windows": {f"{a:g}-{b:g}": t for (a, b), t in windows.items()}},
-                                              indent=1, default=float) + "\n")
+                                               "windows": {f"{a:g}-{b:g}": t for (a, b), t in windows.items()},
+                                               "random_pushes": falls}, indent=1, default=float) + "\n")
     plots.basin_figure(bm, out / "basin.png")
     plots.basin_mechanism_figure(blend, direct, out / "forward_push.png")
+    plots.basin_mechanism_figure(banded, direct, out / "forward_push_v3.png")
     print(md)
     print(f"[basin of {robot.config.name}: {time.perf_counter() - t0:.0f} s, files in {out}]")
     return 0
@@ -208,6 +212,8 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--seed", type=int, default=0, help="backbones, basin: seed of episode 0 (episode i: seed + i)")
     a.add_argument("--seeds", type=positive_int, default=3,
                    help="basin: seeded episodes per cell on the perturbed stance (default: 3)")
+    a.add_argument("--random-seeds", type=positive_int, default=50,
+                   help="basin: episodes of the random-azimuth 120 N push test (default: 50; --quick: 10)")
     a.set_defaults(func=lambda args: {"stability": analyse, "backbones": backbones, "basin": basin}[args.analysis](args))
     return p
 

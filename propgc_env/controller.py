@@ -30,6 +30,7 @@ from .compensation import (MassModel, _gravity_torque, _supported_mass_and_com, 
 from .estimation import (_check_array, _check_mask, _check_min_ratio, _contact_update, _implausible,
                          _model_only, _proportional_blend)
 from .faults import Fault, FaultChain, _apply_faults
+from .filters import _band_pass_step, band_pass_coefficients
 from .impedance import impedance_torque
 from .optimisation import optimisation
 from .robots.base import Robot
@@ -85,6 +86,16 @@ class Backbone:
             (inf: not known); a component at the range reads as saturated
             (:func:`estimation.implausible`). :meth:`set_sensor_limits` changes them.
         overload: a limb force above ``overload`` x the robot's weight is implausible.
+        direct_band_hz: ``(low, high)``, Hz, or None (off): the **direct band**. Inside it the
+            wrenches follow the readings as measured (direct compensation, with the readings'
+            common scale removed), outside it the estimator's own:
+            ``W = W_est + BP(k W_direct - W_est)`` per limb in contact, world frame, ``BP`` the
+            first-order band-pass of :mod:`propgc_env.filters`, ``k`` of :meth:`band_input`. At
+            DC the estimate is the estimator's (a sustained external load stays felt, sensor
+            scale and rotation errors cancel as before; a common scale on all sensors cancels at
+            every frequency); in the band a push is compensated as direct does.
+            Needs ``rate_hz``. "direct" and "none" take no band (:func:`direct_band`).
+        rate_hz: the rate :meth:`update` / :meth:`step` is called at, Hz (the band's sampling).
 
     Implausible readings (:func:`estimation.implausible`: a sensor reading exactly zero,
     saturated, or beyond ``overload`` weights) are replaced, for that limb, by the model's
@@ -97,9 +108,11 @@ class Backbone:
                  contact_off: float | None = None, min_ratio: float = estimation.DEFAULT_MIN_RATIO,
                  mu: float = 0.7, blend_weight: float = estimation.DEFAULT_BLEND_WEIGHT,
                  force_limit: float = math.inf, torque_limit: float = math.inf,
-                 overload: float = estimation.DEFAULT_OVERLOAD):
+                 overload: float = estimation.DEFAULT_OVERLOAD,
+                 direct_band_hz: tuple[float, float] | None = None, rate_hz: float | None = None):
         if estimator not in ESTIMATORS:
             raise ValueError(f"unknown estimator {estimator!r}; choose one of {ESTIMATORS}")
+        self.direct_band_hz = direct_band(estimator, direct_band_hz, rate_hz)
         self.robot = robot
         self.estimator = estimator
         self.idx: RobotIndex = index(robot, body_mass)
@@ -131,6 +144,12 @@ class Backbone:
         self._F_w, self._T_w, self._tau_gc = np.zeros((m, 3)), np.zeros((m, 3)), np.zeros(n)
         self._tau_new = np.zeros(n)
         self._M = 0.0
+        # The direct band's state (world frame, per limb: force then torque) and coefficients.
+        self._band_coef = (band_pass_coefficients(*self.direct_band_hz, rate_hz) if self.direct_band_hz
+                           else (0.0, 0.0))
+        self._band_primed = np.zeros(1, dtype=bool)
+        self._band_prev, self._band_h, self._band_y = np.zeros((m, 6)), np.zeros((m, 6)), np.zeros((m, 6))
+        self._D_F, self._D_T = np.zeros((m, 3)), np.zeros((m, 3))
         self._bound: tuple = (None, None, ())    # see _bind
 
     def set_sensor_limits(self, force_limit=math.inf, torque_limit=math.inf) -> None:
@@ -159,6 +178,9 @@ class Backbone:
         self._last_F[:] = 0.0
         self._last_T[:] = 0.0
         self.implausible[:] = False
+        self._band_primed[0] = False
+        for a in (self._band_prev, self._band_h, self._band_y):
+            a[:] = 0.0
         self.contacts.reset()
         if data is not None:
             r = read(self.robot.model, data, self.idx)
@@ -173,7 +195,8 @@ class Backbone:
         with the episode state advanced alike. For the proportional and direct estimators the
         tick is one compiled call (the fault chain's random numbers drawn before it), with no
         :class:`Readout` built: the env's 200 Hz path. The other estimators go through
-        :meth:`estimate`.
+        :meth:`estimate`. With a direct band, :meth:`apply_direct_band` follows (in the compiled
+        call too).
 
         Returns:
             ``tau_gc`` (n,), N·m: :attr:`tau_gc`, the backbone's buffer, overwritten by the next
@@ -186,7 +209,7 @@ class Backbone:
         if self.estimator not in _COMPILED:
             r = read(self.robot.model, data, self.idx, soles=self.estimator == "optimisation")
             self._F_raw[:], self._T_raw[:] = r.F_s, r.T_s
-            est = self.estimate(r, *self.sense(r))
+            est = self.apply_direct_band(r, self.estimate(r, *self.sense(r)))
             self._F_w[:], self._T_w[:], self._tau_gc[:], self._M = est.F, est.T, est.tau_gc, est.supported_mass
             return self._tau_gc
         if data is not self._bound[0] or self._faults is not self._bound[1]:
@@ -194,7 +217,8 @@ class Backbone:
         self._faults.draw(self._rng)
         self._M = _update_kernel(self.estimator != "direct", self._weight(self.estimator), self.mass_scale,
                                  self.min_ratio, self.force_limit, self.torque_limit, self._max_force,
-                                 self.contacts.state, self.implausible, *self._bound[2])
+                                 self.contacts.state, self.implausible, self.direct_band_hz is not None,
+                                 *self._band_coef, *self._bound[2])
         if not math.isfinite(self._M):
             raise ValueError("the state is not finite (diverged simulation): no tau_gc")
         return self._tau_gc
@@ -204,6 +228,15 @@ class Backbone:
         """(n,) N·m: the gravity compensation of the last successful :meth:`update` (zero after
         :meth:`reset`), a view of a buffer that every update overwrites."""
         return self._tau_gc
+
+    @property
+    def band_state(self) -> np.ndarray:
+        """The direct band's filter state, a copy: ``(0, m, 6)`` without a band, else
+        ``(3, m, 6)``: the last input, the high-pass output and the band-pass output (the
+        wrench added), per limb, force then torque, world frame, N and N·m."""
+        if self.direct_band_hz is None:
+            return np.zeros((0,) + self._band_y.shape)
+        return np.stack([self._band_prev, self._band_h, self._band_y])
 
     @property
     def raw_readings(self) -> tuple[np.ndarray, np.ndarray]:
@@ -228,13 +261,49 @@ class Backbone:
                 data.xanchor, data.xaxis, idx.joint_ids, data.xipos, data.site_xpos, self.robot.model.opt.gravity,
                 *self._faults.program(len(idx.site)), self._F_raw, self._T_raw, self._F_work, self._T_work,
                 self._last_F, self._last_T, c.on_force, c.off_force, self._F_w, self._T_w, self._tau_new,
-                self._tau_gc)
+                self._tau_gc, self._band_primed, self._band_prev, self._band_h, self._band_y, self._D_F, self._D_T)
         self._bound = (data, self._faults, args)
 
     def latest(self) -> Estimate:
         """The estimate of the last :meth:`update`, as copies (readings: faulted and held, base frame)."""
         return Estimate(self._F_w.copy(), self._T_w.copy(), self.contacts.state.copy(), self._tau_gc.copy(),
                         self._last_F.copy(), self._last_T.copy(), self._M)
+
+    def apply_direct_band(self, readout: Readout, est: Estimate) -> Estimate:
+        """``est`` with the direct band applied (``direct_band_hz``; ``est`` itself when off),
+        advancing the band's state by one sample: the band-passed difference between the
+        direct wrenches of the same readings (:meth:`estimate` with "direct" on ``est.F_s``,
+        ``est.T_s`` and its contact mask) and ``est``'s, added to ``est``'s wrenches, and
+        ``tau_gc`` recomputed from them. The first call after :meth:`reset` primes the filter
+        (adds nothing). ``readout`` must be the one ``est`` came from."""
+        if self.direct_band_hz is None:
+            return est
+        x = self.band_input(readout, est)
+        if not self._band_primed[0]:
+            self._band_prev[:], self._band_h[:], self._band_y[:] = x, 0.0, 0.0
+            self._band_primed[0] = True
+        _band_pass_step(x, self._band_prev, self._band_h, self._band_y, *self._band_coef)
+        F, T = est.F + self._band_y[:, :3], est.T + self._band_y[:, 3:]
+        tau_gc = gravity_torque(self.mm, readout.anchors, readout.axes, readout.body_com, readout.sensor_pos,
+                                F, T, est.in_contact, readout.gravity)
+        return Estimate(F, T, est.in_contact, tau_gc, est.F_s, est.T_s, est.supported_mass)
+
+    def band_input(self, readout: Readout, est: Estimate) -> np.ndarray:
+        """(m, 6) the direct band's input for ``est`` (world frame, per limb: force then torque,
+        zero for a limb out of contact): the direct wrenches of ``est``'s readings, times the
+        factor ``k`` that makes their vertical load the model's weight ``W = est.supported_mass
+        |g|``, minus ``est``'s wrenches. ``k = W / max(F_up, W / 2)`` (at most 2, never a
+        division by ~0; 1 when ``W`` is 0) removes the readings' common scale, as Eq. 8 removes
+        it from the proportional estimate: a scale error on a sensor then enters the band only
+        through the split, not through the total (without ``k``, the ``paper`` suite's x1.2 right
+        sensor under the load staircase felled 3 of 30 zero-action episodes that v2's blend
+        stands; docs/reproduction.md §8)."""
+        d = self.estimate(readout, est.F_s, est.T_s, estimator="direct", in_contact=est.in_contact)
+        gn = float(np.linalg.norm(readout.gravity))
+        W = est.supported_mass * gn
+        up_load = float((d.F[est.in_contact] @ (-readout.gravity / gn)).sum())
+        k = W / max(up_load, 0.5 * W) if W > 0.0 else 1.0
+        return np.concatenate([k * d.F - est.F, k * d.T - est.T], axis=1) * est.in_contact[:, None]
 
     def sense(self, readout: Readout) -> tuple[np.ndarray, np.ndarray]:
         """Faulted sensor readings (base frame); a non-finite sensor repeats its last finite value.
@@ -321,11 +390,12 @@ class Backbone:
 
     def step(self, readout: Readout, q_des: np.ndarray, qd_des: np.ndarray, kp: np.ndarray,
              kd: np.ndarray) -> tuple[np.ndarray, np.ndarray, Estimate]:
-        """One control tick: returns ``(tau_m, tau_imp, estimate)``, ``tau_m = tau_imp + tau_gc``
+        """One control tick (:meth:`sense`, :meth:`estimate`, :meth:`apply_direct_band`): returns
+        ``(tau_m, tau_imp, estimate)``, ``tau_m = tau_imp + tau_gc``
         clipped at the robot's torque limits (Eq. 3). ``readout`` is checked by :meth:`sense`,
         the set points and gains by :func:`impedance_torque`."""
         F_s, T_s = self.sense(readout)
-        est = self.estimate(readout, F_s, T_s)
+        est = self.apply_direct_band(readout, self.estimate(readout, F_s, T_s))
         tau_imp = impedance_torque(readout.q, readout.qd, q_des, qd_des, kp, kd)
         tau_m = np.clip(tau_imp + est.tau_gc, -self.robot.torque_limit, self.robot.torque_limit)
         return tau_m, tau_imp, est
@@ -336,11 +406,24 @@ def _sensor_based_tau_gc(proportional, weight, body_mass, below, joint_subtree, 
                          R_base, F_s, T_s, in_contact, implausible, anchors, axes, body_com, sensor_pos, gravity,
                          mass_scale, min_ratio, F_w, T_w, tau_gc):  # pragma: no cover - compiled
     """:meth:`Backbone.estimate` for the direct and proportional estimators in one compiled call:
-    the same kernels as :func:`estimation.proportional_blend` (``weight`` 1: plain proportional)
-    and :func:`compensation.gravity_torque`, composed without Python in between. The readings
-    of the ``implausible`` limbs are replaced by the model's lever-rule wrench
-    (:func:`estimation.model_only`) first. Writes world-frame ``F_w``, ``T_w`` and ``tau_gc``;
-    returns the supported mass used (times ``mass_scale`` for the proportional ones)."""
+    :func:`_sensor_based_wrenches` then :func:`compensation.gravity_torque`, composed without
+    Python in between. Writes world-frame ``F_w``, ``T_w`` and ``tau_gc``; returns the
+    supported mass used (times ``mass_scale`` for the proportional ones)."""
+    M = _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, T_s, in_contact, implausible,
+                               body_com, sensor_pos, gravity, mass_scale, min_ratio, F_w, T_w)
+    _gravity_torque(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
+                    body_com, sensor_pos, F_w, T_w, in_contact, gravity, tau_gc)
+    return M
+
+
+@njit(cache=True, error_model="numpy")
+def _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, T_s, in_contact, implausible,
+                           body_com, sensor_pos, gravity, mass_scale, min_ratio, F_w, T_w):  # pragma: no cover
+    """The contact wrenches of the direct (``proportional`` False) or proportional estimators
+    (the kernels of :func:`estimation.proportional_blend`, ``weight`` 1: plain proportional),
+    world frame, into ``F_w``, ``T_w``. The readings of the ``implausible`` limbs are replaced
+    by the model's lever-rule wrench (:func:`estimation.model_only`) first. Returns the
+    supported mass (times ``mass_scale`` for the proportional ones)."""
     m = F_s.shape[0]
     com = np.empty(3)
     M = _supported_mass_and_com(body_mass, below, in_contact, body_com, com)
@@ -372,24 +455,25 @@ def _sensor_based_tau_gc(proportional, weight, body_mass, below, joint_subtree, 
         for k in range(3):
             F_w[j, k] = R_base[k, 0] * F_b[j, 0] + R_base[k, 1] * F_b[j, 1] + R_base[k, 2] * F_b[j, 2]
             T_w[j, k] = R_base[k, 0] * T_b[j, 0] + R_base[k, 1] * T_b[j, 1] + R_base[k, 2] * T_b[j, 2]
-    _gravity_torque(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
-                    body_com, sensor_pos, F_w, T_w, in_contact, gravity, tau_gc)
     return M
 
 
 @njit(cache=True, error_model="numpy")
 def _update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, torque_limit, max_force, state,
-                   implausible, body_mass, below, joint_subtree, joint_sensor,
+                   implausible, band, a_h, a_l, body_mass, below, joint_subtree, joint_sensor,
                    compensated, xmat, base, site_xmat, sensordata, site, force_adr, torque_adr, xanchor, xaxis,
                    joint_ids, xipos, site_xpos, gravity, kinds, rows, params, ring, offset, capacity, count,
                    normals, uniforms, F_raw, T_raw, F, T, last_F, last_T, on_force, off_force, F_w, T_w,
-                   tau_new, tau_gc):  # pragma: no cover - compiled
+                   tau_new, tau_gc, primed, band_prev, band_h, band_y, D_F, D_T):  # pragma: no cover - compiled
     """:meth:`Backbone.update` on MuJoCo's arrays: read the sensors (``F_raw``, ``T_raw``, base
     frame), apply the compiled fault chain (into ``F``, ``T``), hold the last finite reading per
     sensor (``last_F``, ``last_T``), flag the implausible limbs (``implausible``), the contact
-    rule (``state``, flagged limbs in contact), then
-    :func:`_sensor_based_tau_gc` into ``tau_new``, copied to ``tau_gc`` if finite. Returns the
-    supported mass, NaN (``tau_gc`` kept) if not finite."""
+    rule (``state``, flagged limbs in contact), then the wrenches of
+    :func:`_sensor_based_wrenches` (into ``F_w``, ``T_w``); with ``band``, the direct band
+    (:meth:`Backbone.apply_direct_band`: the direct wrenches into ``D_F``, ``D_T``, the filter
+    state ``primed``, ``band_prev``, ``band_h``, ``band_y``, coefficients ``a_h``, ``a_l``); then
+    the gravity torque into ``tau_new``, copied to ``tau_gc`` if finite. Returns the supported
+    mass, NaN (``tau_gc`` kept; the band's state not advanced) if not finite."""
     R_base = xmat[base].reshape(3, 3)
     _sensor_wrenches(site_xmat, sensordata, site, force_adr, torque_adr, R_base, F_raw, T_raw)
     F[:] = F_raw
@@ -419,14 +503,62 @@ def _update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, tor
     for j in range(m):
         for k in range(3):
             sensor_pos[j, k] = site_xpos[site[j], k]
-    M = _sensor_based_tau_gc(proportional, weight, body_mass, below, joint_subtree, joint_sensor, compensated, R_base,
-                             last_F, last_T, state, implausible, anchors, axes, xipos, sensor_pos, gravity, mass_scale,
-                             min_ratio, F_w, T_w, tau_new)
+    M = _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, last_F, last_T, state, implausible,
+                               xipos, sensor_pos, gravity, mass_scale, min_ratio, F_w, T_w)
+    if band:                                       # Backbone.band_input, then the filter
+        _sensor_based_wrenches(False, 1.0, body_mass, below, R_base, last_F, last_T, state, implausible,
+                               xipos, sensor_pos, gravity, mass_scale, min_ratio, D_F, D_T)
+        gn = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
+        W = M * gn
+        up_load = 0.0
+        for j in range(m):
+            if state[j]:
+                up_load -= (D_F[j, 0] * gravity[0] + D_F[j, 1] * gravity[1] + D_F[j, 2] * gravity[2]) / gn
+        scale = W / max(up_load, 0.5 * W) if W > 0.0 else 1.0
+        x = np.zeros((m, 6))
+        for j in range(m):
+            if state[j]:
+                for k in range(3):
+                    x[j, k] = scale * D_F[j, k] - F_w[j, k]
+                    x[j, 3 + k] = scale * D_T[j, k] - T_w[j, k]
+                    if not (math.isfinite(x[j, k]) and math.isfinite(x[j, 3 + k])):
+                        return np.nan
+        if not primed[0]:
+            band_prev[:] = x
+            band_h[:] = 0.0
+            band_y[:] = 0.0
+            primed[0] = True
+        _band_pass_step(x, band_prev, band_h, band_y, a_h, a_l)
+        for j in range(m):
+            for k in range(3):
+                F_w[j, k] += band_y[j, k]
+                T_w[j, k] += band_y[j, 3 + k]
+    _gravity_torque(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
+                    xipos, sensor_pos, F_w, T_w, state, gravity, tau_new)
     for i in range(n):
         if not math.isfinite(tau_new[i]):
             return np.nan
     tau_gc[:] = tau_new
     return M
+
+
+def direct_band(estimator: str, band, rate_hz) -> tuple[float, float] | None:
+    """``direct_band_hz`` checked (the band's coefficients check the numbers): None, or a pair
+    ``(low, high)`` of floats. For "direct" the band is the identity (it passes direct minus
+    itself) and "none" compensates nothing: both get None, so a default band (env v3) does not
+    stop anyone choosing them."""
+    if band is None:
+        return None
+    if rate_hz is None:
+        raise ValueError("direct_band_hz needs rate_hz, the rate the backbone is updated at")
+    if isinstance(band, (str, bytes)) or np.ndim(band) != 1 or len(band) != 2:
+        raise ValueError(f"direct_band_hz must be a pair (low, high) in Hz, got {band!r}")
+    band = (float(band[0]), float(band[1]))
+    try:
+        band_pass_coefficients(*band, rate_hz)
+    except ValueError as e:
+        raise ValueError(f"direct_band_hz {band}: {e}") from None
+    return None if estimator in ("direct", "none") else band
 
 
 def apply_torque(data: mujoco.MjData, idx: RobotIndex, tau: np.ndarray) -> None:

@@ -34,14 +34,17 @@ def standing():
     return robot, settle(robot, 1.0)
 
 
-@pytest.mark.parametrize("estimator, mass_scale", [("proportional", 1.0), ("proportional", 0.7), ("direct", 1.0)])
-def test_update_equals_sense_then_estimate_through_every_fault_kind(standing, estimator, mass_scale):
+@pytest.mark.parametrize("estimator, mass_scale, band", [
+    ("proportional", 1.0, None), ("proportional", 0.7, None), ("direct", 1.0, None),
+    ("proportional_blend", 1.0, (0.25, 30.0)), ("proportional", 0.7, (1.0, 5.0))])
+def test_update_equals_sense_then_estimate_through_every_fault_kind(standing, estimator, mass_scale, band):
+    """With a direct band the readable path is sense, estimate, then apply_direct_band."""
     robot, settled = standing
     m = robot.model
     data = mujoco.MjData(m)
     mujoco.mj_copyData(data, m, settled)
-    fast = Backbone(robot, estimator, faults=every_fault())
-    slow = Backbone(robot, estimator, faults=every_fault())
+    fast = Backbone(robot, estimator, faults=every_fault(), direct_band_hz=band, rate_hz=1000.0)
+    slow = Backbone(robot, estimator, faults=every_fault(), direct_band_hz=band, rate_hz=1000.0)
     fast.reset(np.random.default_rng(7), data)
     slow.reset(np.random.default_rng(7), data)
     fast.mass_scale = slow.mass_scale = mass_scale
@@ -52,14 +55,16 @@ def test_update_equals_sense_then_estimate_through_every_fault_kind(standing, es
             data.xfrc_applied[:] = 0.0
         r = sim.read(m, data, slow.idx)
         F, T = slow.sense(r)
-        expect = slow.estimate(r, F, T)
+        expect = slow.apply_direct_band(r, slow.estimate(r, F, T))
         tau = fast.update(data)
         got = fast.latest()
         np.testing.assert_array_equal(got.in_contact, expect.in_contact)
         np.testing.assert_array_equal(got.F_s, expect.F_s)       # faulted and held: identical draws
         np.testing.assert_array_equal(got.T_s, expect.T_s)
         np.testing.assert_allclose(got.F, expect.F, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(got.T, expect.T, rtol=0, atol=1e-9)
         np.testing.assert_allclose(tau, expect.tau_gc, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(fast.band_state, slow.band_state, rtol=0, atol=1e-9)
         np.testing.assert_array_equal(fast.raw_readings[0], r.F_s)
         assert got.supported_mass == pytest.approx(expect.supported_mass, rel=1e-12)
         apply_torque(data, fast.idx, np.clip(tau + robot.kp * (robot.q_nominal - r.q) - robot.kd * r.qd,

@@ -1,10 +1,12 @@
-"""The push basin and the forward-push mechanism (issue 16), as measured on HumanoidBalance-v2.
+"""The push basin and the forward-push mechanism (issue 16), and its fix.
 
 The claims of ``docs/reproduction.md`` §8 (push basin): on hrp4_class, with a zero action and
-the default scenario's perturbations (seed 0), one 120 N x 0.1 s forward torso push fells the
-stabilised default backbone (``proportional_blend``) and not direct compensation on the same
-env; direct compensation substituted during the 0.1 s push alone keeps the blend standing, and
-substituted from the push's end on does not: the fall is decided while the push acts.
+the default scenario's perturbations (seed 0), one 120 N x 0.1 s forward torso push fells v2's
+stabilised backbone (``proportional_blend``) and not direct compensation on the same env;
+direct compensation substituted during the 0.1 s push alone keeps the blend standing, and
+substituted from the push's end on does not: the fall is decided while the push acts. v3's
+default (the blend with its direct band) stands through the same push, and through the
+diagonal 160 N pushes v2 fell from on hrp4_class and jvrc1.
 """
 
 from __future__ import annotations
@@ -21,16 +23,28 @@ from propgc_env.cli import main
 from propgc_env.envs.scenario import PushConfig, load_scenario
 from propgc_env.experiments import basin
 
-BLEND, DIRECT = basin.ARMS[0], basin.ARMS[1]
+from conftest import require_jvrc1
+
+BLEND, DIRECT, DEFAULT = basin.BLEND_V2, basin.DIRECT, basin.DEFAULT
 
 
-def test_the_blend_falls_from_a_forward_push_that_direct_survives():
-    """The defect of issue 16, held as measured (seed 0, perturbed stance). When the backbone is
-    fixed this test changes with it."""
+def test_v2s_blend_falls_from_a_forward_push_that_direct_and_v3_survive():
+    """The defect of issue 16 on v2, and v3's fix (seed 0, perturbed stance)."""
     t_blend = basin.episode(BLEND, "hrp4_class", "perturbed", 120.0, 0.0, seed=0)
     t_direct = basin.episode(DIRECT, "hrp4_class", "perturbed", 120.0, 0.0, seed=0)
     assert 3.0 < t_blend < 4.5                    # a slow fall, 1-2.5 s after the push at t = 2 s
     assert math.isnan(t_direct)
+    assert math.isnan(basin.episode(DEFAULT, "hrp4_class", "perturbed", 120.0, 0.0, seed=0))
+
+
+@pytest.mark.parametrize("robot, azimuth, seed", [("hrp4_class", 45.0, 1), ("jvrc1", 315.0, 2)])
+def test_v3_stands_through_a_diagonal_push_that_fells_v2(robot, azimuth, seed):
+    """Two of the map's cells where v2 fell and direct stands (160 N, perturbed stance)."""
+    if robot == "jvrc1":
+        require_jvrc1()
+    assert not math.isnan(basin.episode(BLEND, robot, "perturbed", 160.0, azimuth, seed=seed))
+    assert math.isnan(basin.episode(DIRECT, robot, "perturbed", 160.0, azimuth, seed=seed))
+    assert math.isnan(basin.episode(DEFAULT, robot, "perturbed", 160.0, azimuth, seed=seed))
 
 
 def test_the_fall_is_decided_while_the_push_acts():
@@ -38,13 +52,13 @@ def test_the_fall_is_decided_while_the_push_acts():
     assert not math.isnan(basin.direct_window("hrp4_class", 2.1, 6.0, seed=0))
 
 
-def test_a_sideways_push_of_the_same_size_leaves_both_standing():
-    for arm in (BLEND, DIRECT):
+def test_a_sideways_push_of_the_same_size_leaves_every_backbone_standing():
+    for arm in (BLEND, DIRECT, DEFAULT):
         assert math.isnan(basin.episode(arm, "hrp4_class", "perturbed", 120.0, 90.0, seed=0))
 
 
 def test_the_forward_trace_shows_the_heel_lift_and_the_lagging_model_moment():
-    tr = basin.forward_push("hrp4_class", "proportional_blend", seed=0)
+    tr = basin.forward_push("hrp4_class", basin.BLEND_V2, seed=0)
     assert tr["fell"]
     push = (tr["t"] > 2.0) & (tr["t"] < 2.2)
     ankle = tr["joints"].index("R_ANKLE_P")

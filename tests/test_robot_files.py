@@ -86,6 +86,10 @@ JVRC_DEFECTS = [
     (put("timestep", "1ms"), "timestep", "'1ms'"),                             # was "could not convert"
     (put("base_height", nan), "base_height", "finite"),
     (put("base_height", -0.5), "base_height", "(0, 10]"),
+    (put("direct_band_hz", [30.0, 0.25]), "direct_band_hz", "low < high"),
+    (put("direct_band_hz", [0.0, 30.0]), "direct_band_hz[0]", "(0, 1000]"),
+    (put("direct_band_hz", [0.25]), "direct_band_hz", "list of 2"),
+    (put("direct_band_hz", [nan, 30.0]), "direct_band_hz[0]", "finite"),
     (put("contacts", 1, "name", "right_foot"), "contacts[1].name", "also contacts[0]"),
     (put("contacts", 0, "site", "imu"), "contacts[0].site", "on body 'PELVIS_S'"),
     (put("contacts", 1, "site", "rf_force"), "contacts[1].site", "also contacts[0]"),
@@ -367,3 +371,12 @@ def test_fuzzed_valid_robot_file_loads_finite_and_the_env_refuses_it_cleanly(tmp
     # with an error naming the robot (never NaN out, never a traceback from inside the env).
     with pytest.raises(ValueError, match="'gym_humanoid' does not stand"):
         gym.make("propgc_env/HumanoidBalance-v0", robot=str(file), scenario="default")
+
+
+def test_a_robot_files_direct_band_is_read_and_the_default_applies_without_it(tmp_path):
+    """``direct_band_hz`` (env v3's band) from the file; absent: ``DEFAULT_DIRECT_BAND_HZ``."""
+    from propgc_env.robots.base import DEFAULT_DIRECT_BAND_HZ
+    raw = raw_of("jvrc1")
+    assert robots.load(write(tmp_path, raw)).config.direct_band_hz == DEFAULT_DIRECT_BAND_HZ
+    raw["direct_band_hz"] = [1.0, 30.0]
+    assert robots.load(write(tmp_path, raw, "banded.yaml")).config.direct_band_hz == (1.0, 30.0)

@@ -2,7 +2,7 @@
 # Run-level fields (agents.config.TrainConfig): n_envs, n_timesteps, policy, normalize,
 # policy_kwargs, env_kwargs; every other field is a stable_baselines3.PPO argument
 # (agents.config.PPOHyperparams). Unknown fields are an error. Floats need no dot (3e-4 is fine).
-#   python -m agents.train --algo ppo --env-id propgc_env/HumanoidBalance-v2
+#   python -m agents.train --algo ppo --env-id propgc_env/HumanoidBalance-v3
 
 propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms step (v2's defaults)
   n_envs: 2                      # 2-core CPU machine: SubprocVecEnv with one env per core
@@ -25,6 +25,10 @@ propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
+
+# v3 (the default env): v2 with the blend's direct band (issue 16); the same hyperparameters.
+propgc_env/HumanoidBalance-v3:
+  <<: *humanoid
 
 # v1: v2's controller on the 1 ms Euler step.
 propgc_env/HumanoidBalance-v1:

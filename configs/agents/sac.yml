@@ -2,7 +2,7 @@
 # Run-level fields (agents.config.TrainConfig): n_envs, n_timesteps, policy, normalize,
 # policy_kwargs, env_kwargs; every other field is a stable_baselines3.SAC argument
 # (agents.config.SACHyperparams). Unknown fields are an error.
-#   python -m agents.train --algo sac --env-id propgc_env/HumanoidBalance-v2
+#   python -m agents.train --algo sac --env-id propgc_env/HumanoidBalance-v3
 
 propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms step (v2's defaults)
   n_envs: 1
@@ -22,6 +22,10 @@ propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto
+
+# v3 (the default env): v2 with the blend's direct band (issue 16); the same hyperparameters.
+propgc_env/HumanoidBalance-v3:
+  <<: *humanoid
 
 # v1: v2's controller on the 1 ms Euler step.
 propgc_env/HumanoidBalance-v1:

@@ -9,6 +9,14 @@
 name: booster_t1
 mjcf: ../../../shared/robots/booster_t1/scene.xml
 base_body: Trunk                    # the free body; the legs hang from its Waist link
+# The direct band of env v3's backbone (Hz). Not the default 0.25 Hz lower corner: its light
+# feet leave the ankles' damping at its cap (0.5 M_ii / dt), and the in-phase ankle sway at
+# 4-5 Hz is barely damped even under direct at 200 Hz (-0.044 /s at 1 ms; +23 /s at the env's
+# 2.5 ms). A band's phase there, the high-pass lead minus the low-pass lag, decides it. The
+# linearised loop's 4-5 Hz mode (propgc analyse stability; docs/reproduction.md §8):
+#   at 1 ms:   0.25-30 Hz +1.39 /s, 0.5-30 Hz -0.20 /s, 1-30 Hz -3.7 /s;
+#   at 2.5 ms (implicitfast): 0.5-30 Hz +0.20 /s, 1-30 Hz -3.3 /s.
+direct_band_hz: [1.0, 30.0]
 contacts:
   - name: right_foot
     sensor_body: right_foot_link

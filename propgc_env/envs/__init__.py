@@ -1,9 +1,13 @@
 """Gymnasium environments; importing ``propgc_env`` registers them.
 
-* ``propgc_env/HumanoidBalance-v2``: :class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv`
+* ``propgc_env/HumanoidBalance-v3``: :class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv`
   (residual balance on top of the compliant, gravity-compensated backbone; its docstring is the
-  manual) on a 5 ms ``implicitfast`` physics step: v1's controller, 3.2x the simulated seconds
-  per wall second, chosen by ``benchmarks/physics_step.py`` (``docs/physics.md``).
+  manual): v2 with the blend's **direct band** (``direct_band_hz``, the robot's: 0.25-30 Hz
+  unless its file says otherwise; issue 16: the blend at DC, the readings as measured in the
+  band where a push lives; docs/reproduction.md §8).
+* ``propgc_env/HumanoidBalance-v2``: the blend without the band on a 5 ms ``implicitfast``
+  physics step: v1's controller, 3.2x the simulated seconds per wall second, chosen by
+  ``benchmarks/physics_step.py`` (``docs/physics.md``). Kept for the models trained on it.
 * ``propgc_env/HumanoidBalance-v1``: the class with its defaults: the stabilised backbone
   (``proportional_blend``) and compliant gains from the robot's dynamics, on the robot model's
   own step (1 ms Euler for the built-in robots).
@@ -20,20 +24,37 @@ from __future__ import annotations
 
 import gymnasium
 
-HUMANOID_BALANCE_ID = "propgc_env/HumanoidBalance-v2"
+HUMANOID_BALANCE_ID = "propgc_env/HumanoidBalance-v3"
+HUMANOID_BALANCE_V2_ID = "propgc_env/HumanoidBalance-v2"
 HUMANOID_BALANCE_V1_ID = "propgc_env/HumanoidBalance-v1"
 HUMANOID_BALANCE_V0_ID = "propgc_env/HumanoidBalance-v0"
 
 V2_KWARGS = {"timestep": 0.005, "integrator": "implicitfast"}
 """v2's defaults where they differ from the class's (v1's): the physics step (issue 9)."""
 
+V3_KWARGS = {**V2_KWARGS, "direct_band_hz": "robot"}
+"""v3's defaults where they differ from the class's (v1's): v2's plus the robot's direct band
+(``RobotConfig.direct_band_hz``, default 0.25-30 Hz; issue 16)."""
+
 V0_KWARGS = {"backbone": "proportional", "gain_rule": "ratios", "impedance_kp_ratio": 0.1, "impedance_kd_ratio": 3.0}
 """v0's defaults where they differ from the class's (v1's)."""
 
 _ENTRY = "propgc_env.envs.humanoid_balance:HumanoidBalanceEnv"
-for _id, _kwargs in ((HUMANOID_BALANCE_ID, V2_KWARGS), (HUMANOID_BALANCE_V1_ID, {}),
+for _id, _kwargs in ((HUMANOID_BALANCE_ID, V3_KWARGS), (HUMANOID_BALANCE_V2_ID, V2_KWARGS), (HUMANOID_BALANCE_V1_ID, {}),
                      (HUMANOID_BALANCE_V0_ID, V0_KWARGS)):
     if _id not in gymnasium.registry:
         gymnasium.register(id=_id, entry_point=_ENTRY, kwargs=dict(_kwargs))
 
-__all__ = ["HUMANOID_BALANCE_ID", "HUMANOID_BALANCE_V1_ID", "HUMANOID_BALANCE_V0_ID"]
+
+
+def make_version(env_id: str, **kwargs):
+    """``gymnasium.make(env_id, **kwargs)`` of a version chosen on purpose (an older one, for a
+    comparison or a model trained on it), without Gymnasium's "out of date" warning."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*is out of date", category=DeprecationWarning)
+        return gymnasium.make(env_id, **kwargs)
+
+
+__all__ = ["make_version", "HUMANOID_BALANCE_ID", "HUMANOID_BALANCE_V2_ID", "HUMANOID_BALANCE_V1_ID", "HUMANOID_BALANCE_V0_ID"]

@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 
 from .. import checks
-from ..controller import ESTIMATORS
+from ..controller import ESTIMATORS, direct_band
 from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO, DynamicGains, ImpedanceRatios
 from ..sim import INTEGRATORS
@@ -39,6 +39,9 @@ POLICY_HZ_RANGE = (25, 50)
 GAIN_RULES = ("dynamics", "ratios")
 """``gain_rule`` keyword: the compliant gains from the robot's dynamics (``gains.DynamicGains``) or
 as ratios of its stiff gains (``gains.ImpedanceRatios``, ``HumanoidBalance-v0``)."""
+
+ROBOT_BAND = "robot"
+"""``direct_band_hz`` value: the robot file's band (``RobotConfig.direct_band_hz``), v3's default."""
 
 REWARD_WEIGHTS = ("posture", "upright", "com", "feet", "torque", "action_rate")
 """Reward terms with a ``<term>_weight`` keyword (the manual's Rewards table)."""
@@ -66,6 +69,7 @@ class EnvConfig:
     impedance_kp_ratio: float = 0.1
     impedance_kd_ratio: float = 3.0
     blend_weight: float = DEFAULT_BLEND_WEIGHT
+    direct_band_hz: tuple[float, float] | str | None = None
     posture_weight: float = 0.5
     posture_sigma: float = SIGMA_POSTURE
     upright_weight: float = 1.0
@@ -119,6 +123,8 @@ class EnvConfig:
         put("stiffness_ratio", checks.positive("stiffness_ratio", self.stiffness_ratio))
         put("damping_time", checks.non_negative("damping_time", self.damping_time))
         put("blend_weight", checks.probability("blend_weight", self.blend_weight))   # a fraction in [0, 1]
+        if not (isinstance(self.direct_band_hz, str) and self.direct_band_hz == ROBOT_BAND):   # checked for any backbone
+            put("direct_band_hz", direct_band("proportional_blend", self.direct_band_hz, self.backbone_hz))
         put("impedance_kp_ratio", checks.non_negative("impedance_kp_ratio", self.impedance_kp_ratio))
         put("impedance_kd_ratio", checks.non_negative("impedance_kd_ratio", self.impedance_kd_ratio))
         put("posture_sigma", checks.positive("posture_sigma", self.posture_sigma))

@@ -30,7 +30,7 @@ from ..faults import (FAULT_KINDS, Bias, Dropout, FaultChain, GaussianNoise, Lat
 from ..impedance import impedance_torque
 from ..robots.base import Robot
 from .bodies import Bodies
-from .config import RENDER_MODES, EnvConfig, Rates
+from .config import RENDER_MODES, ROBOT_BAND, EnvConfig, Rates
 from .observation import OBS_CLIP, STANDARD_GRAVITY, TORQUE_LENGTH, VEL_SCALE, observation
 from .reward import REWARD_TERMS, SIGMA_POSTURE, reward_terms, sole_centres, true_contact
 from .scenario import Episode, ScenarioConfig, check_sensors, load_scenario, sample_episode
@@ -131,7 +131,13 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     model_only` (`propgc_env.estimation.proportional_blend`): the paper's estimate blended with
     the model's lever-rule split, which removes the foot-to-foot rocking mode of the plain
     proportional loop (docs/reproduction.md, Stability). `proportional` is the paper's method as
-    printed. A limb whose reading is implausible (exactly zero, at a saturation fault's limit,
+    printed. With `direct_band_hz` (v3's default: the robot's band, 0.25-30 Hz on hrp4_class)
+    the estimate is the blend's at DC and the readings' as measured inside the band:
+    $W = W_{blend} + BP(W_{direct} - W_{blend})$ per foot, a first-order band-pass
+    (`propgc_env.filters`). A push is then compensated as direct compensation does (v2's blend
+    fell after 120 N forward pushes that direct survives, issue 16), while a load held for
+    seconds is felt by the impedance and a common sensor scale or rotation still cancels
+    (docs/reproduction.md §8). A limb whose reading is implausible (exactly zero, at a saturation fault's limit,
     or beyond twice the robot's weight) gets the model's wrench instead (`info["implausible"]`).
 
     ## Action Space
@@ -238,6 +244,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `impedance_kp_ratio` | **float** | `0.1` | `ratios`: compliant kp / stiff kp (hrp4_class legs 300 N·m/rad) |
     | `impedance_kd_ratio` | **float** | `3.0` | `ratios`: compliant kd / stiff kd (hrp4_class legs 90 N·m·s/rad) |
     | `blend_weight` | **float** | `0.5` | weight of the proportional part in `proportional_blend`, [0, 1] |
+    | `direct_band_hz` | **(float, float) / "robot" / None** | v3: `"robot"`; v2-v0: `None` | the direct band, Hz (see Backbone): `(low, high)`, `0 < low < high < backbone_hz / 2`; `"robot"`: the robot file's (`RobotConfig.direct_band_hz`, 0.25-30 Hz unless it says otherwise); None: off. No effect on `direct` and `none` |
     | `posture_weight` ... `action_rate_weight` | **float** | see Rewards | reward weights, finite, \|w\| <= 1000 |
     | `posture_sigma` | **float** | `0.2` | width of the posture term, rad, > 0 (see Rewards) |
     | `fall_height_ratio` | **float** | `0.7` | termination below this fraction of the standing base height |
@@ -296,6 +303,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         impedance_kp_ratio: float = 0.1,
         impedance_kd_ratio: float = 3.0,
         blend_weight: float = DEFAULT_BLEND_WEIGHT,
+        direct_band_hz: tuple[float, float] | str | None = None,
         posture_weight: float = 0.5,
         posture_sigma: float = SIGMA_POSTURE,
         upright_weight: float = 1.0,
@@ -321,6 +329,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             action_scale=action_scale, action_groups=action_groups, compliant_groups=compliant_groups,
             gain_rule=gain_rule, stiffness_ratio=stiffness_ratio, damping_time=damping_time,
             impedance_kp_ratio=impedance_kp_ratio, impedance_kd_ratio=impedance_kd_ratio, blend_weight=blend_weight,
+            direct_band_hz=direct_band_hz,
             posture_weight=posture_weight, posture_sigma=posture_sigma, upright_weight=upright_weight, com_weight=com_weight,
             feet_weight=feet_weight, torque_weight=torque_weight, action_rate_weight=action_rate_weight,
             fall_height_ratio=fall_height_ratio, fall_tilt=fall_tilt, max_episode_seconds=max_episode_seconds,
@@ -338,7 +347,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self.metadata = {**self.metadata, "render_fps": cfg.policy_hz}
         self._set_joints_and_gains()
         self.backbone = Backbone(self.robot, cfg.backbone, body_mass=self.model.body_mass.copy(),
-                                 blend_weight=cfg.blend_weight)
+                                 blend_weight=cfg.blend_weight, direct_band_hz=self._direct_band(cfg),
+                                 rate_hz=cfg.backbone_hz)
         self._idx = self.backbone.idx
         gains.configure_actuators(self.model, self._idx, self.kp, self.kd, self.robot.torque_limit)
         self._m = len(self._idx.site)
@@ -393,6 +403,10 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     def weights(self) -> dict[str, float]:
         """Reward term -> weight (the manual's Rewards table)."""
         return self.config.weights
+
+    def _direct_band(self, cfg: EnvConfig) -> tuple[float, float] | None:
+        """The backbone's direct band: the robot file's for ``"robot"`` (v3), else the keyword's."""
+        return self.robot.config.direct_band_hz if cfg.direct_band_hz == ROBOT_BAND else cfg.direct_band_hz
 
     def _set_joints_and_gains(self) -> None:
         """The action joints and the gains: compliant on ``compliant_groups``, stiff elsewhere."""
@@ -778,7 +792,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         F, T = (x.copy() for x in self.backbone.held_readings)
         mask = self.backbone.contacts.state.copy()
         for name in ESTIMATORS:
-            if name in ("none", self.backbone.estimator):
+            if name == "none" or (name == self.backbone.estimator and self.backbone.direct_band_hz is None):
                 continue
             try:
                 out[name] = self.backbone.estimate(r, F, T, estimator=name, in_contact=mask).tau_gc

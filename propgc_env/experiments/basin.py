@@ -28,7 +28,6 @@ import math
 import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -51,13 +50,17 @@ class Arm:
 
 
 ARMS = (
-    Arm("proportional_blend @ 200 Hz", "propgc_env/HumanoidBalance-v2", (("backbone", "proportional_blend"),)),
+    Arm("blend + direct band @ 200 Hz (v3)", "propgc_env/HumanoidBalance-v3", (("backbone", "proportional_blend"),)),
+    Arm("proportional_blend @ 200 Hz (v2)", "propgc_env/HumanoidBalance-v2", (("backbone", "proportional_blend"),)),
     Arm("direct @ 200 Hz", "propgc_env/HumanoidBalance-v2", (("backbone", "direct"),)),
     Arm("direct @ 1 kHz (v1, 1 ms)", "propgc_env/HumanoidBalance-v1", (("backbone", "direct"), ("backbone_hz", 1000))),
     Arm("proportional @ 200 Hz", "propgc_env/HumanoidBalance-v2", (("backbone", "proportional"),)),
 )
-"""The arms of the map: the env's default backbone, direct on the same env, direct at 1 kHz on
-v1's 1 ms step, and the paper's proportional."""
+DEFAULT, BLEND_V2, DIRECT = ARMS[:3]
+"""The arms of the map: the env's default backbone (v3: the blend with its direct band), v2's
+blend without the band, direct on the same 5 ms step, direct at 1 kHz on v1's 1 ms step, and
+the paper's proportional. :data:`DEFAULT`, :data:`BLEND_V2` and :data:`DIRECT` name the first
+three."""
 
 DIRECTIONS_DEG = tuple(float(a) for a in range(0, 360, 15))
 FORCES = (40.0, 80.0, 120.0, 160.0, 200.0)
@@ -108,13 +111,74 @@ def episode(arm: Arm, robot: str, stance: str, force: float, azimuth_deg: float,
 def _push_env(env_id: str, kwargs: dict[str, Any], robot: str, stance: str, force: float, azimuth_deg: float,
               duration: float = 0.1, push_time: float = 2.0, seconds: float = 6.0, diagnostics: bool = False):
     """The env of one basin cell (:func:`push_scenario`; no reset noise on the settled stance)."""
-    import gymnasium as gym
+    return _env(env_id, kwargs, robot, push_scenario(stance, force, azimuth_deg, duration, push_time), stance,
+                seconds, diagnostics)
 
-    import propgc_env  # noqa: F401  (registers the ids in a worker process)
+
+def _env(env_id: str, kwargs: dict[str, Any], robot: str, scenario: dict[str, Any], stance: str, seconds: float,
+         diagnostics: bool = False):
+    """``gym.make`` of an arm's env on ``scenario`` (no reset noise on the settled stance)."""
+    from ..envs import make_version           # registers the ids in a worker process
 
     kw = {**kwargs, "reset_noise_scale": 0.0} if stance == "settled" else dict(kwargs)
-    return gym.make(env_id, robot=robot, scenario=push_scenario(stance, force, azimuth_deg, duration, push_time),
-                    max_episode_seconds=seconds, diagnostics=diagnostics, **kw)
+    return make_version(env_id, robot=robot, scenario=scenario, max_episode_seconds=seconds,
+                        diagnostics=diagnostics, **kw)
+
+
+RANDOM_PUSH = {"force": 120.0, "duration": 0.1, "t_range": (2.0, 8.0), "seconds": 10.0}
+"""The random-azimuth test of issue 16: one push of ``force`` N for ``duration`` s at a time
+U(t_range) s and an azimuth U(0, 2 pi), perturbed stance, ``seconds`` s episodes."""
+
+
+def random_push_scenario(force: float = RANDOM_PUSH["force"], duration: float = RANDOM_PUSH["duration"],
+                         t_range: tuple[float, float] = RANDOM_PUSH["t_range"]) -> dict[str, Any]:
+    """The perturbed stance's scenario with one push of ``force`` N at a random time and azimuth."""
+    sc = push_scenario("perturbed", force, 0.0, duration, t_range[0])
+    sc["name"] = "basin_random_push"
+    sc["pushes"].update(t_range=list(t_range), azimuth_range=[0.0, 2.0 * math.pi])
+    return sc
+
+
+def random_pushes(robot: str = "hrp4_class", arms: tuple[Arm, ...] = ARMS, seeds: int = 50, seed: int = 0,
+                  force: float = RANDOM_PUSH["force"], workers: int | None = None,
+                  progress: bool = True) -> dict[str, list[float]]:
+    """Per arm, the fall times (s; NaN: stood) of ``seeds`` zero-action episodes of
+    :func:`random_push_scenario`, reset with seeds ``seed .. seed + seeds - 1`` (every arm meets
+    the same pushes and perturbations)."""
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        raise ValueError(f"seeds must be an integer >= 1, got {seeds!r}")
+    force = checks.non_negative("force", force)
+    jobs = [(arm, robot, force, seed + k) for arm in arms for k in range(seeds)]
+    times = _map(_random_episode, jobs, workers, f"random pushes {robot}", progress)
+    return {arm.label: times[i * seeds:(i + 1) * seeds] for i, arm in enumerate(arms)}
+
+
+def _random_episode(args: tuple) -> float:
+    arm, robot, force, seed = args
+    return _fall_time(_env(arm.env_id, dict(arm.kwargs), robot, random_push_scenario(force), "perturbed",
+                           RANDOM_PUSH["seconds"]), seed)
+
+
+def _map(fn, jobs: list, workers: int | None, desc: str, progress: bool) -> list[float]:
+    """``[fn(j) for j in jobs]`` in ``workers`` processes (default: the machine's cores), with a bar."""
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers must be an integer >= 1 or None, got {workers!r}")
+    workers = workers or min(len(jobs), os.cpu_count() or 1)
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as pool:
+            return list(tqdm(pool.map(fn, jobs, chunksize=4), total=len(jobs), desc=desc, disable=not progress))
+    return [fn(j) for j in tqdm(jobs, desc=desc, disable=not progress)]
+
+
+def random_markdown(falls: dict[str, list[float]]) -> str:
+    """The random-azimuth test as a table: falls per arm."""
+    n = len(next(iter(falls.values())))
+    p = RANDOM_PUSH
+    lines = [f"### One {p['force']:g} N x {p['duration']:g} s push at a random azimuth and time "
+             f"U({p['t_range'][0]:g}, {p['t_range'][1]:g}) s, perturbed stance, zero action, {n} seeds", "",
+             "| arm | falls |", "| --- | --- |"]
+    lines += [f"| {arm} | {sum(not math.isnan(t) for t in ts)} / {n} |" for arm, ts in falls.items()]
+    return "\n".join(lines) + "\n"
 
 
 def _fall_time(env, seed: int) -> float:
@@ -178,20 +242,14 @@ def run(robot: str = "hrp4_class", arms: tuple[Arm, ...] = ARMS, stances: tuple[
     directions = tuple(checks.finite("directions", a) for a in directions)
     forces = tuple(checks.non_negative("forces", f) for f in forces)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"workers must be an integer >= 1 or None, got {workers!r}")
+        raise ValueError(f"workers must be an integer >= 1 or None, got {workers!r}")    # before any work
     for s in stances:
         push_scenario(s, 0.0, 0.0)                # an unknown stance is an error before any work
     n_seeds = {s: 1 if s == "settled" else seeds for s in stances}
     keys = [(arm, s, a, f) for arm in arms for s in stances for a in directions for f in forces]
     jobs = [(arm, robot, s, f, a, seed + k, duration, push_time, seconds)
             for arm, s, a, f in keys for k in range(n_seeds[s])]
-    workers = workers or min(len(jobs), os.cpu_count() or 1)
-    if workers > 1:
-        with ProcessPoolExecutor(workers) as pool:
-            times = list(tqdm(pool.map(_episode, jobs, chunksize=4), total=len(jobs), desc=f"basin {robot}",
-                              disable=not progress))
-    else:
-        times = [_episode(j) for j in tqdm(jobs, desc=f"basin {robot}", disable=not progress)]
+    times = _map(_episode, jobs, workers, f"basin {robot}", progress)
     out = BasinMap(robot, [float(a) for a in directions], [float(f) for f in forces], n_seeds, duration, push_time,
                    seconds)
     i = 0
@@ -202,7 +260,7 @@ def run(robot: str = "hrp4_class", arms: tuple[Arm, ...] = ARMS, stances: tuple[
     return out
 
 
-def summary(bm: BasinMap, reference: str = ARMS[1].label) -> list[dict[str, Any]]:
+def summary(bm: BasinMap, reference: str = DIRECT.label) -> list[dict[str, Any]]:
     """Per arm and stance: cells with a fall, and cells where it falls but ``reference`` (direct
     at 200 Hz on the same env) stands in every seed, with their (azimuth, force)."""
     rows = []
@@ -259,7 +317,7 @@ def _pitch_leg_joints(u) -> np.ndarray:
     return np.flatnonzero(leg & (np.abs(axes[:, 1]) > 0.9))
 
 
-def forward_push(robot: str = "hrp4_class", backbone: str = "proportional_blend", force: float = 120.0,
+def forward_push(robot: str = "hrp4_class", arm: Arm = BLEND_V2, force: float = 120.0,
                  azimuth_deg: float = 0.0, seed: int = 0, stance: str = "perturbed",
                  seconds: float = 6.0) -> dict[str, Any]:
     """One zero-action push episode, traced every 20 ms step: base tilt (rad), the distance along
@@ -267,8 +325,8 @@ def forward_push(robot: str = "hrp4_class", backbone: str = "proportional_blend"
     foot's centre of pressure from its (faulted) reading along the sole's x axis (m from the
     sole centre) and the sole's half length, and, for the first foot's pitch joints of the leg,
     the ``tau_gc`` in the loop beside direct's and MuJoCo's static torque from the same state
-    and readings (N·m)."""
-    env = _push_env(ARMS[0].env_id, {"backbone": backbone}, robot, stance, force, azimuth_deg, seconds=seconds,
+    and readings (N·m). ``arm`` (one of :data:`ARMS`) is the backbone in the loop."""
+    env = _push_env(arm.env_id, dict(arm.kwargs), robot, stance, force, azimuth_deg, seconds=seconds,
                     diagnostics=True)
     u = env.unwrapped
     zero = np.zeros(env.action_space.shape, dtype=np.float32)
@@ -298,7 +356,7 @@ def forward_push(robot: str = "hrp4_class", backbone: str = "proportional_blend"
     env.close()
     out = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
     push = u.episode.pushes.pushes[0]
-    out.update(joints=names, half_length=half, fell=fell, backbone=backbone, force=force, azimuth=azimuth_deg,
+    out.update(joints=names, half_length=half, fell=fell, backbone=arm.label, force=force, azimuth=azimuth_deg,
                seed=seed, robot=robot, stance=stance, push_time=push.t_start, push_duration=push.duration)
     return out
 
@@ -322,7 +380,7 @@ def direct_window(robot: str = "hrp4_class", t_on: float = 2.0, t_off: float = 2
     """The blend's push episode with direct compensation substituted for ``t_on <= t < t_off``
     only (same readings, same contact state): the time of the fall, s, or NaN if it stood."""
     t_on, t_off = checks.interval("window (t_on, t_off)", (t_on, t_off))
-    env = _push_env(ARMS[0].env_id, {"backbone": "proportional_blend"}, robot, stance, force, azimuth_deg,
+    env = _push_env(BLEND_V2.env_id, {"backbone": "proportional_blend"}, robot, stance, force, azimuth_deg,
                     seconds=seconds)
     u = env.unwrapped
     u.backbone.__class__ = _DirectDuring          # the same object, one overridden method
@@ -350,8 +408,10 @@ WINDOWS = ((2.0, 2.1), (2.0, 2.3), (2.1, 6.0), (2.3, 6.0))
 push, the push and 0.2 s after it, and from its end (or 0.2 s after it) on."""
 
 
-def mechanism_markdown(blend: dict[str, Any], direct: dict[str, Any], windows: dict[tuple[float, float], float]) -> str:
-    """The forward-push trace and the direct-window replays in words and numbers."""
+def mechanism_markdown(blend: dict[str, Any], direct: dict[str, Any],
+                       windows: dict[tuple[float, float], float] | None = None) -> str:
+    """The forward-push trace of a backbone (``blend``) beside direct's, and the direct-window
+    replays (if any), in words and numbers."""
     def when(tr, key, cond):
         x = tr[key]
         hit = np.flatnonzero(cond(x))
@@ -364,7 +424,7 @@ def mechanism_markdown(blend: dict[str, Any], direct: dict[str, Any], windows: d
     push = (blend["t"] >= t0) & (blend["t"] <= t1 + 0.02)       # the push and the tick after it
     lines = [f"### Forward push — {blend['robot']}: {blend['force']:g} N x {blend['push_duration']:g} s at azimuth "
              f"{blend['azimuth']:g}° at t = {t0:g} s, zero action, seed {blend['seed']}, {blend['stance']} stance", "",
-             "| | proportional_blend in the loop | direct in the loop |", "| --- | --- | --- |",
+             f"| | {blend['backbone']} in the loop | {direct['backbone']} in the loop |", "| --- | --- | --- |",
              f"| outcome | {outcome(blend)} | {outcome(direct)} |",
              f"| right foot's CoP first at >= 95 % of the sole's half length (heel lifting) | "
              f"{when(blend, 'cop', lambda c: c[:, 0] / blend['half_length'][0] >= 0.95)} | "
@@ -372,13 +432,15 @@ def mechanism_markdown(blend: dict[str, Any], direct: dict[str, Any], windows: d
              f"| COM first ahead of the soles' front edge | {when(blend, 'com_past_edge', lambda x: x > 0)} | "
              f"{when(direct, 'com_past_edge', lambda x: x > 0)} |",
              f"| peak tilt, rad | {blend['tilt'].max():.3f} | {direct['tilt'].max():.3f} |", "",
-             "The blend's leg pitch `tau_gc` against direct's estimate from the same readings (N·m; "
+             f"{blend['backbone']}: the leg pitch `tau_gc` against direct's estimate from the same readings (N·m; "
              f"mean |difference| during the push, t = {t0:g}-{t1 + 0.02:g} s):", "",
-             "| joint | blend - direct, during the push | blend - MuJoCo static, during the push |",
+             "| joint | in the loop - direct, during the push | in the loop - MuJoCo static, during the push |",
              "| --- | --- | --- |"]
     for k, name in enumerate(blend["joints"]):
         lines.append(f"| {name} | {np.abs(blend['tau_gc'][push, k] - blend['direct'][push, k]).mean():.1f} | "
                      f"{np.abs(blend['tau_gc'][push, k] - blend['true'][push, k]).mean():.1f} |")
+    if not windows:
+        return "\n".join(lines) + "\n"
     lines += ["", "The same episode with direct compensation substituted in a window only "
               "(`basin.direct_window`):", "", "| direct during | outcome |", "| --- | --- |"]
     for (a, b), t in windows.items():

@@ -31,6 +31,11 @@ from ..disturbances import LoadSchedule
 from ..robots.base import Robot
 from ..sim import apply_body_forces, read
 
+BANDED = "banded"
+"""Observer column: the observer backbone's own estimator with its direct band
+(:meth:`Backbone.apply_direct_band`; stateful, advanced once per sample, so the observer's
+``rate_hz`` must be the sampling rate)."""
+
 SAMPLE_EVERY = 5
 """Physics steps per recorded sample: 5 x 1 ms = 200 Hz, the paper's sampling rate."""
 
@@ -110,7 +115,8 @@ def run(robot: Robot, data: mujoco.MjData, loop: Backbone, duration: float, kp: 
         q_des: (n,) set point, rad; default the nominal posture. qd_des is zero.
         side: estimators evaluated side by side from the loop's own (faulted) readings.
         observers: label -> (backbone, estimators): each observer senses the same state through
-            its own faults and evaluates the estimators with the loop's contact mask.
+            its own faults and evaluates the estimators with the loop's contact mask
+            (:data:`BANDED`: its own estimator with its direct band).
         external: called before every step with (t, data) to set ``data.xfrc_applied``.
         mass_scale: t -> model-mass scale for the loop's estimator (start-up ramp); default 1.
         sample_every: physics steps per sample.
@@ -124,6 +130,9 @@ def run(robot: Robot, data: mujoco.MjData, loop: Backbone, duration: float, kp: 
     observers = dict(observers or {})
     if not (isinstance(sample_every, int) and sample_every >= 1):
         raise ValueError(f"sample_every must be an integer >= 1, got {sample_every!r}")
+    for lab, (obs, ests) in observers.items():
+        if BANDED in ests and obs.direct_band_hz is None:
+            raise ValueError(f"observer {lab!r} has no direct band for the {BANDED!r} column")
     steps = int(round(duration / m.opt.timestep))
     k = (steps + sample_every - 1) // sample_every
     if k < 2:
@@ -159,7 +168,11 @@ def run(robot: Robot, data: mujoco.MjData, loop: Backbone, duration: float, kp: 
         for lab, (obs, ests) in observers.items():
             Fo, To = obs.sense(r)
             for e in ests:
-                obs_rec[lab][e][s] = obs.estimate(r, Fo, To, estimator=e, in_contact=est.in_contact).tau_gc
+                if e == BANDED:
+                    got = obs.apply_direct_band(r, obs.estimate(r, Fo, To, in_contact=est.in_contact))
+                else:
+                    got = obs.estimate(r, Fo, To, estimator=e, in_contact=est.in_contact)
+                obs_rec[lab][e][s] = got.tau_gc
         F_s[s], F_true[s], contact[s] = est.F_s, r.F_s, est.in_contact
         base_pos[s] = r.x_base
         tilt[s] = np.arccos(np.clip(r.R_base[2, 2], -1.0, 1.0))

@@ -17,7 +17,9 @@ Runs (``RUNS``):
   estimate computed side by side from the same noisy readings: the variance comparison of the
   still phases (the paper: 33-85 % less with proportional);
 * ``proportional_blend``: the stabilised backbone in the loop, clean sensors (do the hips
-  still yield?).
+  still yield?);
+* ``banded``: the same with the robot's direct band (HumanoidBalance-v3's backbone): a load is
+  compensated as direct does while it changes, and felt once it is held.
 
 Per phase the "still" window is its last ``still_s`` s. Deflection is ``q - q_des`` of the hip
 pitch joints, deg (negative: the hip flexes, the trunk leans forward under the load).
@@ -43,12 +45,17 @@ D_HIP = 5.0
 
 RUNS = {
     # name: (estimator in the loop, sensor fault case, load ramp factor: 1 = ramped, 0 = steps)
+    # (the "banded" run adds the direct band, BANDED_RUNS)
     "proportional": ("proportional", "baseline", 1.0),
     "direct": ("direct", "baseline", 1.0),
     "proportional_step": ("proportional", "baseline", 0.0),
     "noise": ("proportional", "noise", 1.0),
     "proportional_blend": ("proportional_blend", "baseline", 1.0),     # the stabilised backbone
+    "banded": ("proportional_blend", "baseline", 1.0),                 # v3's: with the direct band
 }
+
+BANDED_RUNS = ("banded",)
+"""Runs whose loop has the robot's direct band (``RobotConfig.direct_band_hz``, env v3's)."""
 
 PHASES = ("NL", "L0", "L1", "L2", "L3", "L4", "removed")
 
@@ -126,7 +133,9 @@ def run(robot: Robot, hold: float = 10.0, ramp: float = 1.0, still_s: float = 5.
     for name in runs:
         est, case, ramp_on = RUNS[name]
         data = common.settled(robot)
-        loop = Backbone(robot, est, faults=paper_case(case))
+        loop = Backbone(robot, est, faults=paper_case(case),
+                        direct_band_hz=robot.config.direct_band_hz if name in BANDED_RUNS else None,
+                        rate_hz=1.0 / robot.model.opt.timestep)          # the loop ticks every physics step
         loop.reset(np.random.default_rng(seed), data)
         other = "direct" if est == "proportional" else "proportional"
         tr = common.run(robot, data, loop, 7 * hold, kp, kd, side=(other,),

@@ -25,6 +25,7 @@ from .table1 import CASES, ESTIMATORS, Table1  # noqa: E402
 
 DPI = 100
 COLORS = {"actual": "k", "direct": "tab:red", "proportional": "tab:blue", "proportional_blend": "tab:cyan",
+          "banded": "tab:olive",
           "model_only": "tab:gray",
           "optimisation": "tab:green", "imp": "tab:orange", "sum": "tab:purple"}
 
@@ -111,7 +112,8 @@ def hip_load_figure(res: HipLoad, path: Path) -> Path:
     gs = fig.add_gridspec(3, 2, height_ratios=[1.2, 1.2, 1])
     a = fig.add_subplot(gs[0, :])
     style = {"proportional": ("tab:blue", "-"), "direct": ("tab:red", "-"),
-             "proportional_step": ("tab:cyan", "--"), "noise": ("tab:purple", "-")}
+             "proportional_step": ("tab:cyan", "--"), "noise": ("tab:purple", "-"),
+             "proportional_blend": (COLORS["proportional_blend"], "-"), "banded": (COLORS["banded"], "-")}
     for name, run in res.runs.items():
         c, ls = style.get(name, ("k", "-"))
         w = _before_fall(run.t, run.fell_at)
@@ -235,7 +237,7 @@ def basin_figure(bm: BasinMap, path: Path) -> Path:
 
 
 def basin_mechanism_figure(blend: dict, direct: dict, path: Path) -> Path:
-    """Three panels over the push episode, the blend (solid) and direct in the loop (dashed):
+    """Three panels over the push episode, a backbone (``blend``, solid) and direct in the loop (dashed):
     tilt and the COM against the toe edge; each foot's CoP against the sole's half length; the
     leg's pitch ``tau_gc``, with direct's estimate from the blend's own readings (dotted) and
     MuJoCo's static torque (thin)."""
@@ -251,7 +253,7 @@ def basin_mechanism_figure(blend: dict, direct: dict, path: Path) -> Path:
     ax[0].axhline(0, color="0.5", lw=0.5)
     ax[1].axhline(1, color="0.5", lw=0.5)
     for k, name in enumerate(blend["joints"]):
-        ax[2].plot(blend["t"], blend["tau_gc"][:, k], f"C{k}-", label=f"{name}: blend in the loop")
+        ax[2].plot(blend["t"], blend["tau_gc"][:, k], f"C{k}-", label=f"{name}: {blend['backbone']} in the loop")
         ax[2].plot(blend["t"], blend["direct"][:, k], f"C{k}:", label=f"{name}: direct, same readings")
         ax[2].plot(blend["t"], blend["true"][:, k], f"C{k}-", lw=0.5, alpha=0.7)
     ax[0].set_title(f"{blend['robot']}: {blend['force']:g} N x {blend['push_duration']:g} s push at azimuth {blend['azimuth']:g}° "

@@ -106,14 +106,14 @@ def table1_report(res: Table1, out: Path) -> tuple[str, dict]:
         ["×1.2 on both sensors: relative change of prop", f"{h['common_scaling_prop_rel_change']:.2g}", "≈ 0 (claimed)"],
         ["×1.2 on both sensors: relative change of direct", f"{h['common_scaling_direct_rel_change']:.3f}", "—"],
     ]
-    if "blend_noise_var_reduction" in h:
-        head_rows += [
-            ["stabilised (proportional_blend): noise variance reduction vs direct",
-             f"{100 * h['blend_noise_var_reduction']:.1f} %", "—"],
-            ["stabilised: rotation |err| / |direct err|", f"{h['blend_rotation_err_ratio']:.3f}", "—"],
-            ["stabilised: scaling |err| / |direct err|", f"{h['blend_scaling_err_ratio']:.3f}", "—"],
-            ["stabilised: ×1.2 on both sensors, relative change", f"{h['blend_common_scaling_rel_change']:.2g}", "—"],
-        ]
+    for key, name in (("blend", "stabilised (proportional_blend)"), ("banded", "v3 default (blend + direct band)")):
+        if f"{key}_noise_var_reduction" in h:
+            head_rows += [
+                [f"{name}: noise variance reduction vs direct", f"{100 * h[f'{key}_noise_var_reduction']:.1f} %", "—"],
+                [f"{name}: rotation |err| / |direct err|", f"{h[f'{key}_rotation_err_ratio']:.3f}", "—"],
+                [f"{name}: scaling |err| / |direct err|", f"{h[f'{key}_scaling_err_ratio']:.3f}", "—"],
+                [f"{name}: ×1.2 on both sensors, relative change", f"{h[f'{key}_common_scaling_rel_change']:.2g}", "—"],
+            ]
     md = "\n\n".join([
         f"### Table I — {res.robot}, right knee `{res.joint}` (N·m; variances ×1e-5 N²·m²; "
         f"noise: mean ± spread over {len(res.seeds)} seeds)",

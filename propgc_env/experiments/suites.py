@@ -13,8 +13,11 @@ from typing import Any, Mapping
 import numpy as np
 from tqdm import tqdm
 
-BACKBONES = (("proportional_blend", 200), ("proportional", 200), ("direct", 1000), ("direct", 200))
-"""(backbone, backbone_hz) cells of the default comparison."""
+
+BACKBONES = (("proportional_blend", 200, "robot"), ("proportional_blend", 200, None), ("proportional", 200, None),
+             ("direct", 1000, None), ("direct", 200, None))
+"""(backbone, backbone_hz, direct_band_hz) cells of the default comparison: the first is v3's
+default backbone (the robot's direct band)."""
 
 SUITES = ("default", "pushes", "faults", "loads", "paper", "hard")
 
@@ -24,7 +27,8 @@ class Cell:
     """One (backbone, suite) cell over ``episodes`` paired episodes.
 
     Attributes:
-        backbone, hz, suite, episodes. falls: fraction of episodes that fell.
+        backbone, hz, suite, episodes; band: the env's ``direct_band_hz`` (Hz, "robot" or None).
+        falls: fraction of episodes that fell.
         fell: (episodes,) 0/1 per episode (paired across cells). ret_mean, ret_se: return.
         posture_rms: RMS of q - q_nom over the action joints and the episode, rad (mean over
             episodes). tilt_mean: mean base tilt, rad. implausible_steps: fraction of steps with
@@ -42,6 +46,13 @@ class Cell:
     posture_rms: float
     tilt_mean: float
     implausible_steps: float
+    band: tuple[float, float] | str | None = None
+
+    @property
+    def label(self) -> str:
+        band = ("" if self.band is None else " + direct band" if isinstance(self.band, str)
+                else f" + band {self.band[0]:g}-{self.band[1]:g} Hz")
+        return f"{self.backbone}{band} @ {self.hz} Hz"
 
 
 ENV_ID = "propgc_env/HumanoidBalance-v1"
@@ -49,11 +60,11 @@ ENV_ID = "propgc_env/HumanoidBalance-v1"
 
 
 def run_cell(backbone: str, hz: int, suite: str, episodes: int, seed: int = 0, robot: str = "hrp4_class",
-             env_kwargs: dict | None = None, env_id: str = ENV_ID) -> Cell:
-    import gymnasium as gym
+             env_kwargs: dict | None = None, env_id: str = ENV_ID, band: tuple[float, float] | str | None = None) -> Cell:
+    from ..envs import make_version
 
-    env = gym.make(env_id, robot=robot, backbone=backbone, backbone_hz=hz,
-                   scenario=suite, **(env_kwargs or {}))
+    env = make_version(env_id, robot=robot, backbone=backbone, backbone_hz=hz, direct_band_hz=band,
+                       scenario=suite, **(env_kwargs or {}))
     a = np.zeros(env.action_space.shape, dtype=np.float32)
     fell, rets, post, tilts, impl = [], [], [], [], []
     for i in range(episodes):
@@ -77,29 +88,29 @@ def run_cell(backbone: str, hz: int, suite: str, episodes: int, seed: int = 0, r
     rets = np.array(rets)
     return Cell(backbone, hz, suite, episodes, float(np.mean(fell)), fell, float(rets.mean()),
                 float(rets.std(ddof=1) / np.sqrt(len(rets))) if len(rets) > 1 else 0.0,
-                float(np.mean(post)), float(np.mean(tilts)), float(np.mean(impl)))
+                float(np.mean(post)), float(np.mean(tilts)), float(np.mean(impl)), band)
 
 
 def run(backbones=BACKBONES, suites=SUITES, episodes: int = 30, seed: int = 0, robot: str = "hrp4_class",
         progress: bool = True) -> list[Cell]:
-    cells = [(b, hz, s) for s in suites for b, hz in backbones]
-    return [run_cell(b, hz, s, episodes, seed, robot) for b, hz, s in
+    cells = [(b, hz, band, s) for s in suites for b, hz, band in backbones]
+    return [run_cell(b, hz, s, episodes, seed, robot, band=band) for b, hz, band, s in
             tqdm(cells, desc="backbones x suites", disable=not progress)]
 
 
 def markdown(cells: list[Cell], robot: str) -> str:
     suites = list(dict.fromkeys(c.suite for c in cells))
-    bbs = list(dict.fromkeys((c.backbone, c.hz) for c in cells))
+    bbs = list(dict.fromkeys(c.label for c in cells))
     n = cells[0].episodes if cells else 0
     lines = [f"Zero action on {robot}, {n} paired episodes per cell: falls (fraction of episodes), "
              "and mean posture RMS (rad)", "",
              "| backbone | " + " | ".join(suites) + " |", "| --- | " + " | ".join("---" for _ in suites) + " |"]
-    for b, hz in bbs:
+    for label in bbs:
         row = []
         for s in suites:
-            c = next(c for c in cells if c.suite == s and (c.backbone, c.hz) == (b, hz))
+            c = next(c for c in cells if c.suite == s and c.label == label)
             row.append(f"{100 * c.falls:.0f} % ({c.posture_rms:.3f})")
-        lines.append(f"| {b} @ {hz} Hz | " + " | ".join(row) + " |")
+        lines.append(f"| {label} | " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -118,13 +129,12 @@ def capture_ratios(suite: str | Mapping[str, Any], episodes: int, seed: int = 0,
     when the push starts, the COM shifted by that load (hung at the COMs of its bodies, as the
     env applies it) and the support polygon of the feet's floor contacts at reset.
     """
-    import gymnasium as gym
-
     from .. import capture, sim
+    from ..envs import make_version
 
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
-    env = gym.make(env_id, scenario=suite, **(env_kwargs or {}))
+    env = make_version(env_id, scenario=suite, **(env_kwargs or {}))
     u = env.unwrapped
     g = float(np.linalg.norm(u.model.opt.gravity))
     out = []

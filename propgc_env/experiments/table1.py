@@ -30,8 +30,9 @@ CASES = PAPER_CASES
 """Rows of our Table I: the paper's four cases plus the opposite rotation sign and the same
 x1.2 error on both sensors (the paper's "special property")."""
 
-ESTIMATORS = ("direct", "proportional", "proportional_blend", "model_only", "optimisation")
-"""Columns after the actual torque."""
+ESTIMATORS = ("direct", "proportional", "proportional_blend", common.BANDED, "model_only", "optimisation")
+"""Columns after the actual torque (``banded``: the blend with the robot's direct band, env v3's
+backbone, filtered at the 200 Hz sampling)."""
 
 VAR_UNIT = 1e-5
 """Variances are reported in units of 1e-5 N²·m², as in the paper."""
@@ -92,9 +93,11 @@ def run(robot: Robot, seeds: int = 5, duration: float = 3.0, settle_s: float = c
     loop = Backbone(robot, "direct")
     loop.reset(np.random.default_rng(0), data)
     observers = {}
+    rate = 1.0 / (robot.model.opt.timestep * common.SAMPLE_EVERY)
     for case in CASES:
         for seed in (range(seeds) if case == "noise" else (0,)):
-            obs = Backbone(robot, "direct", faults=paper_case(case, right_index=right))
+            obs = Backbone(robot, "proportional_blend", faults=paper_case(case, right_index=right),
+                           direct_band_hz=robot.config.direct_band_hz, rate_hz=rate)
             obs.reset(np.random.default_rng(seed), data)
             observers[f"{case}/{seed}"] = (obs, tuple(estimators))
     trace = common.run(robot, data, loop, duration, *gains.stiff(robot), observers=observers,
@@ -170,15 +173,17 @@ def headline(stats, per_seed, rotation_case: str) -> dict[str, float]:
         p0 = stats["baseline"][e]["mean"]
         key = "prop" if e == "proportional" else e
         out[f"common_scaling_{key}_rel_change"] = abs(stats["common_scaling"][e]["mean"] - p0) / abs(p0)
-    if "proportional_blend" in stats["baseline"]:              # the stabilised backbone, the same figures
-        blend = {c: {**stats[c], "proportional": stats[c]["proportional_blend"]} for c in stats}
-        red_b = 1.0 - per_seed["proportional_blend"]["var"] / per_seed["direct"]["var"]
-        p0 = stats["baseline"]["proportional_blend"]["mean"]
+    for col, key in (("proportional_blend", "blend"), (common.BANDED, "banded")):   # the stabilised backbones
+        if col not in stats["baseline"]:
+            continue
+        alt = {c: {**stats[c], "proportional": stats[c][col]} for c in stats}
+        red_b = 1.0 - per_seed[col]["var"] / per_seed["direct"]["var"]
+        p0 = stats["baseline"][col]["mean"]
         out.update({
-            "blend_noise_var_reduction": float(red_b.mean()),
-            "blend_rotation_err_ratio": error_ratio(blend, rotation_case),
-            "blend_scaling_err_ratio": error_ratio(blend, "scaling"),
-            "blend_common_scaling_rel_change": abs(stats["common_scaling"]["proportional_blend"]["mean"] - p0) / abs(p0),
+            f"{key}_noise_var_reduction": float(red_b.mean()),
+            f"{key}_rotation_err_ratio": error_ratio(alt, rotation_case),
+            f"{key}_scaling_err_ratio": error_ratio(alt, "scaling"),
+            f"{key}_common_scaling_rel_change": abs(stats["common_scaling"][col]["mean"] - p0) / abs(p0),
         })
     return out
 

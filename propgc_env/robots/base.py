@@ -11,6 +11,7 @@ MJCF humanoid described by a YAML file) returns a :class:`Robot`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Mapping
@@ -55,6 +56,14 @@ class Gains:
     kd: float
 
 
+DEFAULT_DIRECT_BAND_HZ = (0.25, 30.0)
+"""The direct band of a robot whose file names none, Hz: the lower corner below the sway a push
+excites (0.64 s high-pass time constant: the 160 N diagonal pushes of hrp4_class need <= 0.25
+Hz), the upper one where the sensor noise is cut (Table I's noise variance about half of
+direct's). A robot whose lightly damped ankle sway the filter's phase lag destabilises takes a
+higher lower corner (``configs/robots/booster_t1.yaml``); docs/reproduction.md §8."""
+
+
 @dataclass(frozen=True)
 class RobotConfig:
     """The named parts of a humanoid that the method and the experiments refer to.
@@ -72,6 +81,10 @@ class RobotConfig:
         hips: the hip joints put under impedance in the paper's Fig. 4 experiment.
         load_bodies: (right, left) bodies where external arm loads hang (the elbows).
         base_height: initial height of the base origin, m, for the standing posture.
+        direct_band_hz: ``(low, high)``, Hz: the band in which the env's default backbone
+            (HumanoidBalance-v3) compensates from the readings as measured
+            (:class:`propgc_env.controller.Backbone`'s ``direct_band_hz``); default
+            :data:`DEFAULT_DIRECT_BAND_HZ`.
     """
 
     name: str
@@ -85,8 +98,14 @@ class RobotConfig:
     hips: tuple[str, ...]
     load_bodies: tuple[str, str]
     base_height: float
+    direct_band_hz: tuple[float, float] = DEFAULT_DIRECT_BAND_HZ
 
     def __post_init__(self) -> None:
+        band = tuple(float(x) for x in self.direct_band_hz)
+        if len(band) != 2 or not (math.isfinite(band[1]) and 0.0 < band[0] < band[1]):
+            raise ValueError(f"robot {self.name!r}: 'direct_band_hz' must be [low, high] Hz with 0 < low < high, "
+                             f"got {self.direct_band_hz!r}")
+        object.__setattr__(self, "direct_band_hz", band)
         object.__setattr__(self, "posture", MappingProxyType(dict(self.posture)))
         object.__setattr__(self, "groups", MappingProxyType({k: tuple(v) for k, v in self.groups.items()}))
         object.__setattr__(self, "gains", MappingProxyType(dict(self.gains)))

@@ -24,6 +24,7 @@ The YAML file names what the method needs and the MJCF lacks (see ``configs/robo
     hips: [R_HIP_P, L_HIP_P]
     load_bodies: [R_ELBOW_P_S, L_ELBOW_P_S]
     base_height: 0.8                          # optional: default puts the soles on the floor
+    direct_band_hz: [0.25, 30.0]              # optional: the env v3 backbone's direct band, Hz
     timestep: 0.001                           # optional override of the model's option, s
 
 Checked at load, each error a :class:`RobotFileError` naming the file and the field:
@@ -37,6 +38,7 @@ Checked at load, each error a :class:`RobotFileError` naming the file and the fi
   body in the sensor body's subtree. A contact's own leg is the chain of bodies from its
   sensor body up to where it meets another contact's way to the base (the pelvis or waist not
   included): knee ``i`` is on contact ``i``'s own leg, every hip on some contact's own leg;
+* ``direct_band_hz`` (optional) two corners, Hz, low < high;
 * ``load_bodies`` exactly two distinct bodies; every actuated joint in exactly one group;
   ``gains``, ``torque_limits`` and ``armature`` name groups only (``gains`` every group).
 
@@ -69,10 +71,10 @@ import mujoco
 import numpy as np
 
 from .. import yamlfile
-from .base import ContactConfig, Gains, Robot, RobotConfig, lowest_point, subtree_mask
+from .base import DEFAULT_DIRECT_BAND_HZ, ContactConfig, Gains, Robot, RobotConfig, lowest_point, subtree_mask
 
 _TOP_FIELDS = {"name", "mjcf", "base_body", "contacts", "posture", "groups", "gains", "torque_limits",
-               "armature", "knees", "hips", "load_bodies", "base_height", "timestep"}
+               "armature", "knees", "hips", "load_bodies", "base_height", "timestep", "direct_band_hz"}
 _REQUIRED = ("name", "mjcf", "base_body", "contacts", "groups", "gains", "knees", "hips", "load_bodies")
 _CONTACT_FIELDS = {"name", "sensor_body", "site", "force_sensor", "torque_sensor", "sole_body",
                    "sole_center", "sole_half_extent"}
@@ -85,12 +87,13 @@ RANGES = {
     "torque_limits": (0.0, 1e5),      # N·m, (lo, hi]
     "armature": (0.0, 10.0),          # kg m², [lo, hi]
     "base_height": (0.0, 10.0),       # m, (lo, hi]
+    "direct_band_hz": (0.0, 1000.0),  # Hz, (lo, hi] each corner; low < high
     "sole_center": (-1.0, 1.0),       # m, [lo, hi] each component
     "sole_half_extent": (0.0, 1.0),   # m, (lo, hi] each component
     "posture": (-2 * math.pi, 2 * math.pi),   # rad (m on a slide joint), [lo, hi] when unlimited
 }
 """Accepted ranges of the numeric fields; ``(lo, hi]`` where zero is not physical."""
-_OPEN_LOW = {"timestep", "torque_limits", "base_height", "sole_half_extent"}
+_OPEN_LOW = {"timestep", "torque_limits", "base_height", "sole_half_extent", "direct_band_hz"}
 
 
 class RobotFileError(ValueError):
@@ -191,6 +194,13 @@ class _Builder:
             raise self.fail(field, f"must be a finite number in {interval}, got {yamlfile.excerpt(value)}")
         return x
 
+    def band(self, value: Any) -> tuple[float, float]:
+        """``direct_band_hz``: two corners, Hz, in :data:`RANGES`, the first below the second."""
+        low, high = self.numbers(value, "direct_band_hz", "direct_band_hz", 2)
+        if not low < high:
+            raise self.fail("direct_band_hz", f"needs low < high, got {yamlfile.excerpt(value)}")
+        return low, high
+
     def numbers(self, value: Any, field: str, kind: str, n: int) -> tuple[float, ...]:
         if not isinstance(value, list) or len(value) != n:
             raise self.fail(field, f"must be a list of {n} numbers, got {yamlfile.excerpt(value)}")
@@ -235,7 +245,8 @@ class _Builder:
             torque_limits=self.per_group(raw, "torque_limits", groups),
             knees=self.leg_joints(raw, "knees", model, actuated, chains),
             hips=self.leg_joints(raw, "hips", model, actuated, chains),
-            load_bodies=self.load_bodies(raw["load_bodies"], model), base_height=0.0)
+            load_bodies=self.load_bodies(raw["load_bodies"], model), base_height=0.0,
+            direct_band_hz=self.band(raw["direct_band_hz"]) if "direct_band_hz" in raw else DEFAULT_DIRECT_BAND_HZ)
         if "base_height" in raw:
             height = self.number(raw["base_height"], "base_height", "base_height")
         else:

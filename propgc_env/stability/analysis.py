@@ -35,19 +35,27 @@ from .plant import Plant, equilibrium, make_plant
 
 @dataclass(frozen=True)
 class Variant:
-    """A backbone as the analysis runs it: estimator, update rate and blend weight."""
+    """A backbone as the analysis runs it: estimator, update rate, blend weight and direct band
+    (Hz, ``"robot"``: the robot file's, or None)."""
 
     estimator: str
     hz: int = 200
     weight: float = 1.0
+    band: tuple[float, float] | str | None = None
 
     @property
     def label(self) -> str:
         name = self.estimator if self.estimator != "proportional_blend" else f"blend w={self.weight:g}"
+        if isinstance(self.band, str):
+            name += " + direct band"
+        elif self.band is not None:
+            name += f" + band {self.band[0]:g}-{self.band[1]:g} Hz"
         return f"{name} @ {self.hz} Hz"
 
     def backbone(self, robot: Robot) -> Backbone:
-        return Backbone(robot, self.estimator, blend_weight=self.weight if self.estimator == "proportional_blend" else 1.0)
+        return Backbone(robot, self.estimator, blend_weight=self.weight if self.estimator == "proportional_blend" else 1.0,
+                        direct_band_hz=robot.config.direct_band_hz if self.band == "robot" else self.band,
+                        rate_hz=self.hz)
 
     def substeps(self, dt: float) -> int:
         n = 1.0 / (dt * self.hz)
@@ -56,17 +64,22 @@ class Variant:
         return int(round(n))
 
 
+BANDED = Variant("proportional_blend", 200, 0.5, "robot")
+"""The env's default backbone (HumanoidBalance-v3): the blend with the robot's direct band."""
+
+
 def default_variants(weights: tuple[float, ...] = (0.75, 0.5, 0.25)) -> tuple[Variant, ...]:
-    """direct at 1 kHz and 200 Hz, proportional, model-only, optimisation and blends at 200 Hz."""
+    """direct at 1 kHz and 200 Hz, proportional, model-only, optimisation and blends at 200 Hz,
+    and the default blend with v3's direct band."""
     return (Variant("direct", 1000), Variant("direct", 200), Variant("proportional", 200),
             Variant("model_only", 200), Variant("optimisation", 200),
-            *(Variant("proportional_blend", 200, w) for w in weights))
+            *(Variant("proportional_blend", 200, w) for w in weights), BANDED)
 
 
 def basin_variants() -> tuple[Variant, ...]:
     """The backbones the basin is mapped for (each push is a 6 s nonlinear run)."""
     return (Variant("direct", 1000), Variant("proportional", 200), Variant("model_only", 200),
-            Variant("proportional_blend", 200, 0.75), Variant("proportional_blend", 200, 0.5))
+            Variant("proportional_blend", 200, 0.75), Variant("proportional_blend", 200, 0.5), BANDED)
 
 
 def compliant_mask(robot: Robot) -> np.ndarray:
@@ -185,6 +198,7 @@ def push_response(plant: Plant, data0: mujoco.MjData, variant: Variant, force: f
     kpq = plant.kp * plant.q_des
     asym, t, states = [], [], []
     fell = False
+    band0 = None                                  # the band's state at the equilibrium (first tick)
     for i in range(steps):
         if i % n == 0:
             try:
@@ -193,10 +207,14 @@ def push_response(plant: Plant, data0: mujoco.MjData, variant: Variant, force: f
                 fell = True
                 break
             d.ctrl[:] = kpq + tau
+            if band0 is None:
+                band0 = bb.band_state
         if record_every and (i + 1) % n == 0 and ((i + 1) // n) % record_every == 0:
             dq = np.zeros(m.nv)                   # z = (x_a, u_a): the state and ctrl of the
             mujoco.mj_differentiatePos(m, dq, 1.0, data0.qpos, d.qpos)   # step before a tick
-            states.append(((i + 1) * m.opt.timestep, np.concatenate([dq, d.qvel - data0.qvel, d.ctrl - data0.ctrl])))
+            band = (bb.band_state - band0).ravel()            # the direct band's (b_prev, h, w)
+            states.append(((i + 1) * m.opt.timestep,
+                           np.concatenate([dq, d.qvel - data0.qvel, d.ctrl - data0.ctrl, band])))
         d.xfrc_applied[base, :3] = f if k0 <= i < k1 else 0.0
         mujoco.mj_step(m, d)
         if i % 5 == 0:

@@ -13,6 +13,11 @@ Pieces, all by finite differences around the equilibrium ``(x*, u*)``:
   ``J_x = J_y C + J_q P``, ``J_u = J_y D``; ``tau_new`` is then held for ``N`` physics steps
   (``N = physics rate / backbone rate``). An optional sensor latency of ``L`` backbone samples
   adds ``L`` delayed copies of the F/T reading to the state.
+* A backbone with a direct band (:class:`~propgc_env.controller.Backbone`'s ``direct_band_hz``)
+  adds the band-pass's state: the band's input ``b = X_y dy + X_q dq`` (the direct wrenches
+  minus the estimator's, 6 per limb, world frame) and ``tau_new = J b_est + G w``, ``G`` the
+  gravity torque's derivative in the added wrench ``w``, the filter's output. Its states
+  ``(b_prev, h, w)`` join ``z``.
 
 The tick map ``z_{t+1} = M z_t`` with ``z = (x_a, u_a[, y delays])`` has eigenvalues ``lambda``
 per backbone period ``N dt``; the loop is stable when every ``|lambda| < 1`` apart from the
@@ -28,6 +33,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..compensation import gravity_torque
 from ..controller import Backbone
 from ..sim import read
 from .plant import Plant
@@ -55,6 +61,22 @@ class Linearisation:
     J_q: np.ndarray
     dt: float
     ft_rows: np.ndarray
+    band: Band | None = None
+
+
+@dataclass
+class Band:
+    """The direct band's linear pieces: its input ``b = X_y dy + X_q dq`` ((6m,),
+    :meth:`Backbone.band_input`: the direct wrenches, common scale removed, minus the
+    estimator's, per limb in contact, world frame, force then torque),
+    ``dtau = G w`` for the filter output ``w`` (6m,), and the filter's coefficients
+    (:func:`propgc_env.filters.band_pass_coefficients`)."""
+
+    X_y: np.ndarray
+    X_q: np.ndarray
+    G: np.ndarray
+    a_h: float
+    a_l: float
 
 
 def plant_jacobians(plant: Plant, data: mujoco.MjData) -> tuple[np.ndarray, ...]:
@@ -108,29 +130,63 @@ def ft_rows(backbone: Backbone) -> np.ndarray:
 def backbone_jacobians(plant: Plant, data: mujoco.MjData, backbone: Backbone,
                        in_contact: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(J_y, J_q): d tau_gc / d sensordata (F/T rows only, others zero) and d tau_gc / d qpos
-    (tangent, nv columns), by centred differences of :meth:`Backbone.estimate` with the
-    contact mask held at ``in_contact`` and the readings taken without faults."""
+    (tangent, nv columns), by centred differences of :meth:`Backbone.estimate` (without the
+    direct band: see :func:`band_jacobians`) with the contact mask held at ``in_contact`` and
+    the readings taken without faults."""
+    return _jacobians(plant, data, backbone, lambda r: backbone.estimate(r, r.F_s, r.T_s, in_contact=in_contact).tau_gc)
+
+
+def band_jacobians(plant: Plant, data: mujoco.MjData, backbone: Backbone, in_contact: np.ndarray) -> Band:
+    """The :class:`Band` of ``backbone``'s direct band at ``data`` (centred differences; ``G`` is
+    exact up to rounding, ``tau_gc`` being affine in the wrenches)."""
+    def band_input(r) -> np.ndarray:
+        return backbone.band_input(r, backbone.estimate(r, r.F_s, r.T_s, in_contact=in_contact)).ravel()
+
+    X_y, X_q = _jacobians(plant, data, backbone, band_input)
+    m = plant.model
+    d = mujoco.MjData(m)
+    mujoco.mj_copyData(d, m, data)
+    mujoco.mj_kinematics(m, d)
+    r = read(m, d, backbone.idx)
+    e = backbone.estimate(r, r.F_s, r.T_s, in_contact=in_contact)
+    W0 = np.concatenate([e.F, e.T], axis=1)
+    G = np.zeros((m.nu, W0.size))
+    for i in range(W0.size):
+        out = []
+        for s in (1.0, -1.0):
+            W = W0.copy().ravel()
+            W[i] += s * FD_EPS
+            W = W.reshape(W0.shape)
+            out.append(gravity_torque(backbone.mm, r.anchors, r.axes, r.body_com, r.sensor_pos, W[:, :3], W[:, 3:],
+                                      in_contact, r.gravity))
+        G[:, i] = (out[0] - out[1]) / (2 * FD_EPS)
+    return Band(X_y, X_q, G, *backbone._band_coef)
+
+
+def _jacobians(plant: Plant, data: mujoco.MjData, backbone: Backbone, f) -> tuple[np.ndarray, np.ndarray]:
+    """(d f / d sensordata (F/T rows only), d f / d qpos (tangent)) of ``f(readout)`` at
+    ``data``, by centred differences."""
     m = plant.model
     d = mujoco.MjData(m)
     mujoco.mj_copyData(d, m, data)
     mujoco.mj_kinematics(m, d)
     q0, y0 = data.qpos.copy(), data.sensordata.copy()
 
-    def tau() -> np.ndarray:
-        r = read(m, d, backbone.idx, soles=backbone.estimator == "optimisation")
-        return backbone.estimate(r, r.F_s, r.T_s, in_contact=in_contact).tau_gc
+    def value() -> np.ndarray:
+        return f(read(m, d, backbone.idx, soles=backbone.estimator == "optimisation"))
 
     rows = ft_rows(backbone)
-    J_y = np.zeros((m.nu, m.nsensordata))
+    k = len(value())
+    J_y = np.zeros((k, m.nsensordata))
     for row in rows:
         out = []
         for s in (1.0, -1.0):
             d.sensordata[:] = y0
             d.sensordata[row] += s * FD_EPS
-            out.append(tau())
+            out.append(value())
         J_y[:, row] = (out[0] - out[1]) / (2 * FD_EPS)
     d.sensordata[:] = y0
-    J_q = np.zeros((m.nu, m.nv))
+    J_q = np.zeros((k, m.nv))
     dq = np.zeros(m.nv)
     for i in range(m.nv):
         out = []
@@ -140,7 +196,7 @@ def backbone_jacobians(plant: Plant, data: mujoco.MjData, backbone: Backbone,
             d.qpos[:] = q0
             mujoco.mj_integratePos(m, d.qpos, dq, 1.0)
             mujoco.mj_kinematics(m, d)
-            out.append(tau())
+            out.append(value())
         J_q[:, i] = (out[0] - out[1]) / (2 * FD_EPS)
     return J_y, J_q
 
@@ -154,7 +210,8 @@ def linearise(plant: Plant, data: mujoco.MjData, backbone: Backbone, in_contact:
         J_y, J_q = np.zeros((plant.model.nu, plant.model.nsensordata)), np.zeros((plant.model.nu, plant.model.nv))
     else:
         J_y, J_q = backbone_jacobians(plant, data, backbone, mask)
-    return Linearisation(A, B, C, D, J_y, J_q, float(plant.model.opt.timestep), ft_rows(backbone))
+    band = band_jacobians(plant, data, backbone, mask) if backbone.direct_band_hz is not None else None
+    return Linearisation(A, B, C, D, J_y, J_q, float(plant.model.opt.timestep), ft_rows(backbone), band)
 
 
 def tick_map(lin: Linearisation, substeps: int, latency: int = 0) -> np.ndarray:
@@ -165,38 +222,57 @@ def tick_map(lin: Linearisation, substeps: int, latency: int = 0) -> np.ndarray:
         substeps: N, physics steps per backbone update (1: every step, 5: 200 Hz at 1 ms).
         latency: L, backbone samples of F/T sensor delay (the ``Latency`` fault); the state
             then also holds the last L F/T readings.
+
+    With a direct band (``lin.band``) the last ``3 * 6m`` entries of ``z`` are its filter
+    state ``(b_prev, h, w)`` (:mod:`propgc_env.filters`).
     """
-    A, B, C, D, J_y, J_q = lin.A, lin.B, lin.C, lin.D, lin.J_y, lin.J_q
+    A, B, J_q = lin.A, lin.B, lin.J_q
     nx, nu = B.shape
-    nv = nx // 2
-    P = np.zeros((nv, nx))
-    P[:, :nv] = np.eye(nv)
-    rows = lin.ft_rows
-    Cy, Dy, Jy = C[rows], D[rows], J_y[:, rows]            # the F/T readings only
-    ny = len(rows)
+    ny = len(lin.ft_rows)
+    nb = 0 if lin.band is None else lin.band.G.shape[1]
     AN1 = np.linalg.matrix_power(A, substeps - 1)
     S = sum((np.linalg.matrix_power(A, i) for i in range(substeps - 1)), np.zeros_like(A))
-    # tau_new = Jy y_used + J_q P x_a; y_used = y_now (L = 0) or the oldest delayed copy.
-    dim = nx + nu + latency * ny
-    tau = np.zeros((nu, dim))                              # tau_new as a row block over z
-    tau[:, :nx] = J_q @ P
-    if latency == 0:
-        tau[:, :nx] += Jy @ Cy
-        tau[:, nx:nx + nu] += Jy @ Dy
-    else:
-        tau[:, nx + nu + (latency - 1) * ny:] += Jy
+    dim = nx + nu + latency * ny + 3 * nb
+    tau = _backbone_rows(lin, lin.J_y, J_q, dim, latency)            # tau_new as a row block over z
     M = np.zeros((dim, dim))
+    if nb:
+        band, f = lin.band, nx + nu + latency * ny                   # b_prev, h, w at f, f + nb, f + 2 nb
+        b = _backbone_rows(lin, band.X_y, band.X_q, dim, latency)    # the band's input now
+        h = band.a_h * b
+        h[:, f + nb:f + 2 * nb] += band.a_h * np.eye(nb)
+        h[:, f:f + nb] -= band.a_h * np.eye(nb)
+        w = band.a_l * h
+        w[:, f + 2 * nb:f + 3 * nb] += (1.0 - band.a_l) * np.eye(nb)
+        tau = tau + band.G @ w
+        M[f:f + nb], M[f + nb:f + 2 * nb], M[f + 2 * nb:f + 3 * nb] = b, h, w
     M[:nx, :nx] = AN1 @ A                                  # x_{a+N} = A^{N-1}(A x_a + B u_a) + S B tau_new
     M[:nx, nx:nx + nu] = AN1 @ B
     M[:nx] += S @ B @ tau
     M[nx:nx + nu] = tau
     if latency:
+        Cy, Dy = lin.C[lin.ft_rows], lin.D[lin.ft_rows]
         y_now = np.zeros((ny, dim))
         y_now[:, :nx], y_now[:, nx:nx + nu] = Cy, Dy
         M[nx + nu:nx + nu + ny] = y_now                    # newest delayed copy <- this reading
         for k in range(1, latency):
             M[nx + nu + k * ny:nx + nu + (k + 1) * ny, nx + nu + (k - 1) * ny:nx + nu + k * ny] = np.eye(ny)
     return M
+
+
+def _backbone_rows(lin: Linearisation, J_y: np.ndarray, J_q: np.ndarray, dim: int, latency: int) -> np.ndarray:
+    """A backbone output ``J_y y_used + J_q P x_a`` as a row block over ``z`` (``y_used``: this
+    tick's reading, or the oldest delayed copy with a latency)."""
+    nx, nu = lin.B.shape
+    nv, ny = nx // 2, len(lin.ft_rows)
+    Jy = J_y[:, lin.ft_rows]
+    out = np.zeros((J_y.shape[0], dim))
+    out[:, :nv] = J_q
+    if latency == 0:
+        out[:, :nx] += Jy @ lin.C[lin.ft_rows]
+        out[:, nx:nx + nu] += Jy @ lin.D[lin.ft_rows]
+    else:
+        out[:, nx + nu + (latency - 1) * ny:nx + nu + latency * ny] += Jy
+    return out
 
 
 def neutral_modes(plant: Plant, data: mujoco.MjData, dim: int) -> np.ndarray:
@@ -218,7 +294,13 @@ def loop_spectrum(plant: Plant, data: mujoco.MjData, lin: Linearisation, substep
     """The tick map (:func:`tick_map`) at ``data``'s equilibrium and its :class:`Spectrum`
     without the neutral rigid motions."""
     M = tick_map(lin, substeps, latency)
-    return M, spectrum(M, neutral_modes(plant, data, M.shape[0]), substeps * lin.dt)
+    V = neutral_modes(plant, data, M.shape[0])
+    if lin.band is not None:                 # a rigid motion moves the band's steady input too
+        nb = lin.band.G.shape[1]
+        f = M.shape[0] - 3 * nb
+        V[f:f + nb] = M[f:f + nb] @ V
+        V, _ = np.linalg.qr(V)
+    return M, spectrum(M, V, substeps * lin.dt)
 
 
 @dataclass
