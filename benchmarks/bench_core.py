@@ -17,12 +17,20 @@ import timeit
 import mujoco
 import numpy as np
 
+from numba import njit
+
 from propgc_env import compensation, estimation, robots, sim
 from propgc_env.cli import positive_int
 from propgc_env.controller import Backbone, apply_torque, settle
 from propgc_env.faults import GaussianNoise
 from propgc_env.optimisation import optimisation
 from propgc_env.robots import Robot, RobotFileError
+
+
+@njit(cache=True)
+def _pinv_shares(A):  # pragma: no cover - compiled
+    """What ``estimation._lever_shares`` replaced for two feet: the SVD least squares."""
+    return np.linalg.pinv(A) @ np.array([1.0, 0.0, 0.0, 0.0])
 
 
 def load_robot(name: str) -> Robot | None:
@@ -80,10 +88,15 @@ def bench(robot: Robot, number: int, repeat: int) -> list[tuple[str, float]]:
         apply_torque(step_data, bb.idx, tau_hold)
         mujoco.mj_forward(m, step_data)
 
+    up = -g / np.linalg.norm(g)
+    lever = np.ones((4, len(r_sc)))
+    lever[1:] = (r_sc - np.outer(r_sc @ up, up)).T          # the sensors' horizontal offsets
     cases = [
         ("direct", lambda: estimation.direct(r.F_s, r.T_s, mask)),
         ("proportional", lambda: estimation.proportional(r.F_s, r.T_s, M, g, r_sc, mask)),
         ("model_only", lambda: estimation.model_only(M, g, r_sc, mask)),
+        ("  its lever shares, closed form", lambda: estimation._lever_shares(lever)),
+        ("  the same by pinv (the SVD it replaced)", lambda: _pinv_shares(lever)),
         ("optimisation", lambda: optimisation(M, g, r_sc, offset, R_sole, half, mask, F_s=r.F_s, T_s=r.T_s)),
         ("tau_gc, all joints", lambda: compensation.gravity_torque(bb.mm, r.anchors, r.axes, r.body_com,
                                                                     r.sensor_pos, F_w, T_w, mask, r.gravity, out)),

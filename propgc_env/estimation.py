@@ -351,8 +351,7 @@ def _model_only(mass, gravity, r, mask, F, T):  # pragma: no cover - compiled
         A[0, c] = 1.0
         for a in range(3):
             A[1 + a, c] = rj[a] - h * up[a]
-    b = np.array([1.0, 0.0, 0.0, 0.0])
-    w = np.linalg.pinv(A) @ b
+    w = _lever_shares(A)
     total = 0.0
     for c in range(k):
         w[c] = max(w[c], 0.0)
@@ -370,6 +369,34 @@ def _model_only(mass, gravity, r, mask, F, T):  # pragma: no cover - compiled
     for c in range(k):
         for a in range(3):
             T[idx[c], a] = -w[c] * moment[a]
+
+
+@njit(cache=True, error_model="numpy")
+def _lever_shares(A):  # pragma: no cover - compiled
+    """``pinv(A) @ [1, 0, 0, 0]`` for the (4, k) system of :func:`_model_only` (row 0 ones, rows
+    1-3 the sensors' horizontal offsets ``p_j`` from the COM). One limb: ``1 / (1 + |p|^2)``.
+    Two limbs in closed form (the env's case, no SVD): with ``d = p1 - p2``, the normal
+    equations give ``(-p2.d, p1.d) / det``, ``det = |d|^2 + |p1 x p2|^2`` (written so that
+    nothing cancels); when ``A`` is rank 1 by pinv's own test (``det <= 1e-30 trace(A^T A)^2``:
+    coincident sensors) pinv's minimum-norm ``1 / (2 + |p1|^2 + |p2|^2)`` each. Three or more:
+    the SVD."""
+    k = A.shape[1]
+    if k == 1:
+        return np.array([1.0 / (1.0 + A[1, 0] ** 2 + A[2, 0] ** 2 + A[3, 0] ** 2)])
+    if k == 2:
+        d0, d1, d2 = A[1, 0] - A[1, 1], A[2, 0] - A[2, 1], A[3, 0] - A[3, 1]
+        x0 = A[2, 0] * A[3, 1] - A[3, 0] * A[2, 1]                  # p1 x p2
+        x1 = A[3, 0] * A[1, 1] - A[1, 0] * A[3, 1]
+        x2 = A[1, 0] * A[2, 1] - A[2, 0] * A[1, 1]
+        det = d0 * d0 + d1 * d1 + d2 * d2 + x0 * x0 + x1 * x1 + x2 * x2
+        a = A[1, 0] ** 2 + A[2, 0] ** 2 + A[3, 0] ** 2
+        c = A[1, 1] ** 2 + A[2, 1] ** 2 + A[3, 1] ** 2
+        if det <= 1e-30 * (2.0 + a + c) ** 2:
+            return np.full(2, 1.0 / (2.0 + a + c))
+        w1 = -(A[1, 1] * d0 + A[2, 1] * d1 + A[3, 1] * d2) / det
+        w2 = (A[1, 0] * d0 + A[2, 0] * d1 + A[3, 0] * d2) / det
+        return np.array([w1, w2])
+    return np.linalg.pinv(A) @ np.array([1.0, 0.0, 0.0, 0.0])
 
 
 class ContactDetector:

@@ -173,6 +173,40 @@ def test_model_only_is_the_lever_rule_and_balances():
     np.testing.assert_allclose(F[:, 2] / (M * 9.81), [0.75, 0.25], atol=1e-9)
 
 
+def _lever_system(P: np.ndarray) -> np.ndarray:
+    A = np.zeros((4, P.shape[1]))
+    A[0], A[1:] = 1.0, P
+    return A
+
+
+def test_the_two_limb_lever_shares_are_pinvs_without_the_svd():
+    """The closed form of _model_only's two-limb least squares (issue 18): equal to numpy's
+    pinv to 1e-12 relative wherever A is not ill-conditioned (cond < 1e4: feet at least a few
+    mm apart), and closer than pinv to the exact rational solution; one and three limbs too;
+    coincident sensors give pinv's minimum-norm split."""
+    from fractions import Fraction
+
+    rng = np.random.default_rng(0)
+    b = np.array([1.0, 0.0, 0.0, 0.0])
+    for k in (1, 2, 3):
+        for _ in range(2000):
+            A = _lever_system(rng.normal(scale=rng.choice([0.01, 0.1, 1.0]), size=(3, k)))
+            if np.linalg.cond(A) >= 1e4:
+                continue
+            ref = np.linalg.pinv(A) @ b
+            np.testing.assert_allclose(est._lever_shares(A), ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+    for _ in range(200):                                  # exact: the normal equations in rationals
+        A = _lever_system(rng.normal(scale=0.1, size=(3, 2)))
+        p1, p2 = ([Fraction(float(x)) for x in A[1:, j]] for j in (0, 1))
+        a, c = sum(x * x for x in p1), sum(x * x for x in p2)
+        ab = sum(x * y for x, y in zip(p1, p2))
+        det = (1 + a) * (1 + c) - (1 + ab) ** 2
+        exact = np.array([float((c - ab) / det), float((a - ab) / det)])
+        assert np.abs(est._lever_shares(A) - exact).max() <= 1e-14 * np.abs(exact).max()
+    same = _lever_system(np.array([[0.03, 0.03], [0.09, 0.09], [-0.7, -0.7]]))
+    np.testing.assert_allclose(est._lever_shares(same), np.linalg.pinv(same) @ b, rtol=1e-12)
+
+
 def test_model_only_ignores_internal_forces_that_the_sensors_see():
     F_s, T_s = balanced_readings(np.random.default_rng(4), internal=30.0)
     F, _ = est.model_only(M, G, R_FEET)
