@@ -2,7 +2,10 @@
 
 Each returns the value as a float (or a pair of floats, or the array it checked) or raises
 ``ValueError`` whose message starts with ``name``, so the caller says which argument or field
-is wrong.
+is wrong. The array checks (:func:`as_float`, :func:`array`, :func:`vector`, :func:`mask`, and
+the compiled :func:`within` that the kernels' own input checks call) are the one home of input
+validation for the estimators, the compensation, the impedance, the optimisation baseline, the
+MuJoCo reader and the backbone.
 
 The physical bounds below keep every product the method forms finite (the largest,
 ``LENGTH * FORCE``, is 1e12): inputs beyond them are refused with the bound in the message
@@ -15,6 +18,7 @@ import math
 from typing import Any, NamedTuple
 
 import numpy as np
+from numba import njit
 
 
 class Bound(NamedTuple):
@@ -115,3 +119,60 @@ def out_buffer(name: str, out: Any, shape: tuple[int, ...]) -> np.ndarray:
                + ("" if out.flags.writeable else ", read-only")) if isinstance(out, np.ndarray) else type(out).__name__
         raise ValueError(f"{name} must be a writeable, C-contiguous float64 array of shape {shape}, got {got}")
     return out
+
+FLOAT_MAX = float(np.finfo(np.float64).max)
+"""The largest float64: the bound of an array check without a physical bound."""
+
+
+def as_float(x, name: str) -> np.ndarray:
+    """``x`` as a float64 array (no copy when it is one), else ValueError naming it."""
+    try:
+        return np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an array of numbers, got {type(x).__name__}") from None
+
+
+def array(x: np.ndarray, shape: tuple[int, ...], name: str, bound: Bound | None = None) -> np.ndarray:
+    """``x`` as a float64 array of ``shape``, finite (and at most ``bound`` in magnitude)."""
+    x = as_float(x, name)
+    if x.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {x.shape}")
+    limit = FLOAT_MAX if bound is None else bound.limit
+    if not within(x, -limit, limit):
+        bad = np.flatnonzero(~np.isfinite(x))
+        if bad.size:
+            raise ValueError(f"{name} has non-finite entries (NaN or inf): {x.flat[bad[0]]} at flat index "
+                             f"{bad[0]} ({bad.size} of {x.size})")
+        raise ValueError(f"{name} must have entries of magnitude <= {bound}, got {np.abs(x).max():g}")
+    return x
+
+
+@njit(cache=True)
+def within(x, low, high):  # pragma: no cover - compiled
+    """Every entry of ``x`` in ``[low, high]`` (NaN fails the comparison)."""
+    for v in x.flat:
+        if not low <= v <= high:
+            return False
+    return True
+
+
+def vector(v: np.ndarray, name: str, bound: Bound | None = None) -> np.ndarray:
+    v = array(v, (3,), name, bound)
+    if not np.linalg.norm(v) > 0.0:
+        raise ValueError(f"{name} must be a non-zero vector")
+    return v
+
+
+def mask(in_contact: np.ndarray | None, m: int, optional: bool = True) -> np.ndarray:
+    """(m,) bool mask; None means every limb when ``optional``, else it is an error."""
+    if in_contact is None:
+        if not optional:
+            raise ValueError(f"in_contact must be given, a ({m},) bool array")
+        return np.ones(m, dtype=bool)
+    try:
+        mask = np.asarray(in_contact, dtype=bool)
+    except (TypeError, ValueError):
+        raise ValueError(f"in_contact must be a ({m},) bool array, got {type(in_contact).__name__}") from None
+    if mask.shape != (m,):
+        raise ValueError(f"in_contact must have shape ({m},), got {mask.shape}")
+    return mask

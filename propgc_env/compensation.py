@@ -5,7 +5,7 @@ Pure numpy. The robot's mass data is a :class:`MassModel` (built from a MuJoCo m
 world- (or any one-) frame arrays of joint anchors and axes, body centres of mass and sensor
 origins. ``tau_gc`` is frame-invariant, so any single frame works for this module.
 
-Sign (DESIGN.md section 1): ``tau_gc_i`` is the joint torque, in the joint's positive
+Sign: ``tau_gc_i`` is the joint torque, in the joint's positive
 direction, that holds the posture statically,
 
     tau_gc_i = -a_i . [ sum_j ((s_j - p_i) x F_j + T_j) + (c_i_above - p_i) x m_i_above g ]
@@ -25,7 +25,6 @@ import numpy as np
 from numba import njit
 
 from . import checks
-from .estimation import _check_array, _check_mask
 
 
 @dataclass(frozen=True)
@@ -58,7 +57,7 @@ class MassModel:
                                  ("below", self.below, (m, nb)), ("compensated", self.compensated, (n,))):
             if arr.shape != shape:
                 raise ValueError(f"MassModel.{name} must have shape {shape}, got {arr.shape}")
-        body_mass = _check_array(self.body_mass, (nb,), "MassModel.body_mass", checks.MASS)
+        body_mass = checks.array(self.body_mass, (nb,), "MassModel.body_mass", checks.MASS)
         if (body_mass < 0).any():
             raise ValueError("MassModel.body_mass must be >= 0")
         for name in ("joint_subtree", "joint_sensor", "below", "compensated"):
@@ -79,8 +78,8 @@ def supported_mass_and_com(mm: MassModel, body_com: np.ndarray, in_contact: np.n
         in_contact: (m,) bool.
     """
     nb, m = len(mm.body_mass), len(mm.below)
-    body_com = _check_array(body_com, (nb, 3), "body_com", checks.LENGTH)
-    in_contact = _check_mask(in_contact, m, optional=False)
+    body_com = checks.array(body_com, (nb, 3), "body_com", checks.LENGTH)
+    in_contact = checks.mask(in_contact, m, optional=False)
     com = np.empty(3)
     M = _supported_mass_and_com(mm.body_mass, mm.below, in_contact, body_com, com)
     if not M > 0.0:
@@ -132,12 +131,12 @@ def gravity_torque(mm: MassModel, anchors: np.ndarray, axes: np.ndarray, body_co
     """
     n, m = mm.joint_sensor.shape
     L = checks.LENGTH
-    args = [_check_array(a, shape, name, bound) for a, shape, name, bound in (
+    args = [checks.array(a, shape, name, bound) for a, shape, name, bound in (
         (anchors, (n, 3), "anchors", L), (axes, (n, 3), "axes", checks.UNIT),
         (body_com, (len(mm.body_mass), 3), "body_com", L), (sensor_pos, (m, 3), "sensor_pos", L),
         (F, (m, 3), "F", checks.FORCE), (T, (m, 3), "T", checks.TORQUE))]
-    gravity = _check_array(gravity, (3,), "gravity", checks.GRAVITY)
-    in_contact = _check_mask(in_contact, m, optional=False)
+    gravity = checks.array(gravity, (3,), "gravity", checks.GRAVITY)
+    in_contact = checks.mask(in_contact, m, optional=False)
     out = np.empty(n) if out is None else checks.out_buffer("out", out, (n,))
     _gravity_torque(mm.body_mass, mm.joint_subtree, mm.joint_sensor, mm.below, mm.compensated,
                     *args, in_contact, gravity, out)

@@ -1,6 +1,6 @@
 """The backbone: impedance + gravity compensation, one control tick at a time.
 
-Data flows one way (DESIGN.md section 5)::
+Data flows one way::
 
     MuJoCo state -> sim.read -> sensor faults -> hold-last-finite -> contact rule
                  -> estimator (base frame) -> compensation (world frame) -> impedance -> torque
@@ -27,10 +27,10 @@ from numba import njit
 from . import checks, estimation
 from .compensation import (MassModel, _gravity_torque, _supported_mass_and_com, gravity_torque,
                            supported_mass_and_com)
-from .estimation import (_check_array, _check_mask, _check_min_ratio, _contact_update, _implausible,
-                         _model_only, _proportional_blend)
+from .estimation import _check_min_ratio, _contact_update, _implausible, _model_only, _proportional_blend
 from .faults import Fault, FaultChain, _apply_faults
 from .filters import _band_pass_step, band_pass_coefficients
+from .frames import to_base, up_load
 from .impedance import impedance_torque
 from .optimisation import optimisation
 from .robots.base import Robot
@@ -337,8 +337,8 @@ class Backbone:
             raise ValueError(f"unknown estimator {name!r}; choose one of {ESTIMATORS}")
         readout.check(self.idx)
         m = len(self.idx.site)
-        F_s = _check_array(F_s, (m, 3), "F_s", checks.FORCE)
-        T_s = _check_array(T_s, (m, 3), "T_s", checks.TORQUE)
+        F_s = checks.array(F_s, (m, 3), "F_s", checks.FORCE)
+        T_s = checks.array(T_s, (m, 3), "T_s", checks.TORQUE)
         g_base = readout.to_base(readout.gravity)
         flags = self.implausible
         if in_contact is None:
@@ -346,7 +346,7 @@ class Backbone:
             np.logical_or(self.contacts.state, flags, out=self.contacts.state)
             in_contact = self.contacts.state.copy()
         else:
-            in_contact = _check_mask(in_contact, m)
+            in_contact = checks.mask(in_contact, m)
         if name == "none":
             zeros = np.zeros((m, 3))
             return Estimate(zeros, zeros, in_contact, np.zeros(len(readout.q)), F_s, T_s, 0.0)
@@ -427,13 +427,12 @@ def _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, 
     m = F_s.shape[0]
     com = np.empty(3)
     M = _supported_mass_and_com(body_mass, below, in_contact, body_com, com)
-    g_base = np.empty(3)
-    r = np.empty((m, 3))
-    for k in range(3):                             # base = R_base^T world
-        g_base[k] = R_base[0, k] * gravity[0] + R_base[1, k] * gravity[1] + R_base[2, k] * gravity[2]
-        for j in range(m):
-            r[j, k] = (R_base[0, k] * (sensor_pos[j, 0] - com[0]) + R_base[1, k] * (sensor_pos[j, 1] - com[1])
-                       + R_base[2, k] * (sensor_pos[j, 2] - com[2]))
+    g_base = to_base(R_base, gravity, np.empty(3))
+    r, d = np.empty((m, 3)), np.empty(3)
+    for j in range(m):                             # r_j = s_j - c, base frame
+        for k in range(3):
+            d[k] = sensor_pos[j, k] - com[k]
+        to_base(R_base, d, r[j])
     F_use, T_use = F_s, T_s
     if implausible.any():
         F_use, T_use = F_s.copy(), T_s.copy()
@@ -488,9 +487,7 @@ def _update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, tor
             for k in range(3):
                 last_F[j, k] = F[j, k]
                 last_T[j, k] = T[j, k]
-    g_base = np.empty(3)
-    for k in range(3):
-        g_base[k] = R_base[0, k] * gravity[0] + R_base[1, k] * gravity[1] + R_base[2, k] * gravity[2]
+    g_base = to_base(R_base, gravity, np.empty(3))
     _implausible(last_F, last_T, max_force, force_limit, torque_limit, implausible)
     _contact_update(last_F, g_base, state, on_force, off_force)
     for j in range(m):
@@ -508,13 +505,12 @@ def _update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, tor
     if band:                                       # Backbone.band_input, then the filter
         _sensor_based_wrenches(False, 1.0, body_mass, below, R_base, last_F, last_T, state, implausible,
                                xipos, sensor_pos, gravity, mass_scale, min_ratio, D_F, D_T)
-        gn = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
-        W = M * gn
-        up_load = 0.0
+        W = M * math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
+        load = 0.0
         for j in range(m):
             if state[j]:
-                up_load -= (D_F[j, 0] * gravity[0] + D_F[j, 1] * gravity[1] + D_F[j, 2] * gravity[2]) / gn
-        scale = W / max(up_load, 0.5 * W) if W > 0.0 else 1.0
+                load += up_load(D_F[j], gravity)
+        scale = W / max(load, 0.5 * W) if W > 0.0 else 1.0
         x = np.zeros((m, 6))
         for j in range(m):
             if state[j]:
@@ -565,7 +561,7 @@ def apply_torque(data: mujoco.MjData, idx: RobotIndex, tau: np.ndarray) -> None:
     """Write joint torques (n,), N·m, finite, to the motors (``ctrl = tau / gear``) of ``data``, an
     ``MjData`` of ``idx``'s robot."""
     check_data(data, idx=idx)
-    data.ctrl[idx.actuator_ids] = _check_array(tau, (len(idx.actuator_ids),), "tau") / idx.gear
+    data.ctrl[idx.actuator_ids] = checks.array(tau, (len(idx.actuator_ids),), "tau") / idx.gear
 
 
 def settle(robot: Robot, seconds: float = 3.0, estimator: str = "direct",

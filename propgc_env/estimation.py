@@ -3,7 +3,7 @@
 Pure numpy: arrays in, arrays out, no MuJoCo. The optimisation baseline lives in
 :mod:`propgc_env.optimisation` (it needs a QP solver and the sole geometry).
 
-Conventions (DESIGN.md section 1), for every function here:
+Conventions, for every function here (and every module that takes wrenches):
 
 * ``m`` contact limbs, each with a 6-axis F/T sensor. ``F_s``, ``T_s`` are ``(m, 3)`` arrays: the
   force (N) and torque (N·m, about the sensor origin) that the **supported part** (everything
@@ -30,6 +30,7 @@ import numpy as np
 from numba import njit
 
 from . import checks
+from .frames import up_load
 
 E_HAT = np.full(3, 1.0 / math.sqrt(3.0))
 """The unit vector [1, 1, 1]/sqrt(3) that Eq. 16 rotates the sensor sums onto."""
@@ -73,7 +74,7 @@ def rotation_onto_e_hat(phi: np.ndarray) -> np.ndarray:
         (3, 3) rotation matrix.
     """
     R = np.empty((3, 3))
-    _rotation_onto_e_hat(_check_array(phi, (3,), "phi", _PHI_BOUND), R)
+    _rotation_onto_e_hat(checks.array(phi, (3,), "phi", _PHI_BOUND), R)
     return R
 
 
@@ -123,10 +124,9 @@ def load_shares(F_s: np.ndarray, gravity: np.ndarray, in_contact: np.ndarray) ->
 
 @njit(cache=True, error_model="numpy")
 def _load_shares(F_s, gravity, mask, w):  # pragma: no cover - compiled
-    gn = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
     total, n = 0.0, 0
     for j in range(F_s.shape[0]):
-        load = -(F_s[j, 0] * gravity[0] + F_s[j, 1] * gravity[1] + F_s[j, 2] * gravity[2]) / gn
+        load = up_load(F_s[j], gravity)
         w[j] = max(load, 0.0) if mask[j] else 0.0
         total += w[j]
         n += mask[j]
@@ -241,7 +241,7 @@ def _check_proportional(F_s, T_s, supported_mass, gravity, com_to_sensor, in_con
     ``(F_s, T_s, mask, mass_scale * supported_mass, gravity, r, min_ratio)``."""
     F_s, T_s, mask = _check_wrenches(F_s, T_s, in_contact)
     gravity = _check_gravity(gravity)
-    r = _check_array(com_to_sensor, F_s.shape, "com_to_sensor", checks.LENGTH)
+    r = checks.array(com_to_sensor, F_s.shape, "com_to_sensor", checks.LENGTH)
     supported_mass = checks.at_most("supported_mass", supported_mass, checks.MASS)
     mass = checks.at_most("mass_scale * supported_mass", checks.non_negative("mass_scale", mass_scale)
                           * supported_mass, checks.MASS)
@@ -319,11 +319,11 @@ def model_only(supported_mass: float, gravity: np.ndarray, com_to_sensor: np.nda
         (F, T): (m, 3) wrenches on the supported part satisfying Eq. 8 and Eq. 11.
     """
     gravity = _check_gravity(gravity)
-    r = _as_float(com_to_sensor, "com_to_sensor")
+    r = checks.as_float(com_to_sensor, "com_to_sensor")
     if r.ndim != 2 or r.shape[1] != 3:
         raise ValueError(f"com_to_sensor must have shape (m, 3), got {r.shape}")
-    r = _check_array(r, r.shape, "com_to_sensor", checks.LENGTH)
-    mask = _check_mask(in_contact, len(r))
+    r = checks.array(r, r.shape, "com_to_sensor", checks.LENGTH)
+    mask = checks.mask(in_contact, len(r))
     supported_mass = checks.at_most("supported_mass", supported_mass, checks.MASS)
     F = np.zeros_like(r)
     T = np.zeros_like(r)
@@ -335,7 +335,6 @@ def model_only(supported_mass: float, gravity: np.ndarray, com_to_sensor: np.nda
 def _model_only(mass, gravity, r, mask, F, T):  # pragma: no cover - compiled
     """The lever-rule split of :func:`model_only` for finite inputs, into (m, 3) ``F``, ``T``
     (zero where not in contact; all zero when no limb is, or gravity is zero)."""
-    m = r.shape[0]
     F[:] = 0.0
     T[:] = 0.0
     idx = np.flatnonzero(mask)
@@ -427,13 +426,13 @@ class ContactDetector:
 
     def reset(self, in_contact: np.ndarray | None = None) -> None:
         """Clear the state (no contact) or set it to ``in_contact``, an (m,) bool mask."""
-        self._state[:] = False if in_contact is None else _check_mask(in_contact, len(self._state))
+        self._state[:] = False if in_contact is None else checks.mask(in_contact, len(self._state))
 
     def update(self, F_s: np.ndarray, gravity: np.ndarray) -> np.ndarray:
         """New (m,) contact mask from (m, 3) sensor forces (N; NaN rows keep their state) and the
         (3,) gravity vector (m/s², the readings' frame, finite, non-zero, at most
         :data:`checks.GRAVITY`)."""
-        F_s = _as_float(F_s, "F_s")
+        F_s = checks.as_float(F_s, "F_s")
         if F_s.shape != (len(self._state), 3):
             raise ValueError(f"F_s must have shape ({len(self._state)}, 3), got {F_s.shape}")
         _contact_update(F_s, _check_gravity(gravity), self._state, self.on_force, self.off_force)
@@ -442,9 +441,8 @@ class ContactDetector:
 
 @njit(cache=True, error_model="numpy")
 def _contact_update(F_s, gravity, state, on_force, off_force):  # pragma: no cover - compiled
-    gn = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
     for j in range(F_s.shape[0]):
-        load = -(F_s[j, 0] * gravity[0] + F_s[j, 1] * gravity[1] + F_s[j, 2] * gravity[2]) / gn
+        load = up_load(F_s[j], gravity)
         if load > on_force:          # NaN compares False both ways: the state is kept
             state[j] = True
         elif load < off_force:
@@ -523,51 +521,11 @@ def startup_mass_scale(t: float, t_start: float, t_end: float, initial: float = 
 
 
 _PHI_BOUND = checks.Bound(1e150, "")
-_FLOAT_MAX = float(np.finfo(np.float64).max)
-
-
-def _as_float(x, name: str) -> np.ndarray:
-    """``x`` as a float64 array (no copy when it is one), else ValueError naming it."""
-    try:
-        return np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be an array of numbers, got {type(x).__name__}") from None
-
-
-def _check_array(x: np.ndarray, shape: tuple[int, ...], name: str, bound: checks.Bound | None = None) -> np.ndarray:
-    """``x`` as a float64 array of ``shape``, finite (and at most ``bound`` in magnitude)."""
-    x = _as_float(x, name)
-    if x.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {x.shape}")
-    limit = _FLOAT_MAX if bound is None else bound.limit
-    if not _within(x, -limit, limit):
-        bad = np.flatnonzero(~np.isfinite(x))
-        if bad.size:
-            raise ValueError(f"{name} has non-finite entries (NaN or inf): {x.flat[bad[0]]} at flat index "
-                             f"{bad[0]} ({bad.size} of {x.size})")
-        raise ValueError(f"{name} must have entries of magnitude <= {bound}, got {np.abs(x).max():g}")
-    return x
-
-
-@njit(cache=True)
-def _within(x, low, high):  # pragma: no cover - compiled
-    """Every entry of ``x`` in ``[low, high]`` (NaN fails the comparison)."""
-    for v in x.flat:
-        if not low <= v <= high:
-            return False
-    return True
-
-
-def _check_vector(v: np.ndarray, name: str, bound: checks.Bound | None = None) -> np.ndarray:
-    v = _check_array(v, (3,), name, bound)
-    if not np.linalg.norm(v) > 0.0:
-        raise ValueError(f"{name} must be a non-zero vector")
-    return v
 
 
 def _check_gravity(gravity: np.ndarray) -> np.ndarray:
     """(3,) gravity, m/s², finite, non-zero, entries at most :data:`checks.GRAVITY`."""
-    return _check_vector(gravity, "gravity", checks.GRAVITY)
+    return checks.vector(gravity, "gravity", checks.GRAVITY)
 
 
 def _check_min_ratio(min_ratio: float) -> float:
@@ -578,26 +536,11 @@ def _check_min_ratio(min_ratio: float) -> float:
     return value
 
 
-def _check_mask(in_contact: np.ndarray | None, m: int, optional: bool = True) -> np.ndarray:
-    """(m,) bool mask; None means every limb when ``optional``, else it is an error."""
-    if in_contact is None:
-        if not optional:
-            raise ValueError(f"in_contact must be given, a ({m},) bool array")
-        return np.ones(m, dtype=bool)
-    try:
-        mask = np.asarray(in_contact, dtype=bool)
-    except (TypeError, ValueError):
-        raise ValueError(f"in_contact must be a ({m},) bool array, got {type(in_contact).__name__}") from None
-    if mask.shape != (m,):
-        raise ValueError(f"in_contact must have shape ({m},), got {mask.shape}")
-    return mask
-
-
 def _check_wrenches(F_s, T_s, in_contact) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(m, 3) readings within :data:`checks.FORCE` / :data:`checks.TORQUE`, and the (m,) mask."""
-    F_s = _as_float(F_s, "F_s")
+    F_s = checks.as_float(F_s, "F_s")
     if F_s.ndim != 2 or F_s.shape[1] != 3 or F_s.shape[0] == 0:
         raise ValueError(f"F_s must have shape (m, 3) with m >= 1, got {F_s.shape}")
-    F_s = _check_array(F_s, F_s.shape, "F_s", checks.FORCE)
-    T_s = _check_array(T_s, F_s.shape, "T_s", checks.TORQUE)
-    return F_s, T_s, _check_mask(in_contact, len(F_s))
+    F_s = checks.array(F_s, F_s.shape, "F_s", checks.FORCE)
+    T_s = checks.array(T_s, F_s.shape, "T_s", checks.TORQUE)
+    return F_s, T_s, checks.mask(in_contact, len(F_s))

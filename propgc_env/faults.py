@@ -2,7 +2,7 @@
 
 A reading is ``F`` of shape ``(m, 3)`` in N and ``T`` of shape ``(m, 3)`` in N·m: one row per
 sensor, each the wrench the supported part receives through that sensor, in the robot's base
-frame (DESIGN.md section 1). A fault maps a reading to a faulty one:
+frame (the conventions of :mod:`propgc_env.estimation`). A fault maps a reading to a faulty one:
 
     F_bad, T_bad = fault.apply(F, T, rng)
 

@@ -23,18 +23,18 @@ from __future__ import annotations
 import numpy as np
 
 from . import checks
-from .estimation import _FLOAT_MAX, _as_float, _within
 
 
-def _per_joint(name: str, value, n: int, low: float = -_FLOAT_MAX, high: float = _FLOAT_MAX) -> np.ndarray:
+def _per_joint(name: str, value, n: int, low: float = -checks.FLOAT_MAX,
+               high: float = checks.FLOAT_MAX) -> np.ndarray:
     """``value`` as a float scalar or ``(n,)`` array with every entry in ``[low, high]`` (by
     default: finite); else ValueError naming it."""
-    arr = _as_float(value, name)
+    arr = checks.as_float(value, name)
     if arr.ndim and arr.shape != (n,):
         raise ValueError(f"{name} must be a scalar or of shape ({n},), got shape {arr.shape}")
-    if not _within(arr, low, high):
-        need = (f">= {low:g} (inf: unlimited)" if high > _FLOAT_MAX
-                else "finite" + (f" and >= {low:g}" if low > -_FLOAT_MAX else ""))
+    if not checks.within(arr, low, high):
+        need = (f">= {low:g} (inf: unlimited)" if high > checks.FLOAT_MAX
+                else "finite" + (f" and >= {low:g}" if low > -checks.FLOAT_MAX else ""))
         bad = arr[~((arr >= low) & (arr <= high))] if arr.ndim else arr.ravel()
         raise ValueError(f"{name} must be {need}, got {bad[:3].tolist()}{' ...' if bad.size > 3 else ''}")
     return arr
@@ -58,7 +58,7 @@ def impedance_torque(q, qd, q_des, qd_des, kp, kd, out: np.ndarray | None = None
         ``tau_imp``, shape ``(n,)``, N·m, positive along MuJoCo's joint axis. This is minus
         the paper's Eq. 1 (see the module docstring).
     """
-    q = _as_float(q, "q")
+    q = checks.as_float(q, "q")
     if q.ndim != 1:
         raise ValueError(f"q must have shape (n,), got {q.shape}")
     n = len(q)
@@ -90,7 +90,7 @@ def motor_torque(tau_imp, tau_gc, limit, out: np.ndarray | None = None) -> np.nd
     Returns:
         ``tau_m``, shape ``(n,)``, N·m.
     """
-    tau_imp = _as_float(tau_imp, "tau_imp")
+    tau_imp = checks.as_float(tau_imp, "tau_imp")
     if tau_imp.ndim != 1:
         raise ValueError(f"tau_imp must have shape (n,), got {tau_imp.shape}")
     n = len(tau_imp)
@@ -104,6 +104,6 @@ def motor_torque(tau_imp, tau_gc, limit, out: np.ndarray | None = None) -> np.nd
 
 def _finite_result(name: str, value: np.ndarray, inputs: str) -> np.ndarray:
     """``value`` if finite, else ValueError: finite inputs whose result overflowed."""
-    if not _within(value, -_FLOAT_MAX, _FLOAT_MAX):
+    if not checks.within(value, -checks.FLOAT_MAX, checks.FLOAT_MAX):
         raise ValueError(f"{name} overflows (not finite): {inputs} too large")
     return value

@@ -2,7 +2,7 @@
 
 The paper's refs [13] (Lee & Goswami 2010) and [14] (Ott et al. 2011) distribute the weight over
 the feet by optimisation under contact limits; the paper names it as future work. This module is
-that baseline, in the conventions of :mod:`propgc_env.estimation` (DESIGN.md section 1): ``(m, 3)``
+that baseline, in the conventions of :mod:`propgc_env.estimation`: ``(m, 3)``
 arrays, base frame, the wrench the **supported part** receives through each sensor, at the
 sensor origin. Pure numpy plus a small dense QP solver, no MuJoCo.
 
@@ -49,7 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .estimation import _check_array, _check_mask, _check_vector
+from . import checks
 
 try:  # DAQP is the preferred solver; SLSQP (SciPy) stands in when it is missing.
     import daqp as _daqp
@@ -118,7 +118,7 @@ def contact_limits(sole_offset: np.ndarray, sole_rotation: np.ndarray, sole_half
     offset = np.asarray(sole_offset, dtype=float)
     if offset.ndim != 2 or offset.shape[1] != 3 or offset.shape[0] == 0:
         raise ValueError(f"sole_offset must have shape (m, 3) with m >= 1, got {offset.shape}")
-    offset = _check_array(offset, offset.shape, "sole_offset")
+    offset = checks.array(offset, offset.shape, "sole_offset")
     R, half = _check_soles(sole_rotation, sole_half_extent, len(offset))
     mu, min_normal = _check_limits(mu, min_normal)
     return _limits(offset, R, half, mu, min_normal, bool(yaw_friction))
@@ -154,21 +154,21 @@ def optimisation_result(supported_mass: float, gravity: np.ndarray, com_to_senso
     Returns:
         :class:`OptimisationResult`; ``F``, ``T`` are always finite.
     """
-    gravity = _check_vector(gravity, "gravity")
+    gravity = checks.vector(gravity, "gravity")
     r = np.asarray(com_to_sensor, dtype=float)
     if r.ndim != 2 or r.shape[1] != 3 or r.shape[0] == 0:
         raise ValueError(f"com_to_sensor must have shape (m, 3) with m >= 1, got {r.shape}")
-    r = _check_array(r, r.shape, "com_to_sensor")
+    r = checks.array(r, r.shape, "com_to_sensor")
     m = len(r)
-    offset = _check_array(sole_offset, (m, 3), "sole_offset")
+    offset = checks.array(sole_offset, (m, 3), "sole_offset")
     R, half = _check_soles(sole_rotation, sole_half_extent, m)
-    mask = _check_mask(in_contact, m)
+    mask = checks.mask(in_contact, m)
     mu, min_normal = _check_limits(mu, min_normal)
     if (F_s is None) != (T_s is None):
         raise ValueError("pass both F_s and T_s, or neither")
     if F_s is not None:
-        F_s = _check_array(F_s, (m, 3), "F_s")
-        T_s = _check_array(T_s, (m, 3), "T_s")
+        F_s = checks.array(F_s, (m, 3), "F_s")
+        T_s = checks.array(T_s, (m, 3), "T_s")
     if not (math.isfinite(supported_mass) and supported_mass >= 0.0):
         raise ValueError(f"supported_mass must be finite and >= 0, got {supported_mass}")
     for name, value, positive in (("sensor_weight", sensor_weight, True),
@@ -368,12 +368,12 @@ def _satisfies(x, A, b, C, d) -> bool:
 
 
 def _check_soles(sole_rotation, sole_half_extent, m):
-    R = _check_array(sole_rotation, (m, 3, 3), "sole_rotation")
+    R = checks.array(sole_rotation, (m, 3, 3), "sole_rotation")
     err = np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max()
     if err > 1e-6 or (np.linalg.det(R) <= 0.0).any():
         raise ValueError(f"sole_rotation must hold rotation matrices (orthonormal, det +1); "
                          f"|R^T R - I| = {err:.3g}")
-    half = _check_array(sole_half_extent, (m, 2), "sole_half_extent")
+    half = checks.array(sole_half_extent, (m, 2), "sole_half_extent")
     if (half < 0.0).any():
         raise ValueError(f"sole_half_extent must be >= 0, got {half.tolist()}")
     return R, half

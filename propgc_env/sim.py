@@ -26,7 +26,6 @@ from numba import boolean, float64, int64, njit
 
 from . import checks
 from .compensation import MassModel
-from .estimation import _FLOAT_MAX, _check_array, _within
 from .robots.base import Robot, subtree_mask
 
 INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -157,7 +156,7 @@ class Readout:
 
     def _check_fields(self, robot: str, n: int, m: int, nb: int) -> None:
         """:meth:`check` field by field: raises naming the first bad field."""
-        L, U, finite = checks.LENGTH, checks.UNIT, checks.Bound(_FLOAT_MAX, "")
+        L, U, finite = checks.LENGTH, checks.UNIT, checks.Bound(checks.FLOAT_MAX, "")
         fields = [("R_base", (3, 3), U), ("x_base", (3,), L), ("F_s", (m, 3), None), ("T_s", (m, 3), None),
                   ("sensor_pos", (m, 3), L), ("anchors", (n, 3), L), ("axes", (n, 3), U), ("body_com", (nb, 3), L),
                   ("gravity", (3,), checks.GRAVITY), ("q", (n,), finite), ("qd", (n,), finite)]
@@ -170,7 +169,7 @@ class Readout:
                 raise ValueError(f"readout.{name} must be a float64 array of shape {shape} (robot {robot!r}), "
                                  f"got {got}")
             if bound is not None:
-                _check_array(a, shape, f"readout.{name}", bound)
+                checks.array(a, shape, f"readout.{name}", bound)
         if not self.gravity.any():
             raise ValueError("readout.gravity must be a non-zero vector")
 
@@ -195,18 +194,19 @@ def _readout_ok(R_base, x_base, F_s, T_s, sensor_pos, anchors, axes, body_com, g
     shapes = (R_base.shape == (3, 3) and x_base.shape[0] == 3 and F_s.shape == (m, 3) and T_s.shape == (m, 3)
               and sensor_pos.shape == (m, 3) and anchors.shape == (n, 3) and axes.shape == (n, 3)
               and body_com.shape == (nb, 3) and gravity.shape[0] == 3 and q.shape[0] == n and qd.shape[0] == n)
-    L, U, F = length, unit, _FLOAT_MAX
-    return (shapes and _within(R_base, -U, U) and _within(x_base, -L, L) and _within(sensor_pos, -L, L)
-            and _within(anchors, -L, L) and _within(axes, -U, U) and _within(body_com, -L, L)
-            and _within(gravity, -g, g) and gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2 > 0.0
-            and _within(q, -F, F) and _within(qd, -F, F))
+    L, U, F = length, unit, checks.FLOAT_MAX
+    return (shapes and checks.within(R_base, -U, U) and checks.within(x_base, -L, L)
+            and checks.within(sensor_pos, -L, L) and checks.within(anchors, -L, L)
+            and checks.within(axes, -U, U) and checks.within(body_com, -L, L)
+            and checks.within(gravity, -g, g) and gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2 > 0.0
+            and checks.within(q, -F, F) and checks.within(qd, -F, F))
 
 
 @njit(boolean(_M2, float64[:, :, :], int64, float64, float64), cache=True)
 def _soles_ok(sole_pos, sole_rotation, m, length, unit):  # pragma: no cover - compiled
     """The sole frames' part of :meth:`Readout.check`."""
     return (sole_pos.shape == (m, 3) and sole_rotation.shape == (m, 3, 3)
-            and _within(sole_pos, -length, length) and _within(sole_rotation, -unit, unit))
+            and checks.within(sole_pos, -length, length) and checks.within(sole_rotation, -unit, unit))
 
 
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, robot: str) -> int:
@@ -390,7 +390,7 @@ def apply_body_forces(data: mujoco.MjData, bodies: np.ndarray, forces: np.ndarra
     if not (ids.ndim == 1 and (ids.dtype.kind in "iu" or ids.size == 0) and ((ids >= 0) & (ids < nbody)).all()
             and len(np.unique(ids)) == len(ids)):
         raise ValueError(f"bodies must be distinct integer body ids in [0, {nbody}), got {bodies!r}")
-    forces = _check_array(forces, (len(ids), 3), "forces", checks.FORCE)
+    forces = checks.array(forces, (len(ids), 3), "forces", checks.FORCE)
     ids = ids.astype(np.intp)
     data.xfrc_applied[ids, :3] = forces
     data.xfrc_applied[ids, 3:] = 0.0

@@ -1,4 +1,4 @@
-"""The estimators' stated properties (DESIGN.md section 3, oracles 2, 3, 5), on synthetic data."""
+"""The estimators' stated properties (the paper's and our own: balance, scale invariance, fallbacks), on synthetic data."""
 
 import math
 

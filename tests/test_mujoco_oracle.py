@@ -1,4 +1,4 @@
-"""Estimators + compensation held against MuJoCo's own dynamics (DESIGN.md section 3, oracle 1,
+"""Estimators + compensation held against MuJoCo's own dynamics (oracles 1,
 3 and 4): in a settled static state, tau_gc must equal the torque that holds the state,
 ``qfrc_bias - qfrc_constraint - J^T xfrc`` on the actuated joints (sim.static_joint_torque).
 

@@ -19,7 +19,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 import propgc_env  # noqa: F401  (registers the env)
-from propgc_env import robots, sim
+from propgc_env import robots
 from propgc_env.controller import Backbone, apply_torque
 from propgc_env.robots.loader import ConvertedActuatorsWarning, RobotFileError
 from conftest import SHARED_ROBOTS, require_jvrc1

@@ -1,4 +1,4 @@
-"""The keywords of ``HumanoidBalance-v1`` (and ``-v0``), typed and checked once.
+"""The keywords of ``HumanoidBalance`` (every version: v0-v3 differ only in defaults), typed and checked once.
 
 :class:`EnvConfig` holds every constructor keyword of
 :class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv` with its default; building one
@@ -24,7 +24,7 @@ from ..controller import ESTIMATORS, direct_band
 from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO, DynamicGains, ImpedanceRatios
 from ..sim import INTEGRATORS
-from .reward import SIGMA_POSTURE
+from .reward import REWARD_TERMS, SIGMA_POSTURE
 from .scenario import ScenarioConfig
 
 RENDER_MODES = ("human", "rgb_array")
@@ -43,8 +43,6 @@ as ratios of its stiff gains (``gains.ImpedanceRatios``, ``HumanoidBalance-v0``)
 ROBOT_BAND = "robot"
 """``direct_band_hz`` value: the robot file's band (``RobotConfig.direct_band_hz``), v3's default."""
 
-REWARD_WEIGHTS = ("posture", "upright", "com", "feet", "torque", "action_rate")
-"""Reward terms with a ``<term>_weight`` keyword (the manual's Rewards table)."""
 
 
 @dataclass(frozen=True)
@@ -128,7 +126,7 @@ class EnvConfig:
         put("impedance_kp_ratio", checks.non_negative("impedance_kp_ratio", self.impedance_kp_ratio))
         put("impedance_kd_ratio", checks.non_negative("impedance_kd_ratio", self.impedance_kd_ratio))
         put("posture_sigma", checks.positive("posture_sigma", self.posture_sigma))
-        for term in REWARD_WEIGHTS:
+        for term in REWARD_TERMS:
             name = f"{term}_weight"
             w = checks.finite(name, getattr(self, name))
             if abs(w) > MAX_REWARD_WEIGHT:
@@ -165,8 +163,8 @@ class EnvConfig:
 
     @property
     def weights(self) -> dict[str, float]:
-        """Reward term -> weight, in the order of :data:`REWARD_WEIGHTS`."""
-        return {term: getattr(self, f"{term}_weight") for term in REWARD_WEIGHTS}
+        """Reward term -> weight, in the order of :data:`REWARD_TERMS`."""
+        return {term: getattr(self, f"{term}_weight") for term in REWARD_TERMS}
 
     @property
     def impedance(self) -> DynamicGains | ImpedanceRatios:
@@ -218,7 +216,8 @@ class Rates:
                    max_episode_steps=max(1, int(round(config.max_episode_seconds * config.policy_hz))))
 
 
-_REALS = ("action_scale", "posture_sigma", "stiffness_ratio", "damping_time", "blend_weight", "impedance_kp_ratio", "impedance_kd_ratio", *(f"{t}_weight" for t in REWARD_WEIGHTS),
+_REALS = ("action_scale", "posture_sigma", "stiffness_ratio", "damping_time", "blend_weight", "impedance_kp_ratio",
+          "impedance_kd_ratio", *(f"{t}_weight" for t in REWARD_TERMS),
           "fall_height_ratio", "fall_tilt", "max_episode_seconds", "reset_noise_scale")
 """Keywords that must be real numbers (``timestep`` too, where not None)."""
 

@@ -324,19 +324,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         timestep: float | None = None,
         integrator: str | None = None,
     ):
-        kwargs = dict(
-            robot=robot, backbone=backbone, scenario=scenario, backbone_hz=backbone_hz, policy_hz=policy_hz,
-            action_scale=action_scale, action_groups=action_groups, compliant_groups=compliant_groups,
-            gain_rule=gain_rule, stiffness_ratio=stiffness_ratio, damping_time=damping_time,
-            impedance_kp_ratio=impedance_kp_ratio, impedance_kd_ratio=impedance_kd_ratio, blend_weight=blend_weight,
-            direct_band_hz=direct_band_hz,
-            posture_weight=posture_weight, posture_sigma=posture_sigma, upright_weight=upright_weight, com_weight=com_weight,
-            feet_weight=feet_weight, torque_weight=torque_weight, action_rate_weight=action_rate_weight,
-            fall_height_ratio=fall_height_ratio, fall_tilt=fall_tilt, max_episode_seconds=max_episode_seconds,
-            reset_noise_scale=reset_noise_scale, diagnostics=diagnostics, privileged_obs=privileged_obs,
-            render_mode=render_mode, width=width, height=height, camera=camera, timestep=timestep,
-            integrator=integrator,
-        )
+        kwargs = {name: value for name, value in locals().items() if name not in ("self", "__class__")}
         EzPickle.__init__(self, **kwargs)
         self.config = cfg = EnvConfig(**kwargs)              # every keyword checked here
         self.render_mode = cfg.render_mode

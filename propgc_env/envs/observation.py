@@ -1,4 +1,4 @@
-"""The policy observation of ``HumanoidBalance-v0``, in one compiled call per env step.
+"""The policy observation of ``HumanoidBalance`` (every version), in one compiled call per env step.
 
 The layout and scales are the manual's Observation table (the class docstring of
 :class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv`); this module holds the scales and
@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from ..frames import to_base
 
 VEL_SCALE = 0.1
 """Joint velocities enter the observation times this (rad/s -> O(1))."""
@@ -60,11 +62,12 @@ def observation(qpos, qvel, qpos_ids, dof_ids, q_nom, xmat, base, gravity, gyro_
     for k in range(3):
         out[i + k] = gyro_src[gyro_idx[k]]
     i += 3
+    g_base = to_base(R, gravity, np.empty(3))
     for k in range(3):
         if acc_idx.shape[0]:
             out[i + k] = acc_src[acc_idx[k]] / STANDARD_GRAVITY
         else:                                     # the static specific force, -R^T g
-            out[i + k] = -(R[0, k] * gravity[0] + R[1, k] * gravity[1] + R[2, k] * gravity[2]) / STANDARD_GRAVITY
+            out[i + k] = -g_base[k] / STANDARD_GRAVITY
     i += 3
     for j in range(m):
         for k in range(3):

@@ -1,4 +1,4 @@
-"""The reward terms of ``HumanoidBalance-v0``, in one compiled call per env step.
+"""The reward terms of ``HumanoidBalance`` (every version), in one compiled call per env step.
 
 The formulas are the manual's Reward table (the class docstring of
 :class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv`); ``tests/test_envs.py`` holds
@@ -10,10 +10,14 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
+from ..frames import to_base, up_load
+
 REWARD_TERMS = ("posture", "upright", "com", "feet", "torque", "action_rate")
-"""The terms, in the order of the kernel's output and of ``info["reward_terms"]``."""
+"""The terms, in the order of the kernel's output and of ``info["reward_terms"]``; each has a
+``<term>_weight`` env keyword (the manual's Rewards table, ``EnvConfig``)."""
 
 SIGMA_POSTURE = 0.2     # rad, RMS set-point error of the action joints (the default of the env's posture_sigma)
 SIGMA_TILT = 0.2        # rad, torso tilt from vertical
@@ -29,14 +33,9 @@ CONTACT_FRACTION = 0.05
 def true_contact(F_s, xmat, base, gravity, weight, contact):  # pragma: no cover - compiled
     """(m,) bool into ``contact``: the load each (unfaulted) sensor force ``F_s`` (m, 3, base
     frame, N) carries against gravity exceeds ``CONTACT_FRACTION`` of ``weight`` (N)."""
-    R = xmat[base].reshape(3, 3)
-    gn = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
+    g_base = to_base(xmat[base].reshape(3, 3), gravity, np.empty(3))
     for j in range(F_s.shape[0]):
-        load = 0.0
-        for k in range(3):                        # up, base frame: -R^T g / |g|
-            up = -(R[0, k] * gravity[0] + R[1, k] * gravity[1] + R[2, k] * gravity[2]) / gn
-            load += F_s[j, k] * up
-        contact[j] = load > CONTACT_FRACTION * weight
+        contact[j] = up_load(F_s[j], g_base) > CONTACT_FRACTION * weight
 
 
 @njit(cache=True, error_model="numpy")
