@@ -311,14 +311,9 @@ class Backbone:
         ``readout`` must be of this backbone's robot (:meth:`Readout.check`)."""
         readout.check(self.idx)
         F, T = self.faults.apply(readout.F_s, readout.T_s, self._rng)
-        if np.isfinite(F).all() and np.isfinite(T).all():      # the common case, fast
-            np.copyto(self._last_F, F)
-            np.copyto(self._last_T, T)
-        else:
-            ok = np.isfinite(F).all(axis=1) & np.isfinite(T).all(axis=1)
-            self._last_F[ok] = F[ok]
-            self._last_T[ok] = T[ok]
-            F, T = self._last_F.copy(), self._last_T.copy()
+        _hold_last_finite(np.ascontiguousarray(F, dtype=float), np.ascontiguousarray(T, dtype=float),
+                          self._last_F, self._last_T)
+        F, T = self._last_F.copy(), self._last_T.copy()
         _implausible(self._last_F, self._last_T, self._max_force, self.force_limit, self.torque_limit,
                      self.implausible)
         return F, T
@@ -365,10 +360,7 @@ class Backbone:
         if name == "model_only":
             F_b, T_b = estimation.model_only(self.mass_scale * M, g_base, r, in_contact)
         else:
-            F_use, T_use = F_s, T_s
-            if flags.any():                          # implausible limbs: the model's wrench
-                F_m, T_m = estimation.model_only(self.mass_scale * M, g_base, r, in_contact)
-                F_use, T_use = np.where(flags[:, None], F_m, F_s), np.where(flags[:, None], T_m, T_s)
+            F_use, T_use = _substitute_implausible(F_s, T_s, flags, self.mass_scale * M, g_base, r, in_contact)
             F_b, T_b = self._optimisation(readout, F_use, T_use, M * self.mass_scale, g_base, r, in_contact)
         M *= self.mass_scale
         F_w, T_w = readout.to_world(F_b), readout.to_world(T_b)
@@ -417,6 +409,38 @@ def _sensor_based_tau_gc(proportional, weight, body_mass, below, joint_subtree, 
 
 
 @njit(cache=True, error_model="numpy")
+def _hold_last_finite(F, T, last_F, last_T):  # pragma: no cover - compiled
+    """The hold of :meth:`Backbone.sense` and :meth:`Backbone.update`: each sensor whose reading
+    (a row of ``F``, ``T``, (m, 3)) is finite becomes the held one (``last_F``, ``last_T``);
+    a sensor with any non-finite component keeps its last finite reading."""
+    for j in range(F.shape[0]):
+        finite = True
+        for k in range(3):
+            finite = finite and math.isfinite(F[j, k]) and math.isfinite(T[j, k])
+        if finite:
+            for k in range(3):
+                last_F[j, k] = F[j, k]
+                last_T[j, k] = T[j, k]
+
+
+@njit(cache=True, error_model="numpy")
+def _substitute_implausible(F_s, T_s, implausible, mass, g_base, r, in_contact):  # pragma: no cover
+    """``(F_use, T_use)``: the base-frame readings with each ``implausible`` limb's replaced by
+    the model's lever-rule wrench (:func:`estimation.model_only` with ``mass``, the base-frame
+    gravity ``g_base`` and ``r_j = s_j - c``); new arrays, the inputs untouched. The one copy of
+    this step for the compiled tick and :meth:`Backbone.estimate`."""
+    F_use, T_use = F_s.copy(), T_s.copy()
+    if implausible.any():
+        m = F_s.shape[0]
+        F_m, T_m = np.empty((m, 3)), np.empty((m, 3))
+        _model_only(mass, g_base, r, in_contact, F_m, T_m)
+        for j in range(m):
+            if implausible[j]:
+                F_use[j], T_use[j] = F_m[j], T_m[j]
+    return F_use, T_use
+
+
+@njit(cache=True, error_model="numpy")
 def _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, T_s, in_contact, implausible,
                            body_com, sensor_pos, gravity, mass_scale, min_ratio, F_w, T_w):  # pragma: no cover
     """The contact wrenches of the direct (``proportional`` False) or proportional estimators
@@ -433,14 +457,7 @@ def _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, 
         for k in range(3):
             d[k] = sensor_pos[j, k] - com[k]
         to_base(R_base, d, r[j])
-    F_use, T_use = F_s, T_s
-    if implausible.any():
-        F_use, T_use = F_s.copy(), T_s.copy()
-        F_m, T_m = np.empty((m, 3)), np.empty((m, 3))
-        _model_only(M * mass_scale, g_base, r, in_contact, F_m, T_m)
-        for j in range(m):
-            if implausible[j]:
-                F_use[j], T_use[j] = F_m[j], T_m[j]
+    F_use, T_use = _substitute_implausible(F_s, T_s, implausible, M * mass_scale, g_base, r, in_contact)
     F_b, T_b = np.empty((m, 3)), np.empty((m, 3))
     if proportional:
         M *= mass_scale
@@ -479,14 +496,7 @@ def _update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, tor
     T[:] = T_raw
     _apply_faults(kinds, rows, params, ring, offset, capacity, count, normals, uniforms, F, T)
     m, n = F.shape[0], joint_ids.shape[0]
-    for j in range(m):
-        finite = True
-        for k in range(3):
-            finite = finite and math.isfinite(F[j, k]) and math.isfinite(T[j, k])
-        if finite:
-            for k in range(3):
-                last_F[j, k] = F[j, k]
-                last_T[j, k] = T[j, k]
+    _hold_last_finite(F, T, last_F, last_T)
     g_base = to_base(R_base, gravity, np.empty(3))
     _implausible(last_F, last_T, max_force, force_limit, torque_limit, implausible)
     _contact_update(last_F, g_base, state, on_force, off_force)
