@@ -449,3 +449,29 @@ def test_render_rgb_array_shows_the_robot():
     assert frame.std() > 5                               # not a blank image
     env.close()
     env.close()                                          # closing twice is allowed
+
+
+def test_the_privileged_fault_layout_is_one_table_every_kind_is_in_it_and_each_column_reads_its_fault():
+    """FAULT_ENCODING (issue 17): every fault kind the scenarios can draw has its columns; the
+    layout, the slices and each column's value follow from it. One fault per episode, scaled
+    as the table says, is read back at its named column of its sensor."""
+    from propgc_env.envs.humanoid_balance import FAULT_ENCODING, FAULT_PARAMS, MULTIPLIED, structure_slices
+    from propgc_env.faults import Bias, Scale
+
+    assert {kind for kind, _ in FAULT_ENCODING} == set(FAULT_KINDS.values())
+    assert FAULT_PARAMS == tuple(name for _, cols in FAULT_ENCODING for name, _ in cols)
+    assert len(set(FAULT_PARAMS)) == len(FAULT_PARAMS) and set(MULTIPLIED) <= set(FAULT_PARAMS)
+    env = HumanoidBalanceEnv(privileged_obs=True, scenario={"name": "none"})
+    u = env.unwrapped
+    s = structure_slices(u.privileged_structure)
+    assert s["faults"].stop == env.observation_space["privileged"].shape[0]
+    W = u._weight
+    for fault, name, expect in [(Bias(force=[6.0, 0.0, 0.0], sensors=(1,)), "bias_fx", 6.0 / W),
+                                (Scale(factor=1.25, sensors=(1,)), "scale", 0.25)]:
+        obs, _ = env.reset(seed=0)
+        u._episode.faults = [fault]
+        u._episode_constants(u._episode)
+        per_sensor = u._privileged[s["faults"]].reshape(u._m, len(FAULT_PARAMS))
+        col = FAULT_PARAMS.index(name)
+        assert per_sensor[1, col] == pytest.approx(expect)
+        assert per_sensor[0, col] == 0.0 and np.count_nonzero(per_sensor) == 1

@@ -41,11 +41,41 @@ SETTLE_SECONDS = 3.0
 LOAD_SCALE, PUSH_SCALE = 10.0, 100.0
 """Privileged loads (kg) and push forces (N) are divided by these."""
 
-FAULT_PARAMS = ("uniform_force_pp", "uniform_torque_pp", "gaussian_force_std", "gaussian_torque_std",
-                "rotation_roll", "rotation_pitch", "rotation_yaw", "scale", "bias_fx", "bias_fy",
-                "bias_fz", "bias_tx", "bias_ty", "bias_tz", "dropout_probability", "latency_samples",
-                "saturation_force", "saturation_torque")
-"""Per-sensor layout of the privileged fault parameters (see the manual's Observation table)."""
+FAULT_ENCODING = (
+    # (fault class, ((column name, value of the fault f given W = M g and WL = W * TORQUE_LENGTH), ...))
+    (UniformNoise, (("uniform_force_pp", lambda f, W, WL: f.force_pp / W),
+                    ("uniform_torque_pp", lambda f, W, WL: f.torque_pp / WL))),
+    (GaussianNoise, (("gaussian_force_std", lambda f, W, WL: f.force_std / W),
+                     ("gaussian_torque_std", lambda f, W, WL: f.torque_std / WL))),
+    (Rotation, (("rotation_roll", lambda f, W, WL: f.roll), ("rotation_pitch", lambda f, W, WL: f.pitch),
+                ("rotation_yaw", lambda f, W, WL: f.yaw))),
+    (Scale, (("scale", lambda f, W, WL: f.factor),)),
+    (Bias, tuple((f"bias_f{a}", lambda f, W, WL, k=k: f.force[k] / W) for k, a in enumerate("xyz"))
+     + tuple((f"bias_t{a}", lambda f, W, WL, k=k: f.torque[k] / WL) for k, a in enumerate("xyz"))),
+    (Dropout, (("dropout_probability", lambda f, W, WL: f.probability),)),
+    (Latency, (("latency_samples", lambda f, W, WL: f.samples / 10.0),)),
+    (Saturation, (("saturation_force", lambda f, W, WL: W / f.force_limit),
+                  ("saturation_torque", lambda f, W, WL: WL / f.torque_limit))),
+)
+"""The privileged fault parameters, one definition: per fault kind its columns and how each is
+computed (scaled by the weight ``W`` and ``W * TORQUE_LENGTH``). Repeated faults of one kind add
+their values, except the columns of :data:`MULTIPLIED`, which multiply (and are observed minus 1)."""
+
+MULTIPLIED = ("scale",)
+"""Fault columns that compose by product (a scale on a scale), observed as ``product - 1``."""
+
+FAULT_PARAMS = tuple(name for _, columns in FAULT_ENCODING for name, _ in columns)
+"""Per-sensor layout of the privileged fault parameters (see the manual's Observation table),
+derived from :data:`FAULT_ENCODING`."""
+
+
+def structure_slices(structure: dict[str, int]) -> dict[str, slice]:
+    """The slice of each named part of a flat layout (an ``observation_structure``)."""
+    out, start = {}, 0
+    for name, size in structure.items():
+        out[name] = slice(start, start + size)
+        start += size
+    return out
 
 _NEVER = 2 ** 62
 """A physics-step index no episode reaches (no further disturbance event)."""
@@ -421,6 +451,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
                                       "tau_gc": n, "prev_action": n_a}
         self.privileged_structure = {"load_mass": 4, "push_force": 3, "mass_error": self.model.nbody - 1,
                                      "faults": len(FAULT_PARAMS) * m_s}
+        self._priv_slices = structure_slices(self.privileged_structure)
         policy_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (sum(self.observation_structure.values()),), np.float32)
         if self.config.privileged_obs:
             n_priv = sum(self.privileged_structure.values())
@@ -671,10 +702,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
                     self._noise_std, self._noise, o)
         if not self.config.privileged_obs:
             return o.copy()
-        p = self._privileged                      # p[7:], the episode's constants: set in reset
-        p[0:4] = self._load_now / LOAD_SCALE
-        p[4:7] = self._push_now / PUSH_SCALE
-        np.clip(p[:7], -OBS_CLIP, OBS_CLIP, out=p[:7])
+        s, p = self._priv_slices, self._privileged    # the episode's constants are set in reset
+        p[s["load_mass"]] = self._load_now / LOAD_SCALE
+        p[s["push_force"]] = self._push_now / PUSH_SCALE
+        now = slice(0, s["push_force"].stop)
+        np.clip(p[now], -OBS_CLIP, OBS_CLIP, out=p[now])
         return {"policy": o.copy(), "privileged": p.copy()}
 
     def _obs_noise_std(self) -> np.ndarray:
@@ -708,36 +740,25 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         fault descriptions of ``info``."""
         faults = ep.faults
         W, WL = self._weight, self._weight * TORQUE_LENGTH
+        col = {name: i for i, name in enumerate(FAULT_PARAMS)}
+        product = [col[name] for name in MULTIPLIED]
         v = np.zeros((self._m, len(FAULT_PARAMS)))
-        v[:, 7] = 1.0
+        v[:, product] = 1.0
         for f in faults:
             rows = slice(None) if f.sensors is None else list(f.sensors)
-            if isinstance(f, UniformNoise):
-                v[rows, 0] += f.force_pp / W
-                v[rows, 1] += f.torque_pp / WL
-            elif isinstance(f, GaussianNoise):
-                v[rows, 2] += f.force_std / W
-                v[rows, 3] += f.torque_std / WL
-            elif isinstance(f, Rotation):
-                v[rows, 4:7] += (f.roll, f.pitch, f.yaw)
-            elif isinstance(f, Scale):
-                v[rows, 7] *= f.factor
-            elif isinstance(f, Bias):
-                v[rows, 8:11] += f.force / W
-                v[rows, 11:14] += f.torque / WL
-            elif isinstance(f, Dropout):
-                v[rows, 14] += f.probability
-            elif isinstance(f, Latency):
-                v[rows, 15] += f.samples / 10.0
-            elif isinstance(f, Saturation):
-                v[rows, 16] += W / f.force_limit
-                v[rows, 17] += WL / f.torque_limit
-        v[:, 7] -= 1.0
-        nb1 = self.model.nbody - 1
-        p = self._privileged
-        p[7:7 + nb1] = ep.mass_factor[1:] - 1.0
-        p[7 + nb1:] = v.ravel()
-        np.clip(p[7:], -OBS_CLIP, OBS_CLIP, out=p[7:])
+            for kind, columns in FAULT_ENCODING:
+                if isinstance(f, kind):
+                    for name, value in columns:
+                        if name in MULTIPLIED:
+                            v[rows, col[name]] *= value(f, W, WL)
+                        else:
+                            v[rows, col[name]] += value(f, W, WL)
+        v[:, product] -= 1.0
+        s, p = self._priv_slices, self._privileged
+        p[s["mass_error"]] = ep.mass_factor[1:] - 1.0
+        p[s["faults"]] = v.ravel()
+        constant = slice(s["mass_error"].start, None)
+        np.clip(p[constant], -OBS_CLIP, OBS_CLIP, out=p[constant])
         self._fault_names = tuple(_describe(f) for f in faults)
 
     def _reward_terms(self) -> dict[str, float]:

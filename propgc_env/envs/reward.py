@@ -19,6 +19,10 @@ REWARD_TERMS = ("posture", "upright", "com", "feet", "torque", "action_rate")
 """The terms, in the order of the kernel's output and of ``info["reward_terms"]``; each has a
 ``<term>_weight`` env keyword (the manual's Rewards table, ``EnvConfig``)."""
 
+POSTURE, UPRIGHT, COM, FEET, TORQUE, ACTION_RATE = (REWARD_TERMS.index(t) for t in (
+    "posture", "upright", "com", "feet", "torque", "action_rate"))
+"""Each term's index in :data:`REWARD_TERMS` (the kernel's ``weights`` and ``out``)."""
+
 SIGMA_POSTURE = 0.2     # rad, RMS set-point error of the action joints (the default of the env's posture_sigma)
 SIGMA_TILT = 0.2        # rad, torso tilt from vertical
 SIGMA_COM = 0.05        # m, horizontal COM distance from the support centre
@@ -73,9 +77,9 @@ def reward_terms(qpos, qpos_act, q_nom_act, xmat, torso, com, sole, sole_body, c
     for i in range(na):
         e = qpos[qpos_act[i]] - q_nom_act[i]
         e2 += e * e
-    out[0] = weights[0] * math.exp(-e2 / na / posture_sigma ** 2)
+    out[POSTURE] = weights[POSTURE] * math.exp(-e2 / na / posture_sigma ** 2)
     tilt = math.acos(min(1.0, max(-1.0, xmat[torso, 8])))
-    out[1] = weights[1] * math.exp(-(tilt / SIGMA_TILT) ** 2)
+    out[UPRIGHT] = weights[UPRIGHT] * math.exp(-(tilt / SIGMA_TILT) ** 2)
     m = sole.shape[0]
     cx = cy = ax = ay = bad = 0.0
     n_on = 0
@@ -96,15 +100,15 @@ def reward_terms(qpos, qpos_act, q_nom_act, xmat, torso, com, sole, sole_body, c
         cx, cy = cx / n_on, cy / n_on
     else:                                         # airborne: the centre of all soles
         cx, cy = ax / m, ay / m
-    out[2] = weights[2] * math.exp(-((com[0] - cx) ** 2 + (com[1] - cy) ** 2) / SIGMA_COM ** 2)
-    out[3] = -weights[3] * bad / m
+    out[COM] = weights[COM] * math.exp(-((com[0] - cx) ** 2 + (com[1] - cy) ** 2) / SIGMA_COM ** 2)
+    out[FEET] = -weights[FEET] * bad / m
     t2 = 0.0
     for i in range(actuator_force.shape[0]):
         t = actuator_force[i] * torque_scale[i]
         t2 += t * t
-    out[4] = -weights[4] * t2 / actuator_force.shape[0]
+    out[TORQUE] = -weights[TORQUE] * t2 / actuator_force.shape[0]
     a2 = 0.0
     for i in range(na):
         da = (action[i] - prev_action[i]) * 0.5
         a2 += da * da
-    out[5] = -weights[5] * a2 / na
+    out[ACTION_RATE] = -weights[ACTION_RATE] * a2 / na
