@@ -21,7 +21,8 @@ from numba import njit
 
 from propgc_env import compensation, estimation, robots, sim
 from propgc_env.cli import positive_int
-from propgc_env.controller import Backbone, apply_torque, settle
+from propgc_env.controller import Backbone, apply_torque
+from propgc_env.standing import settle
 from propgc_env.faults import GaussianNoise
 from propgc_env.optimisation import optimisation
 from propgc_env.robots import Robot, RobotFileError

@@ -1,4 +1,4 @@
-"""Env throughput: ``propgc_env/HumanoidBalance-v2`` (or ``--env-id``) against the raw physics inside it and
+"""Env throughput: ``propgc_env/HumanoidBalance-v3`` (or ``--env-id``) against the raw physics inside it and
 against Gymnasium's ``Humanoid-v5``, in simulated seconds per wall second and in PPO steps/s.
 
 1. Overhead. One env step (at v2's defaults: 4 physics steps of 5 ms, 4 backbone updates at
@@ -12,7 +12,9 @@ against Gymnasium's ``Humanoid-v5``, in simulated seconds per wall second and in
 3. PPO: SB3 PPO learning ``--ppo-steps`` env steps with each of ``--ppo-envs`` env counts (1:
    DummyVecEnv; more: SubprocVecEnv, one process per env; VecNormalize, the hyperparameters of
    ``configs/agents/ppo.yml`` for ``--env-id``, used for both envs), ``torch.set_num_threads(1)``;
-   steps/s of the whole ``learn`` call.
+   steps/s of the whole ``learn`` call. ``--ppo-in-process 16 32``: the same with N envs in one
+   process (DummyVecEnv, one batched policy call per step, no pipes), ``n_steps = rollout / N``,
+   against the config's two subprocesses with the same rollout, interleaved.
 
 With ``--candidate '{"timestep": 0.001, "integrator": "euler"}'`` (v1's step) a second
 configuration of the env (these keywords on top of the others) is measured in the same run,
@@ -20,7 +22,8 @@ interleaved with the first, and the ratios candidate / env are printed.
 
     python benchmarks/bench_env.py [--env-id ID] [--steps 2000] [--robot hrp4_class]
         [--backbone proportional_blend] [--scenario default] [--repeats 3] [--ppo-steps 4096]
-        [--ppo-repeats 2] [--ppo-envs 1 2] [--env-kwargs JSON] [--candidate JSON]
+        [--ppo-repeats 2] [--ppo-envs 1 2] [--ppo-in-process 16 32] [--ppo-rollout 2048]
+        [--env-kwargs JSON] [--candidate JSON]
 
 The repeat with the fastest env step is reported (the machine may be shared); the ratio of
 every repeat is printed too. The exit status is 1 when the raw physics did not replay the env's
@@ -119,10 +122,12 @@ HUMANOID_V5_DT = 0.015
 """Humanoid-v5's env step: frame_skip 5 x 3 ms, s."""
 
 
-def time_ppo(make, steps: int, env_id: str, n_envs: int = 1, seed: int = 0) -> float:
+def time_ppo(make, steps: int, env_id: str, n_envs: int = 1, seed: int = 0, in_process: bool = False,
+             rollout: int | None = None) -> float:
     """Steps/s of SB3 PPO learning ``steps`` env steps on ``n_envs`` envs made by ``make``
-    (1: DummyVecEnv, more: SubprocVecEnv; VecNormalize; the ``env_id`` hyperparameters of
-    configs/agents/ppo.yml)."""
+    (1 or ``in_process``: DummyVecEnv, else SubprocVecEnv, one process per env; VecNormalize;
+    the ``env_id`` hyperparameters of configs/agents/ppo.yml, with ``n_steps = rollout /
+    n_envs`` when ``rollout`` is given, so that the rollout size stays the same)."""
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
@@ -132,10 +137,14 @@ def time_ppo(make, steps: int, env_id: str, n_envs: int = 1, seed: int = 0) -> f
     torch.set_num_threads(1)
     cfg = load_train_config(config_path("ppo"), env_id)
     n = cfg.normalize
-    vec = DummyVecEnv([make]) if n_envs == 1 else SubprocVecEnv([make] * n_envs, start_method="fork")
+    vec = (DummyVecEnv([make] * n_envs) if n_envs == 1 or in_process
+           else SubprocVecEnv([make] * n_envs, start_method="fork"))
     venv = VecNormalize(vec, norm_obs=n.norm_obs, norm_reward=n.norm_reward, clip_obs=n.clip_obs,
                         clip_reward=n.clip_reward, gamma=cfg.hyperparams.gamma)
-    model = PPO(cfg.policy, venv, seed=seed, device="cpu", verbose=0, **cfg.algo_kwargs())
+    kwargs = cfg.algo_kwargs()
+    if rollout is not None:
+        kwargs["n_steps"] = rollout // n_envs
+    model = PPO(cfg.policy, venv, seed=seed, device="cpu", verbose=0, **kwargs)
     t = time.perf_counter()
     model.learn(total_timesteps=steps)
     wall = time.perf_counter() - t
@@ -155,6 +164,11 @@ def main() -> int:
     p.add_argument("--ppo-steps", type=int, default=4096, help="PPO env steps per run (0: no PPO measurement)")
     p.add_argument("--ppo-repeats", type=positive_int, default=2, help="PPO runs per env; the fastest is reported")
     p.add_argument("--ppo-envs", type=positive_int, nargs="+", default=[1], help="PPO env counts (one process each past 1)")
+    p.add_argument("--ppo-in-process", type=positive_int, nargs="*", default=[],
+                   help="also PPO with these env counts in one process (DummyVecEnv), each against the config's "
+                        "two-subprocess setting in the same repeat, with the rollout size kept (--ppo-rollout)")
+    p.add_argument("--ppo-rollout", type=positive_int, default=2048,
+                   help="transitions per PPO rollout for --ppo-in-process (default: the config's 2 x 1024)")
     p.add_argument("--env-kwargs", type=json.loads, default={}, help="JSON: further keywords of the env")
     p.add_argument("--candidate", type=json.loads, default=None,
                    help="JSON: keywords of a second configuration measured beside the first")
@@ -240,6 +254,21 @@ def main() -> int:
             if "candidate" in configs:
                 r = [a / b for a, b in zip(ppo["candidate"], ppo["env"])]
                 print(f"  candidate / env (same repeat): {', '.join(f'{x:.2f}' for x in r)}")
+
+    if args.ppo_steps and args.ppo_in_process:
+        make = (lambda: gym.make(args.env_id, **base_kwargs))
+        cases = {"2 subprocesses": (2, False), **{f"{n} in one process": (n, True) for n in args.ppo_in_process}}
+        ppo = {k: [] for k in cases}
+        for _ in range(args.ppo_repeats):
+            for k, (n, inproc) in cases.items():
+                ppo[k].append(time_ppo(make, args.ppo_steps, args.env_id, n, in_process=inproc,
+                                       rollout=args.ppo_rollout))
+        print(f"\nPPO on {env_name}, rollout {args.ppo_rollout} transitions kept ({args.ppo_steps} steps, "
+              f"torch 1 thread; steps/s, fastest of {args.ppo_repeats}; runs; / 2 subprocesses, same repeat):")
+        for k, runs in ppo.items():
+            r = [a / b for a, b in zip(runs, ppo["2 subprocesses"])]
+            print(f"  {k:22s}{max(runs):8.0f}   ({', '.join(f'{x:.0f}' for x in runs)})   "
+                  f"x {', '.join(f'{x:.2f}' for x in r)}")
 
     if not same:
         print("error: the raw physics did not reproduce the env's state; the ratio above is not valid", file=sys.stderr)

@@ -176,3 +176,18 @@ def mask(in_contact: np.ndarray | None, m: int, optional: bool = True) -> np.nda
     if mask.shape != (m,):
         raise ValueError(f"in_contact must have shape ({m},), got {mask.shape}")
     return mask
+
+
+def gravity(gravity: np.ndarray) -> np.ndarray:
+    """(3,) gravity, m/s², finite, non-zero, entries at most :data:`GRAVITY`."""
+    return vector(gravity, "gravity", GRAVITY)
+
+
+def wrenches(F_s, T_s, in_contact) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(m, 3) readings within :data:`FORCE` / :data:`TORQUE`, and the (m,) mask."""
+    F_s = as_float(F_s, "F_s")
+    if F_s.ndim != 2 or F_s.shape[1] != 3 or F_s.shape[0] == 0:
+        raise ValueError(f"F_s must have shape (m, 3) with m >= 1, got {F_s.shape}")
+    F_s = array(F_s, F_s.shape, "F_s", FORCE)
+    T_s = array(T_s, F_s.shape, "T_s", TORQUE)
+    return F_s, T_s, mask(in_contact, len(F_s))

@@ -27,7 +27,8 @@ from numba import njit
 from . import checks, estimation
 from .compensation import (MassModel, _gravity_torque, _supported_mass_and_com, gravity_torque,
                            supported_mass_and_com)
-from .estimation import _check_min_ratio, _contact_update, _implausible, _model_only, _proportional_blend
+from .contacts import DEFAULT_OVERLOAD, ContactDetector, _contact_update, _implausible, sensor_limits
+from .estimation import _check_min_ratio, _model_only, _proportional_blend
 from .faults import Fault, FaultChain, _apply_faults
 from .filters import _band_pass_step, band_pass_coefficients
 from .frames import to_base, up_load
@@ -84,7 +85,7 @@ class Backbone:
             other estimators), in [0, 1].
         force_limit, torque_limit: the F/T sensors' range, N and N·m, scalars or per sensor
             (inf: not known); a component at the range reads as saturated
-            (:func:`estimation.implausible`). :meth:`set_sensor_limits` changes them.
+            (:func:`contacts.implausible`). :meth:`set_sensor_limits` changes them.
         overload: a limb force above ``overload`` x the robot's weight is implausible.
         direct_band_hz: ``(low, high)``, Hz, or None (off): the **direct band**. Inside it the
             wrenches follow the readings as measured (direct compensation, with the readings'
@@ -97,7 +98,7 @@ class Backbone:
             Needs ``rate_hz``. "direct" and "none" take no band (:func:`direct_band`).
         rate_hz: the rate :meth:`update` / :meth:`step` is called at, Hz (the band's sampling).
 
-    Implausible readings (:func:`estimation.implausible`: a sensor reading exactly zero,
+    Implausible readings (:func:`contacts.implausible`: a sensor reading exactly zero,
     saturated, or beyond ``overload`` weights) are replaced, for that limb, by the model's
     lever-rule wrench, and the limb counts as in contact; :attr:`implausible` says which limbs
     the last tick replaced.
@@ -108,7 +109,7 @@ class Backbone:
                  contact_off: float | None = None, min_ratio: float = estimation.DEFAULT_MIN_RATIO,
                  mu: float = 0.7, blend_weight: float = estimation.DEFAULT_BLEND_WEIGHT,
                  force_limit: float = math.inf, torque_limit: float = math.inf,
-                 overload: float = estimation.DEFAULT_OVERLOAD,
+                 overload: float = DEFAULT_OVERLOAD,
                  direct_band_hz: tuple[float, float] | None = None, rate_hz: float | None = None):
         if estimator not in ESTIMATORS:
             raise ValueError(f"unknown estimator {estimator!r}; choose one of {ESTIMATORS}")
@@ -123,7 +124,7 @@ class Backbone:
         weight = self.mm.total_mass * g
         on = 0.05 * weight if contact_on is None else contact_on
         off = 0.5 * on if contact_off is None else contact_off
-        self.contacts = estimation.ContactDetector(len(self.idx.site), on, off)
+        self.contacts = ContactDetector(len(self.idx.site), on, off)
         self.faults = faults
         self.min_ratio = _check_min_ratio(min_ratio)
         self.mu = mu
@@ -155,8 +156,8 @@ class Backbone:
     def set_sensor_limits(self, force_limit=math.inf, torque_limit=math.inf) -> None:
         """The F/T sensors' ranges, N and N·m, scalars or (m,) per sensor (inf: unknown)."""
         m = len(self.idx.site)
-        self.force_limit = estimation.sensor_limits(force_limit, m, "force_limit")
-        self.torque_limit = estimation.sensor_limits(torque_limit, m, "torque_limit")
+        self.force_limit = sensor_limits(force_limit, m, "force_limit")
+        self.torque_limit = sensor_limits(torque_limit, m, "torque_limit")
 
     @property
     def faults(self) -> FaultChain:
@@ -572,80 +573,3 @@ def apply_torque(data: mujoco.MjData, idx: RobotIndex, tau: np.ndarray) -> None:
     ``MjData`` of ``idx``'s robot."""
     check_data(data, idx=idx)
     data.ctrl[idx.actuator_ids] = checks.array(tau, (len(idx.actuator_ids),), "tau") / idx.gear
-
-
-def settle(robot: Robot, seconds: float = 3.0, estimator: str = "direct",
-           data: mujoco.MjData | None = None) -> mujoco.MjData:
-    """Stand ``robot`` in its nominal posture under stiff PD (:func:`propgc_env.gains.stiff`)
-    + ``estimator`` compensation.
-
-    Starts from :meth:`Robot.initial_qpos` (soles just touching the floor) unless ``data`` is
-    given. The direct estimator is the default because it is stable through the touch-down
-    transient without a start-up phase; the proportional one needs either a settled start or
-    the mass ramp of Sec. III-C (see ``propgc_env.experiments``).
-
-    Returns:
-        the ``MjData`` after ``seconds`` of simulation, with ``mj_forward`` applied.
-    """
-    from .gains import stiff
-    m = robot.model
-    if data is None:
-        data = mujoco.MjData(m)
-        data.qpos[:] = robot.initial_qpos()
-        mujoco.mj_forward(m, data)
-    bb = Backbone(robot, estimator)
-    bb.reset(np.random.default_rng(0), data)
-    qd_des = np.zeros(len(robot.joints))
-    kp, kd = stiff(robot)
-    for _ in range(int(round(seconds / m.opt.timestep))):
-        tau, _, _ = bb.step(read(m, data, bb.idx), robot.q_nominal, qd_des, kp, kd)
-        apply_torque(data, bb.idx, tau)
-        mujoco.mj_step(m, data)
-    mujoco.mj_forward(m, data)
-    return data
-
-
-SETTLE_ESTIMATORS = ("direct", "model_only")
-"""Compensations :func:`stand` settles a robot with, in order of preference."""
-
-STANDING_TILT = 0.1
-"""Largest base tilt (rad) of a settled standing state."""
-
-STANDING_SPEED = 0.05
-"""Largest joint or base speed (rad/s, m/s) of a settled standing state."""
-
-
-def check_standing(robot: Robot, data: mujoco.MjData) -> None:
-    """ValueError naming the robot unless ``data`` stands: base tilt below
-    :data:`STANDING_TILT`, the base at least 90 % of its nominal height, every speed below
-    :data:`STANDING_SPEED`, both feet loaded (more than 10 % of the weight each)."""
-    m = robot.model
-    base = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, robot.config.base_body)
-    tilt = float(np.arccos(np.clip(data.xmat[base].reshape(3, 3)[2, 2], -1.0, 1.0)))
-    z, z0 = float(data.xpos[base][2]), float(robot.config.base_height)
-    speed = float(np.abs(data.qvel).max())
-    bb = Backbone(robot, "direct")
-    F = read(m, data, bb.idx, soles=False).F_s
-    loaded = F[:, 2] > 0.1 * bb.mm.total_mass * float(np.linalg.norm(m.opt.gravity))
-    if tilt > STANDING_TILT or z < 0.9 * z0 or speed > STANDING_SPEED or not loaded.all():
-        raise ValueError(f"robot {robot.config.name!r} does not stand: base tilt {tilt:.3f} rad, height {z:.3f} m "
-                         f"of {z0:.3f}, max speed {speed:.3g}, feet loaded {loaded.tolist()}")
-
-
-def stand(robot: Robot, seconds: float = 3.0) -> mujoco.MjData:
-    """The robot settled standing: :func:`settle` with the first of :data:`SETTLE_ESTIMATORS`
-    whose result passes :func:`check_standing`. Direct compensation is tried first (stable
-    through the touch-down transient); on a robot whose light joints do not come to rest under
-    it (direct feedback at 1 kHz acts like integral control), the model-only split. ValueError
-    naming the robot when none stands it."""
-    errors = []
-    for estimator in SETTLE_ESTIMATORS:
-        d = settle(robot, seconds, estimator=estimator)
-        try:
-            check_standing(robot, d)
-            return d
-        except ValueError as e:
-            errors.append(f"{estimator}: {e}")
-    raise ValueError(f"robot {robot.config.name!r} does not stand after settling {seconds:g} s under stiff PD "
-                     f"with any of {', '.join(SETTLE_ESTIMATORS)} compensation ({'; '.join(errors)}): check its "
-                     "posture, gains and base_height in the robot file")

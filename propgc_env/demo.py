@@ -27,7 +27,8 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import estimation, gains, robots, sim  # noqa: E402
-from .controller import Backbone, apply_torque, settle  # noqa: E402
+from .controller import Backbone, apply_torque  # noqa: E402
+from .standing import settle  # noqa: E402
 from .faults import paper_case  # noqa: E402
 from .stability.analysis import Variant, compliant_mask, outcome, own_equilibrium, push_response  # noqa: E402
 from .stability.plant import equilibrium, make_plant  # noqa: E402

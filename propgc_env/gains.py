@@ -1,5 +1,5 @@
 """Joint gains, and the MuJoCo actuators that apply them: one home for the env, the paper's
-experiments and :func:`propgc_env.controller.settle`.
+experiments and :func:`propgc_env.standing.settle`.
 
 Every gain array is per controlled joint in actuator order (``Robot.joints``): ``kp`` in
 N·m/rad, ``kd`` in N·m·s/rad, for the impedance law ``tau_imp = -kp (q - q_d) - kd (qd - qd_d)``

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from propgc_env import robots, sim
-from propgc_env.controller import Backbone, apply_torque, settle
+from propgc_env.controller import Backbone, apply_torque
+from propgc_env.standing import settle
 from propgc_env.faults import (Bias, Dropout, FaultChain, GaussianNoise, Latency, Rotation, Saturation, Scale,
                                UniformNoise)
 

@@ -17,7 +17,8 @@ import pytest
 
 import propgc_env  # noqa: F401  (registers the env ids)
 from propgc_env import robots, sim
-from propgc_env.controller import Backbone, settle
+from propgc_env.controller import Backbone
+from propgc_env.standing import settle
 from propgc_env.envs import HUMANOID_BALANCE_ID, HUMANOID_BALANCE_V2_ID
 from propgc_env.faults import Scale
 from propgc_env.filters import band_pass, band_pass_coefficients

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 
-from propgc_env import estimation as est
+from propgc_env import contacts, estimation as est
 
 pytestmark = pytest.mark.kernels      # also run under NUMBA_BOUNDSCHECK=1 (.ci/run)
 
@@ -214,7 +214,7 @@ def test_model_only_ignores_internal_forces_that_the_sensors_see():
 
 
 def test_contact_detector_has_hysteresis_and_ignores_pulling_and_nan():
-    det = est.ContactDetector(2, on_force=20.0, off_force=10.0)
+    det = contacts.ContactDetector(2, on_force=20.0, off_force=10.0)
     up = lambda fz: np.array([[0, 0, fz[0]], [0, 0, fz[1]]], float)
     assert det.update(up([25, 15]), G).tolist() == [True, False]
     assert det.update(up([15, 15]), G).tolist() == [True, False]     # between thresholds: keeps
@@ -222,7 +222,7 @@ def test_contact_detector_has_hysteresis_and_ignores_pulling_and_nan():
     det.update(up([25, 25]), G)
     assert det.update(up([np.nan, 5]), G).tolist() == [True, False]  # NaN keeps the state
     with pytest.raises(ValueError):
-        est.ContactDetector(2, on_force=5.0, off_force=10.0)
+        contacts.ContactDetector(2, on_force=5.0, off_force=10.0)
 
 
 def test_startup_mass_scale_ramps_smoothly_from_40_to_100_percent():

@@ -4,7 +4,7 @@ for that limb instead of driving the estimate."""
 import numpy as np
 import pytest
 
-from propgc_env import estimation
+from propgc_env import contacts
 from propgc_env.envs.humanoid_balance import HumanoidBalanceEnv
 from propgc_env.faults import Dropout, Saturation
 
@@ -14,12 +14,12 @@ W = 380.0
 def test_implausible_flags_zero_saturated_and_overloaded_limbs_only():
     F = np.array([[1.0, 2.0, 190.0], [0.0, 0.0, 0.0], [0.0, 0.0, 100.0], [0.0, 0.0, 900.0]])
     T = np.array([[0.1, 0.2, 0.0], [0.0, 0.0, 0.0], [5.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
-    flags = estimation.implausible(F, T, W, force_limit=[1e3, 1e3, 100.0, 1e3])
+    flags = contacts.implausible(F, T, W, force_limit=[1e3, 1e3, 100.0, 1e3])
     assert flags.tolist() == [False, True, True, True]
     lifted = np.array([[0.0, 0.0, -7.0], [0.0, 0.0, 380.0]])     # a lifted foot reads what hangs below
-    assert not estimation.implausible(lifted, np.zeros((2, 3)), W).any()
+    assert not contacts.implausible(lifted, np.zeros((2, 3)), W).any()
     with pytest.raises(ValueError, match="weight"):
-        estimation.implausible(F, T, 0.0)
+        contacts.implausible(F, T, 0.0)
 
 
 @pytest.mark.parametrize("fault", [Dropout(probability=1.0, value="zero", sensors=(0,)),
@@ -42,7 +42,7 @@ def test_a_dead_or_saturated_sensor_no_longer_makes_the_zero_action_fall(fault, 
 @pytest.mark.parametrize("value", ["abc", [1.0, 2.0, 3.0], float("nan"), -1.0, 0.0])
 def test_sensor_ranges_are_checked_naming_the_argument(value):
     with pytest.raises(ValueError, match="force_limit must be > 0"):
-        estimation.sensor_limits(value, 2, "force_limit")
+        contacts.sensor_limits(value, 2, "force_limit")
 
 
 @pytest.mark.parametrize("kwargs, name", [({"blend_weight": "x"}, "blend_weight"), ({"blend_weight": 1.5}, "blend_weight"),

@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from propgc_env import checks, compensation, estimation, robots, sim
+from propgc_env import checks, compensation, contacts, estimation, robots, sim
 from propgc_env.controller import Backbone, apply_torque
 from propgc_env.faults import (Bias, Dropout, FaultChain, GaussianNoise, Latency, Rotation, Saturation, Scale,
                                UniformNoise)
@@ -247,7 +247,7 @@ def test_apply_torque_checks_tau(hrp4):
 
 
 def test_contact_detector_checks_readings_gravity_and_masks():
-    det = estimation.ContactDetector(2, 20.0, 10.0)
+    det = contacts.ContactDetector(2, 20.0, 10.0)
     with pytest.raises(ValueError, match=r"F_s must have shape \(2, 3\), got \(5, 3\)"):
         det.update(np.zeros((5, 3)), G)
     with pytest.raises(ValueError, match="gravity must have shape"):
@@ -264,7 +264,7 @@ def test_contact_detector_checks_readings_gravity_and_masks():
     assert det.state.tolist() == [True, False]
     for n in (0, -1, 2.5, True):
         with pytest.raises(ValueError, match="n_limbs"):
-            estimation.ContactDetector(n)
+            contacts.ContactDetector(n)
 
 
 # ---------------------------------------------------------------- bounds: results stay finite
@@ -444,7 +444,7 @@ def run_isolated(code: str, env: dict | None = None) -> subprocess.CompletedProc
 
 PRELUDE = """
 import dataclasses, mujoco, numpy as np
-from propgc_env import robots, sim, estimation
+from propgc_env import contacts, robots, sim, estimation
 from propgc_env.controller import Backbone
 def state(name):
     robot = robots.load(name)
@@ -470,7 +470,7 @@ ABORTED_BEFORE = {      # each aborted or corrupted memory at commit 91438f0
             print("ValueError:", e)
         """,
     "ContactDetector(2).update with 200000 rows (heap corruption)": """
-        det = estimation.ContactDetector(2)
+        det = contacts.ContactDetector(2)
         try:
             det.update(np.tile([0.0, 0.0, 100.0], (200000, 1)), [0.0, 0.0, -9.81])
         except ValueError as e:
@@ -495,7 +495,7 @@ def test_boundscheck_turns_an_out_of_bounds_write_into_an_index_error(tmp_path):
     cache = os.environ.get("NUMBA_CACHE_DIR") if os.environ.get("NUMBA_BOUNDSCHECK") == "1" else str(tmp_path)
     res = run_isolated("""
         import numpy as np
-        from propgc_env.estimation import _contact_update
+        from propgc_env.contacts import _contact_update
         state = np.zeros(2, dtype=bool)
         try:
             _contact_update(np.tile([0.0, 0.0, 100.0], (5, 1)), np.array([0.0, 0.0, -9.81]), state, 20.0, 10.0)

@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 from propgc_env import robots, sim
-from propgc_env.controller import Backbone, settle
+from propgc_env.controller import Backbone
+from propgc_env.standing import settle
 from propgc_env.faults import paper_case
 from propgc_env.robots.base import Robot
 from propgc_env.robots.loader import standing_base_height

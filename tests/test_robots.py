@@ -9,7 +9,8 @@ import pytest
 import yaml
 
 from propgc_env import robots, sim
-from propgc_env.controller import Backbone, settle
+from propgc_env.controller import Backbone
+from propgc_env.standing import settle
 from propgc_env.robots.loader import ConvertedActuatorsWarning, RobotFileError
 from conftest import require_booster_t1, require_jvrc1
 

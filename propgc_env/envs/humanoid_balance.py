@@ -22,7 +22,8 @@ from gymnasium.utils import EzPickle
 from numba import njit
 
 from .. import gains, robots, sim
-from ..controller import ESTIMATORS, Backbone, stand
+from ..controller import ESTIMATORS, Backbone
+from ..standing import stand
 from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO
 from ..faults import (FAULT_KINDS, Bias, Dropout, FaultChain, GaussianNoise, Latency, Rotation, Saturation, Scale,
@@ -97,7 +98,7 @@ _STANDING: dict[str, _Standing] = {}
 def standing_state(robot: str) -> _Standing:
     """The robot and its settled standing state, computed once per process and robot (cached).
 
-    :func:`controller.stand` (stiff PD with the first compensation that stands the robot) for
+    :func:`standing.stand` (stiff PD with the first compensation that stands the robot) for
     ``SETTLE_SECONDS``; ValueError naming the robot when none does.
     """
     path = Path(str(robot))

@@ -26,7 +26,8 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
-from ..controller import Backbone, apply_torque, settle
+from ..controller import Backbone, apply_torque
+from ..standing import settle
 from ..disturbances import LoadSchedule
 from ..robots.base import Robot
 from ..sim import apply_body_forces, read

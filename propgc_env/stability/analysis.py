@@ -361,7 +361,7 @@ def run(robot: Robot, variants: tuple[Variant, ...] | None = None,
         try:
             _, d, recs, _ = analyse_point(robot, kpg, kdg, variants, fr, physics=physics)
             settled = float(np.abs(d.qvel).max())
-        except ValueError as e:            # a gain set the robot cannot even stand on (controller.stand)
+        except ValueError as e:            # a gain set the robot cannot even stand on (standing.stand)
             rep.grid.append({"stiffness_ratio": s, "damping_time": tau, "friction": fr, "error": str(e)})
             continue
         rep.grid.append({"stiffness_ratio": s, "damping_time": tau, "friction": fr, "equilibrium_qvel": settled,

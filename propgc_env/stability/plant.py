@@ -18,7 +18,8 @@ import mujoco
 import numpy as np
 
 from .. import checks
-from ..controller import Backbone, stand
+from ..controller import Backbone
+from ..standing import stand
 from ..gains import configure_actuators
 from ..robots.base import Robot
 from ..sim import INTEGRATORS
@@ -93,7 +94,7 @@ def hold(plant: Plant, data: mujoco.MjData, backbone: Backbone, seconds: float, 
 def equilibrium(plant: Plant, robot: Robot, estimator: str = "direct", seconds: float = 4.0,
                 weight: float = 1.0) -> mujoco.MjData:
     """The plant at rest: the robot settled under stiff PD
-    (:func:`controller.stand` on ``robot``, the plant's source, 3 s), then ``seconds`` of the
+    (:func:`standing.stand` on ``robot``, the plant's source, 3 s), then ``seconds`` of the
     plant's own gains with ``estimator`` updated every physics step and extra joint damping
     (which changes the path, not the static equilibrium), then 0.5 s without it. The direct, proportional and optimisation
     estimators are exact in a static state, so they share this equilibrium; an inexact one
