@@ -39,12 +39,12 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-import yaml
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
+from propgc_env import yamlfile
 from propgc_env.atomic import new_folder, remove_tree, replacing
 from agents.config import TrainConfig, load_agent_file
 from agents.jsonio import write_json
@@ -71,10 +71,10 @@ def read_yaml(path: Path) -> dict[str, Any]:
     """The YAML mapping in ``path``; ``RunError`` naming the file if it is missing, unreadable or
     not a mapping."""
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yamlfile.read(path)
     except FileNotFoundError:
         raise RunError(f"{path}: missing") from None
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
+    except (OSError, ValueError) as e:
         raise RunError(f"{path}: not readable YAML ({type(e).__name__}: {str(e).splitlines()[0]})") from e
     if not isinstance(data, dict):
         raise RunError(f"{path}: expected a mapping, got {type(data).__name__}")

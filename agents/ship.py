@@ -20,11 +20,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 
 from agents.cli import parse_args
 from agents.jsonio import write_json
 from agents.runs import RUN_JSON, read_json
+from propgc_env import yamlfile
 from propgc_env.atomic import new_folder, write_text
 
 POLICY_FILES = ("model.zip", "vecnormalize.pkl", "config.yml", "args.yml", RUN_JSON, "evaluations.npz", "progress.csv")
@@ -49,7 +49,7 @@ def _trial_files(study_dir: Path, trial: str) -> tuple[dict[str, Any], dict[str,
     for p in (study_file, scores_file, run_dir / "model.zip"):
         if not p.exists():
             raise ValueError(f"{p} is missing: ship a trial of a study that has finished it")
-    return yaml.safe_load(study_file.read_text()), read_json(scores_file), run_dir
+    return yamlfile.read(study_file), read_json(scores_file), run_dir
 
 
 def _pct(x: float) -> str:

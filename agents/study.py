@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from propgc_env import yamlfile
 from propgc_env.atomic import write_text
 from agents.cli import parse_args
 from agents.jsonio import write_json
@@ -122,8 +123,8 @@ def load_study(path: str | Path) -> StudyConfig:
     """The study file at ``path``; ``ValueError`` naming the file and the field."""
     path = Path(path)
     try:
-        raw = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as e:
+        raw = yamlfile.read(path)
+    except (OSError, ValueError) as e:
         raise ValueError(f"study file {path}: cannot read: {e}") from None
     if not isinstance(raw, dict):
         raise ValueError(f"study file {path}: expected a mapping at the top level")
@@ -258,7 +259,7 @@ def prepare(study: StudyConfig, out: Path, resume: bool) -> None:
     if resume:
         if not saved.is_file():
             raise ValueError(f"--resume: {saved} is missing: no study to resume in {out}")
-        was = study_from_dict(yaml.safe_load(saved.read_text()), str(saved))
+        was = study_from_dict(yamlfile.read(saved), str(saved))
         if was != study:
             diff = sorted(k for k in study_to_dict(study) if study_to_dict(study)[k] != study_to_dict(was)[k])
             raise ValueError(f"--resume: the study file differs from {saved} in {diff}; a study resumes as it was started")

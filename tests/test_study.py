@@ -110,6 +110,17 @@ def test_bad_study_files_name_the_field(tmp_path):
     assert mean_se([0.0, 1.0]) == pytest.approx((0.5, 0.5))
 
 
+@pytest.mark.parametrize("text, what", [("name: x\nname: y\n", "given twice"),
+                                        ("a: &a [1]\nb: *a\n", "alias"), ("name: [\n", "not valid YAML")])
+def test_a_study_file_is_read_by_the_strict_reader(tmp_path, text, what):
+    """Study files go through propgc_env.yamlfile (issue 17): a duplicate key, an alias or broken
+    YAML is an error naming the file, not a silently merged or expanded mapping."""
+    path = tmp_path / "s.yml"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=f"study file {path}: cannot read: .*{what}"):
+        load_study(path)
+
+
 def test_the_report_checks_the_policy_targets_per_seed():
     """Issue 11's targets on hard: falls <= 5 %, posture RMS <= 0.5 x the backbone alone's, no
     episode made to fall that the backbone alone survives; all three or the row says no."""
