@@ -171,6 +171,11 @@ class TrainConfig:
     """Passed to the policy (``net_arch``, ``activation_fn`` by name, ``log_std_init``...)."""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     """Passed to ``gym.make(env_id, **env_kwargs)``."""
+    zero_init_head: bool = False
+    """Zero the policy's action-mean layer (weights and bias) when the model is built, so that the
+    untrained deterministic policy outputs the zero action: on HumanoidBalance, step 0 of training
+    is the backbone alone (the residual starts at zero, as in Residual Policy Learning, Silver et
+    al. 2018). The layer still learns; exploration comes from the policy's std (``log_std_init``)."""
 
     # ---- construction -------------------------------------------------------------------------
     @classmethod
@@ -262,6 +267,8 @@ class TrainConfig:
             "policy_kwargs": dict(self.policy_kwargs),
             "env_kwargs": dict(self.env_kwargs),
         }
+        if self.zero_init_head:                    # written only when set: older run files stay as they were
+            entry["zero_init_head"] = True
         entry.update(dataclasses.asdict(self.hyperparams))
         return entry
 

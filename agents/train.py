@@ -370,10 +370,28 @@ def run(plan: Plan) -> Path:
     return out
 
 
+def zero_action_head(model: BaseAlgorithm) -> None:
+    """Zero the action-mean layer of ``model``'s policy (PPO: ``policy.action_net``; SAC:
+    ``actor.mu``), weights and bias, in place: its deterministic action is then the zero action
+    (the middle of a symmetric box) for every observation (:attr:`TrainConfig.zero_init_head`)."""
+    import torch
+
+    layer = getattr(model.policy, "action_net", None)
+    if layer is None:
+        layer = model.actor.mu
+    with torch.no_grad():
+        layer.weight.zero_()
+        layer.bias.zero_()
+
+
 def _model(args: Args, config: TrainConfig, env: VecEnv, checkpoint: Path | None) -> BaseAlgorithm:
     """A new model, or the checkpoint's (with its replay buffer for an off-policy algorithm)."""
     if checkpoint is None:
-        return ALGOS[args.algo](config.policy, env, seed=None, device=args.device, verbose=args.verbose, **config.algo_kwargs())
+        model = ALGOS[args.algo](config.policy, env, seed=None, device=args.device, verbose=args.verbose,
+                                 **config.algo_kwargs())
+        if config.zero_init_head:
+            zero_action_head(model)
+        return model
     model = load_model(checkpoint / MODEL, args.algo, env=env, device=args.device)
     restore_replay_buffer(model, checkpoint)
     model.verbose = args.verbose

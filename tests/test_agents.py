@@ -75,6 +75,27 @@ def test_shipped_configs_load_every_entry_with_their_values():
     assert sac["Pendulum-v1"].normalize is None
 
 
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_zero_init_head_makes_the_untrained_policy_the_zero_action(tmp_path, algo):
+    """``zero_init_head: true`` (issue 19): the model built for training outputs the zero action
+    for any observation, deterministically, so step 0 is the backbone alone; the field is read
+    from the YAML entry and written back only when set."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from agents.train import zero_action_head
+    path = write(tmp_path, "Pendulum-v1:\n  n_timesteps: 100\n  zero_init_head: true\n", f"{algo}.yml")
+    config = load_agent_file(path)["Pendulum-v1"]
+    assert config.zero_init_head and config.to_entry()["zero_init_head"] is True
+    assert "zero_init_head" not in load_agent_file(config_path(algo))["Pendulum-v1"].to_entry()
+    env = DummyVecEnv([lambda: gym.make("Pendulum-v1")])
+    model = ALGOS[algo](config.policy, env, seed=0, device="cpu", **config.algo_kwargs())
+    obs = np.random.default_rng(0).normal(size=(16, 3)).astype(np.float32)
+    assert np.abs(model.predict(obs, deterministic=True)[0]).max() > 1e-3     # an ordinary init moves
+    zero_action_head(model)
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], 0.0)
+    env.close()
+
+
 def test_unknown_field_is_a_value_error_naming_it(tmp_path):
     path = write(tmp_path, "Pendulum-v1:\n  n_timesteps: 100\n  n_step: 64\n")
     with pytest.raises(ValueError, match=r"unknown field 'n_step'.*did you mean 'n_steps'"):

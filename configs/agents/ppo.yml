@@ -1,5 +1,5 @@
 # PPO hyperparameters, rl-baselines3-zoo style: one entry per Gymnasium env id.
-# Run-level fields (agents.config.TrainConfig): n_envs, n_timesteps, policy, normalize,
+# Run-level fields (agents.config.TrainConfig): n_envs, n_timesteps, policy, normalize, zero_init_head,
 # policy_kwargs, env_kwargs; every other field is a stable_baselines3.PPO argument
 # (agents.config.PPOHyperparams). Unknown fields are an error. Floats need no dot (3e-4 is fine).
 #   python -m agents.train --algo ppo --env-id propgc_env/HumanoidBalance-v3

@@ -1,5 +1,5 @@
 # SAC hyperparameters, rl-baselines3-zoo style: one entry per Gymnasium env id.
-# Run-level fields (agents.config.TrainConfig): n_envs, n_timesteps, policy, normalize,
+# Run-level fields (agents.config.TrainConfig): n_envs, n_timesteps, policy, normalize, zero_init_head,
 # policy_kwargs, env_kwargs; every other field is a stable_baselines3.SAC argument
 # (agents.config.SACHyperparams). Unknown fields are an error.
 #   python -m agents.train --algo sac --env-id propgc_env/HumanoidBalance-v3
