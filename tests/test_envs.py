@@ -475,3 +475,32 @@ def test_the_privileged_fault_layout_is_one_table_every_kind_is_in_it_and_each_c
         col = FAULT_PARAMS.index(name)
         assert per_sensor[1, col] == pytest.approx(expect)
         assert per_sensor[0, col] == 0.0 and np.count_nonzero(per_sensor) == 1
+
+
+def test_the_action_filter_low_passes_the_set_points_and_observes_its_state():
+    """``action_filter_hz`` (issue 19): a step of the action from 0 to 1 moves the set points by
+    ``alpha``, ``1 - (1 - alpha)^2``, ... of ``action_scale``; the filter's state is the
+    observation's ``filtered_action`` part (the policy stays Markov), reset to 0; off, the
+    layout and the set points are the unfiltered ones."""
+    import math as _m
+    env = gym.make(HUMANOID_BALANCE_ID, action_filter_hz=2.0)
+    u = env.unwrapped
+    alpha = u.dt / (u.dt + 1.0 / (2.0 * _m.pi * 2.0))
+    s = u._obs_slices["filtered_action"]
+    obs, _ = env.reset(seed=0)
+    np.testing.assert_array_equal(obs[s], 0.0)
+    one = np.ones(env.action_space.shape, dtype=np.float32)
+    for k in (1, 2, 3):
+        obs, *_ = env.step(one)
+        expect = 1.0 - (1.0 - alpha) ** k
+        np.testing.assert_allclose(obs[s], expect, rtol=1e-6)
+        offsets = u._q_des[u._act_idx] - u._q_nom[u._act_idx]
+        np.testing.assert_allclose(offsets, u.config.action_scale * expect, rtol=1e-12)
+    obs, _ = env.reset(seed=0)
+    np.testing.assert_array_equal(obs[s], 0.0)
+    plain = gym.make(HUMANOID_BALANCE_ID).unwrapped
+    assert "filtered_action" not in plain.observation_structure
+    assert env.observation_space.shape[0] == plain.observation_space.shape[0] + len(u._act_idx)
+    for bad in (0.0, -1.0, 30.0, float("nan")):
+        with pytest.raises(ValueError, match="action_filter_hz"):
+            gym.make(HUMANOID_BALANCE_ID, action_filter_hz=bad)

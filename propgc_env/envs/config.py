@@ -59,6 +59,7 @@ class EnvConfig:
     backbone_hz: int = 200
     policy_hz: int = 50
     action_scale: float = 0.15
+    action_filter_hz: float | None = None
     action_groups: tuple[str, ...] = ("legs", "torso")
     compliant_groups: tuple[str, ...] | None = None
     gain_rule: str = "dynamics"
@@ -111,6 +112,12 @@ class EnvConfig:
         for name in _REALS:
             _real(name, getattr(self, name))
         put("action_scale", checks.positive("action_scale", self.action_scale))
+        if self.action_filter_hz is not None:
+            _real("action_filter_hz", self.action_filter_hz)
+            f = checks.positive("action_filter_hz", self.action_filter_hz)
+            if not f <= self.policy_hz / 2:
+                raise ValueError(f"action_filter_hz must be in (0, policy_hz / 2 = {self.policy_hz / 2:g}], got {f}")
+            put("action_filter_hz", f)
         put("action_groups", _groups("action_groups", self.action_groups))
         if not self.action_groups:
             raise ValueError("action_groups must name at least one joint group, got ()")

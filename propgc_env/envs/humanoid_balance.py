@@ -194,6 +194,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `torque` | 3m | F/T torques, same | / (M g · 0.1 m) |
     | `tau_gc` | n | the backbone's gravity compensation torque, held now | / torque limit |
     | `prev_action` | n_a | the previous action | 1 |
+    | `filtered_action` | n_a | only with `action_filter_hz`: the filter's state, the set-point offsets applied / `action_scale` | 1 |
 
     Observation noise (scenario `obs_noise`) is added to `joint_pos`, `joint_vel`, `gravity`,
     `gyro` and `accelerometer`; the sensor faults act on `force`/`torque` and the backbone alike.
@@ -267,6 +268,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `backbone_hz` | **int** | `200` | backbone (estimator + tau_gc) rate, Hz, >= 200, divides the physics rate (1 / `timestep`) |
     | `policy_hz` | **int** | `50` | policy rate, Hz, 25-50, divides `backbone_hz` |
     | `action_scale` | **float** | `0.15` | set-point offset at a = ±1, rad |
+    | `action_filter_hz` | **float / None** | `None` | first-order low-pass of the action at the policy rate, Hz, `0 < f <= policy_hz / 2`: the set points follow `y += alpha (a - y)`, `alpha = dt / (dt + 1 / (2 pi f))`; its state is observed (`filtered_action`); None: off (`y = a`) |
     | `action_groups` | **tuple[str]** | `("legs", "torso")` | joint groups the policy drives (add `"arms"` for the arms); a bare string is an error |
     | `compliant_groups` | **tuple[str] / None** | `None` | groups under impedance (None: the action groups); the others keep the stiff gains |
     | `gain_rule` | **str** | `"dynamics"` | compliant gains from the robot's dynamics, or `"ratios"` of its stiff gains (see Gains) |
@@ -326,6 +328,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         backbone_hz: int = 200,
         policy_hz: int = 50,
         action_scale: float = 0.15,
+        action_filter_hz: float | None = None,
         action_groups: tuple[str, ...] = ("legs", "torso"),
         compliant_groups: tuple[str, ...] | None = None,
         gain_rule: str = "dynamics",
@@ -450,6 +453,9 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self.observation_structure = {"joint_pos": n, "joint_vel": n, "gravity": 3, "gyro": 3,
                                       "accelerometer": 3, "force": 3 * m_s, "torque": 3 * m_s,
                                       "tau_gc": n, "prev_action": n_a}
+        if self.config.action_filter_hz is not None:      # the filter's state: the set points applied
+            self.observation_structure["filtered_action"] = n_a
+        self._obs_slices = structure_slices(self.observation_structure)
         self.privileged_structure = {"load_mass": 4, "push_force": 3, "mass_error": self.model.nbody - 1,
                                      "faults": len(FAULT_PARAMS) * m_s}
         self._priv_slices = structure_slices(self.privileged_structure)
@@ -501,7 +507,9 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         # buffers, written in place
         self._q_des = self._q_nom.copy()
         self._kpq = self.kp * self._q_des
-        self._action, self._prev_action = np.zeros(n_a), np.zeros(n_a)
+        self._action, self._prev_action, self._filtered = np.zeros(n_a), np.zeros(n_a), np.zeros(n_a)
+        f = self.config.action_filter_hz
+        self._filter_alpha = 1.0 if f is None else self.dt / (self.dt + 1.0 / (2.0 * math.pi * f))
         self._terms = np.zeros(len(REWARD_TERMS))
         self._obs = np.zeros(n_obs, dtype=np.float32)
         self._noise = np.zeros(n_obs if self._noise_std.size else 0)
@@ -555,6 +563,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         np.multiply(self.kp, self._q_des, out=self._kpq)
         self._action[:] = 0.0
         self._prev_action[:] = 0.0
+        self._filtered[:] = 0.0
         self._episode_constants(ep)
         self._tick()
         self._apply_disturbances_now()            # loads at t = 0 are visible in the first info
@@ -574,7 +583,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         if a.shape != self._action.shape:
             raise ValueError(f"action must have shape {self._action.shape}, got {a.shape}")
         if not _command(a, self._act_idx, self._q_nom, self.config.action_scale, self.kp, self._tau_gc,
-                        self._action, self._prev_action, self._q_des, self._kpq, self.data.ctrl):
+                        self._action, self._prev_action, self._q_des, self._kpq, self.data.ctrl,
+                        self._filter_alpha, self._filtered):
             raise ValueError("action must be finite")
 
         for k in range(self.rates.ticks_per_step):
@@ -697,6 +707,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         if self._noise.size:                      # scenario obs_noise, Gaussian, one draw
             self._noise_rng.standard_normal(out=self._noise)
         F, T = bb.held_readings
+        if "filtered_action" in self._obs_slices:   # written first: the kernel's last pass clips it
+            o[self._obs_slices["filtered_action"]] = self._filtered
         observation(d.qpos, d.qvel, idx.qpos_ids, idx.dof_ids, self._q_nom, d.xmat, self._bodies.base,
                     self.model.opt.gravity, self._gyro_src, self._gyro_idx, d.sensordata,
                     self._acc_idx, F, T, self._weight, self._tau_gc, self._inv_limit, self._action,
@@ -857,11 +869,13 @@ def _renderer(model: mujoco.MjModel, data: mujoco.MjData, base: int, config: Env
 
 
 @njit(cache=True, error_model="numpy")
-def _command(a, act_idx, q_nom, scale, kp, tau_gc, action, prev_action, q_des, kpq, ctrl):  # pragma: no cover
+def _command(a, act_idx, q_nom, scale, kp, tau_gc, action, prev_action, q_des, kpq, ctrl, alpha,
+             filtered):  # pragma: no cover - compiled
     """A step's new set points and motor command; False (nothing changed) if ``a`` is not finite.
 
-    ``action`` <- clip(a, -1, 1) (the old one into ``prev_action``); the action joints' set
-    points ``q_des = q_nom + scale * action`` (rad); ``kpq = kp q_des`` and
+    ``action`` <- clip(a, -1, 1) (the old one into ``prev_action``); with the action filter
+    (``alpha < 1``) ``filtered += alpha (action - filtered)``, else ``filtered = action``; the
+    action joints' set points ``q_des = q_nom + scale * filtered`` (rad); ``kpq = kp q_des`` and
     ``ctrl = kpq + tau_gc`` (N·m: the affine actuators' input, see ``gains.configure_actuators``).
     """
     for i in range(a.shape[0]):
@@ -870,7 +884,11 @@ def _command(a, act_idx, q_nom, scale, kp, tau_gc, action, prev_action, q_des, k
     prev_action[:] = action
     for i in range(a.shape[0]):
         action[i] = min(max(a[i], -1.0), 1.0)
-        q_des[act_idx[i]] = q_nom[act_idx[i]] + scale * action[i]
+        if alpha < 1.0:
+            filtered[i] += alpha * (action[i] - filtered[i])
+        else:
+            filtered[i] = action[i]
+        q_des[act_idx[i]] = q_nom[act_idx[i]] + scale * filtered[i]
     for i in range(kp.shape[0]):
         kpq[i] = kp[i] * q_des[i]
         ctrl[i] = kpq[i] + tau_gc[i]
