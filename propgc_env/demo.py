@@ -10,7 +10,10 @@
    hips yield to the load, with direct they do not (direct swallows the load).
 4. Stability (ours, ``propgc analyse stability``): with the env's compliant legs a sideways push
    leaves the paper's loop rocking from foot to foot; the stabilised ``proportional_blend``
-   (the env's default backbone) and direct at 1 kHz come back to rest.
+   (v1's and v2's backbone) and direct at 1 kHz come back to rest.
+5. The push basin (ours, ``propgc analyse basin``): on the env, with a zero action, a 120 N
+   forward push fells v2's blend and not direct compensation; v3's default, the blend with its
+   direct band, stands too.
 Prints a table and writes ``demo.png``. The full reproduction is ``propgc reproduce``.
 """
 
@@ -120,6 +123,14 @@ def main(argv: list[str] | None = None) -> None:
         late = resp["asymmetry"][resp["t"] > 4.0]
         print(f"   {v.label:24s} foot-load asymmetry, last 2 s, peak-to-peak {np.nanmax(late) - np.nanmin(late):5.3f}"
               f"  ({outcome(resp)})")
+
+    if robot.config.name == "hrp4_class":          # the measured case of docs/reproduction.md §8
+        from .experiments import basin
+        print("\n5. The env, zero action, one 120 N forward push for 0.1 s at t = 2 s (seed 0, the default "
+              "scenario's\n   sensor noise and mass errors), 6 s:")
+        for arm in (basin.BLEND_V2, basin.DIRECT, basin.DEFAULT):
+            t = basin.episode(arm, robot.config.name, "perturbed", 120.0, 0.0, seed=0)
+            print(f"   {arm.label:36s} {'stands' if np.isnan(t) else f'falls at {t:.2f} s'}")
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
