@@ -136,11 +136,12 @@ def backbones(args: argparse.Namespace) -> int:
     import json
     from .experiments import suites
     try:
-        cells = suites.run(suites=tuple(args.suites), episodes=args.episodes, seed=args.seed, robot=args.robot)
+        cells = suites.run(suites=tuple(args.suites), episodes=args.episodes, seed=args.seed, robot=args.robot,
+                           env_id=args.env_id)
     except ValueError as e:             # an unknown robot or suite, a robot that cannot stand
         print(f"propgc analyse backbones: {' '.join(str(e).split())}", file=sys.stderr)
         return 1
-    md = suites.markdown(cells, args.robot)
+    md = suites.markdown(cells, args.robot, args.env_id)
     out = Path(args.out or "out/backbones")
     out.mkdir(parents=True, exist_ok=True)
     write_text(out / "backbones.md", md)
@@ -209,6 +210,9 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--suites", nargs="+", default=["default", "pushes", "faults", "loads", "paper", "hard"],
                    help="backbones: scenario suites (default: default pushes faults loads paper hard)")
     a.add_argument("--episodes", type=positive_int, default=30, help="backbones: paired episodes per cell (30)")
+    a.add_argument("--env-id", default="propgc_env/HumanoidBalance-v1",
+                   help="backbones: the env (default: v1, whose 1 ms step direct at 1 kHz needs; "
+                        "propgc_env/HumanoidBalance-v3: the default env's 5 ms step, without direct at 1 kHz)")
     a.add_argument("--seed", type=int, default=0, help="backbones, basin: seed of episode 0 (episode i: seed + i)")
     a.add_argument("--seeds", type=positive_int, default=3,
                    help="basin: seeded episodes per cell on the perturbed stance (default: 3)")

@@ -92,17 +92,24 @@ def run_cell(backbone: str, hz: int, suite: str, episodes: int, seed: int = 0, r
 
 
 def run(backbones=BACKBONES, suites=SUITES, episodes: int = 30, seed: int = 0, robot: str = "hrp4_class",
-        progress: bool = True) -> list[Cell]:
-    cells = [(b, hz, band, s) for s in suites for b, hz, band in backbones]
-    return [run_cell(b, hz, s, episodes, seed, robot, band=band) for b, hz, band, s in
+        progress: bool = True, env_id: str = ENV_ID) -> list[Cell]:
+    """Every (backbone, suite) cell on ``env_id``; a backbone whose rate does not divide that env's
+    physics rate (direct at 1 kHz on a 5 ms step) is left out."""
+    from ..envs import make_version
+
+    dt = make_version(env_id, robot=robot).unwrapped.model.opt.timestep
+    usable = [(b, hz, band) for b, hz, band in backbones if abs(1.0 / (dt * hz) - round(1.0 / (dt * hz))) < 1e-9
+              and round(1.0 / (dt * hz)) >= 1]
+    cells = [(b, hz, band, s) for s in suites for b, hz, band in usable]
+    return [run_cell(b, hz, s, episodes, seed, robot, band=band, env_id=env_id) for b, hz, band, s in
             tqdm(cells, desc="backbones x suites", disable=not progress)]
 
 
-def markdown(cells: list[Cell], robot: str) -> str:
+def markdown(cells: list[Cell], robot: str, env_id: str = ENV_ID) -> str:
     suites = list(dict.fromkeys(c.suite for c in cells))
     bbs = list(dict.fromkeys(c.label for c in cells))
     n = cells[0].episodes if cells else 0
-    lines = [f"Zero action on {robot}, {n} paired episodes per cell: falls (fraction of episodes), "
+    lines = [f"Zero action on {robot}, `{env_id}`, {n} paired episodes per cell: falls (fraction of episodes), "
              "and mean posture RMS (rad)", "",
              "| backbone | " + " | ".join(suites) + " |", "| --- | " + " | ".join("---" for _ in suites) + " |"]
     for label in bbs:
