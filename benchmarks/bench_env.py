@@ -175,6 +175,9 @@ def main() -> int:
     args = p.parse_args()
     if args.ppo_steps < 0:
         p.error(f"--ppo-steps must be >= 0, got {args.ppo_steps}")
+    for n in (2, *args.ppo_in_process):             # the rollout is kept only if each env count divides it
+        if args.ppo_in_process and args.ppo_rollout % n:
+            p.error(f"--ppo-rollout {args.ppo_rollout} must be a multiple of every env count, got {n}")
 
     base_kwargs = dict(robot=args.robot, backbone=args.backbone, scenario=args.scenario, **args.env_kwargs)
     configs = {"env": base_kwargs}

@@ -95,7 +95,7 @@ class Backbone:
             DC the estimate is the estimator's (a sustained external load stays felt, sensor
             scale and rotation errors cancel as before; a common scale on all sensors cancels at
             every frequency); in the band a push is compensated as direct does.
-            Needs ``rate_hz``. "direct" and "none" take no band (:func:`direct_band`).
+            Needs ``rate_hz``. "direct" and "none" take no band.
         rate_hz: the rate :meth:`update` / :meth:`step` is called at, Hz (the band's sampling).
 
     Implausible readings (:func:`contacts.implausible`: a sensor reading exactly zero,
@@ -113,7 +113,10 @@ class Backbone:
                  direct_band_hz: tuple[float, float] | None = None, rate_hz: float | None = None):
         if estimator not in ESTIMATORS:
             raise ValueError(f"unknown estimator {estimator!r}; choose one of {ESTIMATORS}")
-        self.direct_band_hz = direct_band(estimator, direct_band_hz, rate_hz)
+        # "direct" would band direct minus itself and "none" compensates nothing: no band for them,
+        # so a default band (env v3) does not stop anyone choosing them
+        band = direct_band(direct_band_hz, rate_hz)
+        self.direct_band_hz = None if estimator in ("direct", "none") else band
         self.robot = robot
         self.estimator = estimator
         self.idx: RobotIndex = index(robot, body_mass)
@@ -280,10 +283,7 @@ class Backbone:
         if self.direct_band_hz is None:
             return est
         x = self.band_input(readout, est)
-        if not self._band_primed[0]:
-            self._band_prev[:], self._band_h[:], self._band_y[:] = x, 0.0, 0.0
-            self._band_primed[0] = True
-        _band_pass_step(x, self._band_prev, self._band_h, self._band_y, *self._band_coef)
+        _band_advance(x, self._band_primed, self._band_prev, self._band_h, self._band_y, *self._band_coef)
         F, T = est.F + self._band_y[:, :3], est.T + self._band_y[:, 3:]
         tau_gc = gravity_torque(self.mm, readout.anchors, readout.axes, readout.body_com, readout.sensor_pos,
                                 F, T, est.in_contact, readout.gravity)
@@ -300,11 +300,10 @@ class Backbone:
         sensor under the load staircase felled 3 of 30 zero-action episodes that v2's blend
         stands; docs/reproduction.md §8)."""
         d = self.estimate(readout, est.F_s, est.T_s, estimator="direct", in_contact=est.in_contact)
-        gn = float(np.linalg.norm(readout.gravity))
-        W = est.supported_mass * gn
-        up_load = float((d.F[est.in_contact] @ (-readout.gravity / gn)).sum())
-        k = W / max(up_load, 0.5 * W) if W > 0.0 else 1.0
-        return np.concatenate([k * d.F - est.F, k * d.T - est.T], axis=1) * est.in_contact[:, None]
+        x = np.empty((len(est.F), 6))
+        if not _band_input(d.F, d.T, est.F, est.T, est.in_contact, est.supported_mass, readout.gravity, x):
+            raise ValueError("the direct band's input is not finite")
+        return x
 
     def sense(self, readout: Readout) -> tuple[np.ndarray, np.ndarray]:
         """Faulted sensor readings (base frame); a non-finite sensor repeats its last finite value.
@@ -407,6 +406,39 @@ def _sensor_based_tau_gc(proportional, weight, body_mass, below, joint_subtree, 
     _gravity_torque(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
                     body_com, sensor_pos, F_w, T_w, in_contact, gravity, tau_gc)
     return M
+
+
+@njit(cache=True, error_model="numpy")
+def _band_input(D_F, D_T, F, T, in_contact, mass, gravity, x):  # pragma: no cover - compiled
+    """:meth:`Backbone.band_input` into (m, 6) ``x``, for the compiled tick and the readable path
+    alike: from the direct wrenches ``D_F``, ``D_T`` and the estimate's ``F``, ``T`` (world frame,
+    (m, 3)), the contact mask, the model's supported mass ``mass`` (kg) and ``gravity``. False
+    when an entry is not finite."""
+    W = mass * math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
+    load = 0.0
+    for j in range(D_F.shape[0]):
+        if in_contact[j]:
+            load += up_load(D_F[j], gravity)
+    k = W / max(load, 0.5 * W) if W > 0.0 else 1.0
+    for j in range(D_F.shape[0]):
+        for c in range(3):
+            x[j, c] = k * D_F[j, c] - F[j, c] if in_contact[j] else 0.0
+            x[j, 3 + c] = k * D_T[j, c] - T[j, c] if in_contact[j] else 0.0
+            if not (math.isfinite(x[j, c]) and math.isfinite(x[j, 3 + c])):
+                return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _band_advance(x, primed, prev, h, y, a_h, a_l):  # pragma: no cover - compiled
+    """One sample of the direct band's filter on the input ``x`` (:mod:`propgc_env.filters`),
+    the first after a reset (``primed[0]`` False) priming it so that it adds nothing."""
+    if not primed[0]:
+        prev[:] = x
+        h[:] = 0.0
+        y[:] = 0.0
+        primed[0] = True
+    _band_pass_step(x, prev, h, y, a_h, a_l)
 
 
 @njit(cache=True, error_model="numpy")
@@ -513,29 +545,13 @@ def _update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, tor
             sensor_pos[j, k] = site_xpos[site[j], k]
     M = _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, last_F, last_T, state, implausible,
                                xipos, sensor_pos, gravity, mass_scale, min_ratio, F_w, T_w)
-    if band:                                       # Backbone.band_input, then the filter
+    if band:                                       # Backbone.apply_direct_band
         _sensor_based_wrenches(False, 1.0, body_mass, below, R_base, last_F, last_T, state, implausible,
                                xipos, sensor_pos, gravity, mass_scale, min_ratio, D_F, D_T)
-        W = M * math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
-        load = 0.0
-        for j in range(m):
-            if state[j]:
-                load += up_load(D_F[j], gravity)
-        scale = W / max(load, 0.5 * W) if W > 0.0 else 1.0
-        x = np.zeros((m, 6))
-        for j in range(m):
-            if state[j]:
-                for k in range(3):
-                    x[j, k] = scale * D_F[j, k] - F_w[j, k]
-                    x[j, 3 + k] = scale * D_T[j, k] - T_w[j, k]
-                    if not (math.isfinite(x[j, k]) and math.isfinite(x[j, 3 + k])):
-                        return np.nan
-        if not primed[0]:
-            band_prev[:] = x
-            band_h[:] = 0.0
-            band_y[:] = 0.0
-            primed[0] = True
-        _band_pass_step(x, band_prev, band_h, band_y, a_h, a_l)
+        x = np.empty((m, 6))
+        if not _band_input(D_F, D_T, F_w, T_w, state, M, gravity, x):
+            return np.nan
+        _band_advance(x, primed, band_prev, band_h, band_y, a_h, a_l)
         for j in range(m):
             for k in range(3):
                 F_w[j, k] += band_y[j, k]
@@ -549,11 +565,9 @@ def _update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, tor
     return M
 
 
-def direct_band(estimator: str, band, rate_hz) -> tuple[float, float] | None:
-    """``direct_band_hz`` checked (the band's coefficients check the numbers): None, or a pair
-    ``(low, high)`` of floats. For "direct" the band is the identity (it passes direct minus
-    itself) and "none" compensates nothing: both get None, so a default band (env v3) does not
-    stop anyone choosing them."""
+def direct_band(band, rate_hz) -> tuple[float, float] | None:
+    """``direct_band_hz`` checked for a backbone updated at ``rate_hz`` Hz (the band's
+    coefficients check the numbers): None, or a pair ``(low, high)`` of floats."""
     if band is None:
         return None
     if rate_hz is None:
@@ -565,7 +579,7 @@ def direct_band(estimator: str, band, rate_hz) -> tuple[float, float] | None:
         band_pass_coefficients(*band, rate_hz)
     except ValueError as e:
         raise ValueError(f"direct_band_hz {band}: {e}") from None
-    return None if estimator in ("direct", "none") else band
+    return band
 
 
 def apply_torque(data: mujoco.MjData, idx: RobotIndex, tau: np.ndarray) -> None:

@@ -35,6 +35,14 @@ INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
 """Integrator name (the env's ``integrator`` keyword, the CLIs' choices) -> MuJoCo's integrator."""
 
 
+def steps_per_update(timestep: float, rate_hz: float) -> int | None:
+    """Physics steps of ``timestep`` s per update at ``rate_hz`` Hz (a backbone's), or None when
+    the rate does not divide the physics rate (or exceeds it). The one test of that, for the env,
+    the stability analysis and the suites."""
+    n = 1.0 / (timestep * rate_hz)
+    return int(round(n)) if round(n) >= 1 and abs(n - round(n)) <= 1e-9 else None
+
+
 def integrator_name(integrator: int) -> str:
     """The :data:`INTEGRATORS` name of a ``mjtIntegrator`` value (``model.opt.integrator``)."""
     return mujoco.mjtIntegrator(int(integrator)).name.split("_", 1)[1].lower()

@@ -23,7 +23,7 @@ from .. import checks
 from ..controller import ESTIMATORS, direct_band
 from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO, DynamicGains, ImpedanceRatios
-from ..sim import INTEGRATORS
+from ..sim import INTEGRATORS, steps_per_update
 from .reward import REWARD_TERMS, SIGMA_POSTURE
 from .scenario import ScenarioConfig
 
@@ -129,7 +129,7 @@ class EnvConfig:
         put("damping_time", checks.non_negative("damping_time", self.damping_time))
         put("blend_weight", checks.probability("blend_weight", self.blend_weight))   # a fraction in [0, 1]
         if not (isinstance(self.direct_band_hz, str) and self.direct_band_hz == ROBOT_BAND):   # checked for any backbone
-            put("direct_band_hz", direct_band("proportional_blend", self.direct_band_hz, self.backbone_hz))
+            put("direct_band_hz", direct_band(self.direct_band_hz, self.backbone_hz))
         put("impedance_kp_ratio", checks.non_negative("impedance_kp_ratio", self.impedance_kp_ratio))
         put("impedance_kd_ratio", checks.non_negative("impedance_kd_ratio", self.impedance_kd_ratio))
         put("posture_sigma", checks.positive("posture_sigma", self.posture_sigma))
@@ -210,12 +210,11 @@ class Rates:
         """The clocks of ``config`` on a model stepping ``timestep`` s; ValueError naming
         ``backbone_hz`` when it does not divide the physics rate."""
         dt = float(timestep)
-        physics_hz = 1.0 / dt
         hz = config.backbone_hz
-        if hz > physics_hz or abs(physics_hz / hz - round(physics_hz / hz)) > 1e-9:
+        substeps = steps_per_update(dt, hz)
+        if substeps is None:
             raise ValueError(f"backbone_hz must be >= {MIN_BACKBONE_HZ} and divide the physics rate "
-                             f"{physics_hz:g} Hz (timestep {dt * 1e3:g} ms), got {hz}")
-        substeps = int(round(physics_hz / hz))
+                             f"{1.0 / dt:g} Hz (timestep {dt * 1e3:g} ms), got {hz}")
         ticks = hz // config.policy_hz
         frame_skip = substeps * ticks
         return cls(timestep=dt, substeps_per_tick=substeps, ticks_per_step=ticks, frame_skip=frame_skip,

@@ -145,8 +145,9 @@ def random_pushes(robot: str = "hrp4_class", arms: tuple[Arm, ...] = ARMS, seeds
     """Per arm, the fall times (s; NaN: stood) of ``seeds`` zero-action episodes of
     :func:`random_push_scenario`, reset with seeds ``seed .. seed + seeds - 1`` (every arm meets
     the same pushes and perturbations)."""
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-        raise ValueError(f"seeds must be an integer >= 1, got {seeds!r}")
+    _check_seeds(seeds)
+    if not arms:
+        raise ValueError("arms must name at least one arm, got ()")
     force = checks.non_negative("force", force)
     jobs = [(arm, robot, force, seed + k) for arm in arms for k in range(seeds)]
     times = _map(_random_episode, jobs, workers, f"random pushes {robot}", progress)
@@ -159,10 +160,19 @@ def _random_episode(args: tuple) -> float:
                            RANDOM_PUSH["seconds"]), seed)
 
 
-def _map(fn, jobs: list, workers: int | None, desc: str, progress: bool) -> list[float]:
-    """``[fn(j) for j in jobs]`` in ``workers`` processes (default: the machine's cores), with a bar."""
+def _check_seeds(seeds) -> None:
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        raise ValueError(f"seeds must be an integer >= 1, got {seeds!r}")
+
+
+def _check_workers(workers) -> None:
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be an integer >= 1 or None, got {workers!r}")
+
+
+def _map(fn, jobs: list, workers: int | None, desc: str, progress: bool) -> list[float]:
+    """``[fn(j) for j in jobs]`` in ``workers`` processes (default: the machine's cores), with a bar."""
+    _check_workers(workers)
     workers = workers or min(len(jobs), os.cpu_count() or 1)
     if workers > 1:
         with ProcessPoolExecutor(workers) as pool:
@@ -233,16 +243,13 @@ def run(robot: str = "hrp4_class", arms: tuple[Arm, ...] = ARMS, stances: tuple[
     """The map: every arm x stance x direction x force, ``seeds`` paired episodes per cell
     (one on the deterministic ``settled`` stance), in ``workers`` processes (default: the
     machine's cores)."""
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-        raise ValueError(f"seeds must be an integer >= 1, got {seeds!r}")
+    _check_seeds(seeds)
     if not (0 < duration and push_time + duration < seconds):
         raise ValueError(f"need 0 < duration and push_time + duration < seconds, got {duration}, {push_time}, {seconds}")
     if not directions or not forces:
         raise ValueError(f"directions and forces must be non-empty, got {directions!r}, {forces!r}")
     directions = tuple(checks.finite("directions", a) for a in directions)
     forces = tuple(checks.non_negative("forces", f) for f in forces)
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"workers must be an integer >= 1 or None, got {workers!r}")    # before any work
     for s in stances:
         push_scenario(s, 0.0, 0.0)                # an unknown stance is an error before any work
     n_seeds = {s: 1 if s == "settled" else seeds for s in stances}

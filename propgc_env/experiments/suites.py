@@ -96,10 +96,10 @@ def run(backbones=BACKBONES, suites=SUITES, episodes: int = 30, seed: int = 0, r
     """Every (backbone, suite) cell on ``env_id``; a backbone whose rate does not divide that env's
     physics rate (direct at 1 kHz on a 5 ms step) is left out."""
     from ..envs import make_version
+    from ..sim import steps_per_update
 
     dt = make_version(env_id, robot=robot).unwrapped.model.opt.timestep
-    usable = [(b, hz, band) for b, hz, band in backbones if abs(1.0 / (dt * hz) - round(1.0 / (dt * hz))) < 1e-9
-              and round(1.0 / (dt * hz)) >= 1]
+    usable = [(b, hz, band) for b, hz, band in backbones if steps_per_update(dt, hz) is not None]
     cells = [(b, hz, band, s) for s in suites for b, hz, band in usable]
     return [run_cell(b, hz, s, episodes, seed, robot, band=band, env_id=env_id) for b, hz, band, s in
             tqdm(cells, desc="backbones x suites", disable=not progress)]

@@ -29,7 +29,7 @@ from ..controller import Backbone
 from ..robots.base import Robot
 from . import linear
 from .. import checks, gains
-from ..sim import integrator_name
+from ..sim import integrator_name, steps_per_update
 from .plant import Plant, equilibrium, make_plant
 
 
@@ -58,10 +58,10 @@ class Variant:
                         rate_hz=self.hz)
 
     def substeps(self, dt: float) -> int:
-        n = 1.0 / (dt * self.hz)
-        if abs(n - round(n)) > 1e-9 or round(n) < 1:
+        n = steps_per_update(dt, self.hz)
+        if n is None:
             raise ValueError(f"{self.hz} Hz does not divide the physics rate {1 / dt:g} Hz")
-        return int(round(n))
+        return n
 
 
 BANDED = Variant("proportional_blend", 200, 0.5, "robot")
