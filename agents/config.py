@@ -140,6 +140,7 @@ RANGES: dict[str, tuple[Callable[[float], bool], str]] = {
     "learning_rate": _POSITIVE, "clip_range": _POSITIVE, "max_grad_norm": _POSITIVE, "target_kl": _POSITIVE,
     "ent_coef": _NON_NEGATIVE, "vf_coef": _NON_NEGATIVE,
     "normalize.clip_obs": _POSITIVE, "normalize.clip_reward": _POSITIVE,
+    "caps_temporal": _NON_NEGATIVE, "caps_spatial": _NON_NEGATIVE, "caps_sigma": _NON_NEGATIVE,
 }
 """Allowed range of each numeric field (by :meth:`TrainConfig.scalar_fields` name): a predicate and
 its wording for the error. A number outside this table only has to be finite."""
@@ -176,6 +177,16 @@ class TrainConfig:
     untrained deterministic policy outputs the zero action: on HumanoidBalance, step 0 of training
     is the backbone alone (the residual starts at zero, as in Residual Policy Learning, Silver et
     al. 2018). The layer still learns; exploration comes from the policy's std (``log_std_init``)."""
+    caps_temporal: float = 0.0
+    """CAPS temporal weight ``lambda_T`` (PPO only; 0: off): adds ``lambda_T * mean ||mu(s_t) -
+    mu(s_{t+1})||^2`` over consecutive samples of one env and episode to the policy loss
+    (:mod:`agents.caps`; ``mu``: the deterministic action, in action units)."""
+    caps_spatial: float = 0.0
+    """CAPS spatial weight ``lambda_S`` (PPO only; 0: off): adds ``lambda_S * mean ||mu(s) -
+    mu(s + N(0, caps_sigma^2))||^2``; needs ``caps_sigma > 0``."""
+    caps_sigma: float = 0.0
+    """CAPS spatial noise ``sigma_S``, in the units of the observation the policy sees (with
+    ``normalize.norm_obs``: running std 1)."""
 
     # ---- construction -------------------------------------------------------------------------
     @classmethod
@@ -226,13 +237,20 @@ class TrainConfig:
                 ok, text = RANGES[name]
                 if not ok(value):
                     raise ValueError(f"{where}: field {name!r} must be {text}, got {value}")
+        caps = self.caps_kwargs()
+        if caps and self.algo != "ppo":
+            name = next(k for k, v in caps.items() if v > 0)
+            raise ValueError(f"{where}: field {name!r} (CAPS) applies to ppo only, not {self.algo}")
+        if self.caps_spatial > 0 and self.caps_sigma == 0:
+            raise ValueError(f"{where}: field 'caps_sigma' must be > 0 when caps_spatial > 0 (without noise the spatial term is 0)")
         act = self.policy_kwargs.get("activation_fn")
         if act is not None and (not isinstance(act, str) or act.lower() not in ACTIVATIONS):
             raise ValueError(f"{where}: field 'policy_kwargs.activation_fn' must be one of {tuple(ACTIVATIONS)}, got {act!r}")
 
     def scalar_fields(self) -> dict[str, Any]:
         """The run-level numbers, the hyperparameters and the ``normalize.*`` settings, by field name."""
-        fields: dict[str, Any] = {"n_envs": self.n_envs, "n_timesteps": self.n_timesteps}
+        fields: dict[str, Any] = {"n_envs": self.n_envs, "n_timesteps": self.n_timesteps, "caps_temporal": self.caps_temporal,
+                                  "caps_spatial": self.caps_spatial, "caps_sigma": self.caps_sigma}
         fields.update(dataclasses.asdict(self.hyperparams))
         if self.normalize is not None:
             fields.update({f"normalize.{k}": v for k, v in dataclasses.asdict(self.normalize).items()})
@@ -257,6 +275,12 @@ class TrainConfig:
         kwargs["policy_kwargs"] = resolve_policy_kwargs(self.policy_kwargs)
         return kwargs
 
+    def caps_kwargs(self) -> dict[str, float]:
+        """``CapsPPO``'s CAPS arguments (:mod:`agents.caps`) when either CAPS weight is > 0, else ``{}``."""
+        if self.caps_temporal == 0 and self.caps_spatial == 0:
+            return {}
+        return {"caps_temporal": self.caps_temporal, "caps_spatial": self.caps_spatial, "caps_sigma": self.caps_sigma}
+
     def to_entry(self) -> dict[str, Any]:
         """The flat YAML entry this config was (or could have been) read from."""
         entry: dict[str, Any] = {
@@ -269,6 +293,9 @@ class TrainConfig:
         }
         if self.zero_init_head:                    # written only when set: older run files stay as they were
             entry["zero_init_head"] = True
+        for name in ("caps_temporal", "caps_spatial", "caps_sigma"):  # the same: written only when set
+            if getattr(self, name) != 0:
+                entry[name] = getattr(self, name)
         entry.update(dataclasses.asdict(self.hyperparams))
         return entry
 

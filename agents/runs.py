@@ -118,13 +118,15 @@ def load_run_config(run_dir: str | Path) -> TrainConfig:
     return config
 
 
-def load_model(path: Path, algo: str, env: VecEnv | None = None, device: str = "cpu") -> BaseAlgorithm:
-    """``ALGOS[algo].load(path)`` (a pickle inside: trusted files only); ``RunError`` naming the
-    file if it is missing or cannot be loaded (truncated, empty, another algorithm, other spaces)."""
+def load_model(path: Path, algo: str, env: VecEnv | None = None, device: str = "cpu",
+               cls: type[BaseAlgorithm] | None = None) -> BaseAlgorithm:
+    """``ALGOS[algo].load(path)``, or ``cls.load(path)`` for a subclass such as ``CapsPPO`` (a pickle
+    inside: trusted files only); ``RunError`` naming the file if it is missing or cannot be loaded
+    (truncated, empty, another algorithm, other spaces)."""
     if not path.is_file():
         raise RunError(f"{path}: missing")
     try:
-        return ALGOS[algo].load(path, env=env, device=device)
+        return (cls or ALGOS[algo]).load(path, env=env, device=device)
     except Exception as e:  # zipfile, pickle, torch and SB3 all raise their own types
         raise RunError(f"{path}: cannot be loaded as an SB3 {algo.upper()} model ({type(e).__name__}: {e})") from e
 

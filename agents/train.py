@@ -49,6 +49,7 @@ from stable_baselines3.common.vec_env import VecEnv
 
 from propgc_env.atomic import remove_tree, write_text
 from agents.callbacks import Checkpoints, Clock, EpisodeLog, GracefulStop, RunEvalCallback, StopOnSignal
+from agents.caps import CapsPPO
 from agents.cli import parse_args
 from agents.config import TrainConfig, config_path, load_train_config, parse_overrides
 from agents.envs import check_env_kwargs, make_vec_env
@@ -385,14 +386,16 @@ def zero_action_head(model: BaseAlgorithm) -> None:
 
 
 def _model(args: Args, config: TrainConfig, env: VecEnv, checkpoint: Path | None) -> BaseAlgorithm:
-    """A new model, or the checkpoint's (with its replay buffer for an off-policy algorithm)."""
+    """A new model, or the checkpoint's (with its replay buffer for an off-policy algorithm);
+    :class:`~agents.caps.CapsPPO` when the config sets a CAPS weight."""
+    cls = CapsPPO if config.caps_kwargs() else ALGOS[args.algo]
     if checkpoint is None:
-        model = ALGOS[args.algo](config.policy, env, seed=None, device=args.device, verbose=args.verbose,
-                                 **config.algo_kwargs())
+        model = cls(config.policy, env, seed=None, device=args.device, verbose=args.verbose,
+                    **config.algo_kwargs(), **config.caps_kwargs())
         if config.zero_init_head:
             zero_action_head(model)
         return model
-    model = load_model(checkpoint / MODEL, args.algo, env=env, device=args.device)
+    model = load_model(checkpoint / MODEL, args.algo, env=env, device=args.device, cls=cls)
     restore_replay_buffer(model, checkpoint)
     model.verbose = args.verbose
     return model

@@ -1,7 +1,8 @@
 # PPO hyperparameters, rl-baselines3-zoo style: one entry per Gymnasium env id.
 # Run-level fields (agents.config.TrainConfig): n_envs, n_timesteps, policy, normalize, zero_init_head,
-# policy_kwargs, env_kwargs; every other field is a stable_baselines3.PPO argument
-# (agents.config.PPOHyperparams). Unknown fields are an error. Floats need no dot (3e-4 is fine).
+# caps_temporal, caps_spatial, caps_sigma, policy_kwargs, env_kwargs; every other field is a
+# stable_baselines3.PPO argument (agents.config.PPOHyperparams). Unknown fields are an error.
+# Floats need no dot (3e-4 is fine).
 #   python -m agents.train --algo ppo --env-id propgc_env/HumanoidBalance-v3
 
 propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms step (v2's defaults)
@@ -29,6 +30,11 @@ propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms
 # v3 (the default env): v2 with the blend's direct band (issue 16); the same hyperparameters.
 propgc_env/HumanoidBalance-v3:
   <<: *humanoid
+  # CAPS smoothness of the policy mean (issue 19, agents/caps.py; off while the weights are 0, the
+  # default). Uncomment to train with it; starting points for a selection study, not tuned values:
+  # caps_temporal: 0.1           # lambda_T x mean ||mu(s_t) - mu(s_t+1)||^2, summed over the 15 action dims
+  # caps_spatial: 0.1            # lambda_S x mean ||mu(s) - mu(s + N(0, caps_sigma^2))||^2
+  # caps_sigma: 0.05             # sigma_S in VecNormalize's units: 0.05 of each observation's running std
 
 # v1: v2's controller on the 1 ms Euler step.
 propgc_env/HumanoidBalance-v1:

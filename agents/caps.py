@@ -1,0 +1,267 @@
+"""PPO with CAPS smoothness regularisation of the policy mean (Mysore et al., ICRA 2021).
+
+CAPS ("Conditioning for Action Policy Smoothness") adds two terms to the policy loss, both on the
+deterministic action mean ``mu(s)`` (the action the policy takes with ``deterministic=True``,
+before SB3 clips it to the action box; in the policy's action units):
+
+- temporal, weight ``lambda_T``: ``mean ||mu(s_t) - mu(s_{t+1})||^2`` over pairs of consecutive
+  rollout observations of the same env inside one episode;
+- spatial, weight ``lambda_S``: ``mean ||mu(s) - mu(s~)||^2``, ``s~ = s + N(0, sigma_S^2 I)``.
+
+``||.||^2`` sums over the action's dimensions; the means run over a minibatch's samples. The paper
+writes the distances unsquared; squared, each term is smooth at zero. The observations are the ones
+the policy sees, as stored in the rollout buffer: with VecNormalize, ``s`` and ``sigma_S`` are in
+normalised units (running std 1).
+
+:class:`CapsPPO` mirrors ``stable_baselines3.PPO.train`` of SB3 2.9.2
+(``stable_baselines3/ppo/ppo.py``); the lines it adds are marked ``# CAPS``. With both weights zero
+its update is PPO's, bit for bit (``tests/test_caps.py``). Box observations and Box actions only.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3 import PPO
+from stable_baselines3.common.buffers import RolloutBuffer
+from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.utils import explained_variance
+from torch.nn import functional as F
+
+
+class CapsRolloutSamples(NamedTuple):
+    """SB3's ``RolloutBufferSamples`` fields, then each sample's successor in its episode."""
+
+    observations: th.Tensor
+    actions: th.Tensor
+    old_values: th.Tensor
+    old_log_prob: th.Tensor
+    advantages: th.Tensor
+    returns: th.Tensor
+    has_next: th.Tensor
+    """``(M,)`` int64: the rows of this minibatch whose observation has a successor in the rollout."""
+    next_observations: th.Tensor
+    """``(M, *obs_shape)``: the observation one step after row ``has_next[i]``, same env, same episode."""
+
+
+def successor_index(episode_starts: np.ndarray) -> np.ndarray:
+    """For each rollout sample, the flat index of the next sample of the same env and episode.
+
+    ``episode_starts``: ``(n_steps, n_envs)``, 1 where the observation is an episode's first (the
+    buffer's own array, laid out as collected). Returns ``(n_steps * n_envs,)`` int64 in SB3's
+    flattened layout (``RolloutBuffer.swap_and_flatten``: env-major, sample ``(t, env)`` at
+    ``env * n_steps + t``): the index of ``(t + 1, env)``, or -1 where ``t`` is the rollout's last
+    step or ``(t + 1, env)`` starts a new episode (the step at ``t`` ended one).
+    """
+    n_steps, n_envs = episode_starts.shape
+    t = np.arange(n_steps)[:, None]
+    env = np.arange(n_envs)[None, :]
+    successor = env * n_steps + t + 1
+    ends = np.ones((n_steps, n_envs), dtype=bool)
+    ends[:-1] = episode_starts[1:] != 0
+    return np.where(ends, -1, successor).T.reshape(-1).astype(np.int64)
+
+
+class CapsRolloutBuffer(RolloutBuffer):
+    """A ``RolloutBuffer`` whose minibatches carry each sample's successor (:class:`CapsRolloutSamples`)."""
+
+    successor: np.ndarray
+    """:func:`successor_index` of the rollout being served."""
+
+    def get(self, batch_size: int | None = None):
+        self.successor = successor_index(self.episode_starts)  # episode_starts keeps its (n_steps, n_envs) layout
+        yield from super().get(batch_size)
+
+    def _get_samples(self, batch_inds: np.ndarray, env=None) -> CapsRolloutSamples:
+        successor = self.successor[batch_inds]
+        has_next = np.flatnonzero(successor >= 0)
+        return CapsRolloutSamples(*super()._get_samples(batch_inds, env), self.to_torch(has_next).long(),
+                                  self.to_torch(self.observations[successor[has_next]]))
+
+
+def action_mean(policy: ActorCriticPolicy, obs: th.Tensor) -> th.Tensor:
+    """``mu(s)``: the policy's deterministic action, ``(batch, action_dim)``, before clipping."""
+    return policy.get_distribution(obs).mode()
+
+
+def caps_terms(policy: ActorCriticPolicy, obs: th.Tensor, has_next: th.Tensor, next_obs: th.Tensor,
+               sigma: float) -> tuple[th.Tensor, th.Tensor | None]:
+    """The unweighted CAPS terms of a minibatch, differentiable in the policy's parameters.
+
+    ``obs``: ``(B, *obs_shape)``; ``has_next``: ``(M,)`` rows of ``obs`` with a successor
+    ``next_obs`` ``(M, *obs_shape)``; ``sigma``: ``sigma_S`` in observation units. Returns the
+    temporal term (0 when ``M == 0``) and the spatial term (None when ``sigma == 0``), each a
+    scalar in squared action units. One forward pass over all the observations involved.
+    """
+    perturbed = [obs + sigma * th.randn_like(obs)] if sigma > 0 else []
+    mu = action_mean(policy, th.cat([obs, next_obs, *perturbed]))
+    mu_s, mu_next, mu_perturbed = mu[: len(obs)], mu[len(obs): len(obs) + len(next_obs)], mu[len(obs) + len(next_obs):]
+    temporal = (mu_s[has_next] - mu_next).square().sum(dim=1).mean() if len(has_next) else mu.new_zeros(())
+    spatial = (mu_s - mu_perturbed).square().sum(dim=1).mean() if sigma > 0 else None
+    return temporal, spatial
+
+
+class CapsPPO(PPO):
+    """``stable_baselines3.PPO`` with the CAPS terms added to its loss (module docstring).
+
+    ``caps_temporal`` (``lambda_T``) and ``caps_spatial`` (``lambda_S``) weight the terms, ``caps_sigma``
+    is ``sigma_S`` (observation units, as the policy sees them); all >= 0, and ``caps_spatial > 0``
+    needs ``caps_sigma > 0``. Logged each update, unweighted, averaged over its minibatches:
+    ``train/caps_temporal`` and, when ``caps_sigma > 0``, ``train/caps_spatial``. The other
+    arguments are PPO's; the rollout buffer is a :class:`CapsRolloutBuffer`.
+    """
+
+    def __init__(self, policy: str | type[ActorCriticPolicy], env: Any, caps_temporal: float = 0.0,
+                 caps_spatial: float = 0.0, caps_sigma: float = 0.0, **kwargs: Any):
+        for name, value in (("caps_temporal", caps_temporal), ("caps_spatial", caps_spatial), ("caps_sigma", caps_sigma)):
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"CapsPPO: {name} must be finite and >= 0, got {value}")
+        if caps_spatial > 0 and caps_sigma == 0:
+            raise ValueError("CapsPPO: caps_spatial > 0 needs caps_sigma > 0 (the spatial term is zero without noise)")
+        if kwargs.get("rollout_buffer_class") not in (None, CapsRolloutBuffer):
+            raise ValueError("CapsPPO: rollout_buffer_class must be CapsRolloutBuffer (its samples carry the successors)")
+        self.caps_temporal, self.caps_spatial, self.caps_sigma = caps_temporal, caps_spatial, caps_sigma
+        super().__init__(policy, env, **{**kwargs, "rollout_buffer_class": CapsRolloutBuffer})
+
+    def _setup_model(self) -> None:
+        if not isinstance(self.observation_space, spaces.Box):
+            raise ValueError(f"CapsPPO needs a Box observation space, got {type(self.observation_space).__name__} "
+                             f"(a Dict observation would need its policy part perturbed alone: not supported)")
+        if not isinstance(self.action_space, spaces.Box):
+            raise ValueError(f"CapsPPO needs a Box action space (a continuous action mean), got {type(self.action_space).__name__}")
+        self.rollout_buffer_class = CapsRolloutBuffer  # not saved (below): set again on load
+        super()._setup_model()
+
+    def _excluded_save_params(self) -> list[str]:
+        # The zip then loads as a plain PPO (agents.evaluate) without importing this module's buffer.
+        return [*super()._excluded_save_params(), "rollout_buffer_class"]
+
+    def train(self) -> None:
+        """PPO's update (SB3 2.9.2 ``PPO.train``) with the weighted CAPS terms added to each minibatch's loss."""
+        # Switch to train mode (this affects batch norm / dropout)
+        self.policy.set_training_mode(True)
+        # Update optimizer learning rate
+        self._update_learning_rate(self.policy.optimizer)
+        # Compute current clip range
+        clip_range = self.clip_range(self._current_progress_remaining)  # type: ignore[operator]
+        # Optional: clip range for the value function
+        if self.clip_range_vf is not None:
+            clip_range_vf = self.clip_range_vf(self._current_progress_remaining)  # type: ignore[operator]
+
+        entropy_losses = []
+        pg_losses, value_losses = [], []
+        clip_fractions = []
+        caps_temporal, caps_spatial = [], []  # CAPS
+
+        continue_training = True
+        # train for n_epochs epochs
+        for epoch in range(self.n_epochs):
+            approx_kl_divs = []
+            # Do a complete pass on the rollout buffer
+            for rollout_data in self.rollout_buffer.get(self.batch_size):
+                actions = rollout_data.actions  # a Box action space (checked in _setup_model)
+
+                values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)
+                values = values.flatten()
+                # Normalize advantage
+                advantages = rollout_data.advantages
+                # Normalization does not make sense if mini batchsize == 1, see GH issue #325
+                if self.normalize_advantage and len(advantages) > 1:
+                    advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+
+                # ratio between old and new policy, should be one at the first iteration
+                ratio = th.exp(log_prob - rollout_data.old_log_prob)
+
+                # clipped surrogate loss
+                policy_loss_1 = advantages * ratio
+                policy_loss_2 = advantages * th.clamp(ratio, 1 - clip_range, 1 + clip_range)
+                policy_loss = -th.min(policy_loss_1, policy_loss_2).mean()
+
+                # Logging
+                pg_losses.append(policy_loss.item())
+                clip_fraction = th.mean((th.abs(ratio - 1) > clip_range).float()).item()
+                clip_fractions.append(clip_fraction)
+
+                if self.clip_range_vf is None:
+                    # No clipping
+                    values_pred = values
+                else:
+                    # Clip the difference between old and new value
+                    # NOTE: this depends on the reward scaling
+                    values_pred = rollout_data.old_values + th.clamp(
+                        values - rollout_data.old_values, -clip_range_vf, clip_range_vf
+                    )
+                # Value loss using the TD(gae_lambda) target
+                value_loss = F.mse_loss(rollout_data.returns, values_pred)
+                value_losses.append(value_loss.item())
+
+                # Entropy loss favor exploration
+                if entropy is None:
+                    # Approximate entropy when no analytical form
+                    entropy_loss = -th.mean(-log_prob)
+                else:
+                    entropy_loss = -th.mean(entropy)
+
+                entropy_losses.append(entropy_loss.item())
+
+                loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
+
+                temporal, spatial = caps_terms(self.policy, rollout_data.observations, rollout_data.has_next,  # CAPS
+                                               rollout_data.next_observations, self.caps_sigma)
+                caps_temporal.append(temporal.item())  # CAPS
+                if self.caps_temporal > 0:  # CAPS
+                    loss = loss + self.caps_temporal * temporal  # CAPS
+                if spatial is not None:  # CAPS
+                    caps_spatial.append(spatial.item())  # CAPS
+                    if self.caps_spatial > 0:  # CAPS
+                        loss = loss + self.caps_spatial * spatial  # CAPS
+
+                # Calculate approximate form of reverse KL Divergence for early stopping
+                # see issue #417: https://github.com/DLR-RM/stable-baselines3/issues/417
+                # and discussion in PR #419: https://github.com/DLR-RM/stable-baselines3/pull/419
+                # and Schulman blog: http://joschu.net/blog/kl-approx.html
+                with th.no_grad():
+                    log_ratio = log_prob - rollout_data.old_log_prob
+                    approx_kl_div = th.mean((th.exp(log_ratio) - 1) - log_ratio).cpu().numpy()
+                    approx_kl_divs.append(approx_kl_div)
+
+                if self.target_kl is not None and approx_kl_div > 1.5 * self.target_kl:
+                    continue_training = False
+                    if self.verbose >= 1:
+                        print(f"Early stopping at step {epoch} due to reaching max kl: {approx_kl_div:.2f}")
+                    break
+
+                # Optimization step
+                self.policy.optimizer.zero_grad()
+                loss.backward()
+                # Clip grad norm
+                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+                self.policy.optimizer.step()
+
+            self._n_updates += 1
+            if not continue_training:
+                break
+
+        explained_var = explained_variance(self.rollout_buffer.values.flatten(), self.rollout_buffer.returns.flatten())
+
+        # Logs
+        self.logger.record("train/entropy_loss", np.mean(entropy_losses))
+        self.logger.record("train/policy_gradient_loss", np.mean(pg_losses))
+        self.logger.record("train/value_loss", np.mean(value_losses))
+        self.logger.record("train/approx_kl", np.mean(approx_kl_divs))
+        self.logger.record("train/clip_fraction", np.mean(clip_fractions))
+        self.logger.record("train/loss", loss.item())
+        self.logger.record("train/explained_variance", explained_var)
+        self.logger.record("train/caps_temporal", np.mean(caps_temporal))  # CAPS
+        if caps_spatial:  # CAPS
+            self.logger.record("train/caps_spatial", np.mean(caps_spatial))  # CAPS
+        if hasattr(self.policy, "log_std"):
+            self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
+
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/clip_range", clip_range)
+        if self.clip_range_vf is not None:
+            self.logger.record("train/clip_range_vf", clip_range_vf)

@@ -1,0 +1,206 @@
+"""agents/caps.py: CAPS smoothness terms of PPO's policy mean (issue 19).
+
+The terms on hand-made policies and observations, the temporal pairing on a hand-filled rollout
+buffer, CapsPPO against PPO, a short run through agents.train, and the config's checks. Seconds.
+"""
+
+from __future__ import annotations
+
+import re
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from gymnasium import spaces
+from stable_baselines3 import PPO
+from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from agents.caps import CapsPPO, CapsRolloutBuffer, action_mean, caps_terms, successor_index
+from agents.config import config_path, load_agent_file, load_train_config
+from agents.runs import load_model
+from agents.train import Args, train
+
+OBS, ACT = spaces.Box(-10, 10, (3,), np.float32), spaces.Box(-1, 1, (2,), np.float32)
+
+# (n_steps=4, n_envs=3): env 1 starts an episode at t=2, env 2 at t=1 and t=3.
+STARTS = np.array([[1, 1, 1],
+                   [0, 0, 1],
+                   [0, 1, 0],
+                   [0, 0, 1]], dtype=np.float32)
+PAIRS = {(0, 0), (1, 0), (2, 0), (0, 1), (2, 1), (1, 2)}
+"""(t, env) whose successor (t + 1, env) is in the same episode and in the rollout."""
+
+
+def policy(seed: int = 0) -> ActorCriticPolicy:
+    """A small policy whose mean moves with its observation (SB3 starts the action layer at gain 0.01)."""
+    torch.manual_seed(seed)
+    pi = ActorCriticPolicy(OBS, ACT, lambda _: 1e-3, net_arch=[16, 16])
+    torch.nn.init.normal_(pi.action_net.weight)
+    return pi
+
+
+def test_successor_index_pairs_each_step_with_the_next_of_its_env_in_the_flattened_layout():
+    # SB3 flattens (n_steps, n_envs) env-major: (t, env) is at env * 4 + t.
+    expected = np.full(12, -1)
+    for t, env in PAIRS:
+        expected[env * 4 + t] = env * 4 + t + 1
+    np.testing.assert_array_equal(successor_index(STARTS), expected)
+
+
+def test_rollout_minibatches_carry_the_successor_of_the_same_env_and_episode():
+    buffer = CapsRolloutBuffer(4, OBS, ACT, n_envs=3)
+    for t in range(4):
+        obs = np.array([[t, env, 0] for env in range(3)], dtype=np.float32)  # the observation names its (t, env)
+        buffer.add(obs, np.zeros((3, 2)), np.zeros(3), STARTS[t], torch.zeros(3), torch.zeros(3))
+    buffer.compute_returns_and_advantage(torch.zeros(3), np.zeros(3))
+    pairs, without = set(), set()
+    for batch in buffer.get(batch_size=5):  # minibatches cut across envs and steps
+        obs, nxt = batch.observations.numpy(), batch.next_observations.numpy()
+        for i, row in enumerate(batch.has_next.tolist()):
+            t, env = obs[row, :2].astype(int)
+            assert (nxt[i, 0], nxt[i, 1]) == (t + 1, env)
+            pairs.add((t, env))
+        without |= {tuple(obs[r, :2].astype(int)) for r in set(range(len(obs))) - set(batch.has_next.tolist())}
+    assert pairs == PAIRS and len(without) == 12 - len(PAIRS) and not pairs & without
+
+
+def test_the_terms_are_zero_for_a_constant_policy_and_positive_for_a_chattering_one():
+    a, b = torch.tensor([[1.0, -2.0, 0.5]]), torch.tensor([[-1.0, 2.0, 0.0]])
+    obs = torch.cat([a, b] * 16)  # the observation flips every step, and the mean with it
+    has_next, nxt = torch.arange(31), obs[1:]
+    chattering = policy()
+    temporal, spatial = caps_terms(chattering, obs, has_next, nxt, sigma=0.5)
+    jump = (action_mean(chattering, a) - action_mean(chattering, b)).square().sum()
+    assert jump.item() > 0.1
+    assert temporal.item() == pytest.approx(jump.item(), rel=1e-6) and spatial.item() > 1e-3
+    constant = policy()
+    with torch.no_grad():
+        constant.action_net.weight.zero_()
+        constant.action_net.bias.fill_(0.3)
+    temporal, spatial = caps_terms(constant, obs, has_next, nxt, sigma=0.5)
+    assert (temporal.item(), spatial.item()) == (0.0, 0.0)
+    np.testing.assert_allclose(action_mean(constant, obs).detach().numpy(), 0.3)
+
+
+def test_no_successor_gives_a_zero_temporal_term_and_no_noise_no_spatial_term():
+    obs = torch.ones(4, 3)
+    temporal, spatial = caps_terms(policy(), obs, torch.zeros(0, dtype=torch.long), obs[:0], sigma=0.0)
+    assert temporal.item() == 0.0 and spatial is None
+
+
+def test_a_gradient_step_on_the_terms_lowers_them():
+    rng = np.random.default_rng(1)
+    obs = torch.as_tensor(rng.normal(size=(64, 3)), dtype=torch.float32)
+    has_next, nxt = torch.arange(63), obs[1:]
+    pi = policy()
+    optimiser = torch.optim.SGD(pi.parameters(), lr=1e-3)
+
+    def terms() -> tuple[torch.Tensor, torch.Tensor]:
+        torch.manual_seed(7)  # the same spatial noise before and after the step
+        return caps_terms(pi, obs, has_next, nxt, sigma=0.3)
+
+    temporal, spatial = terms()
+    optimiser.zero_grad()
+    (temporal + spatial).backward()
+    optimiser.step()
+    after_t, after_s = terms()
+    assert after_t.item() < temporal.item() and after_s.item() < spatial.item()
+
+
+def pendulum(n_envs: int = 2) -> DummyVecEnv:
+    return DummyVecEnv([lambda: gym.make("Pendulum-v1")] * n_envs)
+
+
+def test_with_zero_weights_capsppo_updates_like_ppo_bit_for_bit():
+    """Guards the copy of PPO.train: CapsPPO's loop is SB3's but for the CAPS lines."""
+    params = []
+    for cls in (PPO, CapsPPO):
+        env = pendulum()
+        env.seed(0)
+        model = cls("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=2, seed=0, policy_kwargs={"net_arch": [16]})
+        model.learn(256)
+        params.append(model.policy.state_dict())
+        env.close()
+    assert params[0].keys() == params[1].keys()
+    for name in params[0]:
+        assert torch.equal(params[0][name], params[1][name]), name
+
+
+def test_capsppo_refuses_bad_weights_and_dict_observations():
+    with pytest.raises(ValueError, match="caps_temporal must be finite and >= 0"):
+        CapsPPO("MlpPolicy", pendulum(1), caps_temporal=-0.1)
+    with pytest.raises(ValueError, match="caps_spatial > 0 needs caps_sigma > 0"):
+        CapsPPO("MlpPolicy", pendulum(1), caps_spatial=0.1)
+
+    class DictObs(gym.Env):
+        observation_space = spaces.Dict({"policy": OBS})
+        action_space = ACT
+
+    with pytest.raises(ValueError, match="needs a Box observation space, got Dict"):
+        CapsPPO("MultiInputPolicy", DummyVecEnv([DictObs]), caps_temporal=0.1)
+
+
+def test_a_short_caps_run_logs_both_terms_and_saves_a_model_ppo_can_load(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    config = tmp_path / "ppo.yml"
+    config.write_text("Pendulum-v1:\n  n_envs: 2\n  n_timesteps: 256\n  policy_kwargs: {net_arch: [32, 32]}\n"
+                      "  n_steps: 64\n  batch_size: 64\n  n_epochs: 2\n"
+                      "  caps_temporal: 0.5\n  caps_spatial: 0.2\n  caps_sigma: 0.1\n")
+    out = train(Args(algo="ppo", env_id="Pendulum-v1", config=str(config), seed=0, out=str(tmp_path / "run"), vec="dummy",
+                     eval_freq=0, final_eval_episodes=0, checkpoint_freq=0, progress_bar=False, verbose=0))
+    events = EventAccumulator(str(out / "tb"))
+    events.Reload()
+    for tag in ("train/caps_temporal", "train/caps_spatial"):
+        values = [e.value for e in events.Scalars(tag)]
+        # 2 rollouts of 128: SB3 writes the first update's records with the second rollout's
+        assert len(values) == 1 and np.isfinite(values[0]) and values[0] > 0, (tag, values)
+    assert load_train_config(out / "config.yml", "Pendulum-v1", "ppo").caps_kwargs() == {
+        "caps_temporal": 0.5, "caps_spatial": 0.2, "caps_sigma": 0.1}
+    resumed = load_model(out / "model.zip", "ppo", cls=CapsPPO)  # how --resume loads a checkpoint
+    assert (resumed.caps_temporal, resumed.caps_spatial, resumed.caps_sigma) == (0.5, 0.2, 0.1)
+    assert isinstance(resumed.rollout_buffer, CapsRolloutBuffer)
+    plain = load_model(out / "model.zip", "ppo")  # how agents.evaluate loads it
+    assert type(plain) is PPO and type(plain.rollout_buffer).__name__ == "RolloutBuffer"
+
+
+# ---- config -------------------------------------------------------------------------------------
+def entry(tmp_path, lines: str, algo: str = "ppo"):
+    path = tmp_path / f"{algo}.yml"
+    path.write_text(f"Pendulum-v1:\n  n_timesteps: 100\n{lines}")
+    return load_train_config(path, "Pendulum-v1")
+
+
+@pytest.mark.parametrize("line, message", [
+    ("caps_temporal: -0.1", "field 'caps_temporal' must be >= 0"),
+    ("caps_spatial: -1", "field 'caps_spatial' must be >= 0"),
+    ("caps_sigma: -0.05", "field 'caps_sigma' must be >= 0"),
+    ("caps_temporal: .nan", "field 'caps_temporal' must be finite"),
+    ("caps_temporal: big", "field 'caps_temporal' expects float"),
+    ("caps_temporl: 0.1", "unknown field 'caps_temporl'.*did you mean 'caps_temporal'"),
+    ("caps_spatial: 0.1", "field 'caps_sigma' must be > 0 when caps_spatial > 0"),
+])
+def test_a_bad_caps_field_is_an_error_naming_it(tmp_path, line, message):
+    with pytest.raises(ValueError, match=message):
+        entry(tmp_path, f"  {line}\n")
+
+
+def test_caps_with_sac_is_an_error_naming_the_field(tmp_path):
+    with pytest.raises(ValueError, match="field 'caps_temporal' \\(CAPS\\) applies to ppo only, not sac"):
+        entry(tmp_path, "  caps_temporal: 0.1\n", algo="sac")
+
+
+def test_caps_is_off_in_the_shipped_entries_and_the_commented_example_loads(tmp_path):
+    for algo in ("ppo", "sac"):
+        for config in load_agent_file(config_path(algo)).values():
+            assert config.caps_kwargs() == {} and not any(k.startswith("caps_") for k in config.to_entry())
+    text = config_path("ppo").read_text()
+    example = re.sub(r"^  # (caps_\w+:)", r"  \1", text, flags=re.M)
+    assert example.count("\n  caps_") == 3
+    (tmp_path / "ppo.yml").write_text(example)
+    config = load_agent_file(tmp_path / "ppo.yml")["propgc_env/HumanoidBalance-v3"]
+    assert config.caps_kwargs() == {"caps_temporal": 0.1, "caps_spatial": 0.1, "caps_sigma": 0.05}
+    assert config.to_entry()["caps_sigma"] == 0.05
+
