@@ -20,6 +20,7 @@ its update is PPO's, bit for bit (``tests/test_caps.py``). Box observations and 
 
 from __future__ import annotations
 
+from collections.abc import Generator
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -71,7 +72,7 @@ class CapsRolloutBuffer(RolloutBuffer):
     successor: np.ndarray
     """:func:`successor_index` of the rollout being served."""
 
-    def get(self, batch_size: int | None = None):
+    def get(self, batch_size: int | None = None) -> Generator[CapsRolloutSamples, None, None]:
         self.successor = successor_index(self.episode_starts)  # episode_starts keeps its (n_steps, n_envs) layout
         yield from super().get(batch_size)
 
@@ -98,7 +99,7 @@ def caps_terms(policy: ActorCriticPolicy, obs: th.Tensor, has_next: th.Tensor, n
     """
     perturbed = [obs + sigma * th.randn_like(obs)] if sigma > 0 else []
     mu = action_mean(policy, th.cat([obs, next_obs, *perturbed]))
-    mu_s, mu_next, mu_perturbed = mu[: len(obs)], mu[len(obs): len(obs) + len(next_obs)], mu[len(obs) + len(next_obs):]
+    mu_s, mu_next, mu_perturbed = th.split(mu, [len(obs), len(next_obs), len(mu) - len(obs) - len(next_obs)])
     temporal = (mu_s[has_next] - mu_next).square().sum(dim=1).mean() if len(has_next) else mu.new_zeros(())
     spatial = (mu_s - mu_perturbed).square().sum(dim=1).mean() if sigma > 0 else None
     return temporal, spatial

@@ -32,7 +32,7 @@ propgc_env/HumanoidBalance-v3:
   <<: *humanoid
   # CAPS smoothness of the policy mean (issue 19, agents/caps.py; off while the weights are 0, the
   # default). Uncomment to train with it; starting points for a selection study, not tuned values:
-  # caps_temporal: 0.1           # lambda_T x mean ||mu(s_t) - mu(s_t+1)||^2, summed over the 15 action dims
+  # caps_temporal: 0.1           # lambda_T x mean ||mu(s_t) - mu(s_t+1)||^2, summed over the action dims
   # caps_spatial: 0.1            # lambda_S x mean ||mu(s) - mu(s + N(0, caps_sigma^2))||^2
   # caps_sigma: 0.05             # sigma_S in VecNormalize's units: 0.05 of each observation's running std
 
