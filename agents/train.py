@@ -1,6 +1,6 @@
 """Train a Stable-Baselines3 agent from ``configs/agents/<algo>.yml`` (CleanRL-style script).
 
-    python -m agents.train --algo ppo --env-id propgc_env/HumanoidBalance-v3 --seed 0 \
+    python -m agents.train --algo ppo --env-id propgc_env/HumanoidBalance-v4 --seed 0 \
         --n-timesteps 200000 --env-kwargs robot=hrp4_class scenario=default --out runs/ppo_hrp4
     python -m agents.train --resume runs/ppo_hrp4     # after a kill or Ctrl-C: on to the same total
 
@@ -90,7 +90,7 @@ class Args:
 
     algo: str = field(default="ppo", metadata={"choices": tuple(ALGOS)})
     """RL algorithm; selects the SB3 class and the default hyperparameter file."""
-    env_id: str = "propgc_env/HumanoidBalance-v3"
+    env_id: str = "propgc_env/HumanoidBalance-v4"
     """Gymnasium env id; the entry looked up in the hyperparameter file."""
     config: str | None = None
     """Hyperparameter YAML file (default: configs/agents/<algo>.yml)."""

@@ -18,7 +18,9 @@ and ``stability_map.png``.
 the zero-action push basin of the backbones (direction x magnitude, settled and perturbed
 stance), traces the forward push behind v2's gap to direct compensation and v3's fix, and runs
 the random-azimuth 120 N test (:mod:`propgc_env.experiments.basin`); writes
-``DIR/NAME/basin.{md,json,png}``, ``forward_push.png`` (v2) and ``forward_push_v3.png``.
+``DIR/NAME/basin.{md,json,png}``, ``forward_push.png`` (v2) and ``forward_push_v3.png``, and
+the heel-off traces ``heel_off_v3.png`` and ``heel_off_v4.png`` (``--heel-off AZIMUTH FORCE
+SEED``, default the held-out hrp4_class cell v3 fell in: 315°, 160 N, seed 100).
 
 A robot that cannot be loaded (an unknown name, a bad robot file, model files that are absent)
 is a one-line error on stderr and exit code 1; nothing is written.
@@ -151,6 +153,11 @@ def backbones(args: argparse.Namespace) -> int:
     return 0
 
 
+HEEL_OFF = [315.0, 160.0, 100.0]
+"""``--heel-off``'s default: azimuth (degrees), force (N) and seed of the held-out hrp4_class
+push v3 fell from in a heel-off stance (issue 16)."""
+
+
 def basin(args: argparse.Namespace) -> int:
     import json
     from .experiments import basin as bn, plots
@@ -163,7 +170,10 @@ def basin(args: argparse.Namespace) -> int:
     try:
         bm = bn.run(args.robot, seed=args.seed, **grid)
         blend, direct, banded = (bn.forward_push(args.robot, arm, seed=args.seed)
-                                 for arm in (bn.BLEND_V2, bn.DIRECT, bn.DEFAULT))
+                                 for arm in (bn.BLEND_V2, bn.DIRECT, bn.BANDED_V3))
+        az, force, heel_seed = args.heel_off
+        heel_off = {arm.label: bn.forward_push(args.robot, arm, force=force, azimuth_deg=az, seed=int(heel_seed))
+                    for arm in (bn.BANDED_V3, bn.DEFAULT, bn.DIRECT)}
         windows = {w: bn.direct_window(args.robot, *w, seed=args.seed) for w in bn.WINDOWS}
         falls = bn.random_pushes(args.robot, seeds=10 if args.quick else args.random_seeds, seed=args.seed)
     except ValueError as e:             # a robot that cannot stand
@@ -171,8 +181,10 @@ def basin(args: argparse.Namespace) -> int:
         return 1
     out = Path(args.out or "out/basin") / robot.config.name
     out.mkdir(parents=True, exist_ok=True)
+    heel_direct = heel_off[bn.DIRECT.label]
     md = "\n".join([bn.markdown(bm), bn.mechanism_markdown(blend, direct, windows),
-                    bn.mechanism_markdown(banded, direct), bn.random_markdown(falls)])
+                    bn.mechanism_markdown(banded, direct), bn.mechanism_markdown(heel_off[bn.BANDED_V3.label], heel_direct),
+                    bn.mechanism_markdown(heel_off[bn.DEFAULT.label], heel_direct), bn.random_markdown(falls)])
     write_text(out / "basin.md", md + "\n")
     write_text(out / "basin.json", json.dumps({"map": bm.to_json(), "summary": bn.summary(bm),
                                                "windows": {f"{a:g}-{b:g}": t for (a, b), t in windows.items()},
@@ -180,6 +192,8 @@ def basin(args: argparse.Namespace) -> int:
     plots.basin_figure(bm, out / "basin.png")
     plots.basin_mechanism_figure(blend, direct, out / "forward_push.png")
     plots.basin_mechanism_figure(banded, direct, out / "forward_push_v3.png")
+    plots.basin_mechanism_figure(heel_off[bn.BANDED_V3.label], heel_direct, out / "heel_off_v3.png")
+    plots.basin_mechanism_figure(heel_off[bn.DEFAULT.label], heel_direct, out / "heel_off_v4.png")
     print(md)
     print(f"[basin of {robot.config.name}: {time.perf_counter() - t0:.0f} s, files in {out}]")
     return 0
@@ -218,6 +232,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="basin: seeded episodes per cell on the perturbed stance (default: 3)")
     a.add_argument("--random-seeds", type=positive_int, default=50,
                    help="basin: episodes of the random-azimuth 120 N push test (default: 50; --quick: 10)")
+    a.add_argument("--heel-off", type=float, nargs=3, default=HEEL_OFF, metavar=("AZIMUTH", "FORCE", "SEED"),
+                   help="basin: the push (degrees, N, seed) of the heel-off traces (default: %(default)s, the "
+                        "held-out hrp4_class cell where v3 fell)")
     a.set_defaults(func=lambda args: {"stability": analyse, "backbones": backbones, "basin": basin}[args.analysis](args))
     return p
 

@@ -96,6 +96,17 @@ class Backbone:
             scale and rotation errors cancel as before; a common scale on all sensors cancels at
             every frequency); in the band a push is compensated as direct does.
             Needs ``rate_hz``. "direct" and "none" take no band.
+        band_hold_tilt: rad in (0, pi/2), or None (off); no effect without a direct band. A
+            limb in contact whose sole is tilted more than this from the floor (the angle
+            between its sole body's z axis and the world's vertical: a heel or toe off a
+            horizontal floor; kinematics only, so no sensor fault can trigger it) holds the
+            band's high-pass (``a_h = 1``): while the foot rolls on an edge the band stops
+            forgetting and passes the whole change of ``k W_direct - W_est`` since the sole
+            tilted, so the estimate follows the readings until the sole is flat again. The
+            band's DC is the static offset between the readings and the estimator, which the
+            flat stance defines; a heel-off stance lasting longer than the band's time
+            constant ``1 / (2 pi low)`` was forgotten while it lasted (issue 16,
+            docs/reproduction.md §8). :attr:`band_hold` says which limbs the last update held.
         rate_hz: the rate :meth:`update` / :meth:`step` is called at, Hz (the band's sampling).
 
     Implausible readings (:func:`contacts.implausible`: a sensor reading exactly zero,
@@ -110,13 +121,17 @@ class Backbone:
                  mu: float = 0.7, blend_weight: float = estimation.DEFAULT_BLEND_WEIGHT,
                  force_limit: float = math.inf, torque_limit: float = math.inf,
                  overload: float = DEFAULT_OVERLOAD,
-                 direct_band_hz: tuple[float, float] | None = None, rate_hz: float | None = None):
+                 direct_band_hz: tuple[float, float] | None = None, rate_hz: float | None = None,
+                 band_hold_tilt: float | None = None):
         if estimator not in ESTIMATORS:
             raise ValueError(f"unknown estimator {estimator!r}; choose one of {ESTIMATORS}")
         # "direct" would band direct minus itself and "none" compensates nothing: no band for them,
         # so a default band (env v3) does not stop anyone choosing them
         band = direct_band(direct_band_hz, rate_hz)
         self.direct_band_hz = None if estimator in ("direct", "none") else band
+        self.band_hold_tilt = None if band_hold_tilt is None else checks.positive("band_hold_tilt", band_hold_tilt)
+        if self.band_hold_tilt is not None and not self.band_hold_tilt < math.pi / 2:
+            raise ValueError(f"band_hold_tilt must be in (0, pi/2) rad, got {band_hold_tilt}")
         self.robot = robot
         self.estimator = estimator
         self.idx: RobotIndex = index(robot, body_mass)
@@ -154,6 +169,7 @@ class Backbone:
         self._band_primed = np.zeros(1, dtype=bool)
         self._band_prev, self._band_h, self._band_y = np.zeros((m, 6)), np.zeros((m, 6)), np.zeros((m, 6))
         self._D_F, self._D_T = np.zeros((m, 3)), np.zeros((m, 3))
+        self._band_hold = np.zeros(m, dtype=bool)
         self._bound: tuple = (None, None, ())    # see _bind
 
     def set_sensor_limits(self, force_limit=math.inf, torque_limit=math.inf) -> None:
@@ -185,6 +201,7 @@ class Backbone:
         self._band_primed[0] = False
         for a in (self._band_prev, self._band_h, self._band_y):
             a[:] = 0.0
+        self._band_hold[:] = False
         self.contacts.reset()
         if data is not None:
             r = read(self.robot.model, data, self.idx)
@@ -211,7 +228,8 @@ class Backbone:
                 the last finite value.
         """
         if self.estimator not in _COMPILED:
-            r = read(self.robot.model, data, self.idx, soles=self.estimator == "optimisation")
+            r = read(self.robot.model, data, self.idx,
+                     soles=self.estimator == "optimisation" or self.band_hold_tilt is not None)
             self._F_raw[:], self._T_raw[:] = r.F_s, r.T_s
             est = self.apply_direct_band(r, self.estimate(r, *self.sense(r)))
             self._F_w[:], self._T_w[:], self._tau_gc[:], self._M = est.F, est.T, est.tau_gc, est.supported_mass
@@ -222,7 +240,7 @@ class Backbone:
         self._M = _update_kernel(self.estimator != "direct", self._weight(self.estimator), self.mass_scale,
                                  self.min_ratio, self.force_limit, self.torque_limit, self._max_force,
                                  self.contacts.state, self.implausible, self.direct_band_hz is not None,
-                                 *self._band_coef, *self._bound[2])
+                                 *self._band_coef, self._hold_cos(), self._band_hold, *self._bound[2])
         if not math.isfinite(self._M):
             raise ValueError("the state is not finite (diverged simulation): no tau_gc")
         return self._tau_gc
@@ -266,7 +284,18 @@ class Backbone:
                 *self._faults.program(len(idx.site)), self._F_raw, self._T_raw, self._F_work, self._T_work,
                 self._last_F, self._last_T, c.on_force, c.off_force, self._F_w, self._T_w, self._tau_new,
                 self._tau_gc, self._band_primed, self._band_prev, self._band_h, self._band_y, self._D_F, self._D_T)
-        self._bound = (data, self._faults, args)
+        self._bound = (data, self._faults, args + (self.idx.sole_body,))
+
+    def _hold_cos(self) -> float:
+        """``cos(band_hold_tilt)``: a sole whose z axis has a world-z component below it holds
+        the band (-2, never, when off)."""
+        return -2.0 if self.band_hold_tilt is None else math.cos(self.band_hold_tilt)
+
+    @property
+    def band_hold(self) -> np.ndarray:
+        """(m,) bool, a copy: the limbs whose band high-pass the last update held (sole tilted
+        beyond ``band_hold_tilt``)."""
+        return self._band_hold.copy()
 
     def latest(self) -> Estimate:
         """The estimate of the last :meth:`update`, as copies (readings: faulted and held, base frame)."""
@@ -279,11 +308,21 @@ class Backbone:
         direct wrenches of the same readings (:meth:`estimate` with "direct" on ``est.F_s``,
         ``est.T_s`` and its contact mask) and ``est``'s, added to ``est``'s wrenches, and
         ``tau_gc`` recomputed from them. The first call after :meth:`reset` primes the filter
-        (adds nothing). ``readout`` must be the one ``est`` came from."""
+        (adds nothing). With ``band_hold_tilt`` the limbs in contact whose sole (``readout``'s
+        sole frames: read with ``soles=True``) tilts beyond it are held (:attr:`band_hold`).
+        ``readout`` must be the one ``est`` came from."""
         if self.direct_band_hz is None:
             return est
         x = self.band_input(readout, est)
-        _band_advance(x, self._band_primed, self._band_prev, self._band_h, self._band_y, *self._band_coef)
+        if self.band_hold_tilt is not None:
+            if readout.sole_rotation is None:
+                raise ValueError("band_hold_tilt needs the sole frames: read the readout with soles=True")
+            _sole_hold(np.ascontiguousarray(readout.sole_rotation[:, 2, 2]), self._hold_cos(), est.in_contact,
+                       self._band_hold)
+        else:
+            self._band_hold[:] = False
+        _band_advance(x, self._band_primed, self._band_prev, self._band_h, self._band_y, *self._band_coef,
+                      self._band_hold)
         F, T = est.F + self._band_y[:, :3], est.T + self._band_y[:, 3:]
         tau_gc = gravity_torque(self.mm, readout.anchors, readout.axes, readout.body_com, readout.sensor_pos,
                                 F, T, est.in_contact, readout.gravity)
@@ -430,15 +469,27 @@ def _band_input(D_F, D_T, F, T, in_contact, mass, gravity, x):  # pragma: no cov
 
 
 @njit(cache=True, error_model="numpy")
-def _band_advance(x, primed, prev, h, y, a_h, a_l):  # pragma: no cover - compiled
-    """One sample of the direct band's filter on the input ``x`` (:mod:`propgc_env.filters`),
-    the first after a reset (``primed[0]`` False) priming it so that it adds nothing."""
+def _band_advance(x, primed, prev, h, y, a_h, a_l, hold):  # pragma: no cover - compiled
+    """One sample of the direct band's filter on the input ``x`` (m, 6) (:mod:`propgc_env.filters`),
+    the first after a reset (``primed[0]`` False) priming it so that it adds nothing. A limb
+    with ``hold[j]`` takes ``a_h = 1``: its high-pass integrates the input's change without
+    forgetting (see ``Backbone``'s ``band_hold_tilt``)."""
     if not primed[0]:
         prev[:] = x
         h[:] = 0.0
         y[:] = 0.0
         primed[0] = True
-    _band_pass_step(x, prev, h, y, a_h, a_l)
+    for j in range(x.shape[0]):
+        _band_pass_step(x[j], prev[j], h[j], y[j], 1.0 if hold[j] else a_h, a_l)
+
+
+@njit(cache=True, error_model="numpy")
+def _sole_hold(up, hold_cos, in_contact, hold):  # pragma: no cover - compiled
+    """``hold[j] = in_contact[j] and up[j] < hold_cos``: the limbs in contact whose sole's z
+    axis has a world-z component ``up`` (m,) (``R[2, 2]`` of the sole body) below the cosine of
+    the hold tilt (a lifted foot's band forgets as usual)."""
+    for j in range(up.shape[0]):
+        hold[j] = in_contact[j] and up[j] < hold_cos
 
 
 @njit(cache=True, error_model="numpy")
@@ -509,18 +560,20 @@ def _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, 
 
 @njit(cache=True, error_model="numpy")
 def _update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, torque_limit, max_force, state,
-                   implausible, band, a_h, a_l, body_mass, below, joint_subtree, joint_sensor,
+                   implausible, band, a_h, a_l, hold_cos, band_hold, body_mass, below, joint_subtree, joint_sensor,
                    compensated, xmat, base, site_xmat, sensordata, site, force_adr, torque_adr, xanchor, xaxis,
                    joint_ids, xipos, site_xpos, gravity, kinds, rows, params, ring, offset, capacity, count,
                    normals, uniforms, F_raw, T_raw, F, T, last_F, last_T, on_force, off_force, F_w, T_w,
-                   tau_new, tau_gc, primed, band_prev, band_h, band_y, D_F, D_T):  # pragma: no cover - compiled
+                   tau_new, tau_gc, primed, band_prev, band_h, band_y, D_F, D_T,
+                   sole_body):  # pragma: no cover - compiled
     """:meth:`Backbone.update` on MuJoCo's arrays: read the sensors (``F_raw``, ``T_raw``, base
     frame), apply the compiled fault chain (into ``F``, ``T``), hold the last finite reading per
     sensor (``last_F``, ``last_T``), flag the implausible limbs (``implausible``), the contact
     rule (``state``, flagged limbs in contact), then the wrenches of
     :func:`_sensor_based_wrenches` (into ``F_w``, ``T_w``); with ``band``, the direct band
     (:meth:`Backbone.apply_direct_band`: the direct wrenches into ``D_F``, ``D_T``, the filter
-    state ``primed``, ``band_prev``, ``band_h``, ``band_y``, coefficients ``a_h``, ``a_l``); then
+    state ``primed``, ``band_prev``, ``band_h``, ``band_y``, coefficients ``a_h``, ``a_l``, the
+    hold of the limbs whose sole body ``sole_body`` tilts below ``hold_cos`` into ``band_hold``); then
     the gravity torque into ``tau_new``, copied to ``tau_gc`` if finite. Returns the supported
     mass, NaN (``tau_gc`` kept; the band's state not advanced) if not finite."""
     R_base = xmat[base].reshape(3, 3)
@@ -551,7 +604,11 @@ def _update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, tor
         x = np.empty((m, 6))
         if not _band_input(D_F, D_T, F_w, T_w, state, M, gravity, x):
             return np.nan
-        _band_advance(x, primed, band_prev, band_h, band_y, a_h, a_l)
+        up = np.empty(m)
+        for j in range(m):
+            up[j] = xmat[sole_body[j], 8]
+        _sole_hold(up, hold_cos, state, band_hold)
+        _band_advance(x, primed, band_prev, band_h, band_y, a_h, a_l, band_hold)
         for j in range(m):
             for k in range(3):
                 F_w[j, k] += band_y[j, k]

@@ -12,8 +12,8 @@
    leaves the paper's loop rocking from foot to foot; the stabilised ``proportional_blend``
    (v1's and v2's backbone) and direct at 1 kHz come back to rest.
 5. The push basin (ours, ``propgc analyse basin``): on the env, with a zero action, a 120 N
-   forward push fells v2's blend and not direct compensation; v3's default, the blend with its
-   direct band, stands too.
+   forward push fells v2's blend and not direct compensation; v4's default, the blend with its
+   direct band (held while a sole is tilted), stands too.
 Prints a table and writes ``demo.png``. The full reproduction is ``propgc reproduce``.
 """
 

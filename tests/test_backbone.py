@@ -35,17 +35,20 @@ def standing():
     return robot, settle(robot, 1.0)
 
 
-@pytest.mark.parametrize("estimator, mass_scale, band", [
-    ("proportional", 1.0, None), ("proportional", 0.7, None), ("direct", 1.0, None),
-    ("proportional_blend", 1.0, (0.25, 30.0)), ("proportional", 0.7, (1.0, 5.0))])
-def test_update_equals_sense_then_estimate_through_every_fault_kind(standing, estimator, mass_scale, band):
-    """With a direct band the readable path is sense, estimate, then apply_direct_band."""
+@pytest.mark.parametrize("estimator, mass_scale, band, hold", [
+    ("proportional", 1.0, None, None), ("proportional", 0.7, None, None), ("direct", 1.0, None, None),
+    ("proportional_blend", 1.0, (0.25, 30.0), None), ("proportional", 0.7, (1.0, 5.0), None),
+    ("proportional_blend", 1.0, (0.25, 30.0), 3.2e-4)])
+def test_update_equals_sense_then_estimate_through_every_fault_kind(standing, estimator, mass_scale, band, hold):
+    """With a direct band the readable path is sense, estimate, then apply_direct_band. The hold
+    case's 3.2e-4 rad is just above the settled soles' tilt (2.9e-4), so the shoves hold it on some ticks only."""
     robot, settled = standing
     m = robot.model
     data = mujoco.MjData(m)
     mujoco.mj_copyData(data, m, settled)
-    fast = Backbone(robot, estimator, faults=every_fault(), direct_band_hz=band, rate_hz=1000.0)
-    slow = Backbone(robot, estimator, faults=every_fault(), direct_band_hz=band, rate_hz=1000.0)
+    fast = Backbone(robot, estimator, faults=every_fault(), direct_band_hz=band, rate_hz=1000.0, band_hold_tilt=hold)
+    slow = Backbone(robot, estimator, faults=every_fault(), direct_band_hz=band, rate_hz=1000.0, band_hold_tilt=hold)
+    held = []
     fast.reset(np.random.default_rng(7), data)
     slow.reset(np.random.default_rng(7), data)
     fast.mass_scale = slow.mass_scale = mass_scale
@@ -66,12 +69,18 @@ def test_update_equals_sense_then_estimate_through_every_fault_kind(standing, es
         np.testing.assert_allclose(got.T, expect.T, rtol=0, atol=1e-9)
         np.testing.assert_allclose(tau, expect.tau_gc, rtol=0, atol=1e-9)
         np.testing.assert_allclose(fast.band_state, slow.band_state, rtol=0, atol=1e-9)
+        np.testing.assert_array_equal(fast.band_hold, slow.band_hold)
+        held.append(fast.band_hold.any())
         np.testing.assert_array_equal(fast.raw_readings[0], r.F_s)
         assert got.supported_mass == pytest.approx(expect.supported_mass, rel=1e-12)
         apply_torque(data, fast.idx, np.clip(tau + robot.kp * (robot.q_nominal - r.q) - robot.kd * r.qd,
                                              -robot.torque_limit, robot.torque_limit))
         mujoco.mj_step(m, data)
     assert np.isfinite(fast.tau_gc).all()
+    if hold is not None:
+        assert 0 < sum(held) < len(held)          # both branches of the hold ran
+    else:
+        assert not any(held)
 
 
 def test_update_keeps_the_last_tau_gc_and_raises_on_a_non_finite_state(standing):

@@ -5,8 +5,9 @@ the default scenario's perturbations (seed 0), one 120 N x 0.1 s forward torso p
 stabilised backbone (``proportional_blend``) and not direct compensation on the same env;
 direct compensation substituted during the 0.1 s push alone keeps the blend standing, and
 substituted from the push's end on does not: the fall is decided while the push acts. v3's
-default (the blend with its direct band) stands through the same push, and through the
-diagonal 160 N pushes v2 fell from on hrp4_class and jvrc1.
+band (the blend with its direct band) stands through the same push, and through the diagonal
+160 N pushes v2 fell from on hrp4_class and jvrc1; v4's default (the band held while a sole is
+tilted) also through the held-out diagonal v3 fell from (a heel-off stance).
 """
 
 from __future__ import annotations
@@ -45,6 +46,16 @@ def test_v3_stands_through_a_diagonal_push_that_fells_v2(robot, azimuth, seed):
     assert not math.isnan(basin.episode(BLEND, robot, "perturbed", 160.0, azimuth, seed=seed))
     assert math.isnan(basin.episode(DIRECT, robot, "perturbed", 160.0, azimuth, seed=seed))
     assert math.isnan(basin.episode(DEFAULT, robot, "perturbed", 160.0, azimuth, seed=seed))
+
+
+def test_v4_stands_through_the_heel_off_stance_that_fells_v3():
+    """The held-out cell v3 left open (hrp4_class, 315°, 160 N, perturbed stance, seed 100): the
+    soles pitch up about their toes after the push and v3's band forgets the readings while
+    they stay up; v4 holds the band while a sole is tilted and stands, as direct does."""
+    t_v3 = basin.episode(basin.BANDED_V3, "hrp4_class", "perturbed", 160.0, 315.0, seed=100)
+    assert 4.0 < t_v3 < 5.5                       # a late fall, 2-3.5 s after the push at t = 2 s
+    assert math.isnan(basin.episode(DIRECT, "hrp4_class", "perturbed", 160.0, 315.0, seed=100))
+    assert math.isnan(basin.episode(DEFAULT, "hrp4_class", "perturbed", 160.0, 315.0, seed=100))
 
 
 def test_the_fall_is_decided_while_the_push_acts():

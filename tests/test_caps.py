@@ -200,7 +200,7 @@ def test_caps_is_off_in_the_shipped_entries_and_the_commented_example_loads(tmp_
     example = re.sub(r"^  # (caps_\w+:)", r"  \1", text, flags=re.M)
     assert example.count("\n  caps_") == 3
     (tmp_path / "ppo.yml").write_text(example)
-    config = load_agent_file(tmp_path / "ppo.yml")["propgc_env/HumanoidBalance-v3"]
+    config = load_agent_file(tmp_path / "ppo.yml")["propgc_env/HumanoidBalance-v4"]
     assert config.caps_kwargs() == {"caps_temporal": 0.1, "caps_spatial": 0.1, "caps_sigma": 0.05}
     assert config.to_entry()["caps_sigma"] == 0.05
 

@@ -1,9 +1,10 @@
-"""The direct band (issue 16): the filter, the backbone with it, and HumanoidBalance-v3.
+"""The direct band (issue 16): the filter, the backbone with it and its hold, HumanoidBalance-v3 and -v4.
 
 The band's claims (``docs/reproduction.md`` §8): at DC the banded estimate is the estimator's
 own (a held load stays felt; a common scale on both sensors still cancels), inside the band
 it follows the readings as measured (direct compensation), and the compiled tick equals the
-readable path. v3 registers it as the default; v2 stays as it was.
+readable path; a sole tilted beyond the hold keeps the band from forgetting. v4 registers the
+band with its hold as the default, v3 the band alone; v2 stays as it was.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import propgc_env  # noqa: F401  (registers the env ids)
 from propgc_env import robots, sim
 from propgc_env.controller import Backbone
 from propgc_env.standing import settle
-from propgc_env.envs import HUMANOID_BALANCE_ID, HUMANOID_BALANCE_V2_ID
+from propgc_env.envs import HUMANOID_BALANCE_ID, HUMANOID_BALANCE_V2_ID, HUMANOID_BALANCE_V3_ID, make_version
 from propgc_env.faults import Scale
 from propgc_env.filters import band_pass, band_pass_coefficients
 from propgc_env.robots.base import DEFAULT_DIRECT_BAND_HZ as DIRECT_BAND_HZ
@@ -143,11 +144,14 @@ def test_a_nan_reading_holds_and_the_band_stays_finite(standing):
     np.testing.assert_array_equal(bb.band_state, 0.0)
 
 
-def test_v3_is_the_default_with_the_band_and_v2_is_unchanged():
-    v3 = gym.make(HUMANOID_BALANCE_ID).unwrapped
-    assert HUMANOID_BALANCE_ID.endswith("-v3")
-    assert v3.config.direct_band_hz == "robot" and v3.backbone.direct_band_hz == DIRECT_BAND_HZ
-    v2 = gym.make(HUMANOID_BALANCE_V2_ID).unwrapped
+def test_v4_is_the_default_with_the_band_and_its_hold_and_v3_v2_are_unchanged():
+    v4 = gym.make(HUMANOID_BALANCE_ID).unwrapped
+    assert HUMANOID_BALANCE_ID.endswith("-v4")
+    assert v4.config.direct_band_hz == "robot" and v4.backbone.direct_band_hz == DIRECT_BAND_HZ
+    assert v4.backbone.band_hold_tilt == pytest.approx(math.radians(3.0))
+    v3 = make_version(HUMANOID_BALANCE_V3_ID).unwrapped
+    assert v3.backbone.direct_band_hz == DIRECT_BAND_HZ and v3.backbone.band_hold_tilt is None
+    v2 = make_version(HUMANOID_BALANCE_V2_ID).unwrapped
     assert v2.config.direct_band_hz is None and v2.backbone.direct_band_hz is None
     direct = gym.make(HUMANOID_BALANCE_ID, backbone="direct").unwrapped   # the default band does not block it
     assert direct.backbone.direct_band_hz is None
@@ -164,3 +168,57 @@ def test_v3_reset_is_deterministic_and_the_diagnostics_show_the_unbanded_blend()
         runs.append(np.array([i["tau_gc"] for i in taus]))
     np.testing.assert_array_equal(runs[0], runs[1])
     assert "proportional_blend" in taus[-1]["diagnostics"]
+
+
+def _tilted(r, deg: float):
+    """``r`` with both soles pitched by ``deg`` about their y axis (heels up)."""
+    import dataclasses
+    a = math.radians(deg)
+    Ry = np.array([[math.cos(a), 0.0, math.sin(a)], [0.0, 1.0, 0.0], [-math.sin(a), 0.0, math.cos(a)]])
+    return dataclasses.replace(r, sole_rotation=r.sole_rotation @ Ry)
+
+
+@pytest.mark.parametrize("hold", [None, math.radians(3.0)])
+def test_a_tilted_sole_holds_the_band_until_it_is_flat_again(standing, hold):
+    """Issue 16's heel-off stance: a shift of the readings' split that starts as the soles tilt
+    (5°) is passed whole for as long as they stay tilted (2 s, three of the band's 0.64 s time
+    constants) when the hold is on, forgotten without it; flat again, it decays as before."""
+    robot, settled = standing
+    bb = Backbone(robot, "proportional_blend", direct_band_hz=DIRECT_BAND_HZ, rate_hz=RATE, band_hold_tilt=hold)
+    bb.reset(np.random.default_rng(0), settled)
+    flat = sim.read(robot.model, settled, bb.idx)
+    tilted = _tilted(flat, 5.0)
+    contact = np.ones(2, bool)
+    shift = np.array([0.0, 0.0, 30.0])                # N moved from sensor 1 to sensor 0 (base frame)
+
+    def added(k: int, r) -> float:
+        F, T = flat.F_s.copy(), flat.T_s.copy()
+        if k >= 10:
+            F[0] += shift
+            F[1] -= shift
+        est = bb.estimate(r, F, T, in_contact=contact)
+        return float(np.linalg.norm(bb.apply_direct_band(r, est).F[0] - est.F[0]))
+
+    out = [added(k, flat if k < 10 else tilted) for k in range(10 + int(2 * RATE))]
+    assert bb.band_hold.all() == (hold is not None)
+    first, last = max(out[10:20]), out[-1]
+    if hold is None:
+        assert last < 0.1 * first                     # exp(-2 / 0.64) = 0.04: forgotten
+    else:
+        assert last == pytest.approx(first, rel=0.02)  # held: still the whole shift
+        flat_again = [added(10 + int(2 * RATE) + k, flat) for k in range(int(2 * RATE))]
+        assert not bb.band_hold.any() and flat_again[-1] < 0.1 * first
+
+
+def test_band_hold_arguments_are_checked(standing):
+    robot, _ = standing
+    for bad in (0.0, -0.1, math.pi / 2, float("nan")):
+        with pytest.raises(ValueError, match="band_hold_tilt"):
+            Backbone(robot, "proportional_blend", direct_band_hz=DIRECT_BAND_HZ, rate_hz=RATE, band_hold_tilt=bad)
+    for bad in (0.0, 90.0, float("inf"), "3"):
+        with pytest.raises(ValueError, match="direct_band_hold_deg"):
+            gym.make(HUMANOID_BALANCE_ID, direct_band_hold_deg=bad)
+    bb = Backbone(robot, "proportional_blend", direct_band_hz=DIRECT_BAND_HZ, rate_hz=RATE, band_hold_tilt=0.05)
+    r = sim.read(robot.model, standing[1], bb.idx, soles=False)
+    with pytest.raises(ValueError, match="sole frames"):
+        bb.apply_direct_band(r, bb.estimate(r, r.F_s, r.T_s))

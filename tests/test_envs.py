@@ -82,7 +82,7 @@ def _same(a, b) -> bool:
 
 def test_registered_without_time_limit_wrapper():
     env = gym.make(HUMANOID_BALANCE_ID)
-    assert env.spec.id == "propgc_env/HumanoidBalance-v3"
+    assert env.spec.id == "propgc_env/HumanoidBalance-v4"
     assert env.spec.max_episode_steps is None          # the env truncates itself
     u = env.unwrapped
     assert isinstance(u, HumanoidBalanceEnv)

@@ -3,7 +3,7 @@
 # caps_temporal, caps_spatial, caps_sigma, policy_kwargs, env_kwargs; every other field is a
 # stable_baselines3.PPO argument (agents.config.PPOHyperparams). Unknown fields are an error.
 # Floats need no dot (3e-4 is fine).
-#   python -m agents.train --algo ppo --env-id propgc_env/HumanoidBalance-v3
+#   python -m agents.train --algo ppo --env-id propgc_env/HumanoidBalance-v4
 
 propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms step (v2's defaults)
   n_envs: 2                      # 2-core CPU machine: SubprocVecEnv with one env per core
@@ -27,14 +27,18 @@ propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms
   vf_coef: 0.5
   max_grad_norm: 0.5
 
-# v3 (the default env): v2 with the blend's direct band (issue 16); the same hyperparameters.
-propgc_env/HumanoidBalance-v3:
+# v4 (the default env): v3 with the band held while a sole is tilted (issue 16); the same hyperparameters.
+propgc_env/HumanoidBalance-v4:
   <<: *humanoid
   # CAPS smoothness of the policy mean (issue 19, agents/caps.py; off while the weights are 0, the
   # default). Uncomment to train with it; starting points for a selection study, not tuned values:
   # caps_temporal: 0.1           # lambda_T x mean ||mu(s_t) - mu(s_t+1)||^2, summed over the action dims
   # caps_spatial: 0.1            # lambda_S x mean ||mu(s) - mu(s + N(0, caps_sigma^2))||^2
   # caps_sigma: 0.05             # sigma_S in VecNormalize's units: 0.05 of each observation's running std
+
+# v3: v2 with the blend's direct band (issue 16).
+propgc_env/HumanoidBalance-v3:
+  <<: *humanoid
 
 # v1: v2's controller on the 1 ms Euler step.
 propgc_env/HumanoidBalance-v1:

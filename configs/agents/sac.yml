@@ -2,7 +2,7 @@
 # Run-level fields (agents.config.TrainConfig): n_envs, n_timesteps, policy, normalize, zero_init_head,
 # policy_kwargs, env_kwargs; every other field is a stable_baselines3.SAC argument
 # (agents.config.SACHyperparams). Unknown fields are an error.
-#   python -m agents.train --algo sac --env-id propgc_env/HumanoidBalance-v3
+#   python -m agents.train --algo sac --env-id propgc_env/HumanoidBalance-v4
 
 propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms step (v2's defaults)
   n_envs: 1
@@ -23,7 +23,11 @@ propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms
   gradient_steps: 1
   ent_coef: auto
 
-# v3 (the default env): v2 with the blend's direct band (issue 16); the same hyperparameters.
+# v4 (the default env): v3 with the band held while a sole is tilted (issue 16); the same hyperparameters.
+propgc_env/HumanoidBalance-v4:
+  <<: *humanoid
+
+# v3: v2 with the blend's direct band (issue 16).
 propgc_env/HumanoidBalance-v3:
   <<: *humanoid
 

@@ -1,8 +1,11 @@
 """Gymnasium environments; importing ``propgc_env`` registers them.
 
-* ``propgc_env/HumanoidBalance-v3``: :class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv`
+* ``propgc_env/HumanoidBalance-v4``: :class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv`
   (residual balance on top of the compliant, gravity-compensated backbone; its docstring is the
-  manual): v2 with the blend's **direct band** (``direct_band_hz``, the robot's: 0.25-30 Hz
+  manual): v3 with the band **held while a sole is tilted** (``direct_band_hold_deg`` 3°: a
+  heel-off stance after a diagonal push is compensated from the readings for as long as it
+  lasts, not forgotten at the band's 0.64 s time constant; issue 16, docs/reproduction.md §8).
+* ``propgc_env/HumanoidBalance-v3``: v2 with the blend's **direct band** (``direct_band_hz``, the robot's: 0.25-30 Hz
   unless its file says otherwise; issue 16: the blend at DC, the readings as measured in the
   band where a push lives; docs/reproduction.md §8).
 * ``propgc_env/HumanoidBalance-v2``: the blend without the band on a 5 ms ``implicitfast``
@@ -24,7 +27,8 @@ from __future__ import annotations
 
 import gymnasium
 
-HUMANOID_BALANCE_ID = "propgc_env/HumanoidBalance-v3"
+HUMANOID_BALANCE_ID = "propgc_env/HumanoidBalance-v4"
+HUMANOID_BALANCE_V3_ID = "propgc_env/HumanoidBalance-v3"
 HUMANOID_BALANCE_V2_ID = "propgc_env/HumanoidBalance-v2"
 HUMANOID_BALANCE_V1_ID = "propgc_env/HumanoidBalance-v1"
 HUMANOID_BALANCE_V0_ID = "propgc_env/HumanoidBalance-v0"
@@ -36,11 +40,18 @@ V3_KWARGS = {**V2_KWARGS, "direct_band_hz": "robot"}
 """v3's defaults where they differ from the class's (v1's): v2's plus the robot's direct band
 (``RobotConfig.direct_band_hz``, default 0.25-30 Hz; issue 16)."""
 
+V4_KWARGS = {**V3_KWARGS, "direct_band_hold_deg": 3.0}
+"""v4's defaults where they differ from the class's (v1's): v3's plus the band's hold on a sole
+tilted beyond 3° (issue 16). The flat stance tilts its soles by 0.1° or less and a heel-off
+stance by 4-8°; on the basin map's validation seeds any threshold from 2° to 4° closed the same
+cells, and 1° made jvrc1's (45°, 160 N) cell worse (docs/reproduction.md §8)."""
+
 V0_KWARGS = {"backbone": "proportional", "gain_rule": "ratios", "impedance_kp_ratio": 0.1, "impedance_kd_ratio": 3.0}
 """v0's defaults where they differ from the class's (v1's)."""
 
 _ENTRY = "propgc_env.envs.humanoid_balance:HumanoidBalanceEnv"
-for _id, _kwargs in ((HUMANOID_BALANCE_ID, V3_KWARGS), (HUMANOID_BALANCE_V2_ID, V2_KWARGS), (HUMANOID_BALANCE_V1_ID, {}),
+for _id, _kwargs in ((HUMANOID_BALANCE_ID, V4_KWARGS), (HUMANOID_BALANCE_V3_ID, V3_KWARGS),
+                     (HUMANOID_BALANCE_V2_ID, V2_KWARGS), (HUMANOID_BALANCE_V1_ID, {}),
                      (HUMANOID_BALANCE_V0_ID, V0_KWARGS)):
     if _id not in gymnasium.registry:
         gymnasium.register(id=_id, entry_point=_ENTRY, kwargs=dict(_kwargs))
@@ -57,4 +68,4 @@ def make_version(env_id: str, **kwargs):
         return gymnasium.make(env_id, **kwargs)
 
 
-__all__ = ["make_version", "HUMANOID_BALANCE_ID", "HUMANOID_BALANCE_V2_ID", "HUMANOID_BALANCE_V1_ID", "HUMANOID_BALANCE_V0_ID"]
+__all__ = ["make_version", "HUMANOID_BALANCE_ID", "HUMANOID_BALANCE_V3_ID", "HUMANOID_BALANCE_V2_ID", "HUMANOID_BALANCE_V1_ID", "HUMANOID_BALANCE_V0_ID"]

@@ -69,6 +69,7 @@ class EnvConfig:
     impedance_kd_ratio: float = 3.0
     blend_weight: float = DEFAULT_BLEND_WEIGHT
     direct_band_hz: tuple[float, float] | str | None = None
+    direct_band_hold_deg: float | None = None
     posture_weight: float = 0.5
     posture_sigma: float = SIGMA_POSTURE
     upright_weight: float = 1.0
@@ -130,6 +131,12 @@ class EnvConfig:
         put("blend_weight", checks.probability("blend_weight", self.blend_weight))   # a fraction in [0, 1]
         if not (isinstance(self.direct_band_hz, str) and self.direct_band_hz == ROBOT_BAND):   # checked for any backbone
             put("direct_band_hz", direct_band(self.direct_band_hz, self.backbone_hz))
+        if self.direct_band_hold_deg is not None:
+            _real("direct_band_hold_deg", self.direct_band_hold_deg)
+            hold = checks.positive("direct_band_hold_deg", self.direct_band_hold_deg)
+            if not hold < 90.0:
+                raise ValueError(f"direct_band_hold_deg must be in (0, 90) degrees, got {hold}")
+            put("direct_band_hold_deg", hold)
         put("impedance_kp_ratio", checks.non_negative("impedance_kp_ratio", self.impedance_kp_ratio))
         put("impedance_kd_ratio", checks.non_negative("impedance_kd_ratio", self.impedance_kd_ratio))
         put("posture_sigma", checks.positive("posture_sigma", self.posture_sigma))

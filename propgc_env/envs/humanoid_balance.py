@@ -1,4 +1,4 @@
-"""``propgc_env/HumanoidBalance-v2`` (and ``-v1``, ``-v0``): learn a residual on top of a compliant, gravity-compensated
+"""``propgc_env/HumanoidBalance-v4`` (and ``-v3`` ... ``-v0``): learn a residual on top of a compliant, gravity-compensated
 humanoid that stands under loads, pushes, sensor faults and model errors.
 
 The class docstring of :class:`HumanoidBalanceEnv` is the user manual.
@@ -168,7 +168,10 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     (`propgc_env.filters`). A push is then compensated as direct compensation does (v2's blend
     fell after 120 N forward pushes that direct survives, issue 16), while a load held for
     seconds is felt by the impedance and a common sensor scale or rotation still cancels
-    (docs/reproduction.md §8). A limb whose reading is implausible (exactly zero, at a saturation fault's limit,
+    (docs/reproduction.md §8). With `direct_band_hold_deg` (v4's default: 3°) a foot in contact
+    whose sole is tilted beyond it from the floor (heel or toe off; from kinematics, not the
+    sensors) holds the band: it stops forgetting, so a heel-off stance is compensated from the
+    readings for as long as it lasts. A limb whose reading is implausible (exactly zero, at a saturation fault's limit,
     or beyond twice the robot's weight) gets the model's wrench instead (`info["implausible"]`).
 
     ## Action Space
@@ -278,6 +281,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `impedance_kd_ratio` | **float** | `3.0` | `ratios`: compliant kd / stiff kd (hrp4_class legs 90 N·m·s/rad) |
     | `blend_weight` | **float** | `0.5` | weight of the proportional part in `proportional_blend`, [0, 1] |
     | `direct_band_hz` | **(float, float) / "robot" / None** | v3: `"robot"`; v2-v0: `None` | the direct band, Hz (see Backbone): `(low, high)`, `0 < low < high < backbone_hz / 2`; `"robot"`: the robot file's (`RobotConfig.direct_band_hz`, 0.25-30 Hz unless it says otherwise); None: off. No effect on `direct` and `none` |
+    | `direct_band_hold_deg` | **float / None** | v4: `3.0`; v3-v0: `None` | with a direct band: hold it on a foot in contact whose sole tilts more than this from the floor, degrees, in (0, 90); None: never (see Backbone) |
     | `posture_weight` ... `action_rate_weight` | **float** | see Rewards | reward weights, finite, \|w\| <= 1000 |
     | `posture_sigma` | **float** | `0.2` | width of the posture term, rad, > 0 (see Rewards) |
     | `fall_height_ratio` | **float** | `0.7` | termination below this fraction of the standing base height |
@@ -304,6 +308,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     The settled standing state is computed once per process and robot (about 1 s).
 
     ## Version History
+    * v4: v3 with the direct band held while a sole is tilted beyond 3° (`direct_band_hold_deg`):
+      after a diagonal push the robot can rock on its toe edges for seconds, longer than the
+      band's 0.64 s memory, and v3 forgot the readings while it did (held-out basin cells of
+      issue 16; docs/reproduction.md §8).
+    * v3: v2 with the blend's direct band (`direct_band_hz="robot"`, issue 16).
     * v2: v1 on a 5 ms `implicitfast` physics step (4 physics steps per env step instead of 20 of
       1 ms Euler; 3.2x the simulated seconds per wall second on hrp4_class), chosen by
       `benchmarks/physics_step.py steps` against 1 ms Euler on the default, paper and hard suites
@@ -338,6 +347,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         impedance_kd_ratio: float = 3.0,
         blend_weight: float = DEFAULT_BLEND_WEIGHT,
         direct_band_hz: tuple[float, float] | str | None = None,
+        direct_band_hold_deg: float | None = None,
         posture_weight: float = 0.5,
         posture_sigma: float = SIGMA_POSTURE,
         upright_weight: float = 1.0,
@@ -370,7 +380,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._set_joints_and_gains()
         self.backbone = Backbone(self.robot, cfg.backbone, body_mass=self.model.body_mass.copy(),
                                  blend_weight=cfg.blend_weight, direct_band_hz=self._direct_band(cfg),
-                                 rate_hz=cfg.backbone_hz)
+                                 rate_hz=cfg.backbone_hz, band_hold_tilt=_radians(cfg.direct_band_hold_deg))
         self._idx = self.backbone.idx
         gains.configure_actuators(self.model, self._idx, self.kp, self.kd, self.robot.torque_limit)
         self._m = len(self._idx.site)
@@ -833,6 +843,10 @@ def _private_model(nominal: Robot, config: EnvConfig) -> tuple[mujoco.MjModel, R
     model = copy.deepcopy(nominal.model)
     config.set_physics(model)
     return model, Robot(nominal.config, model), mujoco.MjData(model)
+
+
+def _radians(deg: float | None) -> float | None:
+    return None if deg is None else math.radians(deg)
 
 
 def _group_mask(robot: Robot, name: str, groups: tuple[str, ...]) -> np.ndarray:

@@ -50,17 +50,18 @@ class Arm:
 
 
 ARMS = (
+    Arm("blend + held direct band @ 200 Hz (v4)", "propgc_env/HumanoidBalance-v4", (("backbone", "proportional_blend"),)),
     Arm("blend + direct band @ 200 Hz (v3)", "propgc_env/HumanoidBalance-v3", (("backbone", "proportional_blend"),)),
     Arm("proportional_blend @ 200 Hz (v2)", "propgc_env/HumanoidBalance-v2", (("backbone", "proportional_blend"),)),
     Arm("direct @ 200 Hz", "propgc_env/HumanoidBalance-v2", (("backbone", "direct"),)),
     Arm("direct @ 1 kHz (v1, 1 ms)", "propgc_env/HumanoidBalance-v1", (("backbone", "direct"), ("backbone_hz", 1000))),
     Arm("proportional @ 200 Hz", "propgc_env/HumanoidBalance-v2", (("backbone", "proportional"),)),
 )
-DEFAULT, BLEND_V2, DIRECT = ARMS[:3]
-"""The arms of the map: the env's default backbone (v3: the blend with its direct band), v2's
-blend without the band, direct on the same 5 ms step, direct at 1 kHz on v1's 1 ms step, and
-the paper's proportional. :data:`DEFAULT`, :data:`BLEND_V2` and :data:`DIRECT` name the first
-three."""
+DEFAULT, BANDED_V3, BLEND_V2, DIRECT = ARMS[:4]
+"""The arms of the map: the env's default backbone (v4: the blend with its direct band, held
+while a sole is tilted), v3's band without the hold, v2's blend without the band, direct on the
+same 5 ms step, direct at 1 kHz on v1's 1 ms step, and the paper's proportional.
+:data:`DEFAULT`, :data:`BANDED_V3`, :data:`BLEND_V2` and :data:`DIRECT` name the first four."""
 
 DIRECTIONS_DEG = tuple(float(a) for a in range(0, 360, 15))
 FORCES = (40.0, 80.0, 120.0, 160.0, 200.0)
@@ -327,7 +328,8 @@ def _pitch_leg_joints(u) -> np.ndarray:
 def forward_push(robot: str = "hrp4_class", arm: Arm = BLEND_V2, force: float = 120.0,
                  azimuth_deg: float = 0.0, seed: int = 0, stance: str = "perturbed",
                  seconds: float = 6.0) -> dict[str, Any]:
-    """One zero-action push episode, traced every 20 ms step: base tilt (rad), the distance along
+    """One zero-action push episode, traced every 20 ms step: base tilt (rad), each sole's tilt
+    from the floor (rad; heel or toe off when it grows), the distance along
     world x of the COM ahead of the soles' front edge (m; > 0: past the toes), each
     foot's centre of pressure from its (faulted) reading along the sole's x axis (m from the
     sole centre) and the sole's half length, and, for the first foot's pitch joints of the leg,
@@ -340,7 +342,8 @@ def forward_push(robot: str = "hrp4_class", arm: Arm = BLEND_V2, force: float = 
     env.reset(seed=seed)
     joints = _pitch_leg_joints(u)
     half = np.array([c.sole_half_extent[0] for c in u.robot.config.contacts])
-    rows: dict[str, list] = {k: [] for k in ("t", "tilt", "com_past_edge", "cop", "tau_gc", "direct", "true", "q")}
+    rows: dict[str, list] = {k: [] for k in ("t", "tilt", "sole_tilt", "com_past_edge", "cop", "tau_gc", "direct",
+                                             "true", "q")}
     fell = False
     while True:
         _, _, term, trunc, info = env.step(zero)
@@ -349,6 +352,7 @@ def forward_push(robot: str = "hrp4_class", arm: Arm = BLEND_V2, force: float = 
         F, T = u.backbone.held_readings
         rows["t"].append(info["time"])
         rows["tilt"].append(info["tilt"])
+        rows["sole_tilt"].append(np.arccos(np.clip(r.sole_rotation[:, 2, 2], -1.0, 1.0)))
         toe = r.sole_pos[:, 0] + r.sole_rotation[:, 0, 0] * half       # the soles' front edges, world x
         rows["com_past_edge"].append(float(d.subtree_com[0, 0] - toe.max()))
         rows["cop"].append(_cop_x(r, F, T))
@@ -415,6 +419,12 @@ WINDOWS = ((2.0, 2.1), (2.0, 2.3), (2.1, 6.0), (2.3, 6.0))
 push, the push and 0.2 s after it, and from its end (or 0.2 s after it) on."""
 
 
+def _tilted_for(tr: dict[str, Any], deg: float = 3.0) -> float:
+    """Seconds of a trace (20 ms samples) with some sole tilted beyond ``deg`` degrees."""
+    dt = float(np.diff(tr["t"]).mean()) if len(tr["t"]) > 1 else 0.0
+    return float((tr["sole_tilt"].max(axis=1) > math.radians(deg)).sum() * dt)
+
+
 def mechanism_markdown(blend: dict[str, Any], direct: dict[str, Any],
                        windows: dict[tuple[float, float], float] | None = None) -> str:
     """The forward-push trace of a backbone (``blend``) beside direct's, and the direct-window
@@ -429,7 +439,7 @@ def mechanism_markdown(blend: dict[str, Any], direct: dict[str, Any],
 
     t0, t1 = blend["push_time"], blend["push_time"] + blend["push_duration"]
     push = (blend["t"] >= t0) & (blend["t"] <= t1 + 0.02)       # the push and the tick after it
-    lines = [f"### Forward push — {blend['robot']}: {blend['force']:g} N x {blend['push_duration']:g} s at azimuth "
+    lines = [f"### Push trace — {blend['robot']}: {blend['force']:g} N x {blend['push_duration']:g} s at azimuth "
              f"{blend['azimuth']:g}° at t = {t0:g} s, zero action, seed {blend['seed']}, {blend['stance']} stance", "",
              f"| | {blend['backbone']} in the loop | {direct['backbone']} in the loop |", "| --- | --- | --- |",
              f"| outcome | {outcome(blend)} | {outcome(direct)} |",
@@ -438,7 +448,11 @@ def mechanism_markdown(blend: dict[str, Any], direct: dict[str, Any],
              f"{when(direct, 'cop', lambda c: c[:, 0] / direct['half_length'][0] >= 0.95)} |",
              f"| COM first ahead of the soles' front edge | {when(blend, 'com_past_edge', lambda x: x > 0)} | "
              f"{when(direct, 'com_past_edge', lambda x: x > 0)} |",
-             f"| peak tilt, rad | {blend['tilt'].max():.3f} | {direct['tilt'].max():.3f} |", "",
+             f"| peak tilt, rad | {blend['tilt'].max():.3f} | {direct['tilt'].max():.3f} |",
+             f"| peak sole tilt, degrees | {np.degrees(blend['sole_tilt'].max()):.1f} | "
+             f"{np.degrees(direct['sole_tilt'].max()):.1f} |",
+             f"| time with a sole tilted beyond 3° (heel or toe off), s | {_tilted_for(blend):.2f} | "
+             f"{_tilted_for(direct):.2f} |", "",
              f"{blend['backbone']}: the leg pitch `tau_gc` against direct's estimate from the same readings (N·m; "
              f"mean |difference| during the push, t = {t0:g}-{t1 + 0.02:g} s):", "",
              "| joint | in the loop - direct, during the push | in the loop - MuJoCo static, during the push |",

@@ -19,6 +19,8 @@ has q > 0 and holds gravity with a negative torque), forces N, world frame z up.
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
@@ -27,6 +29,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ..controller import Backbone, apply_torque
+from ..envs import V4_KWARGS
 from ..standing import settle
 from ..disturbances import LoadSchedule
 from ..robots.base import Robot
@@ -36,6 +39,9 @@ BANDED = "banded"
 """Observer column: the observer backbone's own estimator with its direct band
 (:meth:`Backbone.apply_direct_band`; stateful, advanced once per sample, so the observer's
 ``rate_hz`` must be the sampling rate)."""
+
+BAND_HOLD_TILT = math.radians(V4_KWARGS["direct_band_hold_deg"])
+"""The default env's (v4) hold of the direct band, rad: the banded runs and columns are v4's backbone."""
 
 SAMPLE_EVERY = 5
 """Physics steps per recorded sample: 5 x 1 ms = 200 Hz, the paper's sampling rate."""

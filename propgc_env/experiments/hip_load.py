@@ -18,7 +18,7 @@ Runs (``RUNS``):
   still phases (the paper: 33-85 % less with proportional);
 * ``proportional_blend``: the stabilised backbone in the loop, clean sensors (do the hips
   still yield?);
-* ``banded``: the same with the robot's direct band (HumanoidBalance-v3's backbone): a load is
+* ``banded``: the same with the robot's direct band and its hold (HumanoidBalance-v4's backbone): a load is
   compensated as direct does while it changes, and felt once it is held.
 
 Per phase the "still" window is its last ``still_s`` s. Deflection is ``q - q_des`` of the hip
@@ -51,11 +51,12 @@ RUNS = {
     "proportional_step": ("proportional", "baseline", 0.0),
     "noise": ("proportional", "noise", 1.0),
     "proportional_blend": ("proportional_blend", "baseline", 1.0),     # the stabilised backbone
-    "banded": ("proportional_blend", "baseline", 1.0),                 # v3's: with the direct band
+    "banded": ("proportional_blend", "baseline", 1.0),                 # v4's: with the direct band and its hold
 }
 
 BANDED_RUNS = ("banded",)
-"""Runs whose loop has the robot's direct band (``RobotConfig.direct_band_hz``, env v3's)."""
+"""Runs whose loop has the robot's direct band (``RobotConfig.direct_band_hz``) with the default
+env's hold (:data:`common.BAND_HOLD_TILT`): v4's backbone."""
 
 PHASES = ("NL", "L0", "L1", "L2", "L3", "L4", "removed")
 
@@ -135,6 +136,7 @@ def run(robot: Robot, hold: float = 10.0, ramp: float = 1.0, still_s: float = 5.
         data = common.settled(robot)
         loop = Backbone(robot, est, faults=paper_case(case),
                         direct_band_hz=robot.config.direct_band_hz if name in BANDED_RUNS else None,
+                        band_hold_tilt=common.BAND_HOLD_TILT if name in BANDED_RUNS else None,
                         rate_hz=1.0 / robot.model.opt.timestep)          # the loop ticks every physics step
         loop.reset(np.random.default_rng(seed), data)
         other = "direct" if est == "proportional" else "proportional"

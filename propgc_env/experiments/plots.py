@@ -238,7 +238,7 @@ def basin_figure(bm: BasinMap, path: Path) -> Path:
 
 def basin_mechanism_figure(blend: dict, direct: dict, path: Path) -> Path:
     """Three panels over the push episode, a backbone (``blend``, solid) and direct in the loop (dashed):
-    tilt and the COM against the toe edge; each foot's CoP against the sole's half length; the
+    tilt, the soles' tilt and the COM against the toe edge; each foot's CoP against the sole's half length; the
     leg's pitch ``tau_gc``, with direct's estimate from the blend's own readings (dotted) and
     MuJoCo's static torque (thin)."""
     fig, ax = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
@@ -249,9 +249,11 @@ def basin_mechanism_figure(blend: dict, direct: dict, path: Path) -> Path:
         lab = f"{tr['backbone']} ({'falls' if tr['fell'] else 'stands'})"
         ax[0].plot(tr["t"], tr["tilt"], "k" + ls, label=f"tilt, rad: {lab}")
         ax[0].plot(tr["t"], tr["com_past_edge"], "C3" + ls, label=f"COM x - soles' front edge, m: {lab}")
+        ax[0].plot(tr["t"], tr["sole_tilt"].max(axis=1), "C2" + ls, label=f"larger sole tilt, rad: {lab}")
         ax[1].plot(tr["t"], tr["cop"][:, 0] / tr["half_length"][0], "C0" + ls, label=f"right CoP / half length: {lab}")
     ax[0].axhline(0, color="0.5", lw=0.5)
     ax[1].axhline(1, color="0.5", lw=0.5)
+    ax[1].set_ylim(-1.5, 1.5)                     # a lifted foot's near-zero load makes its CoP meaningless
     for k, name in enumerate(blend["joints"]):
         ax[2].plot(blend["t"], blend["tau_gc"][:, k], f"C{k}-", label=f"{name}: {blend['backbone']} in the loop")
         ax[2].plot(blend["t"], blend["direct"][:, k], f"C{k}:", label=f"{name}: direct, same readings")

@@ -106,7 +106,7 @@ def table1_report(res: Table1, out: Path) -> tuple[str, dict]:
         ["×1.2 on both sensors: relative change of prop", f"{h['common_scaling_prop_rel_change']:.2g}", "≈ 0 (claimed)"],
         ["×1.2 on both sensors: relative change of direct", f"{h['common_scaling_direct_rel_change']:.3f}", "—"],
     ]
-    for key, name in (("blend", "stabilised (proportional_blend)"), ("banded", "v3 default (blend + direct band)")):
+    for key, name in (("blend", "stabilised (proportional_blend)"), ("banded", "v4 default (blend + held direct band)")):
         if f"{key}_noise_var_reduction" in h:
             head_rows += [
                 [f"{name}: noise variance reduction vs direct", f"{100 * h[f'{key}_noise_var_reduction']:.1f} %", "—"],

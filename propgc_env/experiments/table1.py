@@ -31,7 +31,7 @@ CASES = PAPER_CASES
 x1.2 error on both sensors (the paper's "special property")."""
 
 ESTIMATORS = ("direct", "proportional", "proportional_blend", common.BANDED, "model_only", "optimisation")
-"""Columns after the actual torque (``banded``: the blend with the robot's direct band, env v3's
+"""Columns after the actual torque (``banded``: the blend with the robot's direct band and the default env's hold, env v4's
 backbone, filtered at the 200 Hz sampling)."""
 
 VAR_UNIT = 1e-5
@@ -97,7 +97,8 @@ def run(robot: Robot, seeds: int = 5, duration: float = 3.0, settle_s: float = c
     for case in CASES:
         for seed in (range(seeds) if case == "noise" else (0,)):
             obs = Backbone(robot, "proportional_blend", faults=paper_case(case, right_index=right),
-                           direct_band_hz=robot.config.direct_band_hz, rate_hz=rate)
+                           direct_band_hz=robot.config.direct_band_hz, rate_hz=rate,
+                           band_hold_tilt=common.BAND_HOLD_TILT)
             obs.reset(np.random.default_rng(seed), data)
             observers[f"{case}/{seed}"] = (obs, tuple(estimators))
     trace = common.run(robot, data, loop, duration, *gains.stiff(robot), observers=observers,
