@@ -507,7 +507,7 @@ def _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, 
     return M
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def _update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, torque_limit, max_force, state,
                    implausible, band, a_h, a_l, body_mass, below, joint_subtree, joint_sensor,
                    compensated, xmat, base, site_xmat, sensordata, site, force_adr, torque_adr, xanchor, xaxis,

@@ -868,7 +868,7 @@ def _renderer(model: mujoco.MjModel, data: mujoco.MjData, base: int, config: Env
     return MujocoRenderer(model, data, default_cam, width, height, camera_id=cam_id, camera_name=cam_name)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def _command(a, act_idx, q_nom, scale, kp, tau_gc, action, prev_action, q_des, kpq, ctrl, alpha,
              filtered):  # pragma: no cover - compiled
     """A step's new set points and motor command; False (nothing changed) if ``a`` is not finite.

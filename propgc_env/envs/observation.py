@@ -27,7 +27,7 @@ STANDARD_GRAVITY = 9.81
 """The accelerometer enters divided by this, m/s²."""
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def observation(qpos, qvel, qpos_ids, dof_ids, q_nom, xmat, base, gravity, gyro_src, gyro_idx,
                 acc_src, acc_idx, F, T, weight, tau_gc, inv_limit, action, noise_std, noise,
                 out):  # pragma: no cover - compiled

@@ -33,7 +33,7 @@ CONTACT_FRACTION = 0.05
 """A foot is (truly) in contact when its sensor carries more than this fraction of the weight."""
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def true_contact(F_s, xmat, base, gravity, weight, contact):  # pragma: no cover - compiled
     """(m,) bool into ``contact``: the load each (unfaulted) sensor force ``F_s`` (m, 3, base
     frame, N) carries against gravity exceeds ``CONTACT_FRACTION`` of ``weight`` (N)."""
@@ -42,7 +42,7 @@ def true_contact(F_s, xmat, base, gravity, weight, contact):  # pragma: no cover
         contact[j] = up_load(F_s[j], g_base) > CONTACT_FRACTION * weight
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def sole_centres(xpos, xmat, sole_body, sole_center, out):  # pragma: no cover - compiled
     """(m, 3) world sole centres into ``out``: ``x_b + R_b c`` of each sole body ``b``, m."""
     for j in range(sole_body.shape[0]):
@@ -52,7 +52,7 @@ def sole_centres(xpos, xmat, sole_body, sole_center, out):  # pragma: no cover -
             out[j, k] = xpos[b, k] + R[k, 0] * sole_center[j, 0] + R[k, 1] * sole_center[j, 1] + R[k, 2] * sole_center[j, 2]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def reward_terms(qpos, qpos_act, q_nom_act, xmat, torso, com, sole, sole_body, contact, sole_prev,
                  contact_prev, dt, actuator_force, torque_scale, action, prev_action, weights,
                  posture_sigma, out):  # pragma: no cover - compiled
