@@ -16,8 +16,11 @@
   runs and models made on v0 reproduce.
 
 Episodes are truncated by the env itself (``max_episode_seconds``), so no
-``max_episode_steps`` is registered and gym.make adds no TimeLimit. The entry point is a
-string: registering imports nothing heavy.
+``max_episode_steps`` is registered and gym.make adds no TimeLimit. Every id's
+``vector_entry_point`` is :class:`~propgc_env.envs.vector.HumanoidBalanceVectorEnv` (N worlds in
+one process, on threads): ``gym.make_vec(id, num_envs=N)`` returns it (``vectorization_mode="sync"``
+or ``"async"`` still give Gymnasium's own). The entry points are strings: registering imports
+nothing heavy.
 """
 
 from __future__ import annotations
@@ -40,10 +43,11 @@ V0_KWARGS = {"backbone": "proportional", "gain_rule": "ratios", "impedance_kp_ra
 """v0's defaults where they differ from the class's (v1's)."""
 
 _ENTRY = "propgc_env.envs.humanoid_balance:HumanoidBalanceEnv"
+_VECTOR_ENTRY = "propgc_env.envs.vector:HumanoidBalanceVectorEnv"
 for _id, _kwargs in ((HUMANOID_BALANCE_ID, V3_KWARGS), (HUMANOID_BALANCE_V2_ID, V2_KWARGS), (HUMANOID_BALANCE_V1_ID, {}),
                      (HUMANOID_BALANCE_V0_ID, V0_KWARGS)):
     if _id not in gymnasium.registry:
-        gymnasium.register(id=_id, entry_point=_ENTRY, kwargs=dict(_kwargs))
+        gymnasium.register(id=_id, entry_point=_ENTRY, vector_entry_point=_VECTOR_ENTRY, kwargs=dict(_kwargs))
 
 
 

@@ -1,0 +1,315 @@
+"""``HumanoidBalance`` as a Gymnasium vector env: N worlds in one process, stepped on threads.
+
+Each world *is* a :class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv` (its own copy of
+the MuJoCo model, its ``MjData``, backbone, fault chain and episode draw), and the vector env
+calls that env's own ``reset`` and ``step``: world i reproduces the single env by construction
+(``tests/test_vector_env.py`` checks it to 1e-9 through autoresets). The scenario's per-world
+model differences (link masses and inertias, joint friction) are written by each world's reset
+into its own model, so no world sees another's draw; a world that falls or diverges ends its own
+episode only.
+
+Concurrency: ``mujoco.mj_step`` releases the GIL and the env's hot-path kernels (the backbone's
+200 Hz tick, the command, observation and reward kernels) are compiled ``nogil``, so worlds
+stepped on ``num_threads`` threads overlap their physics and kernels; the Python between those
+calls runs one thread at a time (the GIL). The calling thread steps worlds too; the others come
+from a pool that lives as long as the env. Which thread steps which world does not change any
+number: the worlds share no mutable state.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, Callable, Iterable, Sequence
+
+import numpy as np
+from gymnasium.error import ClosedEnvironmentError, ResetNeeded
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space, create_empty_array
+
+from .humanoid_balance import HumanoidBalanceEnv
+
+AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
+"""The autoreset modes the batched env offers (Gymnasium's semantics, https://farama.org/Vector-Autoreset-Mode)."""
+
+Final = tuple[Any, dict[str, Any]] | None
+"""A world's ``(final observation, final info)`` when its episode ended in this step and it was
+reset at once (SAME_STEP), else None."""
+
+
+class ClosedEnvError(ClosedEnvironmentError, ValueError):
+    """A closed batched env was stepped or reset (Gymnasium's error, and a ``ValueError`` like the
+    env's other bad-input errors)."""
+
+
+class HumanoidBalanceVectorEnv(VectorEnv):
+    r"""``num_envs`` worlds of ``propgc_env/HumanoidBalance`` in one process, stepped on threads.
+
+    ```python
+    import gymnasium as gym, propgc_env
+    envs = gym.make_vec("propgc_env/HumanoidBalance-v3", num_envs=32, vectorization_mode="vector_entry_point")
+    ```
+
+    Args:
+        num_envs: the number of worlds, >= 1.
+        num_threads: threads stepping them (the calling one included), >= 1; default
+            ``min(num_envs, os.cpu_count())``. 1 steps them in a loop on the calling thread.
+        autoreset_mode: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default: the step after a world's
+            episode ends resets it, with reward 0 and its reset info) or ``SAME_STEP`` (an ended world
+            is reset in the same step: its reset observation is returned, the ended episode's in
+            ``info["final_obs"]`` and ``info["final_info"]``); the enum or its value string.
+        render_world: the world ``render()`` draws.
+        **kwargs: the single env's keywords (its manual), the same for every world.
+
+    Observations, rewards, terminations and truncations are arrays over the worlds (observations in
+    :attr:`observation_space`, ``batch_space`` of the single env's, a ``Dict`` of arrays with
+    ``privileged_obs``). ``info`` is Gymnasium's vector dict of arrays: each key of the single env's
+    info holds one entry per world, with a mask ``info["_key"]`` of the worlds that reported it;
+    ``info["reward_terms"]`` is such a dict itself.
+
+    ``reset(seed=s)``: world i is reset with ``s + i`` (a list: one seed or None per world), so world
+    i reproduces ``gym.make(id).reset(seed=s + i)`` and the steps that follow; ``options`` go to every
+    world, and ``options["reset_mask"]`` (bool, ``(num_envs,)``) resets only those worlds.
+    ``render()`` returns ``render_world``'s frame (``render_mode="rgb_array"``; ``"human"`` is not
+    offered: its window would be drawn from the stepping threads). ``call``, ``get_attr`` and
+    ``set_attr`` reach every world's env; :attr:`envs` holds them.
+
+    Bad input raises ``ValueError`` naming the argument: ``num_envs`` or ``num_threads`` < 1, an
+    unknown ``autoreset_mode``, an action batch of the wrong shape, a non-finite action (naming the
+    world; no world is stepped), stepping or resetting after ``close`` (:class:`ClosedEnvError`).
+    ``step`` before the first ``reset`` raises ``gymnasium.error.ResetNeeded``.
+    """
+
+    def __init__(self, num_envs: int = 1, num_threads: int | None = None,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, render_world: int = 0,
+                 **kwargs: Any):
+        self.num_envs = _at_least_one("num_envs", num_envs)
+        threads = min(self.num_envs, os.cpu_count() or 1) if num_threads is None else num_threads
+        self.num_threads = _at_least_one("num_threads", threads)
+        self.autoreset_mode = _autoreset_mode(autoreset_mode)
+        render_mode = kwargs.pop("render_mode", None)
+        if render_mode == "human":
+            raise ValueError("render_mode: the batched env renders 'rgb_array' only (a 'human' window would be "
+                             "drawn from the threads stepping the worlds); use the single env to watch one")
+        if isinstance(render_world, bool) or not isinstance(render_world, (int, np.integer)) \
+                or not 0 <= render_world < self.num_envs:
+            raise ValueError(f"render_world must be a world index in [0, {self.num_envs}), got {render_world!r}")
+        self.render_world = int(render_world)
+        # every world gets render_mode (its renderer opens a context only when it draws, so the
+        # others cost nothing), so that the worlds are the single env with the same keywords
+        self.envs = [HumanoidBalanceEnv(**kwargs, render_mode=render_mode) for _ in range(self.num_envs)]
+        first = self.envs[0]
+        self.render_mode = render_mode
+        self.metadata = {**first.metadata, "render_modes": ["rgb_array"], "autoreset_mode": self.autoreset_mode}
+        self.single_observation_space = first.observation_space
+        self.single_action_space = first.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._obs = create_empty_array(self.single_observation_space, n=self.num_envs, fn=np.zeros)
+        self._rewards = np.zeros(self.num_envs)
+        self._terminations = np.zeros(self.num_envs, dtype=bool)
+        self._truncations = np.zeros(self.num_envs, dtype=bool)
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        self._finals: list[Final] = [None] * self.num_envs
+        self._started = False
+        self._pool = (ThreadPoolExecutor(self.num_threads - 1, thread_name_prefix="propgc-world")
+                      if self.num_threads > 1 else None)
+
+    # ------------------------------------------------------------------ Gymnasium API
+
+    def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None):
+        """Reset every world (or those of ``options["reset_mask"]``); see the class docstring."""
+        obs, world_infos = self.reset_per_world(seed=seed, options=options)
+        infos: dict[str, Any] = {}
+        for i, info in enumerate(world_infos):
+            if info is not None:
+                infos = self._add_info(infos, info, i)
+        return obs, infos
+
+    def reset_per_world(self, *, seed: int | Sequence[int | None] | None = None,
+                        options: dict[str, Any] | None = None) -> tuple[Any, list[dict[str, Any] | None]]:
+        """:meth:`reset` with each world's info as the single env gives it (None for a world the
+        reset mask left out)."""
+        self._check_open("reset")
+        seeds = _world_seeds(seed, self.num_envs)
+        options = dict(options or {})
+        mask = _reset_mask(options.pop("reset_mask", None), self.num_envs)
+        worlds = np.flatnonzero(mask).tolist()
+        world_options = options or None
+
+        def reset_world(i: int) -> None:
+            obs, self._infos[i] = self.envs[i].reset(seed=seeds[i], options=world_options)
+            _write_row(self._obs, i, obs)
+
+        self._run(reset_world, worlds)
+        self._terminations[mask] = self._truncations[mask] = self._autoreset[mask] = False
+        self._started = True
+        return _copy(self._obs), [info if reset else None for info, reset in zip(self._infos, mask)]
+
+    def step(self, actions):
+        """One env step of every world (``actions``: ``(num_envs, n_a)``), autoresetting per
+        :attr:`autoreset_mode`; returns batched ``(obs, rewards, terminations, truncations, info)``."""
+        obs, rewards, terminations, truncations, world_infos, finals = self.step_per_world(actions)
+        infos: dict[str, Any] = {}
+        for i in range(self.num_envs):
+            if finals[i] is not None:
+                infos = self._add_info(infos, {"final_obs": finals[i][0], "final_info": finals[i][1]}, i)
+            infos = self._add_info(infos, world_infos[i], i)
+        return obs, rewards, terminations, truncations, infos
+
+    def step_per_world(self, actions) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]],
+                                               list[Final]]:
+        """:meth:`step` with each world's info as the single env gives it (a list of dicts, not
+        the vector dict of arrays) and each world's :data:`Final` (SAME_STEP): what SB3's
+        ``VecEnv`` API needs (``agents.vec``). The info lists are the env's own, not copies."""
+        self._check_open("step")
+        if not self._started:
+            raise ResetNeeded("call reset() before step(): the batched env has no episodes yet")
+        a = self._check_actions(actions)
+        same_step = self.autoreset_mode == AutoresetMode.SAME_STEP
+
+        def step_world(i: int) -> None:
+            env = self.envs[i]
+            self._finals[i] = None
+            if self._autoreset[i]:                  # NEXT_STEP: the episode ended in the last step
+                obs, self._infos[i] = env.reset()
+                self._rewards[i], self._terminations[i], self._truncations[i] = 0.0, False, False
+            else:
+                obs, self._rewards[i], self._terminations[i], self._truncations[i], self._infos[i] = env.step(a[i])
+                if same_step and (self._terminations[i] or self._truncations[i]):
+                    self._finals[i] = (obs, self._infos[i])
+                    obs, self._infos[i] = env.reset()
+            _write_row(self._obs, i, obs)
+
+        self._run(step_world, range(self.num_envs))
+        if not same_step:
+            np.logical_or(self._terminations, self._truncations, out=self._autoreset)
+        return (_copy(self._obs), self._rewards.copy(), self._terminations.copy(), self._truncations.copy(),
+                list(self._infos), list(self._finals))
+
+    def render(self):
+        """The frame of world :attr:`render_world` (``render_mode="rgb_array"``), None without a render mode."""
+        return self.envs[self.render_world].render()
+
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+        """Each world env's ``name(*args, **kwargs)`` (or ``name`` itself when it is not callable), by world."""
+        out = []
+        for env in self.envs:
+            value = getattr(env, name)
+            out.append(value(*args, **kwargs) if callable(value) else value)
+        return tuple(out)
+
+    def get_attr(self, name: str) -> tuple[Any, ...]:
+        """Each world env's attribute ``name``, by world (methods are returned, not called)."""
+        return tuple(getattr(env, name) for env in self.envs)
+
+    def set_attr(self, name: str, values: Any) -> None:
+        """Set attribute ``name`` of every world env: ``values`` a list or tuple (one per world) or one value for all."""
+        if not isinstance(values, (list, tuple)):
+            values = [values] * self.num_envs
+        if len(values) != self.num_envs:
+            raise ValueError(f"values: one per world ({self.num_envs}) or a single value, got {len(values)}")
+        for env, value in zip(self.envs, values):
+            setattr(env, name, value)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        """Stop the thread pool and close every world (their renderers)."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+        for env in self.envs:
+            env.close()
+
+    # ------------------------------------------------------------------ parts
+
+    def _check_open(self, what: str) -> None:
+        if self.closed:
+            raise ClosedEnvError(f"{what}: the batched env is closed")
+
+    def _check_actions(self, actions) -> np.ndarray:
+        """``actions`` as a float64 ``(num_envs, n_a)`` array; ValueError naming the argument (and
+        the first world with a non-finite action) before any world is stepped."""
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"actions must have shape {self.action_space.shape} (num_envs, n_a), got {a.shape}")
+        finite = np.isfinite(a).all(axis=1)
+        if not finite.all():
+            bad = np.flatnonzero(~finite)
+            raise ValueError(f"actions must be finite: world {bad[0]} has {a[bad[0]].tolist()}"
+                             + (f" (and {len(bad) - 1} more worlds)" if len(bad) > 1 else "") + "; no world was stepped")
+        return a
+
+    def _run(self, work: Callable[[int], None], worlds: Iterable[int]) -> None:
+        """``work(i)`` for each world, on the calling thread and the pool's, each taking the next
+        world as it is free (a shared iterator: its ``next`` is atomic under the GIL)."""
+        if self._pool is None:
+            for i in worlds:
+                work(i)
+            return
+        queue = iter(worlds)
+
+        def drain() -> None:
+            for i in queue:
+                work(i)
+
+        helpers = [self._pool.submit(drain) for _ in range(self.num_threads - 1)]
+        try:
+            drain()
+        finally:
+            for h in helpers:                        # wait for all; an error of a world is raised here
+                h.result()
+
+
+def _at_least_one(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
+    try:
+        mode = AutoresetMode(mode)
+    except ValueError:
+        mode = None
+    if mode not in AUTORESET_MODES:
+        raise ValueError(f"autoreset_mode must be one of {[m.value for m in AUTORESET_MODES]} "
+                         f"(gymnasium.vector.AutoresetMode), got {mode!r}")
+    return mode
+
+
+def _world_seeds(seed: int | Sequence[int | None] | None, n: int) -> list[int | None]:
+    """Per-world reset seeds: None for all, ``seed + i`` for an int, or a list of ``n`` ints / Nones."""
+    if seed is None:
+        return [None] * n
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        return [int(seed) + i for i in range(n)]
+    if isinstance(seed, (str, bytes)) or not isinstance(seed, Sequence) or len(seed) != n:
+        raise ValueError(f"seed must be None, an int or a list of {n} ints or Nones (one per world), got {seed!r}")
+    return list(seed)
+
+
+def _reset_mask(mask: Any, n: int) -> np.ndarray:
+    """``options["reset_mask"]`` checked: a bool ``(n,)`` array with a True; all worlds when None."""
+    if mask is None:
+        return np.ones(n, dtype=bool)
+    if not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_ and mask.shape == (n,) and mask.any()):
+        raise ValueError(f"options['reset_mask'] must be a numpy bool array of shape ({n},) with at least one "
+                         f"True, got {mask!r}")
+    return mask
+
+
+def _write_row(out, i: int, obs) -> None:
+    """World ``i``'s observation into row ``i`` of the batch ``out`` (an array, or a dict of them)."""
+    if isinstance(out, dict):
+        for key, value in obs.items():
+            out[key][i] = value
+    else:
+        out[i] = obs
+
+
+def _copy(obs):
+    return {k: v.copy() for k, v in obs.items()} if isinstance(obs, dict) else obs.copy()
+
+
+__all__ = ["AUTORESET_MODES", "ClosedEnvError", "HumanoidBalanceVectorEnv"]
