@@ -57,15 +57,38 @@ def build_env(env_id: str, env_kwargs: dict[str, Any], render_mode: str | None =
     """``gym.make(env_id, **env_kwargs)`` after :func:`check_env_kwargs`; an error of the env's
     constructor (a bad value, a missing file) becomes a one-line ``RunError`` naming the env id
     and the kwargs."""
-    check_env_kwargs(env_id, env_kwargs)
     kwargs = dict(env_kwargs)
     if render_mode is not None:
         kwargs["render_mode"] = render_mode
+    return _checked_build(env_id, env_kwargs, lambda: gym.make(env_id, **kwargs))
+
+
+def _checked_build(env_id: str, env_kwargs: dict[str, Any], build: Callable[[], Any]) -> Any:
+    """``build()`` after :func:`check_env_kwargs`, its construction errors as one-line ``RunError``\\ s."""
+    check_env_kwargs(env_id, env_kwargs)
     try:
-        return gym.make(env_id, **kwargs)
+        return build()
     except (TypeError, ValueError, LookupError, OSError, gym.error.Error) as e:
         message = " ".join(str(e).split()) or type(e).__name__
         raise RunError(f"cannot build {env_id} with env kwargs {env_kwargs}: {message}") from e
+
+
+VEC_KINDS = ("auto", "batched", "subproc", "dummy")
+"""How :func:`make_vec_env` vectorises: ``batched`` (:class:`agents.vec.BatchedVecEnv`, every env a
+world of one batched env in this process, stepped on threads), ``subproc`` (SubprocVecEnv, one
+process per env), ``dummy`` (DummyVecEnv, a loop in this process), or ``auto``: batched when
+there are more than 2 envs and the env id has the batched env, else subproc."""
+
+
+def resolve_vec(vec: str, env_id: str, n_envs: int) -> str:
+    """The VecEnv kind ``vec`` (one of :data:`VEC_KINDS`) stands for with ``n_envs`` envs of ``env_id``."""
+    if vec not in VEC_KINDS:
+        raise RunError(f"vec: one of {VEC_KINDS}, got {vec!r}")
+    if vec != "auto":
+        return vec
+    from agents.vec import has_batched_env
+
+    return "batched" if n_envs > 2 and has_batched_env(env_id) else "subproc"
 
 
 def make_env(env_id: str, rank: int, seed: int, env_kwargs: dict[str, Any], render_mode: str | None = None) -> Callable[[], gym.Env]:
@@ -99,15 +122,23 @@ def _in_worker(thunk: Callable[[], gym.Env]) -> Callable[[], gym.Env]:
 
 def make_vec_env(config: TrainConfig, n_envs: int, seed: int, vec: str = "dummy", training: bool = True,
                  stats_path: Path | None = None, render_mode: str | None = None) -> VecEnv:
-    """``n_envs`` copies of the config's env in a DummyVecEnv/SubprocVecEnv, wrapped in VecNormalize
-    when the config normalises.
+    """``n_envs`` copies of the config's env vectorised as ``vec`` says (:data:`VEC_KINDS`), wrapped
+    in VecNormalize when the config normalises.
 
     ``training=False`` freezes the statistics and returns raw rewards (``norm_reward=False``), as an
     evaluation env must. ``stats_path`` loads saved statistics (``vecnormalize.pkl``, through
     :func:`~agents.runs.load_vecnormalize`); the workers are closed again if that fails.
     """
-    fns = [make_env(config.env_id, i, seed, config.env_kwargs, render_mode) for i in range(n_envs)]
-    venv: VecEnv = SubprocVecEnv([_in_worker(f) for f in fns]) if vec == "subproc" and n_envs > 1 else DummyVecEnv(fns)
+    kind = resolve_vec(vec, config.env_id, n_envs)
+    venv: VecEnv
+    if kind == "batched":
+        from agents.vec import BatchedVecEnv
+
+        venv = _checked_build(config.env_id, config.env_kwargs,
+                              lambda: BatchedVecEnv(config.env_id, n_envs, config.env_kwargs, render_mode=render_mode))
+    else:
+        fns = [make_env(config.env_id, i, seed, config.env_kwargs, render_mode) for i in range(n_envs)]
+        venv = SubprocVecEnv([_in_worker(f) for f in fns]) if kind == "subproc" and n_envs > 1 else DummyVecEnv(fns)
     if config.normalize is None:
         return venv
     try:

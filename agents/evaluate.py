@@ -96,6 +96,9 @@ class Args:
     """Folder for the results (default: runs/eval/<run name>[-best]-<time>); never the run folder or inside it."""
     torch_threads: int = 1
     """torch.set_num_threads, as in training (0: torch's default)."""
+    vec: str = field(default="dummy", metadata={"choices": ("dummy", "batched")})
+    """The one-env VecEnv of the episodes: DummyVecEnv over a Monitor-wrapped env, or the batched
+    env's SB3 adapter (agents.vec, one world); the same episodes either way."""
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
@@ -138,11 +141,11 @@ def load_run(run_dir: str | Path, best: bool = False, check_env: bool = True) ->
     return LoadedRun(run_dir, config, files, model, env)
 
 
-def make_eval_env(config: TrainConfig, files: Path, render_mode: str | None = None):
-    """One env (DummyVecEnv) with the VecNormalize statistics in ``files`` (when the run
-    normalises), frozen, rewards raw."""
+def make_eval_env(config: TrainConfig, files: Path, render_mode: str | None = None, vec: str = "dummy"):
+    """One env (``vec``: DummyVecEnv or the batched env's adapter) with the VecNormalize statistics
+    in ``files`` (when the run normalises), frozen, rewards raw."""
     stats = files / VECNORMALIZE if config.normalize is not None else None
-    return make_vec_env(config, 1, DEFAULT_SEED, "dummy", training=False, stats_path=stats, render_mode=render_mode)
+    return make_vec_env(config, 1, DEFAULT_SEED, vec, training=False, stats_path=stats, render_mode=render_mode)
 
 
 # ---- episodes -----------------------------------------------------------------------------------
@@ -234,20 +237,21 @@ def compare(policy: dict[str, Any], baseline: dict[str, Any]) -> dict[str, Any]:
 
 # ---- one run, one setting -----------------------------------------------------------------------
 def evaluate_run(run_dir: str | Path, episodes: int = 10, env_overrides: dict[str, Any] | None = None, zero_action: bool = False,
-                 seed: int = DEFAULT_SEED, video: Path | None = None, best: bool = False, check_env: bool = True) -> dict[str, Any]:
+                 seed: int = DEFAULT_SEED, video: Path | None = None, best: bool = False, check_env: bool = True,
+                 vec: str = "dummy") -> dict[str, Any]:
     """Score a saved run's policy (and optionally the zero-action backbone) on ``episodes`` episodes;
-    with ``video``, the policy's first episode is written to that file."""
-    return evaluate_loaded(load_run(run_dir, best, check_env), episodes, env_overrides, zero_action, seed, video)
+    with ``video``, the policy's first episode is written to that file; ``vec`` as :func:`make_eval_env`'s."""
+    return evaluate_loaded(load_run(run_dir, best, check_env), episodes, env_overrides, zero_action, seed, video, vec)
 
 
 def evaluate_loaded(run: LoadedRun, episodes: int = 10, env_overrides: dict[str, Any] | None = None, zero_action: bool = False,
-                    seed: int = DEFAULT_SEED, video: Path | None = None) -> dict[str, Any]:
+                    seed: int = DEFAULT_SEED, video: Path | None = None, vec: str = "dummy") -> dict[str, Any]:
     """:func:`evaluate_run` on an already loaded run, with the env kwargs ``env_overrides`` applied."""
     config, files, model = run.config, run.files, run.model
     if env_overrides:
         config = config.replace(env_kwargs={**config.env_kwargs, **env_overrides})
     frames: list[np.ndarray] | None = [] if video else None
-    venv = make_eval_env(config, files, render_mode="rgb_array" if video else None)
+    venv = make_eval_env(config, files, render_mode="rgb_array" if video else None, vec=vec)
     try:
         policy_stats = run_episodes(venv, lambda obs: model.predict(obs, deterministic=True)[0], episodes, seed, frames)
         baseline_stats = run_episodes(venv, zero_policy(venv.action_space), episodes, seed) if zero_action else None
@@ -306,7 +310,7 @@ def suite_variants(items: list[str]) -> dict[str, dict[str, Any]]:
 
 
 def evaluate_suite(run_dir: str | Path, variants: dict[str, dict[str, Any]], episodes: int = 10, seed: int = DEFAULT_SEED,
-                   best: bool = False) -> tuple[dict[str, Any], str]:
+                   best: bool = False, vec: str = "dummy") -> tuple[dict[str, Any], str]:
     """Policy vs zero-action backbone on each variant: (results by label, markdown table).
 
     The run is loaded (and its env checked) once for all variants, and every variant's kwarg
@@ -315,7 +319,7 @@ def evaluate_suite(run_dir: str | Path, variants: dict[str, dict[str, Any]], epi
     run = load_run(run_dir, best)
     for overrides in variants.values():
         check_env_kwargs(run.config.env_id, {**run.config.env_kwargs, **overrides})
-    results = {label: evaluate_loaded(run, episodes, overrides, zero_action=True, seed=seed)
+    results = {label: evaluate_loaded(run, episodes, overrides, zero_action=True, seed=seed, vec=vec)
                for label, overrides in variants.items()}
     return results, markdown_table(results)
 
@@ -400,7 +404,7 @@ def _evaluate(args: Args) -> dict[str, Any]:
 
     if args.suite:
         results, table = evaluate_suite(args.run_dir, {label: {**overrides, **v} for label, v in variants.items()},
-                                        args.episodes, args.seed, args.best)
+                                        args.episodes, args.seed, args.best, args.vec)
         print(table)
         out.mkdir(parents=True, exist_ok=True)
         write_json(out / "eval_suite.json", results)
@@ -409,7 +413,7 @@ def _evaluate(args: Args) -> dict[str, Any]:
         return results
 
     result = evaluate_run(args.run_dir, args.episodes, overrides, args.zero_action, args.seed,
-                          out / "video.mp4" if args.video else None, args.best)
+                          out / "video.mp4" if args.video else None, args.best, vec=args.vec)
     print_result(result)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "eval.json", result)

@@ -51,7 +51,7 @@ from propgc_env.atomic import remove_tree, write_text
 from agents.callbacks import Checkpoints, Clock, EpisodeLog, GracefulStop, RunEvalCallback, StopOnSignal
 from agents.cli import parse_args
 from agents.config import TrainConfig, config_path, load_train_config, parse_overrides
-from agents.envs import check_env_kwargs, make_vec_env
+from agents.envs import VEC_KINDS, check_env_kwargs, make_vec_env, resolve_vec
 from agents.evaluate import evaluate_run, print_result
 from agents.extras import missing
 from agents.fingerprint import check_run_env, env_fingerprint
@@ -111,8 +111,10 @@ class Args:
     checkpoint_freq: int = 50_000
     """Save a checkpoint (model, VecNormalize statistics, step count; replay buffer for SAC) in
     OUT/checkpoints/ every this many env steps; 0: only on Ctrl-C/SIGTERM and at the end."""
-    vec: str = field(default="subproc", metadata={"choices": ("subproc", "dummy")})
-    """Vectorised env: SubprocVecEnv (one process per env) or DummyVecEnv (in-process)."""
+    vec: str = field(default="auto", metadata={"choices": VEC_KINDS})
+    """Vectorised env: batched (all envs as worlds of one batched env in this process, on threads),
+    subproc (SubprocVecEnv, one process per env), dummy (DummyVecEnv, in-process loop), or auto:
+    batched when n_envs > 2 and the env has it, else subproc."""
     eval_freq: int = 10_000
     """Evaluate (deterministic policy, separate env) every this many env steps; <= 0 disables."""
     n_eval_episodes: int = 5
@@ -222,7 +224,7 @@ def prepare(args: Args) -> Plan:
         "seed": args.seed,
         "n_timesteps_total": config.n_timesteps,
         "n_envs": config.n_envs,
-        "vec": args.vec,
+        "vec": resolve_vec(args.vec, config.env_id, config.n_envs),
         "git_commit": git_commit(),
         "env_fingerprint": fingerprint,
         "command": _command(),
@@ -340,7 +342,8 @@ def run(plan: Plan) -> Path:
                                              eval_freq=max(args.eval_freq // config.n_envs, 1)))  # counts vec-env steps
 
         remaining = config.n_timesteps - model.num_timesteps
-        print(f"[train] {args.algo} on {config.env_id} {config.env_kwargs} | n_envs={config.n_envs} ({args.vec}) "
+        print(f"[train] {args.algo} on {config.env_id} {config.env_kwargs} | n_envs={config.n_envs} "
+              f"({resolve_vec(args.vec, config.env_id, config.n_envs)}) "
               f"| {config.n_timesteps} steps" + (f" (resumed at {start_step})" if checkpoint else "")
               + f" | seed {args.seed} | -> {out}", flush=True)
         if remaining > 0:
