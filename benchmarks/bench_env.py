@@ -14,7 +14,9 @@ against Gymnasium's ``Humanoid-v5``, in simulated seconds per wall second and in
    ``configs/agents/ppo.yml`` for ``--env-id``, used for both envs), ``torch.set_num_threads(1)``;
    steps/s of the whole ``learn`` call. ``--ppo-in-process 16 32``: the same with N envs in one
    process (DummyVecEnv, one batched policy call per step, no pipes), ``n_steps = rollout / N``,
-   against the config's two subprocesses with the same rollout, interleaved.
+   against the config's two subprocesses with the same rollout, interleaved; ``--ppo-batched 16
+   32``: the same with the batched env's SB3 adapter (``agents.vec``, N worlds on
+   ``--ppo-threads`` threads), in the same repeats.
 
 With ``--candidate '{"timestep": 0.001, "integrator": "euler"}'`` (v1's step) a second
 configuration of the env (these keywords on top of the others) is measured in the same run,
@@ -22,7 +24,8 @@ interleaved with the first, and the ratios candidate / env are printed.
 
     python benchmarks/bench_env.py [--env-id ID] [--steps 2000] [--robot hrp4_class]
         [--backbone proportional_blend] [--scenario default] [--repeats 3] [--ppo-steps 4096]
-        [--ppo-repeats 2] [--ppo-envs 1 2] [--ppo-in-process 16 32] [--ppo-rollout 2048]
+        [--ppo-repeats 2] [--ppo-envs 1 2] [--ppo-in-process 16 32] [--ppo-batched 16 32]
+        [--ppo-threads 2] [--ppo-rollout 2048]
         [--env-kwargs JSON] [--candidate JSON]
 
 The repeat with the fastest env step is reported (the machine may be shared); the ratio of
@@ -123,11 +126,12 @@ HUMANOID_V5_DT = 0.015
 
 
 def time_ppo(make, steps: int, env_id: str, n_envs: int = 1, seed: int = 0, in_process: bool = False,
-             rollout: int | None = None) -> float:
+             rollout: int | None = None, batched: dict | None = None, threads: int | None = None) -> float:
     """Steps/s of SB3 PPO learning ``steps`` env steps on ``n_envs`` envs made by ``make``
-    (1 or ``in_process``: DummyVecEnv, else SubprocVecEnv, one process per env; VecNormalize;
-    the ``env_id`` hyperparameters of configs/agents/ppo.yml, with ``n_steps = rollout /
-    n_envs`` when ``rollout`` is given, so that the rollout size stays the same)."""
+    (1 or ``in_process``: DummyVecEnv, else SubprocVecEnv, one process per env; with
+    ``batched``, the env kwargs: the batched env's adapter on ``threads`` threads instead;
+    VecNormalize; the ``env_id`` hyperparameters of configs/agents/ppo.yml, with ``n_steps =
+    rollout / n_envs`` when ``rollout`` is given, so that the rollout size stays the same)."""
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
@@ -137,8 +141,13 @@ def time_ppo(make, steps: int, env_id: str, n_envs: int = 1, seed: int = 0, in_p
     torch.set_num_threads(1)
     cfg = load_train_config(config_path("ppo"), env_id)
     n = cfg.normalize
-    vec = (DummyVecEnv([make] * n_envs) if n_envs == 1 or in_process
-           else SubprocVecEnv([make] * n_envs, start_method="fork"))
+    if batched is not None:
+        from agents.vec import BatchedVecEnv
+
+        vec = BatchedVecEnv(env_id, n_envs, batched, num_threads=threads)
+    else:
+        vec = (DummyVecEnv([make] * n_envs) if n_envs == 1 or in_process
+               else SubprocVecEnv([make] * n_envs, start_method="fork"))
     venv = VecNormalize(vec, norm_obs=n.norm_obs, norm_reward=n.norm_reward, clip_obs=n.clip_obs,
                         clip_reward=n.clip_reward, gamma=cfg.hyperparams.gamma)
     kwargs = cfg.algo_kwargs()
@@ -163,10 +172,15 @@ def main() -> int:
     p.add_argument("--repeats", type=positive_int, default=3, help="timed runs per case; the fastest is reported")
     p.add_argument("--ppo-steps", type=int, default=4096, help="PPO env steps per run (0: no PPO measurement)")
     p.add_argument("--ppo-repeats", type=positive_int, default=2, help="PPO runs per env; the fastest is reported")
-    p.add_argument("--ppo-envs", type=positive_int, nargs="+", default=[1], help="PPO env counts (one process each past 1)")
+    p.add_argument("--ppo-envs", type=positive_int, nargs="*", default=[1],
+                   help="PPO env counts (one process each past 1; none: skip these runs)")
     p.add_argument("--ppo-in-process", type=positive_int, nargs="*", default=[],
                    help="also PPO with these env counts in one process (DummyVecEnv), each against the config's "
                         "two-subprocess setting in the same repeat, with the rollout size kept (--ppo-rollout)")
+    p.add_argument("--ppo-batched", type=positive_int, nargs="*", default=[],
+                   help="also PPO with these env counts as worlds of the batched env (agents.vec), in the same "
+                        "repeats as --ppo-in-process")
+    p.add_argument("--ppo-threads", type=positive_int, default=2, help="threads of the batched env in --ppo-batched")
     p.add_argument("--ppo-rollout", type=positive_int, default=2048,
                    help="transitions per PPO rollout for --ppo-in-process (default: the config's 2 x 1024)")
     p.add_argument("--env-kwargs", type=json.loads, default={}, help="JSON: further keywords of the env")
@@ -175,8 +189,9 @@ def main() -> int:
     args = p.parse_args()
     if args.ppo_steps < 0:
         p.error(f"--ppo-steps must be >= 0, got {args.ppo_steps}")
-    for n in (2, *args.ppo_in_process):             # the rollout is kept only if each env count divides it
-        if args.ppo_in_process and args.ppo_rollout % n:
+    kept = (*args.ppo_in_process, *args.ppo_batched)
+    for n in (2, *kept):                            # the rollout is kept only if each env count divides it
+        if kept and args.ppo_rollout % n:
             p.error(f"--ppo-rollout {args.ppo_rollout} must be a multiple of every env count, got {n}")
 
     base_kwargs = dict(robot=args.robot, backbone=args.backbone, scenario=args.scenario, **args.env_kwargs)
@@ -258,19 +273,20 @@ def main() -> int:
                 r = [a / b for a, b in zip(ppo["candidate"], ppo["env"])]
                 print(f"  candidate / env (same repeat): {', '.join(f'{x:.2f}' for x in r)}")
 
-    if args.ppo_steps and args.ppo_in_process:
+    if args.ppo_steps and kept:
         make = (lambda: gym.make(args.env_id, **base_kwargs))
-        cases = {"2 subprocesses": (2, False), **{f"{n} in one process": (n, True) for n in args.ppo_in_process}}
+        cases = {"2 subprocesses": (2, False, None), **{f"{n} in one process": (n, True, None) for n in args.ppo_in_process},
+                 **{f"{n} batched, {args.ppo_threads} threads": (n, True, base_kwargs) for n in args.ppo_batched}}
         ppo = {k: [] for k in cases}
         for _ in range(args.ppo_repeats):
-            for k, (n, inproc) in cases.items():
+            for k, (n, inproc, batched) in cases.items():
                 ppo[k].append(time_ppo(make, args.ppo_steps, args.env_id, n, in_process=inproc,
-                                       rollout=args.ppo_rollout))
+                                       rollout=args.ppo_rollout, batched=batched, threads=args.ppo_threads))
         print(f"\nPPO on {env_name}, rollout {args.ppo_rollout} transitions kept ({args.ppo_steps} steps, "
               f"torch 1 thread; steps/s, fastest of {args.ppo_repeats}; runs; / 2 subprocesses, same repeat):")
         for k, runs in ppo.items():
             r = [a / b for a, b in zip(runs, ppo["2 subprocesses"])]
-            print(f"  {k:22s}{max(runs):8.0f}   ({', '.join(f'{x:.0f}' for x in runs)})   "
+            print(f"  {k:28s}{max(runs):8.0f}   ({', '.join(f'{x:.0f}' for x in runs)})   "
                   f"x {', '.join(f'{x:.2f}' for x in r)}")
 
     if not same:

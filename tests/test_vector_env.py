@@ -15,7 +15,7 @@ import propgc_env  # noqa: F401  (registers the ids)
 from propgc_env.controller import ESTIMATORS
 from propgc_env.envs import HUMANOID_BALANCE_ID, V3_KWARGS
 from propgc_env.envs.scenario import SCENARIO_DIR, available_scenarios
-from propgc_env.envs.vector import ClosedEnvError, HumanoidBalanceVectorEnv
+from propgc_env.envs.vector import ClosedEnvError, HumanoidBalanceVectorEnv, vector_info
 
 RTOL = 1e-9
 """Relative tolerance of the equivalence (the worlds run the single env's code: in practice 0)."""
@@ -156,6 +156,39 @@ def test_make_vec_returns_the_batched_env_with_its_autoreset_mode_in_metadata():
         e.close()
 
 
+def _same_vector_info(a: dict, b: dict) -> None:
+    assert list(a) == list(b)                             # the same keys in the same order
+    for k in b:
+        if isinstance(b[k], dict):
+            _same_vector_info(a[k], b[k])
+        else:
+            assert a[k].dtype == b[k].dtype and a[k].shape == b[k].shape, k
+            for x, y in zip(a[k], b[k]):
+                assert np.array_equal(x, y, equal_nan=True) if isinstance(y, np.ndarray) else x == y, k
+
+
+def test_vector_info_is_gymnasiums_add_info_world_by_world():
+    env = HumanoidBalanceVectorEnv(num_envs=3, num_threads=2, autoreset_mode="SameStep", privileged_obs=True,
+                                   diagnostics=True, **{**SHORT, "scenario": _early("hard")}, **V3_KWARGS)
+    cases = [env.reset_per_world(seed=1)[1],
+             env.reset_per_world(seed=[4, None, 5], options={"reset_mask": np.array([True, False, True])})[1]]
+    rng = np.random.default_rng(1)
+    while len(cases) < 4:                                 # a step where some world ended, and the reset
+        _, _, te, tr, infos, finals = env.step_per_world(rng.uniform(-1, 1, env.action_space.shape))
+        if (te | tr).any() and not (te | tr).all():
+            cases.append([info if f is None else {"final_obs": f[0], "final_info": f[1], **info}
+                          for info, f in zip(infos, finals)])
+            cases.append(env.reset_per_world(seed=[None, 2, None],
+                                             options={"reset_mask": np.array([False, True, False])})[1])
+    for world_infos in cases:
+        expected: dict = {}
+        for i, info in enumerate(world_infos):
+            if info is not None:
+                expected = env._add_info(expected, info, i)
+        _same_vector_info(vector_info(world_infos), expected)
+    env.close()
+
+
 def test_reset_takes_a_seed_per_world_and_a_reset_mask():
     env = HumanoidBalanceVectorEnv(num_envs=3, num_threads=2, scenario="hard", **V3_KWARGS)
     single = gym.make(HUMANOID_BALANCE_ID, scenario="hard")
@@ -219,6 +252,9 @@ def test_bad_arguments_raise_naming_the_argument(kwargs, name):
 def test_bad_actions_and_a_closed_env_raise_naming_the_argument_and_step_no_world():
     env = HumanoidBalanceVectorEnv(num_envs=3, num_threads=2, **V3_KWARGS)
     with pytest.raises(ResetNeeded):
+        env.step(np.zeros(env.action_space.shape))
+    env.reset(seed=0, options={"reset_mask": np.array([True, False, True])})
+    with pytest.raises(ResetNeeded, match=r"worlds \[1\]"):
         env.step(np.zeros(env.action_space.shape))
     env.reset(seed=0)
     qpos = [d.qpos.copy() for d in env.get_attr("data")]

@@ -77,7 +77,8 @@ class HumanoidBalanceVectorEnv(VectorEnv):
     Bad input raises ``ValueError`` naming the argument: ``num_envs`` or ``num_threads`` < 1, an
     unknown ``autoreset_mode``, an action batch of the wrong shape, a non-finite action (naming the
     world; no world is stepped), stepping or resetting after ``close`` (:class:`ClosedEnvError`).
-    ``step`` before the first ``reset`` raises ``gymnasium.error.ResetNeeded``.
+    ``step`` before every world's first ``reset`` raises ``gymnasium.error.ResetNeeded`` (naming
+    the worlds; none is stepped).
     """
 
     def __init__(self, num_envs: int = 1, num_threads: int | None = None,
@@ -112,7 +113,7 @@ class HumanoidBalanceVectorEnv(VectorEnv):
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         self._finals: list[Final] = [None] * self.num_envs
-        self._started = False
+        self._started = np.zeros(self.num_envs, dtype=bool)     # worlds reset at least once
         self._pool = (ThreadPoolExecutor(self.num_threads - 1, thread_name_prefix="propgc-world")
                       if self.num_threads > 1 else None)
 
@@ -121,11 +122,7 @@ class HumanoidBalanceVectorEnv(VectorEnv):
     def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None):
         """Reset every world (or those of ``options["reset_mask"]``); see the class docstring."""
         obs, world_infos = self.reset_per_world(seed=seed, options=options)
-        infos: dict[str, Any] = {}
-        for i, info in enumerate(world_infos):
-            if info is not None:
-                infos = self._add_info(infos, info, i)
-        return obs, infos
+        return obs, vector_info(world_infos)
 
     def reset_per_world(self, *, seed: int | Sequence[int | None] | None = None,
                         options: dict[str, Any] | None = None) -> tuple[Any, list[dict[str, Any] | None]]:
@@ -142,21 +139,18 @@ class HumanoidBalanceVectorEnv(VectorEnv):
             obs, self._infos[i] = self.envs[i].reset(seed=seeds[i], options=world_options)
             _write_row(self._obs, i, obs)
 
-        self._run(reset_world, worlds)
+        self.map_worlds(reset_world, worlds)
         self._terminations[mask] = self._truncations[mask] = self._autoreset[mask] = False
-        self._started = True
+        self._started |= mask
         return _copy(self._obs), [info if reset else None for info, reset in zip(self._infos, mask)]
 
     def step(self, actions):
         """One env step of every world (``actions``: ``(num_envs, n_a)``), autoresetting per
         :attr:`autoreset_mode`; returns batched ``(obs, rewards, terminations, truncations, info)``."""
         obs, rewards, terminations, truncations, world_infos, finals = self.step_per_world(actions)
-        infos: dict[str, Any] = {}
-        for i in range(self.num_envs):
-            if finals[i] is not None:
-                infos = self._add_info(infos, {"final_obs": finals[i][0], "final_info": finals[i][1]}, i)
-            infos = self._add_info(infos, world_infos[i], i)
-        return obs, rewards, terminations, truncations, infos
+        merged = [info if final is None else {"final_obs": final[0], "final_info": final[1], **info}
+                  for info, final in zip(world_infos, finals)]
+        return obs, rewards, terminations, truncations, vector_info(merged)
 
     def step_per_world(self, actions) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]],
                                                list[Final]]:
@@ -164,8 +158,9 @@ class HumanoidBalanceVectorEnv(VectorEnv):
         the vector dict of arrays) and each world's :data:`Final` (SAME_STEP): what SB3's
         ``VecEnv`` API needs (``agents.vec``). The info lists are the env's own, not copies."""
         self._check_open("step")
-        if not self._started:
-            raise ResetNeeded("call reset() before step(): the batched env has no episodes yet")
+        if not self._started.all():
+            raise ResetNeeded(f"call reset() before step(): worlds {np.flatnonzero(~self._started).tolist()} have "
+                              f"no episode yet (no world was stepped)")
         a = self._check_actions(actions)
         same_step = self.autoreset_mode == AutoresetMode.SAME_STEP
 
@@ -182,7 +177,7 @@ class HumanoidBalanceVectorEnv(VectorEnv):
                     obs, self._infos[i] = env.reset()
             _write_row(self._obs, i, obs)
 
-        self._run(step_world, range(self.num_envs))
+        self.map_worlds(step_world, range(self.num_envs))
         if not same_step:
             np.logical_or(self._terminations, self._truncations, out=self._autoreset)
         return (_copy(self._obs), self._rewards.copy(), self._terminations.copy(), self._truncations.copy(),
@@ -240,9 +235,11 @@ class HumanoidBalanceVectorEnv(VectorEnv):
                              + (f" (and {len(bad) - 1} more worlds)" if len(bad) > 1 else "") + "; no world was stepped")
         return a
 
-    def _run(self, work: Callable[[int], None], worlds: Iterable[int]) -> None:
-        """``work(i)`` for each world, on the calling thread and the pool's, each taking the next
-        world as it is free (a shared iterator: its ``next`` is atomic under the GIL)."""
+    def map_worlds(self, work: Callable[[int], None], worlds: Iterable[int]) -> None:
+        """``work(i)`` for each world index of ``worlds``, on the env's threads (the calling one and
+        the pool's), each thread taking the next world as it is free (a shared iterator: its
+        ``next`` is atomic under the GIL). ``reset`` and ``step`` run on it; so does the raw
+        physics of ``benchmarks/bench_vector.py``."""
         if self._pool is None:
             for i in worlds:
                 work(i)
@@ -259,6 +256,36 @@ class HumanoidBalanceVectorEnv(VectorEnv):
         finally:
             for h in helpers:                        # wait for all; an error of a world is raised here
                 h.result()
+
+
+def vector_info(infos: Sequence[dict[str, Any] | None]) -> dict[str, Any]:
+    """Gymnasium's vector info of the worlds' ``infos`` (None: a world without one), the dict that
+    ``VectorEnv._add_info`` builds world by world, built key by key (one array per key, not one
+    assignment per world and key): each key, in order of first appearance, holds an array over
+    the worlds (the first reporting world's type: a number's dtype, an array's shape and dtype,
+    else objects; ``final_obs``: objects) and ``_key`` the mask of the worlds that reported it; a
+    dict value is such a vector info itself."""
+    n = len(infos)
+    keys = dict.fromkeys(k for info in infos if info is not None for k in info)
+    out: dict[str, Any] = {}
+    for key in keys:
+        worlds = [i for i, info in enumerate(infos) if info is not None and key in info]
+        values = [infos[i][key] for i in worlds]
+        first = values[0]
+        if isinstance(first, dict) and key != "final_obs":
+            array = vector_info([info.get(key) if info is not None else None for info in infos])
+        elif key != "final_obs" and (type(first) in (int, float, bool) or isinstance(first, (np.number, np.ndarray))):
+            shape, dtype = (first.shape, first.dtype) if isinstance(first, np.ndarray) else ((), type(first))
+            array = np.zeros((n, *shape), dtype=dtype)
+            array[worlds] = values
+        else:
+            array = np.full(n, None, dtype=object)
+            for i, v in zip(worlds, values):
+                array[i] = v
+        mask = np.zeros(n, dtype=bool)
+        mask[worlds] = True
+        out[key], out[f"_{key}"] = array, mask
+    return out
 
 
 def _at_least_one(name: str, value: Any) -> int:
