@@ -67,10 +67,20 @@ def impedance_torque(q, qd, q_des, qd_des, kp, kd, out: np.ndarray | None = None
     kp, kd = _per_joint("kp", kp, n, low=0.0), _per_joint("kd", kd, n, low=0.0)
     if out is not None:
         checks.out_buffer("out", out, (n,))
+    return _finite_result("tau_imp", impedance_unchecked(q, qd, q_des, qd_des, kp, kd, out),
+                          "kp, kd or the set-point errors")
+
+
+def impedance_unchecked(q, qd, q_des, qd_des, kp, kd, out: np.ndarray | None = None) -> np.ndarray:
+    """:func:`impedance_torque`'s arithmetic (the same operations, so the same bits) without its
+    input checks, for a hot loop whose gains and set points are checked already: float arrays of
+    shape ``(n,)`` (or scalars where :func:`impedance_torque` takes them). The result is not
+    checked: it is not finite when an input is not (the caller checks, and calls
+    :func:`impedance_torque` for the error naming the input)."""
     out = np.subtract(q_des, q, out=out, dtype=float)
     out *= kp
     out += kd * np.subtract(qd_des, qd)
-    return _finite_result("tau_imp", out, "kp, kd or the set-point errors")
+    return out
 
 
 def motor_torque(tau_imp, tau_gc, limit, out: np.ndarray | None = None) -> np.ndarray:

@@ -28,7 +28,7 @@ from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO
 from ..faults import (FAULT_KINDS, Bias, Dropout, FaultChain, GaussianNoise, Latency, Rotation, Saturation, Scale,
                       SensorFault, UniformNoise)
-from ..impedance import impedance_torque
+from ..impedance import impedance_torque, impedance_unchecked
 from ..robots.base import Robot
 from .bodies import Bodies
 from .config import RENDER_MODES, ROBOT_BAND, EnvConfig, Rates
@@ -787,9 +787,14 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     def _get_info(self, z_tilt: tuple[float, float] | None = None) -> dict[str, Any]:
         d, idx = self.data, self._idx
         z, tilt = self._base_height_tilt() if z_tilt is None else z_tilt
+        q, qd = d.qpos[idx.qpos_sel], d.qvel[idx.dof_sel]
+        tau_imp = impedance_unchecked(q, qd, self._q_des, 0.0, self.kp, self.kd)   # gains, set points checked
+        if not np.isfinite(tau_imp).all():        # a non-finite state: the checked call names it
+            tau_imp = impedance_torque(q, qd, self._q_des, 0.0, self.kp, self.kd)
+        err = d.qpos[self._qpos_act] - self._q_nom_act
         info = {
             "tau_gc": self._tau_gc.copy(),
-            "tau_imp": impedance_torque(d.qpos[idx.qpos_sel], d.qvel[idx.dof_sel], self._q_des, 0.0, self.kp, self.kd),
+            "tau_imp": tau_imp,
             "tau_motor": d.actuator_force * idx.gear,
             "in_contact": self.backbone.contacts.state.copy(),
             "implausible": self.backbone.implausible.copy(),
@@ -800,7 +805,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             "time": self._step_i * self.model.opt.timestep,
             "base_height": z,
             "tilt": tilt,
-            "posture_error": float(np.sqrt(np.mean((d.qpos[self._qpos_act] - self._q_nom_act) ** 2))),
+            "posture_error": math.sqrt(float(np.add.reduce(err * err)) / err.size),   # np.mean's sum, divided
         }
         if self.config.diagnostics:
             info["diagnostics"] = self._diagnostics()
