@@ -1,13 +1,14 @@
 """Many worlds at once: env steps/s and simulated seconds per wall second against the anchors.
 
     python benchmarks/bench_vector.py [--env-id propgc_env/HumanoidBalance-v3] [--worlds 1 2 8 32 64]
-        [--envpool-worlds 8 32] [--threads 2] [--seconds 3] [--repeats 2] [--no-sync]
+        [--envpool-worlds 8 32] [--threads 1 2] [--seconds 3] [--repeats 2] [--no-sync]
 
 In one run, interleaved (every case once per repeat; the fastest repeat is reported, each
 repeat's figure printed too, since the machine may be shared):
 
 * ``--env-id``'s batched env (``propgc_env.envs.vector``, ``gym.make_vec``'s default for it) with
-  N worlds on ``--threads`` threads, random actions, Gymnasium's API (full info); beside it, in
+  N worlds on each of ``--threads`` thread counts (1: serial, the calling thread only), random
+  actions, Gymnasium's API (full info); beside it, in
   the same timed loop, its own raw physics: before each batched step every world's state is
   copied (untimed) into a second ``MjData`` of the world's model, and after it those copies are
   stepped ``frame_skip`` times with ``mj_step`` on the same threads (``map_worlds``), so the
@@ -16,7 +17,7 @@ repeat's figure printed too, since the machine may be shared):
 * ``--env-id`` through Gymnasium's ``SyncVectorEnv`` with N worlds (random actions): one Python
   loop over single envs, what the project offered before the batched env (``--no-sync``: skipped);
 * Gymnasium's ``Humanoid-v5`` through the same ``SyncVectorEnv``;
-* EnvPool's ``Humanoid-v5`` (C++ batched MuJoCo worlds, ``--threads`` threads), the anchor issue
+* EnvPool's ``Humanoid-v5`` (C++ batched MuJoCo worlds, the largest of ``--threads``), the anchor issue
   18 names, when ``envpool`` is installed (``pip install envpool``: a benchmark-only dependency,
   not one of the project's; skipped with a message otherwise).
 
@@ -118,7 +119,8 @@ def main() -> int:
     p.add_argument("--env-id", default=HUMANOID_BALANCE_ID)
     p.add_argument("--worlds", type=positive_int, nargs="+", default=[1, 2, 8, 32, 64])
     p.add_argument("--envpool-worlds", type=positive_int, nargs="*", default=[8, 32])
-    p.add_argument("--threads", type=positive_int, default=2, help="threads of the batched env and of EnvPool")
+    p.add_argument("--threads", type=positive_int, nargs="+", default=[1, 2],
+                   help="thread counts of the batched env (each measured); EnvPool gets the largest")
     p.add_argument("--seconds", type=float, default=3.0, help="timed seconds per case and repeat")
     p.add_argument("--repeats", type=positive_int, default=2)
     p.add_argument("--no-sync", action="store_true", help="leave out the SyncVectorEnv rows")
@@ -128,33 +130,35 @@ def main() -> int:
     rng = np.random.default_rng(0)
     dt = gym.make(args.env_id).unwrapped.dt
     name = args.env_id.split("/")[-1]
-    batched = {n: BatchedCase(args.env_id, n, args.threads, rng) for n in args.worlds}
+    batched = {(n, t): BatchedCase(args.env_id, n, t, rng) for n in args.worlds for t in args.threads}
+    threads = max(args.threads)
     cases = {}
     for n in [] if args.no_sync else args.worlds:
         cases[(name + ", SyncVectorEnv", n)] = (sync_case(args.env_id, n, rng), dt)
         cases[("Humanoid-v5, SyncVectorEnv", n)] = (sync_case("Humanoid-v5", n, rng), HUMANOID_V5_DT)
     for n in args.envpool_worlds:
-        made = envpool_case(n, args.threads, rng)
+        made = envpool_case(n, threads, rng)
         if made is None:
             print("envpool is not installed (pip install envpool): its rows are left out")
             break
-        cases[(f"Humanoid-v5, EnvPool, {args.threads} threads", n)] = (made, HUMANOID_V5_DT)
+        cases[(f"Humanoid-v5, EnvPool, {threads} threads", n)] = (made, HUMANOID_V5_DT)
     runs = {k: [] for k in cases}
-    pairs = {n: [] for n in batched}
+    pairs = {k: [] for k in batched}
     for _ in range(args.repeats):
-        for n, case in batched.items():
-            pairs[n].append(batched_rates(case, args.seconds))
+        for k, case in batched.items():
+            pairs[k].append(batched_rates(case, args.seconds))
         for k, ((step, _), _) in cases.items():
             runs[k].append(rate(step, k[1], args.seconds))
     print(f"{'case':42s}{'worlds':>7s}{'steps/s':>10s}{'sim s/s':>9s}   repeats (sim s/s)")
-    for n, rates in pairs.items():
+    for (n, t), rates in pairs.items():
         best = max(rates)                             # the repeat with the fastest batched step
-        for label, k in ((f"{name}, batched, {args.threads} threads", 0), ("  its raw physics, same threads", 1)):
+        for label, k in ((f"{name}, batched, {t} thread{'s' if t > 1 else ''}", 0),
+                         ("  its raw physics, same threads", 1)):
             print(f"{label:42s}{n:7d}{best[k]:10.0f}{best[k] * dt:9.1f}   "
                   + ", ".join(f"{r[k] * dt:.1f}" for r in rates))
         print(f"{'  batched step / raw physics':42s}{'':7s}{best[1] / best[0]:10.2f}{'':9s}   "
               + ", ".join(f"{r[1] / r[0]:.2f}" for r in rates))
-        batched[n].env.close()
+        batched[(n, t)].env.close()
     for k, ((_, close), env_dt) in cases.items():
         best = max(runs[k])
         print(f"{k[0]:42s}{k[1]:7d}{best:10.0f}{best * env_dt:9.1f}   "

@@ -297,6 +297,9 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     `gymnasium.error.ResetNeeded` and leaves the simulation untouched.
 
     ## Vectorised
+    `gym.make_vec("propgc_env/HumanoidBalance-v3", num_envs=N)` returns the batched env
+    (`propgc_env.envs.vector.HumanoidBalanceVectorEnv`: N of these envs as worlds in one process,
+    stepped on threads, world i the env reset with seed + i; `agents.vec` is its SB3 `VecEnv`).
     The env pickles through `EzPickle` (its constructor arguments), so it runs in
     `gymnasium.vector.SyncVectorEnv`, SB3's `DummyVecEnv` and `SubprocVecEnv`. In worker
     processes that have not imported `propgc_env`, make it as

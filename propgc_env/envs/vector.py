@@ -240,7 +240,8 @@ class HumanoidBalanceVectorEnv(VectorEnv):
         the pool's), each thread taking the next world as it is free (a shared iterator: its
         ``next`` is atomic under the GIL). ``reset`` and ``step`` run on it; so does the raw
         physics of ``benchmarks/bench_vector.py``."""
-        if self._pool is None:
+        worlds = list(worlds)
+        if self._pool is None or len(worlds) < 2:
             for i in worlds:
                 work(i)
             return
@@ -250,7 +251,7 @@ class HumanoidBalanceVectorEnv(VectorEnv):
             for i in queue:
                 work(i)
 
-        helpers = [self._pool.submit(drain) for _ in range(self.num_threads - 1)]
+        helpers = [self._pool.submit(drain) for _ in range(min(self.num_threads, len(worlds)) - 1)]
         try:
             drain()
         finally:
