@@ -15,8 +15,8 @@ against Gymnasium's ``Humanoid-v5``, in simulated seconds per wall second and in
    steps/s of the whole ``learn`` call. ``--ppo-in-process 16 32``: the same with N envs in one
    process (DummyVecEnv, one batched policy call per step, no pipes), ``n_steps = rollout / N``,
    against the config's two subprocesses with the same rollout, interleaved; ``--ppo-batched 16
-   32``: the same with the batched env's SB3 adapter (``agents.vec``, N worlds on
-   ``--ppo-threads`` threads), in the same repeats.
+   32``: the same with the batched env's SB3 adapter (``agents.vec``, N worlds on each of the
+   ``--ppo-threads`` thread counts), in the same repeats.
 
 With ``--candidate '{"timestep": 0.001, "integrator": "euler"}'`` (v1's step) a second
 configuration of the env (these keywords on top of the others) is measured in the same run,
@@ -25,7 +25,7 @@ interleaved with the first, and the ratios candidate / env are printed.
     python benchmarks/bench_env.py [--env-id ID] [--steps 2000] [--robot hrp4_class]
         [--backbone proportional_blend] [--scenario default] [--repeats 3] [--ppo-steps 4096]
         [--ppo-repeats 2] [--ppo-envs 1 2] [--ppo-in-process 16 32] [--ppo-batched 16 32]
-        [--ppo-threads 2] [--ppo-rollout 2048]
+        [--ppo-threads 1 2] [--ppo-rollout 2048]
         [--env-kwargs JSON] [--candidate JSON]
 
 The repeat with the fastest env step is reported (the machine may be shared); the ratio of
@@ -180,7 +180,8 @@ def main() -> int:
     p.add_argument("--ppo-batched", type=positive_int, nargs="*", default=[],
                    help="also PPO with these env counts as worlds of the batched env (agents.vec), in the same "
                         "repeats as --ppo-in-process")
-    p.add_argument("--ppo-threads", type=positive_int, default=2, help="threads of the batched env in --ppo-batched")
+    p.add_argument("--ppo-threads", type=positive_int, nargs="+", default=[2],
+                   help="thread counts of the batched env in --ppo-batched (each measured)")
     p.add_argument("--ppo-rollout", type=positive_int, default=2048,
                    help="transitions per PPO rollout for --ppo-in-process (default: the config's 2 x 1024)")
     p.add_argument("--env-kwargs", type=json.loads, default={}, help="JSON: further keywords of the env")
@@ -275,13 +276,14 @@ def main() -> int:
 
     if args.ppo_steps and kept:
         make = (lambda: gym.make(args.env_id, **base_kwargs))
-        cases = {"2 subprocesses": (2, False, None), **{f"{n} in one process": (n, True, None) for n in args.ppo_in_process},
-                 **{f"{n} batched, {args.ppo_threads} threads": (n, True, base_kwargs) for n in args.ppo_batched}}
+        cases = {"2 subprocesses": {"n_envs": 2},
+                 **{f"{n} in one process": {"n_envs": n, "in_process": True} for n in args.ppo_in_process},
+                 **{f"{n} batched, {t} thread{'s' if t > 1 else ''}": {"n_envs": n, "batched": base_kwargs, "threads": t}
+                    for n in args.ppo_batched for t in args.ppo_threads}}
         ppo = {k: [] for k in cases}
         for _ in range(args.ppo_repeats):
-            for k, (n, inproc, batched) in cases.items():
-                ppo[k].append(time_ppo(make, args.ppo_steps, args.env_id, n, in_process=inproc,
-                                       rollout=args.ppo_rollout, batched=batched, threads=args.ppo_threads))
+            for k, kw in cases.items():
+                ppo[k].append(time_ppo(make, args.ppo_steps, args.env_id, rollout=args.ppo_rollout, **kw))
         print(f"\nPPO on {env_name}, rollout {args.ppo_rollout} transitions kept ({args.ppo_steps} steps, "
               f"torch 1 thread; steps/s, fastest of {args.ppo_repeats}; runs; / 2 subprocesses, same repeat):")
         for k, runs in ppo.items():
