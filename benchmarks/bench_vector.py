@@ -14,6 +14,8 @@ repeat's figure printed too, since the machine may be shared):
   stepped ``frame_skip`` times with ``mj_step`` on the same threads (``map_worlds``), so the
   physics is the same robots in the same states (contacts, solver iterations); the ratio
   batched step / raw physics is the batched env's overhead (issue 18's target: <= 1.25 at N = 32);
+  the batched env is also timed alone (``alone``: nothing between its steps, as the rows below),
+  since the copies and the raw steps between its steps take its data out of the caches;
 * ``--env-id`` through Gymnasium's ``SyncVectorEnv`` with N worlds (random actions): one Python
   loop over single envs, what the project offered before the batched env (``--no-sync``: skipped);
 * Gymnasium's ``Humanoid-v5`` through the same ``SyncVectorEnv``;
@@ -98,6 +100,15 @@ def batched_rates(case: BatchedCase, seconds: float) -> tuple[float, float]:
     return calls * n / t_env, calls * n / t_raw
 
 
+def batched_alone(case: BatchedCase):
+    """(step function, its close) of the batched env of ``case`` stepped alone (random actions)."""
+    env, rng = case.env, case.rng
+
+    def step():
+        env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+    return step, env.close
+
+
 def envpool_case(n: int, threads: int, rng: np.random.Generator):
     """(step function, its close) of EnvPool's Humanoid-v5 with ``n`` worlds, or None when
     ``envpool`` is not installed."""
@@ -133,6 +144,8 @@ def main() -> int:
     batched = {(n, t): BatchedCase(args.env_id, n, t, rng) for n in args.worlds for t in args.threads}
     threads = max(args.threads)
     cases = {}
+    for (n, t), case in batched.items():
+        cases[(f"{name}, batched alone, {t} thread{'s' if t > 1 else ''}", n)] = (batched_alone(case), dt)
     for n in [] if args.no_sync else args.worlds:
         cases[(name + ", SyncVectorEnv", n)] = (sync_case(args.env_id, n, rng), dt)
         cases[("Humanoid-v5, SyncVectorEnv", n)] = (sync_case("Humanoid-v5", n, rng), HUMANOID_V5_DT)
@@ -149,19 +162,19 @@ def main() -> int:
             pairs[k].append(batched_rates(case, args.seconds))
         for k, ((step, _), _) in cases.items():
             runs[k].append(rate(step, k[1], args.seconds))
-    print(f"{'case':42s}{'worlds':>7s}{'steps/s':>10s}{'sim s/s':>9s}   repeats (sim s/s)")
+    print(f"{'case':46s}{'worlds':>7s}{'steps/s':>10s}{'sim s/s':>9s}   repeats (sim s/s)")
     for (n, t), rates in pairs.items():
         best = max(rates)                             # the repeat with the fastest batched step
         for label, k in ((f"{name}, batched, {t} thread{'s' if t > 1 else ''}", 0),
                          ("  its raw physics, same threads", 1)):
-            print(f"{label:42s}{n:7d}{best[k]:10.0f}{best[k] * dt:9.1f}   "
+            print(f"{label:46s}{n:7d}{best[k]:10.0f}{best[k] * dt:9.1f}   "
                   + ", ".join(f"{r[k] * dt:.1f}" for r in rates))
-        print(f"{'  batched step / raw physics':42s}{'':7s}{best[1] / best[0]:10.2f}{'':9s}   "
+        print(f"{'  batched step / raw physics':46s}{'':7s}{best[1] / best[0]:10.2f}{'':9s}   "
               + ", ".join(f"{r[1] / r[0]:.2f}" for r in rates))
         batched[(n, t)].env.close()
     for k, ((_, close), env_dt) in cases.items():
         best = max(runs[k])
-        print(f"{k[0]:42s}{k[1]:7d}{best:10.0f}{best * env_dt:9.1f}   "
+        print(f"{k[0]:46s}{k[1]:7d}{best:10.0f}{best * env_dt:9.1f}   "
               + ", ".join(f"{r * env_dt:.1f}" for r in runs[k]))
         close()
     return 0
