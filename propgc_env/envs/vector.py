@@ -268,9 +268,12 @@ def vector_info(infos: Sequence[dict[str, Any] | None]) -> dict[str, Any]:
     dict value is such a vector info itself."""
     n = len(infos)
     keys = dict.fromkeys(k for info in infos if info is not None for k in info)
+    full = all(info is not None for info in infos)
     out: dict[str, Any] = {}
     for key in keys:
-        worlds = [i for i, info in enumerate(infos) if info is not None and key in info]
+        every = full and all(key in info for info in infos)     # the common case
+        worlds = range(n) if every else [i for i, info in enumerate(infos) if info is not None and key in info]
+        index = slice(None) if every else worlds                 # a slice: numpy's fast assignment
         values = [infos[i][key] for i in worlds]
         first = values[0]
         if isinstance(first, dict) and key != "final_obs":
@@ -278,13 +281,13 @@ def vector_info(infos: Sequence[dict[str, Any] | None]) -> dict[str, Any]:
         elif key != "final_obs" and (type(first) in (int, float, bool) or isinstance(first, (np.number, np.ndarray))):
             shape, dtype = (first.shape, first.dtype) if isinstance(first, np.ndarray) else ((), type(first))
             array = np.zeros((n, *shape), dtype=dtype)
-            array[worlds] = values
+            array[index] = values
         else:
             array = np.full(n, None, dtype=object)
             for i, v in zip(worlds, values):
                 array[i] = v
         mask = np.zeros(n, dtype=bool)
-        mask[worlds] = True
+        mask[index] = True
         out[key], out[f"_{key}"] = array, mask
     return out
 
