@@ -52,8 +52,10 @@ class HumanoidBalanceVectorEnv(VectorEnv):
 
     Args:
         num_envs: the number of worlds, >= 1.
-        num_threads: threads stepping them (the calling one included), >= 1; default
-            ``min(num_envs, os.cpu_count())``. 1 steps them in a loop on the calling thread.
+        num_threads: threads stepping them (the calling one included), >= 1; default one per
+            core this process may use, at most one per world. 1 steps them in a loop on the
+            calling thread. (Threads pay off only with idle cores: on a machine whose cores are
+            busy with other work they can be slower than 1.)
         autoreset_mode: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default: the step after a world's
             episode ends resets it, with reward 0 and its reset info) or ``SAME_STEP`` (an ended world
             is reset in the same step: its reset observation is returned, the ended episode's in
@@ -85,7 +87,7 @@ class HumanoidBalanceVectorEnv(VectorEnv):
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, render_world: int = 0,
                  **kwargs: Any):
         self.num_envs = _at_least_one("num_envs", num_envs)
-        threads = min(self.num_envs, os.cpu_count() or 1) if num_threads is None else num_threads
+        threads = min(self.num_envs, _cores()) if num_threads is None else num_threads
         self.num_threads = _at_least_one("num_threads", threads)
         self.autoreset_mode = _autoreset_mode(autoreset_mode)
         render_mode = kwargs.pop("render_mode", None)
@@ -290,6 +292,11 @@ def vector_info(infos: Sequence[dict[str, Any] | None]) -> dict[str, Any]:
         mask[index] = True
         out[key], out[f"_{key}"] = array, mask
     return out
+
+
+def _cores() -> int:
+    """The CPU cores this process may run on (its affinity where the OS tells it)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def _at_least_one(name: str, value: Any) -> int:
