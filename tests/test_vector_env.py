@@ -35,9 +35,9 @@ def _early(name: str) -> dict:
     return raw
 
 
-def _make_vec(n: int, mode: AutoresetMode, **kwargs) -> HumanoidBalanceVectorEnv:
+def _make_vec(n: int, mode: AutoresetMode, threads: int = 2, **kwargs) -> HumanoidBalanceVectorEnv:
     env = gym.make_vec(HUMANOID_BALANCE_ID, num_envs=n, vectorization_mode="vector_entry_point",
-                       num_threads=2, autoreset_mode=mode, **kwargs)
+                       num_threads=threads, autoreset_mode=mode, **kwargs)
     assert isinstance(env, HumanoidBalanceVectorEnv)
     return env
 
@@ -64,11 +64,12 @@ def _world_info(infos: dict, i: int) -> dict:
     return out
 
 
-def _check_equivalent(kwargs: dict, n: int, seed: int, steps: int, mode: AutoresetMode) -> tuple[int, int]:
-    """Step ``n`` batched worlds and ``n`` single envs (reset with ``seed + i``) with the same random
-    actions, autoresetting the singles as ``mode`` says, and compare everything; returns the
-    numbers of terminations and truncations seen."""
-    vec = _make_vec(n, mode, **kwargs)
+def _check_equivalent(kwargs: dict, n: int, seed: int, steps: int, mode: AutoresetMode,
+                      threads: int = 2) -> tuple[int, int]:
+    """Step ``n`` batched worlds (on ``threads`` threads) and ``n`` single envs (reset with ``seed +
+    i``) with the same random actions, autoresetting the singles as ``mode`` says, and compare
+    everything; returns the numbers of terminations and truncations seen."""
+    vec = _make_vec(n, mode, threads, **kwargs)
     singles = [gym.make(HUMANOID_BALANCE_ID, **kwargs) for _ in range(n)]
     obs, infos = vec.reset(seed=seed)
     for i, env in enumerate(singles):
@@ -129,9 +130,11 @@ def test_same_step_autoreset_reports_the_final_observation_and_info():
     assert terminated > 0 and truncated > 0
 
 
-def test_the_scenario_files_run_into_falls_and_time_limits_in_the_short_episodes():
-    """The cases above go through both kinds of episode end (else they would not test autoreset)."""
-    t, tr = _check_equivalent({**SHORT, "scenario": "default"}, n=2, seed=11, steps=32, mode=AutoresetMode.NEXT_STEP)
+def test_the_short_episodes_end_in_falls_and_time_limits_also_on_one_thread():
+    """The cases above go through both kinds of episode end (else they would not test autoreset);
+    the serial path (one thread) gives the same worlds."""
+    t, tr = _check_equivalent({**SHORT, "scenario": "default"}, n=2, seed=11, steps=32, mode=AutoresetMode.NEXT_STEP,
+                              threads=1)
     assert t > 0 and tr > 0
 
 
