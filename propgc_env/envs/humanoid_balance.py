@@ -28,7 +28,7 @@ from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO
 from ..faults import (FAULT_KINDS, Bias, Dropout, FaultChain, GaussianNoise, Latency, Rotation, Saturation, Scale,
                       SensorFault, UniformNoise)
-from ..impedance import impedance_torque
+from ..impedance import impedance_torque, impedance_unchecked
 from ..robots.base import Robot
 from .bodies import Bodies
 from .config import RENDER_MODES, ROBOT_BAND, EnvConfig, Rates
@@ -301,6 +301,9 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     `gymnasium.error.ResetNeeded` and leaves the simulation untouched.
 
     ## Vectorised
+    `gym.make_vec("propgc_env/HumanoidBalance-v3", num_envs=N)` returns the batched env
+    (`propgc_env.envs.vector.HumanoidBalanceVectorEnv`: N of these envs as worlds in one process,
+    stepped on threads, world i the env reset with seed + i; `agents.vec` is its SB3 `VecEnv`).
     The env pickles through `EzPickle` (its constructor arguments), so it runs in
     `gymnasium.vector.SyncVectorEnv`, SB3's `DummyVecEnv` and `SubprocVecEnv`. In worker
     processes that have not imported `propgc_env`, make it as
@@ -797,9 +800,14 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     def _get_info(self, z_tilt: tuple[float, float] | None = None) -> dict[str, Any]:
         d, idx = self.data, self._idx
         z, tilt = self._base_height_tilt() if z_tilt is None else z_tilt
+        q, qd = d.qpos[idx.qpos_sel], d.qvel[idx.dof_sel]
+        tau_imp = impedance_unchecked(q, qd, self._q_des, 0.0, self.kp, self.kd)   # gains, set points checked
+        if not np.isfinite(tau_imp).all():        # a non-finite state: the checked call names it
+            tau_imp = impedance_torque(q, qd, self._q_des, 0.0, self.kp, self.kd)
+        err = d.qpos[self._qpos_act] - self._q_nom_act
         info = {
             "tau_gc": self._tau_gc.copy(),
-            "tau_imp": impedance_torque(d.qpos[idx.qpos_sel], d.qvel[idx.dof_sel], self._q_des, 0.0, self.kp, self.kd),
+            "tau_imp": tau_imp,
             "tau_motor": d.actuator_force * idx.gear,
             "in_contact": self.backbone.contacts.state.copy(),
             "implausible": self.backbone.implausible.copy(),
@@ -810,7 +818,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             "time": self._step_i * self.model.opt.timestep,
             "base_height": z,
             "tilt": tilt,
-            "posture_error": float(np.sqrt(np.mean((d.qpos[self._qpos_act] - self._q_nom_act) ** 2))),
+            "posture_error": math.sqrt(float(np.add.reduce(err * err)) / err.size),   # np.mean's sum, divided
         }
         if self.config.diagnostics:
             info["diagnostics"] = self._diagnostics()
@@ -882,7 +890,7 @@ def _renderer(model: mujoco.MjModel, data: mujoco.MjData, base: int, config: Env
     return MujocoRenderer(model, data, default_cam, width, height, camera_id=cam_id, camera_name=cam_name)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def _command(a, act_idx, q_nom, scale, kp, tau_gc, action, prev_action, q_des, kpq, ctrl, alpha,
              filtered):  # pragma: no cover - compiled
     """A step's new set points and motor command; False (nothing changed) if ``a`` is not finite.
