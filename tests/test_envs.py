@@ -504,3 +504,18 @@ def test_the_action_filter_low_passes_the_set_points_and_observes_its_state():
     for bad in (0.0, -1.0, 30.0, float("nan")):
         with pytest.raises(ValueError, match="action_filter_hz"):
             gym.make(HUMANOID_BALANCE_ID, action_filter_hz=bad)
+
+
+@pytest.mark.parametrize("field", ["qvel", "qpos"])
+def test_a_nan_state_ends_the_episode_instead_of_mujocos_silent_reset(field):
+    """MuJoCo meets a NaN ``qvel`` or ``qpos`` with a warning and a reset of the data to the
+    model's default pose; the env must not carry on from there as if nothing happened."""
+    env = gym.make(HUMANOID_BALANCE_ID)
+    env.reset(seed=0)
+    getattr(env.unwrapped.data, field)[10] = np.nan
+    obs, reward, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, np.float32))
+    assert terminated and not truncated
+    assert np.isfinite(obs).all() and np.isfinite(reward)
+    env.reset(seed=0)                                 # a new episode starts clean
+    _, _, terminated, _, _ = env.step(np.zeros(env.action_space.shape, np.float32))
+    assert not terminated

@@ -78,6 +78,12 @@ def structure_slices(structure: dict[str, int]) -> dict[str, slice]:
         start += size
     return out
 
+_DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                        mujoco.mjtWarning.mjWARN_BADQACC)
+"""MuJoCo's warnings of a diverged state. On the first two ``mj_step`` resets the data to the
+model's default pose and carries on, so an episode that hit one is over (terminated), not
+silently restarted."""
+
 _NEVER = 2 ** 62
 """A physics-step index no episode reaches (no further disturbance event)."""
 
@@ -240,8 +246,9 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     ## Episode End
     ### Termination
     A fall: the base height below `fall_height_ratio` x its standing height, the base tilted
-    more than `fall_tilt` rad from vertical, or the simulation diverging (MuJoCo's bad-qacc
-    warning).
+    more than `fall_tilt` rad from vertical, or the simulation diverging (MuJoCo's bad-qpos,
+    bad-qvel or bad-qacc warning: on those MuJoCo resets the data to the model's default pose
+    and carries on, so the episode ends there instead).
     ### Truncation
     After `max_episode_seconds` (default 10 s = 500 steps at 50 Hz), counted by the env itself
     (no `TimeLimit` wrapper is registered).
@@ -505,12 +512,13 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._gyro_src = d.sensordata if bd.gyro_adr is not None else d.qvel
         self._gyro_idx = bd.gyro_adr if bd.gyro_adr is not None else bd.base_dof + np.arange(3, 6)
         self._acc_idx = bd.acc_adr if bd.acc_adr is not None else np.zeros(0, dtype=int)
-        self._badqacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]    # a live view
+        self._divergence = [d.warning[w] for w in _DIVERGENCE_WARNINGS]    # live views
         self._tau_gc = self.backbone.tau_gc               # held by the backbone (a view)
         # episode state (set by reset; None: reset() not called yet)
         self._episode: Episode | None = None
         self._events: list[int] = []
-        self._event_i = self._step_i = self._steps = self._warn_badqacc = 0
+        self._event_i = self._step_i = self._steps = 0
+        self._divergence_seen = 0
         self._diverged = False
         self._dist_bodies = np.zeros(0, dtype=int)
         self._dist_force = np.zeros((0, 3))
@@ -560,7 +568,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         # robot standing (not of one with its motors off): ctrl - kp q - kd qd = tau_settled.
         d.ctrl[:] = std.tau + self.kp * d.qpos[idx.qpos_ids] + self.kd * d.qvel[idx.dof_ids]
         mujoco.mj_forward(m, d)
-        self._warn_badqacc = int(self._badqacc.number)
+        self._divergence_seen = self._divergence_count()
         self._diverged = False
 
         fault_seed, noise_seed = rng.integers(0, 2 ** 63 - 1, size=2)
@@ -605,7 +613,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
                 self._tick()
             self._advance(self.rates.substeps_per_tick)
         self._steps += 1
-        if self._badqacc.number > self._warn_badqacc:
+        if self._divergence_count() > self._divergence_seen:
             self._diverged = True
         self._tick()                              # the next block's update; its state is the obs
 
@@ -647,6 +655,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
                 raise
             self._diverged = True                 # a diverged state: hold the previous torque
         np.add(self._kpq, self._tau_gc, out=self.data.ctrl)
+
+    def _divergence_count(self) -> int:
+        """How many times MuJoCo has warned of a non-finite or huge ``qpos``, ``qvel`` or ``qacc``
+        (:data:`_DIVERGENCE_WARNINGS`) in this data's life."""
+        return sum(int(w.number) for w in self._divergence)
 
     def _observe_feet(self) -> None:
         """The true contact state and the sole centres now (``_contact``, ``_sole``)."""
