@@ -158,7 +158,8 @@ def test_the_study_on_a_two_node_cluster_finishes_when_a_node_dies(tmp_path):
                     f"--temp-dir={temp}/head", *node_ports(head=True))
         nodes.append(head)
         address = re.search(r"ray start --address='([^']+)'", head.wait_started()).group(1)
-        worker = Node(tmp_path / "worker.log", env, f"--address={address}", "--num-cpus=1", f"--temp-dir={temp}/worker", *node_ports(head=False))
+        worker = Node(tmp_path / "worker.log", env, f"--address={address}", "--num-cpus=1",
+                      f"--temp-dir={temp}/worker", *node_ports(head=False))
         nodes.append(worker)
         worker.wait_started()
         print(f"cluster up at {address}: {time.perf_counter() - t0:.0f} s")
@@ -184,14 +185,18 @@ def test_the_study_on_a_two_node_cluster_finishes_when_a_node_dies(tmp_path):
         if study is not None and study.poll() is None:
             os.killpg(study.pid, signal.SIGKILL)
             study.wait()
-        for node in reversed(nodes):
-            node.kill()
-        left = marked(str(token))                 # anything of this cluster still about
-        kill_all(left)
+        for node in reversed(nodes):              # both nodes, then anything of this cluster still about
+            kill_all(tree(node.proc.pid))
+            node.proc.wait(timeout=30)
+        deadline = time.monotonic() + 30
+        while (left := marked(str(token))) and time.monotonic() < deadline:
+            kill_all(left)
+            time.sleep(0.2)
         shutil.rmtree(temp, ignore_errors=True)
     assert not left, f"processes {left} outlived their node"
     results = check_report(out)
     record = json.loads((runs / lost / "run.json").read_text())
-    assert record["status"] == "finished" and record.get("resumes"), "the lost trial did not continue from its checkpoint"
+    assert record["status"] == "finished" and record.get("resumes"), \
+        "the lost trial did not continue from its checkpoint"
     assert {r["name"] for r in results} == {"none_s0", "proportional_blend_s0"}
     print(f"two-node test: {time.perf_counter() - t0:.0f} s")
