@@ -15,6 +15,7 @@ import pytest
 from gymnasium.error import ResetNeeded
 
 from propgc_env import gains, robots, sim
+from propgc_env.envs import V1_KWARGS
 from propgc_env.envs.config import MAX_REWARD_WEIGHT, EnvConfig, Rates
 from propgc_env.envs.humanoid_balance import HumanoidBalanceEnv, standing_state
 from propgc_env.robots.dynamics import joint_scales
@@ -111,7 +112,7 @@ def test_largest_reward_weights_give_a_finite_reward():
 @pytest.mark.parametrize("kwargs, field", [
     ({"action_groups": ("legs", "wings")}, "action_groups"),
     ({"compliant_groups": ("fins",)}, "compliant_groups"),
-    ({"backbone_hz": 300}, "backbone_hz"),             # does not divide 1 kHz
+    ({"backbone_hz": 300, "timestep": 0.001}, "backbone_hz"),   # does not divide 1 kHz
     ({"timestep": 0.003}, "backbone_hz"),              # 200 Hz does not divide 333 Hz
     ({"timestep": 0.01}, "backbone_hz"),               # physics slower than the backbone
     ({"camera": "no_such_camera"}, "camera"),
@@ -148,10 +149,10 @@ def _rollout(env, seed=0, steps=40):
     return np.concatenate([np.ravel(x) for x in out])
 
 
-def test_default_physics_keywords_are_the_models_own():
-    """timestep=None, integrator=None and their explicit values give bit-identical rollouts."""
-    a = _rollout(HumanoidBalanceEnv(scenario="hard"))
-    b = _rollout(HumanoidBalanceEnv(scenario="hard", timestep=0.001, integrator="euler"))
+def test_v1_physics_keywords_are_the_models_own():
+    """v1's timestep=None, integrator=None and their explicit values give bit-identical rollouts."""
+    a = _rollout(HumanoidBalanceEnv(scenario="hard", **V1_KWARGS))
+    b = _rollout(HumanoidBalanceEnv(scenario="hard", **{**V1_KWARGS, "timestep": 0.001, "integrator": "euler"}))
     assert np.array_equal(a, b)
 
 
@@ -261,8 +262,8 @@ def test_the_gains_do_not_change_with_the_physics_step():
     """The compliant gains are the controller, designed at the robot model's own step: a
     longer physics step integrates the same kp, kd (before, v1's damping cap followed the env's
     step and a 5 ms run had 45 % less leg damping than the 1 ms one it was compared with)."""
-    ref = HumanoidBalanceEnv()
-    env = HumanoidBalanceEnv(timestep=0.005, integrator="implicitfast")
+    ref = HumanoidBalanceEnv(timestep=0.001, integrator="euler")
+    env = HumanoidBalanceEnv()                         # 5 ms implicitfast
     assert env.design_timestep == 0.001
     assert np.array_equal(env.kp, ref.kp) and np.array_equal(env.kd, ref.kd)
     assert np.array_equal(env.model.actuator_biasprm, ref.model.actuator_biasprm)

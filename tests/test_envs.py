@@ -1,4 +1,4 @@
-"""``propgc_env/HumanoidBalance-v0``: API conformance, determinism, reward bookkeeping, robustness
+"""``propgc_env/HumanoidBalance`` (the class: v4's defaults): API conformance, determinism, reward bookkeeping, robustness
 under every fault kind, argument and scenario validation, and the backbone standing alone.
 
 ``PROPGC_RANDOM_STEPS`` sets the length of the random-action robustness run (default 3000;
@@ -127,7 +127,7 @@ def test_diagnostics_do_not_disturb_the_simulation():
     for x, y in zip(with_diag[1:], without[1:]):
         assert np.array_equal(x[0], y[0]) and x[1] == y[1]
     info = with_diag[-1][-1]
-    others = set(ESTIMATORS) - {"none", "proportional_blend"}         # the default backbone's are not repeated
+    others = set(ESTIMATORS) - {"none"}            # the default backbone is banded: its unbanded estimate is listed too
     assert set(info["diagnostics"]) == others | {"true"}
     assert "diagnostics" not in without[-1][-1]
 
@@ -267,7 +267,7 @@ def test_every_fault_kind_gives_finite_obs_reward_and_info():
 
 def test_zero_action_stands_through_default_episodes():
     """The backbone alone (proportional, compliant legs) stands through the default scenario."""
-    env = gym.make(HUMANOID_BALANCE_ID)                  # defaults: proportional, "default"
+    env = gym.make(HUMANOID_BALANCE_ID)                  # defaults: proportional_blend, "default"
     zero = np.zeros(env.action_space.shape, np.float32)
     for seed in range(3):
         env.reset(seed=seed)
@@ -330,7 +330,7 @@ def test_loads_and_pushes_act_on_schedule():
 
 
 def test_truncates_at_max_episode_seconds():
-    env = HumanoidBalanceEnv(max_episode_seconds=0.2, policy_hz=25, backbone_hz=250)
+    env = HumanoidBalanceEnv(max_episode_seconds=0.2, policy_hz=25)   # 0.04 s steps
     env.reset(seed=0)
     flags = [env.step(np.zeros(15))[3] for _ in range(5)]
     assert flags == [False, False, False, False, True]

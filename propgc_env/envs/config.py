@@ -1,7 +1,8 @@
-"""The keywords of ``HumanoidBalance`` (every version: v0-v3 differ only in defaults), typed and checked once.
+"""The keywords of ``HumanoidBalance`` (every version: v0-v4 differ only in defaults), typed and checked once.
 
 :class:`EnvConfig` holds every constructor keyword of
-:class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv` with its default; building one
+:class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv` with its default (v4's; the older
+ids' differences are ``propgc_env.envs.V3_KWARGS`` ... ``V0_KWARGS``); building one
 checks every value that does not need the robot and raises ``ValueError`` naming the keyword.
 What needs the robot (joint groups, camera names, the physics rate the backbone rate must
 divide) is checked where the env meets the robot, naming the keyword too: :class:`Rates` here,
@@ -41,13 +42,19 @@ GAIN_RULES = ("dynamics", "ratios")
 as ratios of its stiff gains (``gains.ImpedanceRatios``, ``HumanoidBalance-v0``)."""
 
 ROBOT_BAND = "robot"
-"""``direct_band_hz`` value: the robot file's band (``RobotConfig.direct_band_hz``), v3's default."""
+"""``direct_band_hz`` value: the robot file's band (``RobotConfig.direct_band_hz``), the default (v4, v3)."""
+
+DIRECT_BAND_HOLD_DEG = 3.0
+"""``direct_band_hold_deg`` default (v4), degrees: the band is held on a sole tilted beyond it
+(issue 16). The flat stance tilts its soles by 0.1° or less and a heel-off stance by 4-8°; on the
+basin map's validation seeds any threshold from 2° to 4° closed the same cells, and 1° made
+jvrc1's (45°, 160 N) cell worse (docs/reproduction.md §8)."""
 
 
 
 @dataclass(frozen=True)
 class EnvConfig:
-    """Every keyword of the env, with the env's defaults (the manual's Arguments table).
+    """Every keyword of the env, with the env's defaults (v4's; the manual's Arguments table).
 
     Values are normalised on construction: numbers to ``float`` / ``int``, group lists to
     tuples. A bad value raises ``ValueError`` whose message starts with the keyword.
@@ -68,8 +75,8 @@ class EnvConfig:
     impedance_kp_ratio: float = 0.1
     impedance_kd_ratio: float = 3.0
     blend_weight: float = DEFAULT_BLEND_WEIGHT
-    direct_band_hz: tuple[float, float] | str | None = None
-    direct_band_hold_deg: float | None = None
+    direct_band_hz: tuple[float, float] | str | None = ROBOT_BAND
+    direct_band_hold_deg: float | None = DIRECT_BAND_HOLD_DEG
     posture_weight: float = 0.5
     posture_sigma: float = SIGMA_POSTURE
     upright_weight: float = 1.0
@@ -87,8 +94,8 @@ class EnvConfig:
     width: int = 480
     height: int = 480
     camera: str | int | None = None
-    timestep: float | None = None
-    integrator: str | None = None
+    timestep: float | None = 0.005
+    integrator: str | None = "implicitfast"
 
     def __post_init__(self) -> None:
         def put(name: str, value: Any) -> None:

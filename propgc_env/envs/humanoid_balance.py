@@ -31,7 +31,7 @@ from ..faults import (FAULT_KINDS, Bias, Dropout, FaultChain, GaussianNoise, Lat
 from ..impedance import impedance_torque, impedance_unchecked
 from ..robots.base import Robot
 from .bodies import Bodies
-from .config import RENDER_MODES, ROBOT_BAND, EnvConfig, Rates
+from .config import DIRECT_BAND_HOLD_DEG, RENDER_MODES, ROBOT_BAND, EnvConfig, Rates
 from .observation import OBS_CLIP, STANDARD_GRAVITY, TORQUE_LENGTH, VEL_SCALE, observation
 from .reward import REWARD_TERMS, SIGMA_POSTURE, reward_terms, sole_centres, true_contact
 from .scenario import Episode, ScenarioConfig, check_sensors, load_scenario, sample_episode
@@ -131,8 +131,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     its centre of mass over the feet and its feet flat, with little torque. With a zero action
     the backbone stands alone.
 
-    The motor torque on every joint, held between physics steps (`timestep`, default the
-    robot model's own: 1 ms for hrp4_class and jvrc1), is
+    The motor torque on every joint, held between physics steps (`timestep`, default 5 ms;
+    v1, v0: the robot model's own, 1 ms for hrp4_class and jvrc1), is
 
     $$\tau = \mathrm{clip}\big(K (q_{nom} + \Delta q_d - q) - D \dot q + \tau_{gc},\ \pm\tau_{max}\big),
     \qquad \Delta q_d = \texttt{action\_scale} \cdot a$$
@@ -149,7 +149,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     Set by `propgc_env.gains.compliant` (the one home of the rule; the paper's experiments, the
     settling and `propgc analyse stability` take their gains from `propgc_env.gains` too) and
     written into the affine actuators by `propgc_env.gains.configure_actuators`.
-    With `gain_rule="dynamics"` (v1) the compliant joints (`compliant_groups`, default the
+    With `gain_rule="dynamics"` (v4-v1) the compliant joints (`compliant_groups`, default the
     action groups) get gains from the robot's own dynamics (`propgc_env.robots.dynamics`):
     $K = \texttt{stiffness\_ratio} \cdot m g l$, with $m g l$ the gravity moment of what the
     joint holds (a leg joint: its share of the body above it; any other joint: what hangs from
@@ -164,11 +164,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     `propgc analyse stability`). All other joints keep the robot's stiff gains.
 
     ### Backbone
-    `proportional_blend` (v1's default) is `blend_weight * proportional + (1 - blend_weight) *
+    `proportional_blend` (the default, v4-v1) is `blend_weight * proportional + (1 - blend_weight) *
     model_only` (`propgc_env.estimation.proportional_blend`): the paper's estimate blended with
     the model's lever-rule split, which removes the foot-to-foot rocking mode of the plain
     proportional loop (docs/reproduction.md, Stability). `proportional` is the paper's method as
-    printed. With `direct_band_hz` (v3's default: the robot's band, 0.25-30 Hz on hrp4_class)
+    printed. With `direct_band_hz` (the default, v4 and v3: the robot's band, 0.25-30 Hz on hrp4_class)
     the estimate is the blend's at DC and the readings' as measured inside the band:
     $W = W_{blend} + BP(W_{direct} - W_{blend})$ per foot, a first-order band-pass
     (`propgc_env.filters`). A push is then compensated as direct compensation does (v2's blend
@@ -261,19 +261,29 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     joints now, rad), and in `step` `reward_terms`. With
     `diagnostics=True`, `info["diagnostics"]` also holds, from the same readings and contact mask
     as the backbone's last update, the `tau_gc` of every other estimator (`direct`,
-    `proportional`, `model_only`, `optimisation`) and `true`: the torque that holds the current
+    `proportional`, `model_only`, `optimisation`; with a direct band, the backbone's own estimator
+    without it too) and `true`: the torque that holds the current
     state statically (`sim.static_joint_torque` on a copy of the data, loads included).
 
     ## Arguments
     ```python
     import gymnasium as gym, propgc_env
-    env = gym.make("propgc_env/HumanoidBalance-v0", scenario="hard", backbone="direct")
+    env = gym.make("propgc_env/HumanoidBalance-v4", scenario="hard", backbone="direct")
+
+    from propgc_env.envs import V1_KWARGS
+    from propgc_env.envs.humanoid_balance import HumanoidBalanceEnv
+    v4 = HumanoidBalanceEnv(scenario="hard")                # the class built directly is v4
+    v1 = HumanoidBalanceEnv(scenario="hard", **V1_KWARGS)   # an older version, built directly
     ```
+
+    The class's defaults are v4's: `HumanoidBalanceEnv()` is `HumanoidBalance-v4`. Where an older
+    id's default differs, the Default column says so; each older id is the class with its full
+    difference pinned (`propgc_env.envs.V3_KWARGS` ... `V0_KWARGS`).
 
     | Parameter | Type | Default | Description |
     | --- | --- | --- | --- |
     | `robot` | **str** | `"hrp4_class"` | robot name (`propgc_env.robots.available()`) or robot YAML path |
-    | `backbone` | **str** | `"proportional_blend"` | estimator in the loop: proportional_blend, proportional, direct, model_only, optimisation, none |
+    | `backbone` | **str** | v4-v1: `"proportional_blend"`; v0: `"proportional"` | estimator in the loop: proportional_blend, proportional, direct, model_only, optimisation, none |
     | `scenario` | **str / dict** | `"default"` | name under `configs/scenarios/`, YAML path, or the YAML's content as a dict |
     | `backbone_hz` | **int** | `200` | backbone (estimator + tau_gc) rate, Hz, >= 200, divides the physics rate (1 / `timestep`) |
     | `policy_hz` | **int** | `50` | policy rate, Hz, 25-50, divides `backbone_hz` |
@@ -281,13 +291,13 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `action_filter_hz` | **float / None** | `None` | first-order low-pass of the action at the policy rate, Hz, `0 < f <= policy_hz / 2`: the set points follow `y += alpha (a - y)`, `alpha = dt / (dt + 1 / (2 pi f))`; its state is observed (`filtered_action`); None: off (`y = a`) |
     | `action_groups` | **tuple[str]** | `("legs", "torso")` | joint groups the policy drives (add `"arms"` for the arms); a bare string is an error |
     | `compliant_groups` | **tuple[str] / None** | `None` | groups under impedance (None: the action groups); the others keep the stiff gains |
-    | `gain_rule` | **str** | `"dynamics"` | compliant gains from the robot's dynamics, or `"ratios"` of its stiff gains (see Gains) |
+    | `gain_rule` | **str** | v4-v1: `"dynamics"`; v0: `"ratios"` | compliant gains from the robot's dynamics, or `"ratios"` of its stiff gains (see Gains) |
     | `stiffness_ratio` | **float** | `12.0` | `dynamics`: K / (m g l) |
     | `damping_time` | **float** | `0.05` | `dynamics`: D / K, s |
     | `impedance_kp_ratio` | **float** | `0.1` | `ratios`: compliant kp / stiff kp (hrp4_class legs 300 N·m/rad) |
     | `impedance_kd_ratio` | **float** | `3.0` | `ratios`: compliant kd / stiff kd (hrp4_class legs 90 N·m·s/rad) |
     | `blend_weight` | **float** | `0.5` | weight of the proportional part in `proportional_blend`, [0, 1] |
-    | `direct_band_hz` | **(float, float) / "robot" / None** | v3: `"robot"`; v2-v0: `None` | the direct band, Hz (see Backbone): `(low, high)`, `0 < low < high < backbone_hz / 2`; `"robot"`: the robot file's (`RobotConfig.direct_band_hz`, 0.25-30 Hz unless it says otherwise); None: off. No effect on `direct` and `none` |
+    | `direct_band_hz` | **(float, float) / "robot" / None** | v4, v3: `"robot"`; v2-v0: `None` | the direct band, Hz (see Backbone): `(low, high)`, `0 < low < high < backbone_hz / 2`; `"robot"`: the robot file's (`RobotConfig.direct_band_hz`, 0.25-30 Hz unless it says otherwise); None: off. No effect on `direct` and `none` |
     | `direct_band_hold_deg` | **float / None** | v4: `3.0`; v3-v0: `None` | with a direct band: hold it on a foot in contact whose sole tilts more than this from the floor, degrees, in (0, 90); None: never (see Backbone) |
     | `posture_weight` ... `action_rate_weight` | **float** | see Rewards | reward weights, finite, \|w\| <= 1000 |
     | `posture_sigma` | **float** | `0.2` | width of the posture term, rad, > 0 (see Rewards) |
@@ -300,8 +310,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `render_mode` | **str / None** | `None` | `"rgb_array"` or `"human"` (headless: `MUJOCO_GL=egl`) |
     | `width`, `height` | **int** | `480` | render size, px |
     | `camera` | **str / int / None** | `None` | model camera name or id; None: a camera tracking the base |
-    | `timestep` | **float / None** | v2: `0.005`; v1, v0: `None` | physics step, s; None: the robot model's own (hrp4_class, jvrc1: 0.001; gym_humanoid: 0.003, which no `backbone_hz` >= 200 divides: give it one). The gains do not change with it (see Gains) |
-    | `integrator` | **str / None** | v2: `"implicitfast"`; v1, v0: `None` | `"euler"`, `"implicitfast"`, `"implicit"` or `"rk4"`; None: the robot model's own (hrp4_class, jvrc1: Euler; gym_humanoid: RK4). Euler or RK4 on a step where a joint's `kd dt / M_ii` passes their explicit bound, or any integrator where `sqrt(kp / M_ii) dt >= 1`, warns naming the joint (`gains.integration_warning`; booster_t1 at 5 ms: use 0.0025) |
+    | `timestep` | **float / None** | v4-v2: `0.005`; v1, v0: `None` | physics step, s; None: the robot model's own (hrp4_class, jvrc1: 0.001; gym_humanoid: 0.003, which no `backbone_hz` >= 200 divides: give it one). The gains do not change with it (see Gains) |
+    | `integrator` | **str / None** | v4-v2: `"implicitfast"`; v1, v0: `None` | `"euler"`, `"implicitfast"`, `"implicit"` or `"rk4"`; None: the robot model's own (hrp4_class, jvrc1: Euler; gym_humanoid: RK4). Euler or RK4 on a step where a joint's `kd dt / M_ii` passes their explicit bound, or any integrator where `sqrt(kp / M_ii) dt >= 1`, warns naming the joint (`gains.integration_warning`; booster_t1 at 5 ms: use 0.0025) |
 
     The keywords are held, checked, in `env.unwrapped.config` (`propgc_env.envs.config.EnvConfig`);
     a bad value raises `ValueError` naming the keyword. `step` before the first `reset` raises
@@ -321,7 +331,9 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     * v4: v3 with the direct band held while a sole is tilted beyond 3° (`direct_band_hold_deg`):
       after a diagonal push the robot can rock on its toe edges for seconds, longer than the
       band's 0.64 s memory, and v3 forgot the readings while it did (held-out basin cells of
-      issue 16; docs/reproduction.md §8).
+      issue 16; docs/reproduction.md §8). Since: the class's own defaults are v4's (before, v1's:
+      `HumanoidBalanceEnv()` was v1), and each older id is registered with its full difference
+      from them (`propgc_env.envs.V3_KWARGS` ... `V0_KWARGS`), so every id behaves as before.
     * v3: v2 with the blend's direct band (`direct_band_hz="robot"`, issue 16).
     * v2: v1 on a 5 ms `implicitfast` physics step (4 physics steps per env step instead of 20 of
       1 ms Euler; 3.2x the simulated seconds per wall second on hrp4_class), chosen by
@@ -356,8 +368,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         impedance_kp_ratio: float = 0.1,
         impedance_kd_ratio: float = 3.0,
         blend_weight: float = DEFAULT_BLEND_WEIGHT,
-        direct_band_hz: tuple[float, float] | str | None = None,
-        direct_band_hold_deg: float | None = None,
+        direct_band_hz: tuple[float, float] | str | None = ROBOT_BAND,
+        direct_band_hold_deg: float | None = DIRECT_BAND_HOLD_DEG,
         posture_weight: float = 0.5,
         posture_sigma: float = SIGMA_POSTURE,
         upright_weight: float = 1.0,
@@ -375,8 +387,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         width: int = 480,
         height: int = 480,
         camera: str | int | None = None,
-        timestep: float | None = None,
-        integrator: str | None = None,
+        timestep: float | None = 0.005,
+        integrator: str | None = "implicitfast",
     ):
         kwargs = {name: value for name, value in locals().items() if name not in ("self", "__class__")}
         EzPickle.__init__(self, **kwargs)

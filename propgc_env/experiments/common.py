@@ -29,7 +29,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ..controller import Backbone, apply_torque
-from ..envs import V4_KWARGS
+from ..envs.config import DIRECT_BAND_HOLD_DEG
 from ..standing import settle
 from ..disturbances import LoadSchedule
 from ..robots.base import Robot
@@ -40,7 +40,7 @@ BANDED = "banded"
 (:meth:`Backbone.apply_direct_band`; stateful, advanced once per sample, so the observer's
 ``rate_hz`` must be the sampling rate)."""
 
-BAND_HOLD_TILT = math.radians(V4_KWARGS["direct_band_hold_deg"])
+BAND_HOLD_TILT = math.radians(DIRECT_BAND_HOLD_DEG)
 """The default env's (v4) hold of the direct band, rad: the banded runs and columns are v4's backbone."""
 
 SAMPLE_EVERY = 5
