@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import inspect
 import math
 import pickle
@@ -15,7 +16,8 @@ import pytest
 from gymnasium.error import ResetNeeded
 
 from propgc_env import gains, robots, sim
-from propgc_env.envs import V1_KWARGS
+from propgc_env.envs import (HUMANOID_BALANCE_ID, HUMANOID_BALANCE_V0_ID, HUMANOID_BALANCE_V1_ID, HUMANOID_BALANCE_V2_ID,
+                             HUMANOID_BALANCE_V3_ID, V1_KWARGS, make_version)
 from propgc_env.envs.config import MAX_REWARD_WEIGHT, EnvConfig, Rates
 from propgc_env.envs.humanoid_balance import HumanoidBalanceEnv, standing_state
 from propgc_env.robots.dynamics import joint_scales
@@ -31,6 +33,29 @@ def test_config_defaults_are_the_env_signature_defaults():
     assert set(env_defaults) == {f for f in cfg.__dataclass_fields__}
     for name, default in env_defaults.items():
         assert getattr(cfg, name) == default, name
+
+
+VERSIONED = ("backbone", "gain_rule", "timestep", "integrator", "direct_band_hz", "direct_band_hold_deg")
+"""The keywords whose defaults differ between the registered ids."""
+
+
+@pytest.mark.parametrize("env_id, documented", [
+    (HUMANOID_BALANCE_ID, ("proportional_blend", "dynamics", 0.005, "implicitfast", "robot", 3.0)),
+    (HUMANOID_BALANCE_V3_ID, ("proportional_blend", "dynamics", 0.005, "implicitfast", "robot", None)),
+    (HUMANOID_BALANCE_V2_ID, ("proportional_blend", "dynamics", 0.005, "implicitfast", None, None)),
+    (HUMANOID_BALANCE_V1_ID, ("proportional_blend", "dynamics", None, None, None, None)),
+    (HUMANOID_BALANCE_V0_ID, ("proportional", "ratios", None, None, None, None)),
+])
+def test_each_registered_id_has_its_documented_defaults_and_the_class_is_the_newest(env_id, documented):
+    """Each id's config holds the defaults of its Version History (the manual's Arguments table),
+    every other keyword the class's; ``HumanoidBalanceEnv()`` built directly is the recommended id."""
+    env = make_version(env_id)
+    config = env.unwrapped.config
+    env.close()
+    assert {k: getattr(config, k) for k in VERSIONED} == dict(zip(VERSIONED, documented))
+    assert dataclasses.replace(config, **{k: getattr(EnvConfig(), k) for k in VERSIONED}) == EnvConfig()
+    if env_id == HUMANOID_BALANCE_ID:
+        assert HumanoidBalanceEnv().config == config
 
 
 @pytest.mark.parametrize("kwargs, field", [
