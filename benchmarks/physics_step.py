@@ -47,8 +47,10 @@ Per setting and robot (``steps``, ``solver``):
     python benchmarks/physics_step.py profile --timestep 5 --integrator implicitfast --block 1000 --repeats 15
 
 Robots whose model files are absent (a third-party model not beside the checkout, a robot file
-not written yet) are skipped with a message. The env's own defaults (backbone, gains) are used
-unless ``--env-kwargs`` says otherwise, so the study reruns unchanged when they change. Writes
+not written yet) are skipped with a message. The env's own defaults (backbone, gains, direct band)
+are used unless ``--env-kwargs`` says otherwise, so the study reruns unchanged when they change.
+They are v4's now; docs/physics.md's runs had v1's controller, without the band: rerun them with
+``--env-kwargs '{"direct_band_hz": null, "direct_band_hold_deg": null}'`` (``V2_KWARGS``). Writes
 ``<mode>.md`` and ``<mode>.json`` under ``--out`` (each through a temporary file and a rename).
 """
 
