@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import inspect
 import math
 import pickle
@@ -15,6 +16,8 @@ import pytest
 from gymnasium.error import ResetNeeded
 
 from propgc_env import gains, robots, sim
+from propgc_env.envs import (HUMANOID_BALANCE_ID, HUMANOID_BALANCE_V0_ID, HUMANOID_BALANCE_V1_ID, HUMANOID_BALANCE_V2_ID,
+                             HUMANOID_BALANCE_V3_ID, V1_KWARGS, make_version)
 from propgc_env.envs.config import MAX_REWARD_WEIGHT, EnvConfig, Rates
 from propgc_env.envs.humanoid_balance import HumanoidBalanceEnv, standing_state
 from propgc_env.robots.dynamics import joint_scales
@@ -30,6 +33,29 @@ def test_config_defaults_are_the_env_signature_defaults():
     assert set(env_defaults) == {f for f in cfg.__dataclass_fields__}
     for name, default in env_defaults.items():
         assert getattr(cfg, name) == default, name
+
+
+VERSIONED = ("backbone", "gain_rule", "timestep", "integrator", "direct_band_hz", "direct_band_hold_deg")
+"""The keywords whose defaults differ between the registered ids."""
+
+
+@pytest.mark.parametrize("env_id, documented", [
+    (HUMANOID_BALANCE_ID, ("proportional_blend", "dynamics", 0.005, "implicitfast", "robot", 3.0)),
+    (HUMANOID_BALANCE_V3_ID, ("proportional_blend", "dynamics", 0.005, "implicitfast", "robot", None)),
+    (HUMANOID_BALANCE_V2_ID, ("proportional_blend", "dynamics", 0.005, "implicitfast", None, None)),
+    (HUMANOID_BALANCE_V1_ID, ("proportional_blend", "dynamics", None, None, None, None)),
+    (HUMANOID_BALANCE_V0_ID, ("proportional", "ratios", None, None, None, None)),
+])
+def test_each_registered_id_has_its_documented_defaults_and_the_class_is_the_newest(env_id, documented):
+    """Each id's config holds the defaults of its Version History (the manual's Arguments table),
+    every other keyword the class's; ``HumanoidBalanceEnv()`` built directly is the recommended id."""
+    env = make_version(env_id)
+    config = env.unwrapped.config
+    env.close()
+    assert {k: getattr(config, k) for k in VERSIONED} == dict(zip(VERSIONED, documented))
+    assert dataclasses.replace(config, **{k: getattr(EnvConfig(), k) for k in VERSIONED}) == EnvConfig()
+    if env_id == HUMANOID_BALANCE_ID:
+        assert HumanoidBalanceEnv().config == config
 
 
 @pytest.mark.parametrize("kwargs, field", [
@@ -111,7 +137,7 @@ def test_largest_reward_weights_give_a_finite_reward():
 @pytest.mark.parametrize("kwargs, field", [
     ({"action_groups": ("legs", "wings")}, "action_groups"),
     ({"compliant_groups": ("fins",)}, "compliant_groups"),
-    ({"backbone_hz": 300}, "backbone_hz"),             # does not divide 1 kHz
+    ({"backbone_hz": 300, "timestep": 0.001}, "backbone_hz"),   # does not divide 1 kHz
     ({"timestep": 0.003}, "backbone_hz"),              # 200 Hz does not divide 333 Hz
     ({"timestep": 0.01}, "backbone_hz"),               # physics slower than the backbone
     ({"camera": "no_such_camera"}, "camera"),
@@ -148,10 +174,10 @@ def _rollout(env, seed=0, steps=40):
     return np.concatenate([np.ravel(x) for x in out])
 
 
-def test_default_physics_keywords_are_the_models_own():
-    """timestep=None, integrator=None and their explicit values give bit-identical rollouts."""
-    a = _rollout(HumanoidBalanceEnv(scenario="hard"))
-    b = _rollout(HumanoidBalanceEnv(scenario="hard", timestep=0.001, integrator="euler"))
+def test_v1_physics_keywords_are_the_models_own():
+    """v1's timestep=None, integrator=None and their explicit values give bit-identical rollouts."""
+    a = _rollout(HumanoidBalanceEnv(scenario="hard", **V1_KWARGS))
+    b = _rollout(HumanoidBalanceEnv(scenario="hard", **{**V1_KWARGS, "timestep": 0.001, "integrator": "euler"}))
     assert np.array_equal(a, b)
 
 
@@ -261,8 +287,8 @@ def test_the_gains_do_not_change_with_the_physics_step():
     """The compliant gains are the controller, designed at the robot model's own step: a
     longer physics step integrates the same kp, kd (before, v1's damping cap followed the env's
     step and a 5 ms run had 45 % less leg damping than the 1 ms one it was compared with)."""
-    ref = HumanoidBalanceEnv()
-    env = HumanoidBalanceEnv(timestep=0.005, integrator="implicitfast")
+    ref = HumanoidBalanceEnv(timestep=0.001, integrator="euler")
+    env = HumanoidBalanceEnv()                         # 5 ms implicitfast
     assert env.design_timestep == 0.001
     assert np.array_equal(env.kp, ref.kp) and np.array_equal(env.kd, ref.kd)
     assert np.array_equal(env.model.actuator_biasprm, ref.model.actuator_biasprm)
