@@ -9,7 +9,8 @@ episodes, from the first second on, sent unchanged every step (its *stance*, wit
 step-to-step motion). The chatter is the mean over steps and action entries of
 ``|a_t - a_{t-1}|`` (action units; the set point moves ``action_scale`` times that, rad). If the
 held stance scores like the zero action while the policy scores lower, the loss is in the
-policy's motion, not in where it stands. Prints one markdown table: per arm the sum of each
+policy's motion, not in where it stands (:func:`agents.smoothness.chatter`, the measure
+``agents.evaluate`` reports too). Prints one markdown table: per arm the sum of each
 reward term, the return and the chatter (means over the episodes).
 """
 
@@ -23,6 +24,7 @@ import numpy as np
 from agents.cli import parse_args
 from agents.episodes import play
 from agents.evaluate import load_run, make_eval_env
+from agents.smoothness import chatter
 
 SETTLE_STEPS = 50
 """Policy steps (1 s at 50 Hz) left out of the mean stance: the policy's first reaction."""
@@ -44,11 +46,6 @@ class Args:
             raise ValueError("give at least one run folder")
         if self.episodes < 1:
             raise ValueError(f"--episodes must be >= 1, got {self.episodes}")
-
-
-def chatter(actions: np.ndarray) -> float:
-    """Mean |a_t - a_{t-1}| over steps and entries (0 for a single step)."""
-    return float(np.abs(np.diff(actions, axis=0)).mean()) if len(actions) > 1 else 0.0
 
 
 def arms(run_dir: str, scenario: str, episodes: int, seed: int) -> dict[str, dict[str, float]]:

@@ -56,6 +56,7 @@ from agents.runs import (
     load_run_config,
     read_json,
 )
+from agents.smoothness import HIGH_FREQ_HZ, chatter, high_freq_power
 
 Policy = Callable[[np.ndarray], np.ndarray]
 """Batched observation ``(n_envs, *obs_shape)`` -> batched action ``(n_envs, *act_shape)``."""
@@ -160,6 +161,12 @@ class EpisodeStats:
     """Per-episode sums of ``info["reward_terms"]`` when the env reports them."""
     posture_rms: list[float] = field(default_factory=list)
     """Per-episode RMS over the steps of ``info["posture_error"]`` (rad) when the env reports it."""
+    chatter: list[float] = field(default_factory=list)
+    """Per-episode mean ``|a_t - a_{t-1}|`` of the actions the env received (action units,
+    :func:`agents.smoothness.chatter`)."""
+    high_freq_power: list[float] = field(default_factory=list)
+    """Per-episode fraction of those actions' power above 5 Hz (:func:`agents.smoothness.high_freq_power`;
+    NaN for an episode of fewer than 4 steps)."""
 
     def summary(self) -> dict[str, Any]:
         r = np.asarray(self.returns, dtype=float)
@@ -178,27 +185,39 @@ class EpisodeStats:
             out["mean_reward_terms"] = {k: float(np.mean([t.get(k, 0.0) for t in self.reward_terms])) for k in keys}
         if self.posture_rms:
             out["posture_rms"] = float(np.mean(self.posture_rms))
+        if self.chatter:
+            out["chatter"] = float(np.mean(self.chatter))
+            hf = np.asarray(self.high_freq_power, dtype=float)
+            # the mean over the episodes long enough for a spectrum (NaN if none is)
+            out["high_freq_power"] = float(hf[~np.isnan(hf)].mean()) if (~np.isnan(hf)).any() else float("nan")
         return out
 
 
 def run_episodes(venv, policy: Policy, episodes: int, seed: int, frames: list[np.ndarray] | None = None) -> EpisodeStats:
     """``episodes`` episodes of ``policy`` on a one-env VecEnv; episode i reset with ``seed + i``.
 
-    With ``frames`` given, the first episode's rendered frames are appended to it.
+    The policy's actions are clipped into the action box before the env receives them, and each
+    episode's chatter and power above 5 Hz are measured on what it received, at the policy rate
+    ``1 / env.dt``. With ``frames`` given, the first episode's rendered frames are appended to it.
     """
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     stats = EpisodeStats()
+    low, high = venv.action_space.low, venv.action_space.high
+    rate_hz = 1.0 / float(venv.get_attr("dt")[0])
     for i in range(episodes):
         venv.seed(seed + i)
         obs = venv.reset()
         tracker = EpisodeTracker(1)
         posture_sq, steps = 0.0, 0
+        actions = []
         record = frames is not None and i == 0
         if record:
             frames.append(venv.get_images()[0])
         while True:
-            obs, _, dones, infos = venv.step(policy(obs))
+            action = np.clip(policy(obs), low, high)
+            actions.append(np.array(action[0], dtype=float))
+            obs, _, dones, infos = venv.step(action)
             if "posture_error" in infos[0]:
                 posture_sq += infos[0]["posture_error"] ** 2
                 steps += 1
@@ -211,6 +230,8 @@ def run_episodes(venv, policy: Policy, episodes: int, seed: int, frames: list[np
                 stats.reward_terms.append(terms)
                 if steps:
                     stats.posture_rms.append(float(np.sqrt(posture_sq / steps)))
+                stats.chatter.append(chatter(np.asarray(actions)))
+                stats.high_freq_power.append(high_freq_power(np.asarray(actions), rate_hz))
                 break
             if record:
                 frames.append(venv.get_images()[0])
@@ -224,15 +245,24 @@ def zero_policy(action_space) -> Policy:
 
 
 def compare(policy: dict[str, Any], baseline: dict[str, Any]) -> dict[str, Any]:
-    """Paired gain of the policy over the baseline (same episode seeds)."""
+    """Paired gain of the policy over the baseline (same episode seeds): differences, policy minus
+    baseline, of the return (with its paired sem), fall rate and length; and, where both arms
+    report them, of the posture RMS, the chatter and the power above 5 Hz (with
+    ``posture_rms_ratio``, policy over baseline, NaN for a baseline of 0)."""
     diff = np.asarray(policy["returns"]) - np.asarray(baseline["returns"])
     n = len(diff)
-    return {
+    out = {
         "mean_return": float(diff.mean()),
         "sem_return": float(diff.std(ddof=1) / np.sqrt(n)) if n > 1 else float("nan"),
         "fall_rate": policy["fall_rate"] - baseline["fall_rate"],
         "mean_length": policy["mean_length"] - baseline["mean_length"],
     }
+    for key in ("posture_rms", "chatter", "high_freq_power"):
+        if key in policy and key in baseline:
+            out[key] = float(policy[key] - baseline[key])
+    if "posture_rms" in out:
+        out["posture_rms_ratio"] = float(policy["posture_rms"] / baseline["posture_rms"]) if baseline["posture_rms"] else float("nan")
+    return out
 
 
 # ---- one run, one setting -----------------------------------------------------------------------
@@ -324,26 +354,44 @@ def evaluate_suite(run_dir: str | Path, variants: dict[str, dict[str, Any]], epi
     return results, markdown_table(results)
 
 
+SMOOTHNESS = (("posture_rms", "posture RMS (rad)", "{:.4f}"), ("chatter", "chatter", "{:.3f}"),
+              ("high_freq_power", f"power > {HIGH_FREQ_HZ:g} Hz", "{:.0%}"))
+"""Per-arm summary keys shown after the returns and falls: (key, label, format)."""
+
+
+def _cell(summary: dict[str, Any], key: str, fmt: str) -> str:
+    """``summary[key]`` formatted; "n/a" where the arm does not report it (or it is NaN)."""
+    value = summary.get(key)
+    return "n/a" if value is None or value != value else fmt.format(value)
+
+
 def markdown_table(results: dict[str, dict[str, Any]]) -> str:
-    """One row per setting: returns (mean ± std), paired gain (± sem), fall rates, lengths."""
+    """One row per setting: returns (mean ± std), paired gain (± sem), fall rates, lengths; then
+    per arm the posture RMS, the chatter and the share of the action power above 5 Hz."""
+    extra = [f"{arm} {label}" for _, label, _ in SMOOTHNESS for arm in ("policy", "zero-action")]
     lines = [
-        "| setting | policy return | zero-action return | gain (± sem) | policy falls | zero-action falls | policy length | zero-action length |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| setting | policy return | zero-action return | gain (± sem) | policy falls | zero-action falls | policy length | zero-action length | "
+        + " | ".join(extra) + " |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | " + " | ".join("---" for _ in extra) + " |",
     ]
     for label, r in results.items():
         p, z, g = r["policy"], r["zero_action"], r["gain"]
         lines.append(
             f"| {label} | {p['mean_return']:.2f} ± {p['std_return']:.2f} | {z['mean_return']:.2f} ± {z['std_return']:.2f} "
             f"| {g['mean_return']:+.2f} ± {g['sem_return']:.2f} | {p['fall_rate']:.0%} | {z['fall_rate']:.0%} "
-            f"| {p['mean_length']:.0f} | {z['mean_length']:.0f} |"
+            f"| {p['mean_length']:.0f} | {z['mean_length']:.0f} | "
+            + " | ".join(_cell(arm, key, fmt) for key, _, fmt in SMOOTHNESS for arm in (p, z)) + " |"
         )
     n = next(iter(results.values()))["episodes"] if results else 0
-    return "\n".join(lines) + f"\n\n{n} deterministic episodes per cell; episode i of both arms reset with the same seed.\n"
+    return "\n".join(lines) + (f"\n\n{n} deterministic episodes per cell; episode i of both arms reset with the same seed. "
+                               "Chatter: mean |a_t - a_{t-1}| of the actions the env received (action units); "
+                               f"power > {HIGH_FREQ_HZ:g} Hz: the share of their power above it at the policy rate.\n")
 
 
 def format_summary(name: str, s: dict[str, Any]) -> str:
+    extra = "".join(f" | {label} {_cell(s, key, fmt)}" for key, label, fmt in SMOOTHNESS if key in s)
     return (f"{name:<12} return {s['mean_return']:.2f} ± {s['std_return']:.2f} | length {s['mean_length']:.1f} "
-            f"| fall rate {s['fall_rate']:.0%} ({s['episodes']} episodes)")
+            f"| fall rate {s['fall_rate']:.0%}{extra} ({s['episodes']} episodes)")
 
 
 def print_result(result: dict[str, Any], prefix: str = "[evaluate]") -> None:
@@ -353,7 +401,9 @@ def print_result(result: dict[str, Any], prefix: str = "[evaluate]") -> None:
     if "zero_action" in result:
         g = result["gain"]
         print(format_summary("zero-action", result["zero_action"]))
-        print(f"{'gain':<12} return {g['mean_return']:+.2f} ± {g['sem_return']:.2f} (paired sem) | fall rate {g['fall_rate']:+.0%}",
+        extra = f" | posture RMS x{g['posture_rms_ratio']:.2f}" if "posture_rms_ratio" in g else ""
+        extra += f" | chatter {g['chatter']:+.3f}" if "chatter" in g else ""
+        print(f"{'gain':<12} return {g['mean_return']:+.2f} ± {g['sem_return']:.2f} (paired sem) | fall rate {g['fall_rate']:+.0%}{extra}",
               flush=True)
 
 
