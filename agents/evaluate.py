@@ -22,6 +22,13 @@ difference is a paired one.
 A fall is an episode that ended by termination, not by the time limit (:func:`agents.episodes.fell`).
 The zero-action arm sends the all-zero residual, i.e. the backbone controller alone: the
 policy's gain over it is what learning added.
+
+Per arm the summary holds the return, the falls, the posture RMS (``posture_rms``, rad, where
+the env reports ``info["posture_error"]``) and the action's smoothness, measured on the actions
+the env received (clipped into the box), per episode then averaged (:mod:`agents.smoothness`):
+``chatter``, the mean ``|a_t - a_{t-1}|`` (action units), and ``high_freq_power``, the share
+of the action power above 5 Hz at the policy rate ``1 / env.dt``. ``gain`` holds their
+differences, policy minus baseline, and ``posture_rms_ratio``.
 """
 
 from __future__ import annotations

@@ -387,6 +387,9 @@ def test_evaluate_gives_finite_paired_reproducible_scores_and_loads_the_best_pol
         assert a[arm]["fall_rate"] == 0.0  # Pendulum only ends by its time limit
     diff = np.subtract(a["policy"]["returns"], a["zero_action"]["returns"])
     assert a["gain"]["mean_return"] == pytest.approx(diff.mean())
+    assert a["policy"]["chatter"] > 0.0 and 0.0 <= a["policy"]["high_freq_power"] <= 1.0
+    assert a["zero_action"]["chatter"] == 0.0 == a["zero_action"]["high_freq_power"]  # the zero action never moves
+    assert a["gain"]["chatter"] == pytest.approx(a["policy"]["chatter"])
     best = ev.evaluate_run(ppo_run, episodes=1, best=True)
     assert best["model"] == str(latest_policy(ppo_run / "best") / "model.zip") and np.isfinite(best["policy"]["mean_return"])
 
@@ -401,11 +404,25 @@ def test_evaluation_writes_only_to_its_out_folder_never_into_the_run(ppo_run, tm
     saved = json.loads((tmp_path / "e1" / "eval.json").read_text(), parse_constant=lambda c: pytest.fail(f"non-JSON {c}"))
     assert result["env_kwargs"] == {"g": 9.0} == saved["env_kwargs"]
     assert saved["gain"]["sem_return"] is None  # one episode: no sem, written as null (not NaN)
+    for arm in ("policy", "zero_action"):
+        assert {"chatter", "high_freq_power", "fall_rate", "mean_return"} <= set(saved[arm]), arm
+    assert {"chatter", "high_freq_power"} <= set(saved["gain"])
     ev.main([str(ppo_run), "--episodes", "1", "--suite", "g=10.0", "g=5.0", "--out", "e2"])
     table = (tmp_path / "e2" / "eval_suite.md").read_text().splitlines()
     assert table[0].startswith("| setting | policy return | zero-action return | gain")
     assert [row.split("|")[1].strip() for row in table[2:4]] == ["g=10.0", "g=5.0"]
-    assert (tmp_path / "e2" / "eval_suite.json").is_file()
+    header = [c.strip() for c in table[0].split("|")[1:-1]]
+    for column in ("policy chatter", "zero-action chatter", "policy power > 5 Hz", "zero-action power > 5 Hz",
+                   "policy posture RMS (rad)", "zero-action posture RMS (rad)"):
+        assert column in header, column
+    assert all(len(row.split("|")) == len(table[0].split("|")) for row in table[1:4])
+    row = dict(zip(header, (c.strip() for c in table[2].split("|")[1:-1])))
+    assert row["zero-action chatter"] == "0.000" and row["zero-action power > 5 Hz"] == "0%"
+    assert row["policy posture RMS (rad)"] == "n/a"  # Pendulum reports no posture error
+    suite = json.loads((tmp_path / "e2" / "eval_suite.json").read_text())
+    for label in ("g=10.0", "g=5.0"):
+        for arm in ("policy", "zero_action"):
+            assert {"chatter", "high_freq_power"} <= set(suite[label][arm]), (label, arm)
     capsys.readouterr()
     with pytest.raises(SystemExit) as exit_:
         ev.main([str(ppo_run), "--episodes", "1", "--out", str(ppo_run / "eval")])
@@ -726,6 +743,42 @@ def test_humanoid_entry_builds_its_env_with_a_matching_action_box():
         assert np.isfinite(reward) and "reward_terms" in info
     finally:
         env.close()
+
+
+def test_chatter_and_high_frequency_power_of_known_signals():
+    from agents.smoothness import chatter, high_freq_power
+
+    t = np.arange(250) / 50.0  # 5 s at 50 Hz
+    constant = np.full((250, 3), 0.3)
+    assert chatter(constant) == 0.0 and high_freq_power(constant, 50.0) == 0.0
+    assert high_freq_power(np.sin(2 * np.pi * 10.0 * t), 50.0) == pytest.approx(1.0)
+    assert high_freq_power(np.sin(2 * np.pi * 1.0 * t), 50.0) == pytest.approx(0.0, abs=1e-12)
+    assert high_freq_power(np.sin(2 * np.pi * 10.3 * t[:233]), 50.0) > 0.99  # off a bin: leakage stays above 5 Hz
+    both = np.stack([np.sin(2 * np.pi * 10.0 * t), np.sin(2 * np.pi * 1.0 * t)], axis=1)
+    assert high_freq_power(both, 50.0) == pytest.approx(0.5)  # pooled over the entries, by power
+    alternating = np.tile([1.0, -1.0], 25)
+    assert chatter(alternating) == 2.0 and high_freq_power(alternating, 50.0) == pytest.approx(1.0)
+    assert np.isnan(high_freq_power(np.array([0.0, 1.0, 0.0]), 50.0))  # too short for a spectrum
+    assert high_freq_power(np.sin(2 * np.pi * 4.0 * t), 10.0) == 0.0  # nothing above 5 Hz below a 5 Hz Nyquist
+    with pytest.raises(ValueError, match="rate_hz"):
+        high_freq_power(constant, 0.0)
+
+
+def test_evaluate_measures_the_clipped_actions_the_env_received():
+    """Pendulum's box is [-2, 2] at 20 Hz: a policy asking for ±10 sends ±2, every step."""
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    venv = DummyVecEnv([lambda: Monitor(gym.make("Pendulum-v1"))])
+    try:
+        flip = iter(range(10**6))
+        stats = ev.run_episodes(venv, lambda obs: np.full((1, 1), 10.0 if next(flip) % 2 else -10.0), 1, 0)
+        held = ev.run_episodes(venv, lambda obs: np.full((1, 1), 10.0), 1, 0)
+    finally:
+        venv.close()
+    assert stats.chatter == [4.0] and stats.high_freq_power == [pytest.approx(1.0)]
+    assert held.chatter == [0.0] and held.high_freq_power == [0.0]
+    assert held.summary()["chatter"] == 0.0 and "posture_rms" not in held.summary()
 
 
 def test_chatter_separates_the_policys_stance_from_its_motion():
