@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
+import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 
@@ -203,15 +204,17 @@ class EpisodeStats:
 def run_episodes(venv, policy: Policy, episodes: int, seed: int, frames: list[np.ndarray] | None = None) -> EpisodeStats:
     """``episodes`` episodes of ``policy`` on a one-env VecEnv; episode i reset with ``seed + i``.
 
-    The policy's actions are clipped into the action box before the env receives them, and each
-    episode's chatter and power above 5 Hz are measured on what it received, at the policy rate
-    ``1 / env.dt``. With ``frames`` given, the first episode's rendered frames are appended to it.
+    With a ``Box`` action space the policy's actions are clipped into the box before the env
+    receives them, and each episode's chatter and power above 5 Hz are measured on what it
+    received, at the policy rate ``1 / env.dt`` (NaN power for an env without ``dt``); other
+    action spaces are passed through unmeasured. With ``frames`` given, the first episode's
+    rendered frames are appended to it.
     """
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     stats = EpisodeStats()
-    low, high = venv.action_space.low, venv.action_space.high
-    rate_hz = 1.0 / float(venv.get_attr("dt")[0])
+    box = isinstance(venv.action_space, gym.spaces.Box)
+    rate_hz = policy_rate(venv) if box else float("nan")
     for i in range(episodes):
         venv.seed(seed + i)
         obs = venv.reset()
@@ -222,8 +225,10 @@ def run_episodes(venv, policy: Policy, episodes: int, seed: int, frames: list[np
         if record:
             frames.append(venv.get_images()[0])
         while True:
-            action = np.clip(policy(obs), low, high)
-            actions.append(np.array(action[0], dtype=float))
+            action = policy(obs)
+            if box:
+                action = np.clip(action, venv.action_space.low, venv.action_space.high)
+                actions.append(np.array(action[0], dtype=float))
             obs, _, dones, infos = venv.step(action)
             if "posture_error" in infos[0]:
                 posture_sq += infos[0]["posture_error"] ** 2
@@ -237,12 +242,21 @@ def run_episodes(venv, policy: Policy, episodes: int, seed: int, frames: list[np
                 stats.reward_terms.append(terms)
                 if steps:
                     stats.posture_rms.append(float(np.sqrt(posture_sq / steps)))
-                stats.chatter.append(chatter(np.asarray(actions)))
-                stats.high_freq_power.append(high_freq_power(np.asarray(actions), rate_hz))
+                if box:
+                    stats.chatter.append(chatter(np.asarray(actions)))
+                    stats.high_freq_power.append(high_freq_power(np.asarray(actions), rate_hz) if rate_hz > 0 else float("nan"))
                 break
             if record:
                 frames.append(venv.get_images()[0])
     return stats
+
+
+def policy_rate(venv) -> float:
+    """The env's policy rate ``1 / env.dt`` (Hz); NaN when the env has no ``dt``."""
+    try:
+        return 1.0 / float(venv.get_attr("dt")[0])
+    except AttributeError:
+        return float("nan")
 
 
 def zero_policy(action_space) -> Policy:
