@@ -97,6 +97,9 @@ class Args:
     Each item is a scenario name/path, or k=v[,k=v] env kwargs."""
     video: bool = False
     """Record the policy's first episode to OUT/video.mp4 (rendered off-screen, MUJOCO_GL=egl); not with --suite."""
+    video_beside_backbone: bool = False
+    """With --video: the same seeded episode under the backbone alone (zero action) rendered beside the
+    policy's (left: policy, right: backbone alone), so the video shows what the policy changed."""
     best: bool = False
     """Evaluate the best policy of the periodic evaluations (best/) instead of the final model."""
     seed: int = DEFAULT_SEED
@@ -114,6 +117,8 @@ class Args:
             raise ValueError(f"--episodes must be >= 1, got {self.episodes}")
         if self.suite and self.video:
             raise ValueError("--video records one episode of one setting; it cannot be combined with --suite")
+        if self.video_beside_backbone and not self.video:
+            raise ValueError("--video-beside-backbone needs --video")
 
 
 # ---- loading a run ------------------------------------------------------------------------------
@@ -289,14 +294,17 @@ def compare(policy: dict[str, Any], baseline: dict[str, Any]) -> dict[str, Any]:
 # ---- one run, one setting -----------------------------------------------------------------------
 def evaluate_run(run_dir: str | Path, episodes: int = 10, env_overrides: dict[str, Any] | None = None, zero_action: bool = False,
                  seed: int = DEFAULT_SEED, video: Path | None = None, best: bool = False, check_env: bool = True,
-                 vec: str = "dummy") -> dict[str, Any]:
+                 vec: str = "dummy", beside_backbone: bool = False) -> dict[str, Any]:
     """Score a saved run's policy (and optionally the zero-action backbone) on ``episodes`` episodes;
-    with ``video``, the policy's first episode is written to that file; ``vec`` as :func:`make_eval_env`'s."""
-    return evaluate_loaded(load_run(run_dir, best, check_env), episodes, env_overrides, zero_action, seed, video, vec)
+    with ``video``, the policy's first episode is written to that file (with ``beside_backbone``, the
+    same seeded episode under the zero action to its right); ``vec`` as :func:`make_eval_env`'s."""
+    return evaluate_loaded(load_run(run_dir, best, check_env), episodes, env_overrides, zero_action, seed, video, vec,
+                           beside_backbone)
 
 
 def evaluate_loaded(run: LoadedRun, episodes: int = 10, env_overrides: dict[str, Any] | None = None, zero_action: bool = False,
-                    seed: int = DEFAULT_SEED, video: Path | None = None, vec: str = "dummy") -> dict[str, Any]:
+                    seed: int = DEFAULT_SEED, video: Path | None = None, vec: str = "dummy",
+                    beside_backbone: bool = False) -> dict[str, Any]:
     """:func:`evaluate_run` on an already loaded run, with the env kwargs ``env_overrides`` applied."""
     config, files, model = run.config, run.files, run.model
     if env_overrides:
@@ -306,6 +314,10 @@ def evaluate_loaded(run: LoadedRun, episodes: int = 10, env_overrides: dict[str,
     try:
         policy_stats = run_episodes(venv, lambda obs: model.predict(obs, deterministic=True)[0], episodes, seed, frames)
         baseline_stats = run_episodes(venv, zero_policy(venv.action_space), episodes, seed) if zero_action else None
+        if video and beside_backbone:
+            alone: list[np.ndarray] = []
+            run_episodes(venv, zero_policy(venv.action_space), 1, seed, alone)
+            frames = side_by_side(frames or [], alone)
         fps = venv.get_attr("metadata")[0].get("render_fps", 30)
     finally:
         venv.close()
@@ -327,6 +339,15 @@ def evaluate_loaded(run: LoadedRun, episodes: int = 10, env_overrides: dict[str,
     if video:
         result["video"] = str(write_video(frames or [], Path(video), fps))
     return result
+
+
+def side_by_side(left: list[np.ndarray], right: list[np.ndarray]) -> list[np.ndarray]:
+    """Frames of two episodes (H, W, 3 each, the same H) side by side; the shorter episode (one
+    that fell sooner) holds its last frame to the end of the longer."""
+    if not left or not right:
+        return list(left or right)
+    n = max(len(left), len(right))
+    return [np.concatenate([left[min(i, len(left) - 1)], right[min(i, len(right) - 1)]], axis=1) for i in range(n)]
 
 
 def write_video(frames: list[np.ndarray], path: Path, fps: float) -> Path:
@@ -484,7 +505,8 @@ def _evaluate(args: Args) -> dict[str, Any]:
         return results
 
     result = evaluate_run(args.run_dir, args.episodes, overrides, args.zero_action, args.seed,
-                          out / "video.mp4" if args.video else None, args.best, vec=args.vec)
+                          out / "video.mp4" if args.video else None, args.best, vec=args.vec,
+                          beside_backbone=args.video_beside_backbone)
     print_result(result)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "eval.json", result)

@@ -212,7 +212,8 @@ def test_train_cli_rejects_bad_run_options(argv, message, capsys):
 
 
 @pytest.mark.parametrize("argv, message", [(["run", "--episodes", "0"], "--episodes must be >= 1"),
-                                           (["run", "--suite", "default", "--video"], "cannot be combined with --suite")])
+                                           (["run", "--suite", "default", "--video"], "cannot be combined with --suite"),
+                                           (["run", "--video-beside-backbone"], "needs --video")])
 def test_evaluate_cli_rejects_bad_options(argv, message, capsys):
     with pytest.raises(SystemExit):
         ev.main(argv)

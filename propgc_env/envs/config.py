@@ -90,6 +90,8 @@ class EnvConfig:
     reset_noise_scale: float = 0.01
     diagnostics: bool = False
     privileged_obs: bool = False
+    render_overlays: bool = True
+    render_effects: bool = True
     render_mode: str | None = None
     width: int = 480
     height: int = 480
@@ -161,7 +163,7 @@ class EnvConfig:
             raise ValueError(f"fall_tilt must be in (0, pi], got {self.fall_tilt}")
         put("max_episode_seconds", checks.positive("max_episode_seconds", self.max_episode_seconds))
         put("reset_noise_scale", checks.non_negative("reset_noise_scale", self.reset_noise_scale))
-        for name in ("diagnostics", "privileged_obs"):
+        for name in ("diagnostics", "privileged_obs", "render_overlays", "render_effects"):
             v = getattr(self, name)
             if not isinstance(v, (bool, np.bool_)):
                 raise ValueError(f"{name} must be True or False, got {v!r}")

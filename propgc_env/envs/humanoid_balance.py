@@ -30,6 +30,7 @@ from ..faults import (FAULT_KINDS, Bias, Dropout, FaultChain, GaussianNoise, Lat
                       SensorFault, UniformNoise)
 from ..impedance import impedance_torque, impedance_unchecked
 from ..robots.base import Robot
+from . import overlays
 from .bodies import Bodies
 from .config import DIRECT_BAND_HOLD_DEG, RENDER_MODES, ROBOT_BAND, EnvConfig, Rates
 from .observation import OBS_CLIP, STANDARD_GRAVITY, TORQUE_LENGTH, VEL_SCALE, observation
@@ -308,6 +309,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `diagnostics` | **bool** | `False` | add the other estimators' and the true gravity torques to info |
     | `privileged_obs` | **bool** | `False` | Dict observation with the privileged part |
     | `render_mode` | **str / None** | `None` | `"rgb_array"` or `"human"` (headless: `MUJOCO_GL=egl`) |
+    | `render_effects` | **bool** | `True` | shadows and floor reflections; off, a 480 x 480 frame renders 3.6 x faster on a software renderer (Mesa llvmpipe, no GPU: 100 ms with them, 28 ms without) |
+    | `render_overlays` | **bool** | `True` | draw the push (red arrow, 4 mm/N), the hung loads (grey spheres) and each foot's force as read (blue) and as estimated by the backbone (green, 2 mm/N) over the rendered robot (`propgc_env.envs.overlays`) |
     | `width`, `height` | **int** | `480` | render size, px |
     | `camera` | **str / int / None** | `None` | model camera name or id; None: a camera tracking the base |
     | `timestep` | **float / None** | v4-v2: `0.005`; v1, v0: `None` | physics step, s; None: the robot model's own (hrp4_class, jvrc1: 0.001; gym_humanoid: 0.003, which no `backbone_hz` >= 200 divides: give it one). The gains do not change with it (see Gains) |
@@ -384,6 +387,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         diagnostics: bool = False,
         privileged_obs: bool = False,
         render_mode: str | None = None,
+        render_overlays: bool = True,
+        render_effects: bool = True,
         width: int = 480,
         height: int = 480,
         camera: str | int | None = None,
@@ -649,7 +654,24 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         if self.mujoco_renderer is None:
             gymnasium.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array' or 'human'")
             return None
+        viewer = self.mujoco_renderer._get_viewer(self.render_mode)   # gymnasium's viewer for the mode
+        for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
+            viewer.scn.flags[flag] = self.config.render_effects
+        if self.config.render_overlays and self._episode is not None:
+            for marker in self.overlay_markers():     # drawn by the next render, then cleared
+                viewer.add_marker(**marker)
         return self.mujoco_renderer.render(self.render_mode)
+
+    def overlay_markers(self) -> list[dict[str, Any]]:
+        """What :meth:`render` draws over the robot now (:mod:`propgc_env.envs.overlays`, world
+        frame): the push while it acts, the hung loads, and each foot's force as the backbone read
+        it and as it estimated it."""
+        d, bd, bb = self.data, self._bodies, self.backbone
+        R = d.xmat[bd.base].reshape(3, 3)
+        F_read, _ = bb.held_readings                   # base frame
+        return (overlays.push_markers(d.xipos[bd.push_body], self._push_now)
+                + overlays.load_markers(d.xipos[bd.load_rows], self._load_now)
+                + overlays.foot_markers(d.site_xpos[self._idx.site], F_read @ R.T, bb.latest().F))
 
     def close(self):
         if self.mujoco_renderer is not None:
