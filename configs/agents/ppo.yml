@@ -27,9 +27,14 @@ propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms
   vf_coef: 0.5
   max_grad_norm: 0.5
 
-# v4 (the default env): v3 with the band held while a sole is tilted (issue 16); the same hyperparameters.
+# v4 (the default env): v3 with the band held while a sole is tilted (issue 16); v2's hyperparameters
+# with the same 2048-transition rollout spread over 32 worlds of the batched env (agents.vec; issue 18:
+# on v2's study setting, 400k steps, seed 0: 3570 steps/s against 1195 with 2 subprocesses, and 24 % of
+# `hard`'s 50 episodes fell against 34 % for that run and the study's 27 % +- 3 %; README "The batched env").
 propgc_env/HumanoidBalance-v4:
   <<: *humanoid
+  n_envs: 32                     # batched (agents.train --vec auto picks it past 2 envs)
+  n_steps: 64                    # per env: 2048 transitions per rollout, as v2's
   # CAPS smoothness of the policy mean (issue 19, agents/caps.py; off while the weights are 0, the
   # default). Uncomment to train with it; starting points for a selection study, not tuned values:
   # caps_temporal: 0.1           # lambda_T x mean ||mu(s_t) - mu(s_t+1)||^2, summed over the action dims
