@@ -21,7 +21,7 @@ import yaml
 
 import propgc_env  # noqa: F401  (registers the env)
 from propgc_env.controller import ESTIMATORS
-from propgc_env.envs import HUMANOID_BALANCE_ID
+from propgc_env.envs import HUMANOID_BALANCE_ID, V1_KWARGS
 from propgc_env.envs.humanoid_balance import HumanoidBalanceEnv
 from propgc_env.envs.scenario import ScenarioError, available_scenarios, load_scenario
 from propgc_env.faults import FAULT_KINDS
@@ -330,7 +330,8 @@ def test_loads_and_pushes_act_on_schedule():
 
 
 def test_truncates_at_max_episode_seconds():
-    env = HumanoidBalanceEnv(max_episode_seconds=0.2, policy_hz=25)   # 0.04 s steps
+    # 0.04 s steps at a non-default backbone rate, which needs the 1 ms step (250 Hz does not divide 5 ms)
+    env = HumanoidBalanceEnv(max_episode_seconds=0.2, policy_hz=25, backbone_hz=250, **V1_KWARGS)
     env.reset(seed=0)
     flags = [env.step(np.zeros(15))[3] for _ in range(5)]
     assert flags == [False, False, False, False, True]
