@@ -346,6 +346,8 @@ def side_by_side(left: list[np.ndarray], right: list[np.ndarray]) -> list[np.nda
     that fell sooner) holds its last frame to the end of the longer."""
     if not left or not right:
         return list(left or right)
+    if left[0].shape[0] != right[0].shape[0]:
+        raise ValueError(f"side by side needs frames of one height, got {left[0].shape[0]} and {right[0].shape[0]} px")
     n = max(len(left), len(right))
     return [np.concatenate([left[min(i, len(left) - 1)], right[min(i, len(right) - 1)]], axis=1) for i in range(n)]
 

@@ -84,3 +84,8 @@ def test_render_effects_switch_shadows_and_reflections():
     except Exception as e:                              # no EGL / OSMesa on this machine
         pytest.skip(f"offscreen rendering unavailable: {e}")
     assert frames[True].shape == frames[False].shape and not np.array_equal(frames[True], frames[False])
+
+
+def test_side_by_side_refuses_frames_of_different_heights():
+    with pytest.raises(ValueError, match="one height"):
+        side_by_side([np.zeros((2, 3, 3), np.uint8)], [np.zeros((4, 3, 3), np.uint8)])

@@ -1,4 +1,5 @@
-"""What the env's rendered frames draw on top of the robot (numpy; MuJoCo only for its geom types).
+"""What the env's rendered frames draw on top of the robot (numpy; MuJoCo for its geom types and
+its rotation helpers; no model or data).
 
 Each function returns marker dicts for ``gymnasium``'s MuJoCo viewers (``viewer.add_marker``:
 ``type``, ``pos``, ``mat``, ``size``, ``rgba``), all in the world frame:
@@ -49,13 +50,11 @@ ESTIMATE_RGBA = np.array([0.1, 0.8, 0.2, 0.8])
 
 def arrow_frame(v: np.ndarray) -> np.ndarray:
     """(9,) row-major rotation whose z axis is along ``v`` (3,, non-zero): MuJoCo's arrows point
-    along their frame's z axis."""
-    z = np.asarray(v, dtype=float) / np.linalg.norm(v)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    return np.column_stack([x, y, z]).ravel()
+    along their frame's z axis (``mju_quatZ2Vec``, then ``mju_quat2Mat``)."""
+    quat, mat = np.zeros(4), np.zeros(9)
+    mujoco.mju_quatZ2Vec(quat, np.asarray(v, dtype=float))
+    mujoco.mju_quat2Mat(mat, quat)
+    return mat
 
 
 def arrow(origin: np.ndarray, vector: np.ndarray, scale: float, rgba: np.ndarray) -> dict | None:

@@ -35,6 +35,7 @@ from tqdm import tqdm
 
 from .. import checks
 from ..controller import Backbone
+from ..envs.config import DIRECT_BAND_HOLD_DEG
 from ..sim import read
 
 STANCES = ("settled", "perturbed")
@@ -419,8 +420,9 @@ WINDOWS = ((2.0, 2.1), (2.0, 2.3), (2.1, 6.0), (2.3, 6.0))
 push, the push and 0.2 s after it, and from its end (or 0.2 s after it) on."""
 
 
-def _tilted_for(tr: dict[str, Any], deg: float = 3.0) -> float:
-    """Seconds of a trace (20 ms samples) with some sole tilted beyond ``deg`` degrees."""
+def _tilted_for(tr: dict[str, Any], deg: float = DIRECT_BAND_HOLD_DEG) -> float:
+    """Seconds of a trace (20 ms samples) with some sole tilted beyond ``deg`` degrees (default:
+    v4's band hold)."""
     dt = float(np.diff(tr["t"]).mean()) if len(tr["t"]) > 1 else 0.0
     return float((tr["sole_tilt"].max(axis=1) > math.radians(deg)).sum() * dt)
 
@@ -451,7 +453,7 @@ def mechanism_markdown(blend: dict[str, Any], direct: dict[str, Any],
              f"| peak tilt, rad | {blend['tilt'].max():.3f} | {direct['tilt'].max():.3f} |",
              f"| peak sole tilt, degrees | {np.degrees(blend['sole_tilt'].max()):.1f} | "
              f"{np.degrees(direct['sole_tilt'].max()):.1f} |",
-             f"| time with a sole tilted beyond 3° (heel or toe off), s | {_tilted_for(blend):.2f} | "
+             f"| time with a sole tilted beyond {DIRECT_BAND_HOLD_DEG:g}° (heel or toe off), s | {_tilted_for(blend):.2f} | "
              f"{_tilted_for(direct):.2f} |", "",
              f"{blend['backbone']}: the leg pitch `tau_gc` against direct's estimate from the same readings (N·m; "
              f"mean |difference| during the push, t = {t0:g}-{t1 + 0.02:g} s):", "",
