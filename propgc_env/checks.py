@@ -61,6 +61,14 @@ def finite(name: str, value: Any) -> float:
     return value
 
 
+def integer(name: str, value: Any, minimum: int | None = None) -> int:
+    """``value`` as an int (a Python or numpy integer, not a bool), at least ``minimum`` if given."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or (minimum is not None and value < minimum):
+        bound = "" if minimum is None else f" >= {minimum}"
+        raise ValueError(f"{name} must be an integer{bound}, got {value!r}")
+    return int(value)
+
+
 def non_negative(name: str, value: Any) -> float:
     """``value`` as a finite float >= 0."""
     value = _number(name, value)

@@ -110,8 +110,8 @@ class EnvConfig:
         if not isinstance(self.scenario, (str, os.PathLike, Mapping, ScenarioConfig)):
             raise ValueError(f"scenario must be a scenario name, a YAML path, a mapping or a ScenarioConfig, "
                              f"got {self.scenario!r}")
-        put("backbone_hz", _integer("backbone_hz", self.backbone_hz))
-        put("policy_hz", _integer("policy_hz", self.policy_hz))
+        put("backbone_hz", checks.integer("backbone_hz", self.backbone_hz))
+        put("policy_hz", checks.integer("policy_hz", self.policy_hz))
         if self.backbone_hz < MIN_BACKBONE_HZ:
             raise ValueError(f"backbone_hz must be >= {MIN_BACKBONE_HZ} and divide the physics rate, "
                              f"got {self.backbone_hz}")
@@ -247,12 +247,6 @@ _REALS = ("action_scale", "posture_sigma", "stiffness_ratio", "damping_time", "b
 def _real(name: str, value: Any) -> None:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ValueError(f"{name} must be a number, got {value!r}")
-
-
-def _integer(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name} must be an integer, got {value!r}")
-    return int(value)
 
 
 def _groups(name: str, value: Any) -> tuple[str, ...]:

@@ -27,6 +27,7 @@ from gymnasium.error import ClosedEnvironmentError, ResetNeeded
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space, create_empty_array
 
+from .. import checks
 from .humanoid_balance import HumanoidBalanceEnv
 
 AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
@@ -86,9 +87,9 @@ class HumanoidBalanceVectorEnv(VectorEnv):
     def __init__(self, num_envs: int = 1, num_threads: int | None = None,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, render_world: int = 0,
                  **kwargs: Any):
-        self.num_envs = _at_least_one("num_envs", num_envs)
+        self.num_envs = checks.integer("num_envs", num_envs, 1)
         threads = min(self.num_envs, _cores()) if num_threads is None else num_threads
-        self.num_threads = _at_least_one("num_threads", threads)
+        self.num_threads = checks.integer("num_threads", threads, 1)
         self.autoreset_mode = _autoreset_mode(autoreset_mode)
         render_mode = kwargs.pop("render_mode", None)
         if render_mode == "human":
@@ -297,12 +298,6 @@ def vector_info(infos: Sequence[dict[str, Any] | None]) -> dict[str, Any]:
 def _cores() -> int:
     """The CPU cores this process may run on (its affinity where the OS tells it)."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-
-
-def _at_least_one(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-    return int(value)
 
 
 def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
