@@ -340,7 +340,8 @@ _counter = itertools.count()
 GYM_GROUPS = sorted(FUZZ_BASE["groups"])
 
 valid_edits = st.one_of(
-    st.tuples(st.just("posture"), st.sampled_from(sorted(FUZZ_BASE["posture"])), st.floats(-0.5, 0.0)),
+    # in every posture joint's range: the knees stop at -0.0349 rad (2 deg), so 0.0 is not valid for them
+    st.tuples(st.just("posture"), st.sampled_from(sorted(FUZZ_BASE["posture"])), st.floats(-0.5, -0.035)),
     st.tuples(st.just("gains"), st.sampled_from(GYM_GROUPS), st.floats(0.5, 2.0)),
     st.tuples(st.just("torque_limits"), st.sampled_from(GYM_GROUPS), st.floats(20.0, 300.0)),
     st.tuples(st.just("armature"), st.sampled_from(GYM_GROUPS), st.floats(0.0, 0.5)),
