@@ -40,7 +40,7 @@ VERSIONED = ("backbone", "gain_rule", "timestep", "integrator", "direct_band_hz"
 
 
 @pytest.mark.parametrize("env_id, documented", [
-    (HUMANOID_BALANCE_ID, ("proportional_blend", "dynamics", 0.005, "implicitfast", "robot", 3.0)),
+    (HUMANOID_BALANCE_ID, ("proportional_blend", "dynamics", "robot", "implicitfast", "robot", 3.0)),
     (HUMANOID_BALANCE_V3_ID, ("proportional_blend", "dynamics", 0.005, "implicitfast", "robot", None)),
     (HUMANOID_BALANCE_V2_ID, ("proportional_blend", "dynamics", 0.005, "implicitfast", None, None)),
     (HUMANOID_BALANCE_V1_ID, ("proportional_blend", "dynamics", None, None, None, None)),
@@ -99,6 +99,7 @@ def test_each_registered_id_has_its_documented_defaults_and_the_class_is_the_new
     ({"timestep": 0.0}, "timestep"),
     ({"timestep": -1e-3}, "timestep"),
     ({"timestep": float("nan")}, "timestep"),
+    ({"timestep": "model"}, "timestep"),
     ({"integrator": "RK4"}, "integrator"),
     ({"integrator": "verlet"}, "integrator"),
 ])

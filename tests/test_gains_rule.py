@@ -7,7 +7,8 @@ import pytest
 import gymnasium as gym
 import propgc_env  # noqa: F401
 from propgc_env import gains, robots
-from propgc_env.envs import HUMANOID_BALANCE_ID, HUMANOID_BALANCE_V0_ID, HUMANOID_BALANCE_V1_ID
+from propgc_env.envs import (HUMANOID_BALANCE_ID, HUMANOID_BALANCE_V0_ID, HUMANOID_BALANCE_V1_ID,
+                             HUMANOID_BALANCE_V2_ID, make_version)
 from propgc_env.robots.dynamics import joint_scales
 from conftest import require_jvrc1
 
@@ -60,8 +61,9 @@ def test_v2_is_v1_on_a_5_ms_implicitfast_step():
 
 @pytest.mark.parametrize("name", ["hrp4_class", "jvrc1", "booster_t1"])
 def test_every_robot_stands_with_a_zero_action_under_the_default_env(name):
-    """v1's defaults (stabilised backbone, gains from the robot's dynamics) stand any robot that
-    can stand, with no per-robot tuning: 4 s of a zero action on the default scenario."""
+    """The default env (stabilised backbone, gains from the robot's dynamics, the robot file's
+    physics step) stands any robot that can stand, with no per-robot tuning of the gains: 4 s of a
+    zero action on the default scenario (the T1 fell in 0.5 s on the 5 ms step under v4)."""
     from conftest import require_booster_t1
     {"jvrc1": require_jvrc1, "booster_t1": require_booster_t1}.get(name, lambda: None)()
     import warnings
@@ -73,6 +75,7 @@ def test_every_robot_stands_with_a_zero_action_under_the_default_env(name):
         _, _, term, _, info = env.step(np.zeros(env.action_space.shape))
         assert not term
     assert info["tilt"] < 0.05
+    assert env.unwrapped.model.opt.timestep == env.unwrapped.robot.config.env_timestep
 
 
 def test_v2_warns_on_the_booster_t1_whose_light_ankles_the_5_ms_step_does_not_resolve():
@@ -82,8 +85,9 @@ def test_v2_warns_on_the_booster_t1_whose_light_ankles_the_5_ms_step_does_not_re
     require_booster_t1()
     import warnings
     with pytest.warns(RuntimeWarning, match=r"Ankle.*stiffness at sqrt\(kp / M_ii\) dt = 1\.8"):
-        gym.make(HUMANOID_BALANCE_ID, robot="booster_t1")
+        make_version(HUMANOID_BALANCE_V2_ID, robot="booster_t1")
     with warnings.catch_warnings():
         warnings.filterwarnings("error", message=".*integrator at a", category=RuntimeWarning)
-        gym.make(HUMANOID_BALANCE_ID, robot="booster_t1", timestep=0.0025)
+        make_version(HUMANOID_BALANCE_V2_ID, robot="booster_t1", timestep=0.0025)
+        gym.make(HUMANOID_BALANCE_ID, robot="booster_t1")          # v4: the robot file's 1 ms
         gym.make(HUMANOID_BALANCE_ID, robot="hrp4_class")

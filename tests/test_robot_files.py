@@ -136,6 +136,8 @@ GYM_DEFECTS = [
     (put("contacts", []), "contacts", "two feet"),
     (lambda r: r["contacts"].pop(), "contacts", "two feet"),
     (put("mjcf", str(CONFIGS / "gym_humanoid.yaml")), "mjcf", "cannot be parsed"),
+    (put("env_timestep", 0.0), "env_timestep", "(0, 0.01]"),
+    (put("env_timestep", 0.05), "env_timestep", "(0, 0.01]"),
 ]
 
 
@@ -381,3 +383,19 @@ def test_a_robot_files_direct_band_is_read_and_the_default_applies_without_it(tm
     assert robots.load(write(tmp_path, raw)).config.direct_band_hz == DEFAULT_DIRECT_BAND_HZ
     raw["direct_band_hz"] = [1.0, 30.0]
     assert robots.load(write(tmp_path, raw, "banded.yaml")).config.direct_band_hz == (1.0, 30.0)
+
+
+def test_a_robot_files_env_timestep_is_the_default_envs_physics_step(tmp_path):
+    """``env_timestep`` (the step of the env's ``timestep="robot"``) from the file; absent: 5 ms.
+    The v3 id keeps 5 ms whatever the file says."""
+    import gymnasium as gym
+    from propgc_env.envs import HUMANOID_BALANCE_ID, HUMANOID_BALANCE_V3_ID
+    raw = raw_of("jvrc1")
+    path = write(tmp_path, raw)
+    assert robots.load(path).config.env_timestep == 0.005
+    raw["env_timestep"] = 0.0025
+    fine = write(tmp_path, raw, "fine.yaml")
+    assert robots.load(fine).config.env_timestep == 0.0025
+    assert gym.make(HUMANOID_BALANCE_ID, robot=str(fine)).unwrapped.model.opt.timestep == 0.0025
+    assert gym.make(HUMANOID_BALANCE_V3_ID, robot=str(fine)).unwrapped.model.opt.timestep == 0.005
+    assert gym.make(HUMANOID_BALANCE_ID, robot=str(path)).unwrapped.model.opt.timestep == 0.005

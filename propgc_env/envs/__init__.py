@@ -44,8 +44,9 @@ V4_KWARGS: dict = {}
 """v4's defaults where they differ from the class's: none, v4 is the class (``HumanoidBalanceEnv()``
 built directly is v4)."""
 
-V3_KWARGS = {**V4_KWARGS, "direct_band_hold_deg": None}
-"""v3's defaults where they differ from the class's: v4 without the band's hold on a tilted sole."""
+V3_KWARGS = {**V4_KWARGS, "direct_band_hold_deg": None, "timestep": 0.005}
+"""v3's defaults where they differ from the class's: v4 without the band's hold on a tilted sole,
+on 5 ms whatever the robot file's ``env_timestep`` (v4's ``timestep="robot"``)."""
 
 V2_KWARGS = {**V3_KWARGS, "direct_band_hz": None}
 """v2's defaults where they differ from the class's: v3 without the direct band (the blend alone), on

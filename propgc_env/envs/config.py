@@ -24,6 +24,7 @@ from .. import checks
 from ..controller import ESTIMATORS, direct_band
 from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO, DynamicGains, ImpedanceRatios
+from ..robots.base import RobotConfig
 from ..sim import INTEGRATORS, steps_per_update
 from .reward import REWARD_TERMS, SIGMA_POSTURE
 from .scenario import ScenarioConfig
@@ -43,6 +44,10 @@ as ratios of its stiff gains (``gains.ImpedanceRatios``, ``HumanoidBalance-v0``)
 
 ROBOT_BAND = "robot"
 """``direct_band_hz`` value: the robot file's band (``RobotConfig.direct_band_hz``), the default (v4, v3)."""
+
+ROBOT_STEP = "robot"
+"""``timestep`` value: the robot file's ``env_timestep`` (``RobotConfig.env_timestep``: 5 ms unless the
+file names a finer step its light joints need; booster_t1: 1 ms), the default (v4)."""
 
 DIRECT_BAND_HOLD_DEG = 3.0
 """``direct_band_hold_deg`` default (v4), degrees: the band is held on a sole tilted beyond it
@@ -96,7 +101,7 @@ class EnvConfig:
     width: int = 480
     height: int = 480
     camera: str | int | None = None
-    timestep: float | None = 0.005
+    timestep: float | str | None = ROBOT_STEP
     integrator: str | None = "implicitfast"
 
     def __post_init__(self) -> None:
@@ -178,7 +183,9 @@ class EnvConfig:
         c = self.camera
         if c is not None and (isinstance(c, bool) or not isinstance(c, (str, int, np.integer))):
             raise ValueError(f"camera must be None, a camera name or a camera id, got {c!r}")
-        if self.timestep is not None:
+        if self.timestep is not None and not (isinstance(self.timestep, str) and self.timestep == ROBOT_STEP):
+            if isinstance(self.timestep, str):
+                raise ValueError(f"timestep must be a step in s, {ROBOT_STEP!r} or None, got {self.timestep!r}")
             _real("timestep", self.timestep)
             put("timestep", checks.positive("timestep", self.timestep))
         if self.integrator is not None and self.integrator not in INTEGRATORS:
@@ -196,10 +203,11 @@ class EnvConfig:
             return ImpedanceRatios(self.impedance_kp_ratio, self.impedance_kd_ratio)
         return DynamicGains(self.stiffness_ratio, self.damping_time)
 
-    def set_physics(self, model: mujoco.MjModel) -> None:
-        """Write ``timestep`` and ``integrator`` (where not None) into ``model.opt``."""
+    def set_physics(self, model: mujoco.MjModel, robot: RobotConfig) -> None:
+        """Write ``timestep`` (``robot.env_timestep`` for :data:`ROBOT_STEP`) and ``integrator``
+        (where not None) into ``model.opt``."""
         if self.timestep is not None:
-            model.opt.timestep = self.timestep
+            model.opt.timestep = robot.env_timestep if self.timestep == ROBOT_STEP else self.timestep
         if self.integrator is not None:
             model.opt.integrator = int(INTEGRATORS[self.integrator])
 

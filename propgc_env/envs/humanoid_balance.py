@@ -32,7 +32,7 @@ from ..impedance import impedance_torque, impedance_unchecked
 from ..robots.base import Robot
 from . import overlays
 from .bodies import Bodies
-from .config import DIRECT_BAND_HOLD_DEG, RENDER_MODES, ROBOT_BAND, EnvConfig, Rates
+from .config import DIRECT_BAND_HOLD_DEG, RENDER_MODES, ROBOT_BAND, ROBOT_STEP, EnvConfig, Rates
 from .observation import OBS_CLIP, STANDARD_GRAVITY, TORQUE_LENGTH, VEL_SCALE, observation
 from .reward import REWARD_TERMS, SIGMA_POSTURE, reward_terms, sole_centres, true_contact
 from .scenario import Episode, ScenarioConfig, check_sensors, load_scenario, sample_episode
@@ -313,8 +313,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `render_overlays` | **bool** | `True` | draw the push (red arrow, 4 mm/N), the hung loads (grey spheres) and each foot's force as read (blue) and as estimated by the backbone (green, 2 mm/N) over the rendered robot (`propgc_env.envs.overlays`) |
     | `width`, `height` | **int** | `480` | render size, px |
     | `camera` | **str / int / None** | `None` | model camera name or id; None: a camera tracking the base |
-    | `timestep` | **float / None** | v4-v2: `0.005`; v1, v0: `None` | physics step, s; None: the robot model's own (hrp4_class, jvrc1: 0.001; gym_humanoid: 0.003, which no `backbone_hz` >= 200 divides: give it one). The gains do not change with it (see Gains) |
-    | `integrator` | **str / None** | v4-v2: `"implicitfast"`; v1, v0: `None` | `"euler"`, `"implicitfast"`, `"implicit"` or `"rk4"`; None: the robot model's own (hrp4_class, jvrc1: Euler; gym_humanoid: RK4). Euler or RK4 on a step where a joint's `kd dt / M_ii` passes their explicit bound, or any integrator where `sqrt(kp / M_ii) dt >= 1`, warns naming the joint (`gains.integration_warning`; booster_t1 at 5 ms: use 0.0025) |
+    | `timestep` | **float / str / None** | v4: `"robot"`; v3, v2: `0.005`; v1, v0: `None` | physics step, s; `"robot"`: the robot file's `env_timestep` (5 ms unless the file names one; booster_t1: 1 ms); None: the robot model's own (hrp4_class, jvrc1: 0.001; gym_humanoid: 0.003, which no `backbone_hz` >= 200 divides: give it one). The gains do not change with it (see Gains) |
+    | `integrator` | **str / None** | v4-v2: `"implicitfast"`; v1, v0: `None` | `"euler"`, `"implicitfast"`, `"implicit"` or `"rk4"`; None: the robot model's own (hrp4_class, jvrc1: Euler; gym_humanoid: RK4). Euler or RK4 on a step where a joint's `kd dt / M_ii` passes their explicit bound, or any integrator where `sqrt(kp / M_ii) dt >= 1`, warns naming the joint (`gains.integration_warning`; booster_t1 at 5 ms: use its file's 1 ms, v4's default) |
 
     The keywords are held, checked, in `env.unwrapped.config` (`propgc_env.envs.config.EnvConfig`);
     a bad value raises `ValueError` naming the keyword. `step` before the first `reset` raises
@@ -392,7 +392,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         width: int = 480,
         height: int = 480,
         camera: str | int | None = None,
-        timestep: float | None = 0.005,
+        timestep: float | str | None = ROBOT_STEP,
         integrator: str | None = "implicitfast",
     ):
         kwargs = {name: value for name, value in locals().items() if name not in ("self", "__class__")}
@@ -896,7 +896,7 @@ def _private_model(nominal: Robot, config: EnvConfig) -> tuple[mujoco.MjModel, R
     """A private copy of the robot's model (the env changes its masses and actuators) with the
     config's ``timestep`` and ``integrator``, the robot on it and its data."""
     model = copy.deepcopy(nominal.model)
-    config.set_physics(model)
+    config.set_physics(model, nominal.config)
     return model, Robot(nominal.config, model), mujoco.MjData(model)
 
 

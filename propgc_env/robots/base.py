@@ -63,6 +63,10 @@ Hz), the upper one where the sensor noise is cut (Table I's noise variance about
 direct's). A robot whose lightly damped ankle sway the filter's phase lag destabilises takes a
 higher lower corner (``configs/robots/booster_t1.yaml``); docs/reproduction.md §8."""
 
+DEFAULT_ENV_TIMESTEP = 0.005
+"""The env's physics step on a robot whose file names none, s (5 ms ``implicitfast``: the built-in
+robots resolve it, docs/physics.md)."""
+
 
 @dataclass(frozen=True)
 class RobotConfig:
@@ -85,6 +89,9 @@ class RobotConfig:
             (HumanoidBalance-v3) compensates from the readings as measured
             (:class:`propgc_env.controller.Backbone`'s ``direct_band_hz``); default
             :data:`DEFAULT_DIRECT_BAND_HZ`.
+        env_timestep: the physics step the env runs this robot on by default (its ``timestep="robot"``,
+            HumanoidBalance-v4), s; default :data:`DEFAULT_ENV_TIMESTEP`. A robot whose light
+            joints the 5 ms step does not resolve names a finer one (``configs/robots/booster_t1.yaml``).
     """
 
     name: str
@@ -99,8 +106,12 @@ class RobotConfig:
     load_bodies: tuple[str, str]
     base_height: float
     direct_band_hz: tuple[float, float] = DEFAULT_DIRECT_BAND_HZ
+    env_timestep: float = DEFAULT_ENV_TIMESTEP
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.env_timestep, (int, float)) and 0.0 < self.env_timestep <= 0.01):
+            raise ValueError(f"robot {self.name!r}: 'env_timestep' must be in (0, 0.01] s, got {self.env_timestep!r}")
+        object.__setattr__(self, "env_timestep", float(self.env_timestep))
         band = tuple(float(x) for x in self.direct_band_hz)
         if len(band) != 2 or not (math.isfinite(band[1]) and 0.0 < band[0] < band[1]):
             raise ValueError(f"robot {self.name!r}: 'direct_band_hz' must be [low, high] Hz with 0 < low < high, "

@@ -26,6 +26,7 @@ The YAML file names what the method needs and the MJCF lacks (see ``configs/robo
     base_height: 0.8                          # optional: default puts the soles on the floor
     direct_band_hz: [0.25, 30.0]              # optional: the env v3 backbone's direct band, Hz
     timestep: 0.001                           # optional override of the model's option, s
+    env_timestep: 0.005                       # optional: the env's default physics step on it (v4), s
 
 Checked at load, each error a :class:`RobotFileError` naming the file and the field:
 
@@ -38,7 +39,7 @@ Checked at load, each error a :class:`RobotFileError` naming the file and the fi
   body in the sensor body's subtree. A contact's own leg is the chain of bodies from its
   sensor body up to where it meets another contact's way to the base (the pelvis or waist not
   included): knee ``i`` is on contact ``i``'s own leg, every hip on some contact's own leg;
-* ``direct_band_hz`` (optional) two corners, Hz, low < high;
+* ``direct_band_hz`` (optional) two corners, Hz, low < high; ``env_timestep`` (optional) in (0, 10] ms;
 * ``load_bodies`` exactly two distinct bodies; every actuated joint in exactly one group;
   ``gains``, ``torque_limits`` and ``armature`` name groups only (``gains`` every group).
 
@@ -71,10 +72,11 @@ import mujoco
 import numpy as np
 
 from .. import yamlfile
-from .base import DEFAULT_DIRECT_BAND_HZ, ContactConfig, Gains, Robot, RobotConfig, lowest_point, subtree_mask
+from .base import DEFAULT_DIRECT_BAND_HZ, DEFAULT_ENV_TIMESTEP, ContactConfig, Gains, Robot, RobotConfig, lowest_point, subtree_mask
 
 _TOP_FIELDS = {"name", "mjcf", "base_body", "contacts", "posture", "groups", "gains", "torque_limits",
-               "armature", "knees", "hips", "load_bodies", "base_height", "timestep", "direct_band_hz"}
+               "armature", "knees", "hips", "load_bodies", "base_height", "timestep", "direct_band_hz",
+               "env_timestep"}
 _REQUIRED = ("name", "mjcf", "base_body", "contacts", "groups", "gains", "knees", "hips", "load_bodies")
 _CONTACT_FIELDS = {"name", "sensor_body", "site", "force_sensor", "torque_sensor", "sole_body",
                    "sole_center", "sole_half_extent"}
@@ -82,6 +84,7 @@ _NAME = re.compile(r"[A-Za-z0-9_.\-]{1,64}")
 
 RANGES = {
     "timestep": (0.0, 0.01),          # s, (lo, hi]: explicit PD on a stiff humanoid needs ~1 ms
+    "env_timestep": (0.0, 0.01),      # s, (lo, hi]
     "kp": (0.0, 1e6),                 # N·m/rad, [lo, hi]
     "kd": (0.0, 1e5),                 # N·m·s/rad, [lo, hi]
     "torque_limits": (0.0, 1e5),      # N·m, (lo, hi]
@@ -93,7 +96,7 @@ RANGES = {
     "posture": (-2 * math.pi, 2 * math.pi),   # rad (m on a slide joint), [lo, hi] when unlimited
 }
 """Accepted ranges of the numeric fields; ``(lo, hi]`` where zero is not physical."""
-_OPEN_LOW = {"timestep", "torque_limits", "base_height", "sole_half_extent", "direct_band_hz"}
+_OPEN_LOW = {"timestep", "env_timestep", "torque_limits", "base_height", "sole_half_extent", "direct_band_hz"}
 
 
 class RobotFileError(ValueError):
@@ -246,7 +249,9 @@ class _Builder:
             knees=self.leg_joints(raw, "knees", model, actuated, chains),
             hips=self.leg_joints(raw, "hips", model, actuated, chains),
             load_bodies=self.load_bodies(raw["load_bodies"], model), base_height=0.0,
-            direct_band_hz=self.band(raw["direct_band_hz"]) if "direct_band_hz" in raw else DEFAULT_DIRECT_BAND_HZ)
+            direct_band_hz=self.band(raw["direct_band_hz"]) if "direct_band_hz" in raw else DEFAULT_DIRECT_BAND_HZ,
+            env_timestep=(self.number(raw["env_timestep"], "env_timestep", "env_timestep") if "env_timestep" in raw
+                          else DEFAULT_ENV_TIMESTEP))
         if "base_height" in raw:
             height = self.number(raw["base_height"], "base_height", "base_height")
         else:
