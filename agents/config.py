@@ -17,10 +17,21 @@ One file per algorithm, keyed by Gymnasium env id; each entry holds the run-leve
 Every field is type-checked and an unknown field is a ``ValueError`` that names it (with a
 suggestion), so a typo never silently falls back to a default. ``TrainConfig.to_yaml()`` writes
 the same format back, so a run directory's resolved ``config.yml`` loads with the same function.
+
+**The zoo reads the shipped files too** (``python -m rl_zoo3.train --algo ppo --env
+propgc_env/HumanoidBalance-v4 --gym-packages propgc_env -conf configs/agents/ppo.yml``; a test
+holds it). For that the files follow the zoo's conventions: floats with a dot (``3.0e-4``; YAML
+1.1 reads ``3e-4`` as a string, which this reader accepts but the zoo's schedule parser does not)
+and ``policy_kwargs`` as the zoo's Python string (``"dict(activation_fn=nn.Tanh, ...)"``), which
+:func:`zoo_policy_kwargs` reads here *without* evaluating it. The fields only this project knows
+(``zero_init_head``, ``caps_*``) are not set in the shipped entries: the zoo would pass them to
+the algorithm; set them with ``agents.train --overrides``. Files are read by
+:func:`propgc_env.yamlfile.read` (size cap, no duplicate keys; aliases only as a merge ``<<: *x``).
 """
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import difflib
 import functools
@@ -32,6 +43,8 @@ from pathlib import Path
 from typing import Any, Callable
 
 import yaml
+
+from propgc_env import yamlfile
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs" / "agents"
 """Where ``configs/agents/<algo>.yml`` live in the checkout."""
@@ -203,6 +216,8 @@ class TrainConfig:
         _reject_unknown(entry, run_fields | hp_fields, where)
         hp = _build(hp_cls, {k: v for k, v in entry.items() if k in hp_fields}, where)
         run = {k: v for k, v in entry.items() if k in run_fields}
+        if isinstance(run.get("policy_kwargs"), str):
+            run["policy_kwargs"] = zoo_policy_kwargs(run["policy_kwargs"], f"{where}: field 'policy_kwargs'")
         if "n_timesteps" not in run:
             raise ValueError(f"{where}: missing required field 'n_timesteps'")
         normalize = run.pop("normalize", None)
@@ -329,9 +344,12 @@ def load_train_config(path: str | Path, env_id: str, algo: str | None = None) ->
 
 
 def _read_mapping(path: Path) -> dict[Any, Any]:
-    """The YAML file ``path`` parsed: a mapping from env id to fields (an empty file is ``{}``)."""
-    with open(path) as fh:
-        raw = yaml.safe_load(fh) or {}
+    """The YAML file ``path`` parsed (:func:`propgc_env.yamlfile.read`, merge aliases allowed): a
+    mapping from env id to fields (an empty file is ``{}``)."""
+    try:
+        raw = yamlfile.read(path, merges=True) or {}
+    except ValueError as e:
+        raise ValueError(f"{path}: {e}") from None
     if not isinstance(raw, dict):
         raise ValueError(f"{path}: expected a mapping from env id to fields")
     return raw
@@ -348,8 +366,60 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
         key, sep, value = item.partition("=")
         if not sep or not key:
             raise ValueError(f"override {item!r} is not of the form key=value")
-        out[key.strip()] = yaml.safe_load(value) if value.strip() else ""
+        try:
+            out[key.strip()] = yamlfile.loads(value) if value.strip() else ""
+        except ValueError as e:
+            raise ValueError(f"override {key.strip()!r}: {e}") from None
     return out
+
+
+_ZOO_TEXT_CHARS = 2000
+"""Longest ``policy_kwargs`` string read."""
+
+
+def zoo_policy_kwargs(text: str, where: str = "policy_kwargs") -> dict[str, Any]:
+    """rl-baselines3-zoo's string form of ``policy_kwargs`` (the zoo evaluates it as Python, with
+    ``nn`` as ``torch.nn``) read *without* evaluating it, e.g.
+    ``"dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), activation_fn=nn.Tanh, log_std_init=-1.5)"``
+    -> ``{"net_arch": {"pi": [128, 128], "vf": [128, 128]}, "activation_fn": "tanh", "log_std_init": -1.5}``.
+
+    Accepted: ``dict(k=v, ...)`` calls and ``{"k": v}`` displays, lists, tuples (as lists),
+    numbers (a leading minus too), strings, booleans, None, and ``nn.<Activation>`` (also
+    ``th.nn.`` / ``torch.nn.``) for the activations of :data:`ACTIVATIONS` (read as their names).
+    Anything else is a ``ValueError`` naming ``where``.
+    """
+    if len(text) > _ZOO_TEXT_CHARS:
+        raise ValueError(f"{where}: longer than {_ZOO_TEXT_CHARS} characters")
+    try:
+        tree = ast.parse(text.strip(), mode="eval").body
+    except SyntaxError as e:
+        raise ValueError(f"{where}: not a Python expression: {e.msg}") from None
+    classes = {cls: name for name, cls in ACTIVATIONS.items()}
+
+    def read(node: ast.AST) -> Any:
+        if isinstance(node, ast.Constant) and (node.value is None or isinstance(node.value, (bool, int, float, str))):
+            return node.value
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub) and isinstance(node.operand, ast.Constant) \
+                and isinstance(node.operand.value, (int, float)) and not isinstance(node.operand.value, bool):
+            return -node.operand.value
+        if isinstance(node, (ast.List, ast.Tuple)):
+            return [read(e) for e in node.elts]
+        if isinstance(node, ast.Dict) and all(isinstance(k, ast.Constant) and isinstance(k.value, str) for k in node.keys):
+            return {k.value: read(v) for k, v in zip(node.keys, node.values)}
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" and not node.args \
+                and all(kw.arg is not None for kw in node.keywords):
+            return {kw.arg: read(kw.value) for kw in node.keywords}
+        dotted = ast.unparse(node) if isinstance(node, ast.Attribute) else ""
+        module, _, cls = dotted.rpartition(".")
+        if module in ("nn", "th.nn", "torch.nn") and cls in classes:
+            return classes[cls]
+        raise ValueError(f"{where}: cannot read {ast.unparse(node)[:60]!r} (dict(...), literals and "
+                         f"nn.<{'|'.join(ACTIVATIONS.values())}> only; nothing is evaluated)")
+
+    value = read(tree)
+    if not isinstance(value, dict):
+        raise ValueError(f"{where}: expected dict(...), got {text[:60]!r}")
+    return value
 
 
 # ---- SB3 objects from plain data ----------------------------------------------------------------

@@ -100,6 +100,10 @@ class Args:
     """Override the config's total env steps."""
     env_kwargs: list[str] = field(default_factory=list)
     """Overrides of the config's env_kwargs, as key=value (values read as YAML: 1, 0.5, true, [1, 2])."""
+    overrides: list[str] = field(default_factory=list)
+    """Overrides of the config's run-level fields, as key=value (values read as YAML), e.g.
+    zero_init_head=true caps_temporal=0.1 caps_spatial=0.1 caps_sigma=0.05 n_envs=16; not
+    hyperparams, normalize or env_kwargs (--env-kwargs); an unknown field is an error."""
     out: str | None = None
     """Run folder (default: runs/<algo>_<env>_s<seed>_<time>); must be new or empty unless --overwrite."""
     overwrite: bool = False
@@ -173,12 +177,26 @@ class Plan:
 def resolve_config(args: Args) -> TrainConfig:
     """The hyperparameter file's entry for ``args.env_id`` with the command-line overrides applied."""
     config = load_train_config(args.config or config_path(args.algo), args.env_id, args.algo)
-    changes: dict[str, Any] = {}
+    changes: dict[str, Any] = run_overrides(args.overrides)
     if args.n_timesteps is not None:
         changes["n_timesteps"] = args.n_timesteps
     if args.env_kwargs:
         changes["env_kwargs"] = {**config.env_kwargs, **parse_overrides(args.env_kwargs)}
     return config.replace(**changes) if changes else config
+
+
+OVERRIDABLE = tuple(f.name for f in dataclasses.fields(TrainConfig)
+                    if f.name not in ("algo", "env_id", "hyperparams", "normalize", "env_kwargs", "n_timesteps"))
+"""Run-level fields ``--overrides`` may set (``n_timesteps`` has its own option)."""
+
+
+def run_overrides(items: list[str]) -> dict[str, Any]:
+    """``--overrides`` as ``{field: value}``; ``ValueError`` naming a field it may not set."""
+    changes = parse_overrides(items)
+    for name in changes:
+        if name not in OVERRIDABLE:
+            raise ValueError(f"--overrides: {name!r} is not a run-level field it may set; one of {list(OVERRIDABLE)}")
+    return changes
 
 
 def eval_config(args: Args, config: TrainConfig) -> TrainConfig:

@@ -193,6 +193,17 @@ def test_cli_reads_field_docstrings_and_overrides():
         parse_args(Args, ["--vec", "threads"])
 
 
+def test_train_overrides_set_run_level_fields_and_name_what_they_may_not():
+    from agents.train import resolve_config
+    args = parse_args(Args, ["--env-id", "Pendulum-v1", "--overrides", "zero_init_head=true", "caps_temporal=0.5"])
+    config = resolve_config(args)
+    assert config.zero_init_head is True and config.caps_temporal == 0.5
+    for bad, what in [("learning_rate=1", "'learning_rate' is not a run-level field"),
+                      ("caps_temporal=-1", "caps_temporal"), ("n_envs=two", "n_envs")]:
+        with pytest.raises(ValueError, match=what):
+            resolve_config(parse_args(Args, ["--env-id", "Pendulum-v1", "--overrides", bad]))
+
+
 @pytest.mark.parametrize("argv", [["--n-eval-episodes", "0"], ["--final-eval-episodes", "-1"]])
 def test_train_cli_rejects_too_few_evaluation_episodes(argv, capsys):
     with pytest.raises(SystemExit):
@@ -819,3 +830,55 @@ def test_chatter_and_push_limit_refuse_a_run_that_is_not_a_humanoid_balance_run(
                               capture_output=True, text=True, timeout=120)
         assert proc.returncode == 2, proc.stderr[-2000:]
         assert proc.stderr.strip().splitlines()[-1].startswith(f"{module}: error: "), proc.stderr[-2000:]
+
+
+def test_rl_zoo3_trains_on_our_ppo_file_as_it_is_in_the_repository(tmp_path):
+    """configs/agents/ppo.yml is rl-baselines3-zoo's format (issue 17): ``rl_zoo3.train`` reads the
+    v4 entry unchanged (floats with a dot, the zoo's policy_kwargs string) and trains one rollout."""
+    pytest.importorskip("rl_zoo3")
+    config = Path(__file__).resolve().parents[1] / "configs" / "agents" / "ppo.yml"
+    proc = subprocess.run([sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "propgc_env/HumanoidBalance-v4",
+                           "--gym-packages", "propgc_env", "-conf", str(config), "-n", "2048", "--log-folder", "logs",
+                           "--eval-freq", "-1", "--save-freq", "-1", "--seed", "0"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    saved = list((tmp_path / "logs" / "ppo").glob("*/propgc_env-HumanoidBalance-v4.zip"))
+    assert len(saved) == 1
+    from stable_baselines3 import PPO
+    model = PPO.load(saved[0], device="cpu")
+    assert model.policy.action_net.out_features == gym.make("propgc_env/HumanoidBalance-v4").action_space.shape[0]
+
+
+def test_the_zoo_policy_kwargs_string_is_read_without_evaluating_it():
+    from agents.config import zoo_policy_kwargs
+    assert zoo_policy_kwargs("dict(net_arch=dict(pi=[64, 64], vf=[64]), activation_fn=nn.Tanh, log_std_init=-1.5, "
+                             "ortho_init=False)") == {"net_arch": {"pi": [64, 64], "vf": [64]}, "activation_fn": "tanh",
+                                                      "log_std_init": -1.5, "ortho_init": False}
+    assert zoo_policy_kwargs("{'net_arch': (32, 32), 'activation_fn': th.nn.ReLU}") == {"net_arch": [32, 32],
+                                                                                      "activation_fn": "relu"}
+    for bad in ("__import__('os').system('true')", "dict(a=open('x'))", "dict(**x)", "nn.Sigmoid2", "[1, 2]", "dict(a="):
+        with pytest.raises(ValueError, match="policy_kwargs"):
+            zoo_policy_kwargs(bad)
+
+
+def test_agent_configs_refuse_an_alias_bomb_but_take_merge_keys(tmp_path):
+    """Agent files go through propgc_env.yamlfile: ``<<: *base`` works (the shipped files use it); an
+    alias anywhere else, or merges that expand past MAX_NODES, is one ValueError in well under a second."""
+    from agents.config import load_agent_file
+    base = "Pendulum-v1: &base\n  n_timesteps: 64\n  policy: MlpPolicy\n"
+    merged = tmp_path / "ppo.yml"
+    merged.write_text(base + "Other-v0:\n  <<: *base\n  n_timesteps: 128\n")
+    assert load_agent_file(merged)["Other-v0"].n_timesteps == 128
+    bomb = tmp_path / "bomb.yml"
+    bomb.write_text("a: &a [x, x, x, x, x, x, x, x, x]\nb: &b [*a, *a, *a, *a, *a, *a, *a, *a, *a]\n"
+                    "c: &c [*b, *b, *b, *b, *b, *b, *b, *b, *b]\nPendulum-v1: {n_timesteps: 64, env_kwargs: {x: *c}}\n")
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match="alias"):
+        load_agent_file(bomb)
+    lines = ["m0: &m0 {a: 1, b: 2}"] + [f"m{i}: &m{i} {{x: {{<<: *m{i - 1}}}, y: {{<<: *m{i - 1}}}, z: {{<<: *m{i - 1}}}}}"
+                                        for i in range(1, 14)]
+    deep = tmp_path / "deep.yml"
+    deep.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match="more than"):
+        load_agent_file(deep)
+    assert time.perf_counter() - t0 < 1.0

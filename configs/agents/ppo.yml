@@ -2,7 +2,11 @@
 # Run-level fields (agents.config.TrainConfig): n_envs, n_timesteps, policy, normalize, zero_init_head,
 # caps_temporal, caps_spatial, caps_sigma, policy_kwargs, env_kwargs; every other field is a
 # stable_baselines3.PPO argument (agents.config.PPOHyperparams). Unknown fields are an error.
-# Floats need no dot (3e-4 is fine).
+# Written to the zoo's conventions too, so that rl-baselines3-zoo reads this file as it is
+# (python -m rl_zoo3.train --algo ppo --env propgc_env/HumanoidBalance-v4 --gym-packages propgc_env
+# -conf configs/agents/ppo.yml): floats with a dot (3.0e-4; YAML 1.1 reads 3e-4 as a string),
+# policy_kwargs as the zoo's Python string, no field the zoo does not know (zero_init_head and caps_*
+# go through agents.train --overrides).
 #   python -m agents.train --algo ppo --env-id propgc_env/HumanoidBalance-v4
 
 propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms step (v2's defaults)
@@ -10,15 +14,14 @@ propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms
   n_timesteps: 400000           # v2: ~6 min at ~1100 steps/s with 2 envs on 2 CPU cores (bench_env --ppo-envs 2)
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0, clip_reward: 10.0}
-  policy_kwargs:
-    net_arch: {pi: [128, 128], vf: [128, 128]}
-    activation_fn: tanh
-    log_std_init: -1.5           # std 0.22 x action_scale 0.15 rad: explore without knocking the backbone over
+  # the zoo's string form (agents.config.zoo_policy_kwargs reads it without evaluating it);
+  # log_std_init -1.5: std 0.22 x action_scale 0.15 rad, explore without knocking the backbone over
+  policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), activation_fn=nn.Tanh, log_std_init=-1.5)"
   env_kwargs: {robot: hrp4_class, backbone: proportional_blend, scenario: default}
   n_steps: 1024                  # per env: 2048 transitions per rollout
   batch_size: 256
   n_epochs: 10
-  learning_rate: 3e-4
+  learning_rate: 3.0e-4
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
@@ -65,5 +68,5 @@ Pendulum-v1:
   n_steps: 64
   batch_size: 64
   n_epochs: 2
-  learning_rate: 1e-3
+  learning_rate: 1.0e-3
   gamma: 0.9

@@ -9,11 +9,9 @@ propgc_env/HumanoidBalance-v2: &humanoid   # the stabilised backbone on the 5 ms
   n_timesteps: 200000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false}   # replay buffer holds normalised obs; keep rewards raw
-  policy_kwargs:
-    net_arch: [256, 256]
-    log_std_init: -2.0
+  policy_kwargs: "dict(net_arch=[256, 256], log_std_init=-2.0)"   # the zoo's string form
   env_kwargs: {robot: hrp4_class, backbone: proportional_blend, scenario: default}
-  learning_rate: 3e-4
+  learning_rate: 3.0e-4
   buffer_size: 300000
   learning_starts: 5000
   batch_size: 256
@@ -48,7 +46,7 @@ Pendulum-v1:
   normalize: false
   policy_kwargs: {net_arch: [32, 32]}
   env_kwargs: {}
-  learning_rate: 1e-3
+  learning_rate: 1.0e-3
   buffer_size: 10000
   learning_starts: 100
   batch_size: 64
