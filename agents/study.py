@@ -74,6 +74,9 @@ class StudyConfig:
     """The training scenario (name or path), the same for every trial."""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     """Further env kwargs of training and evaluation (e.g. robot, backbone_hz)."""
+    train_overrides: dict[str, Any] = field(default_factory=dict)
+    """Run-level fields of the agent config's entry to override (agents.train's ``--overrides``:
+    zero_init_head, caps_temporal, caps_spatial, caps_sigma, n_envs, ...)."""
     suites: tuple[str, ...] = ("default", "pushes", "faults", "loads", "masses", "friction", "hard")
     """Scenario suites every policy and backbone is scored on."""
     episodes: int = 50
@@ -106,6 +109,8 @@ class StudyConfig:
             raise ValueError(f"field 'seeds' must hold integers >= 0, got {list(self.seeds)!r}")
         if self.checkpoint_freq < 0 or self.eval_seed < 0:
             raise ValueError("fields 'checkpoint_freq' and 'eval_seed' must be >= 0")
+        if not isinstance(self.train_overrides, dict):
+            raise ValueError("field 'train_overrides' must be a mapping of run-level fields (agents.train --overrides)")
         if not isinstance(self.env_kwargs, dict) or {"backbone", "scenario"} & set(self.env_kwargs):
             raise ValueError("field 'env_kwargs' must be a mapping without 'backbone' or 'scenario' "
                              "(use the fields 'backbones' and 'train_scenario')")
@@ -177,9 +182,10 @@ def score_trial(study: StudyConfig, out: Path, backbone: str, seed: int) -> dict
         train(Args(resume=str(run_dir), **runtime))
     else:                                          # new, or killed before its first checkpoint
         env_kwargs = [f"{k}={json.dumps(v)}" for k, v in study.env_kwargs.items()]   # JSON is YAML
+        overrides = [f"{k}={json.dumps(v)}" for k, v in study.train_overrides.items()]
         train(Args(algo=study.algo, env_id=study.env_id,
                    config=str(study.path(study.agent_config)) if study.agent_config else None, seed=seed,
-                   n_timesteps=study.n_timesteps, out=str(run_dir), overwrite=True,
+                   n_timesteps=study.n_timesteps, out=str(run_dir), overwrite=True, overrides=overrides,
                    env_kwargs=[f"backbone={backbone}", f"scenario={study.train_scenario}", *env_kwargs],
                    eval_env_kwargs=[f"scenario={study.curve_suite}"], eval_freq=study.eval_freq,
                    n_eval_episodes=study.curve_episodes, **runtime))
@@ -216,12 +222,13 @@ def learning_curve(study: StudyConfig, run_dir: Path) -> dict[str, list[float]]:
 
 def suite_scores(study: StudyConfig, run_dir: Path) -> dict[str, dict[str, Any]]:
     """Policy and backbone alone on every suite (paired episodes): per arm the fall rate, mean
-    return, posture RMS (rad) and the per-episode falls."""
+    return, posture RMS (rad), the per-episode falls and the policy's chatter (mean |a_t - a_{t-1}|,
+    action units) and share of action power above 5 Hz (agents.smoothness)."""
     from agents.evaluate import evaluate_suite, suite_variants
 
     variants = {label: {**study.env_kwargs, **v} for label, v in suite_variants(list(study.suites)).items()}
     results, _ = evaluate_suite(run_dir, variants, episodes=study.episodes, seed=study.eval_seed)
-    keep = ("fall_rate", "mean_return", "posture_rms", "falls")
+    keep = ("fall_rate", "mean_return", "posture_rms", "falls", "chatter", "high_freq_power")
     return {label: {"policy": {k: r["policy"].get(k) for k in keep},
                     "backbone": {k: r["zero_action"].get(k) for k in keep}} for label, r in results.items()}
 

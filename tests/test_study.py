@@ -107,6 +107,8 @@ def test_bad_study_files_name_the_field(tmp_path):
         study_from_dict({**raw, "n_timesteps": 0}, "s.yml")
     with pytest.raises(ValueError, match="'env_kwargs' must be a mapping without 'backbone'"):
         study_from_dict({**raw, "env_kwargs": {"backbone": "direct"}}, "s.yml")
+    with pytest.raises(ValueError, match="'train_overrides' must be a mapping"):
+        study_from_dict({**raw, "train_overrides": ["zero_init_head"]}, "s.yml")
     assert mean_se([0.0, 1.0]) == pytest.approx((0.5, 0.5))
 
 
@@ -160,3 +162,26 @@ def test_the_capture_section_bins_episodes_by_their_strongest_push():
             capture_table(results, "hard", bad)
     assert capture_table(results, "hard", [0.0, 0.25, 1.0, float("inf")]).splitlines()[2:] == [
         "| no push | 1 | 0% | 0% |", "| 0.25-0.5 | 1 | 33% | 50% |", "| >= 1 | 2 | 67% | 100% |"]
+
+
+def test_every_selection_arm_is_a_valid_study_that_differs_only_in_its_arm_lines():
+    """configs/studies/selection/: the arms share everything but train_overrides and env_kwargs,
+    and score on validation seeds (the training mixture at 50000+, not the suites' 20000+)."""
+    import dataclasses
+    arms = [load_study(p) for p in sorted((ROOT / "configs" / "studies" / "selection").glob("*.yml"))]
+    assert len(arms) >= 2
+    shared = [dataclasses.replace(a, name="", report=None, train_overrides={}, env_kwargs={}) for a in arms]
+    assert all(s == shared[0] for s in shared)
+    assert arms[0].suites == (arms[0].train_scenario,) and arms[0].eval_seed == 50_000
+
+
+def test_the_selection_rule_keeps_safe_arms_then_lowest_posture_then_lowest_chatter():
+    from agents.selection import ArmRow, select
+
+    def row(arm, falls, posture, chatter):
+        return ArmRow(arm, "train", 1, falls, 0.2, posture, chatter, 0.1, 1.0)
+    rows = [row("unsafe", 0.3, 0.1, 0.01), row("a", 0.1, 0.80, 0.20), row("b", 0.2, 0.83, 0.05), row("c", 0.0, 1.2, 0.0)]
+    assert select(rows)[0] == "b"                     # a and b tie on posture (0.03 apart); b chatters less
+    assert select([row("a", 0.1, 0.5, 0.2), row("b", 0.1, 0.6, 0.01)])[0] == "a"
+    pick, why = select([row("unsafe", 0.3, 0.1, 0.01)])
+    assert pick is None and "no choice" in why
