@@ -138,7 +138,7 @@ def backbones(args: argparse.Namespace) -> int:
     import json
     from .experiments import suites
     try:
-        cells = suites.run(suites=tuple(args.suites), episodes=args.episodes, seed=args.seed, robot=args.robot,
+        cells = suites.run(suites=tuple(args.suites), episodes=args.episodes, seed=args.seed or 0, robot=args.robot,
                            env_id=args.env_id)
     except ValueError as e:             # an unknown robot or suite, a robot that cannot stand
         print(f"propgc analyse backbones: {' '.join(str(e).split())}", file=sys.stderr)
@@ -165,6 +165,7 @@ def basin(args: argparse.Namespace) -> int:
     if robot is None:
         return 1
     t0 = time.perf_counter()
+    args.seed = args.seed or 0
     grid = dict(directions=(0.0, 90.0, 180.0, 270.0), forces=(80.0, 120.0, 160.0), seeds=1) if args.quick else \
         dict(seeds=args.seeds)
     try:
@@ -199,6 +200,32 @@ def basin(args: argparse.Namespace) -> int:
     return 0
 
 
+def edges(args: argparse.Namespace) -> int:
+    import json
+    from .experiments import edges as ed, plots
+    robot = _robot(args.robot, "analyse")
+    if robot is None:
+        return 1
+    t0 = time.perf_counter()
+    grid = dict(directions=(0.0, 90.0, 180.0, 270.0), seeds=1) if args.quick else dict(seeds=args.seeds)
+    seed = ed.EDGE_SEED if args.seed is None else args.seed
+    try:
+        em = ed.run(args.robot, seed=seed, workers=args.workers, **grid)
+    except ValueError as e:             # a robot that cannot stand
+        print(f"propgc analyse edges: {' '.join(str(e).split())}", file=sys.stderr)
+        return 1
+    out = Path(args.out or "out/edges") / robot.config.name
+    out.mkdir(parents=True, exist_ok=True)
+    md = ed.markdown(em)
+    write_text(out / "edges.md", md)
+    write_text(out / "edges.json", json.dumps({"map": em.to_json(), "compare": ed.compare(em)}, indent=1,
+                                              default=float) + "\n")
+    plots.edges_figure(em, out / "edges.png")
+    print(md)
+    print(f"[edges of {robot.config.name}: {time.perf_counter() - t0:.0f} s, files in {out}]")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .sim import INTEGRATORS
 
@@ -212,7 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quick", action="store_true", help="shorter runs, for a smoke test (not for reporting)")
     r.set_defaults(func=reproduce)
     a = sub.add_parser("analyse", help="closed-loop analyses of the backbone")
-    a.add_argument("analysis", choices=("stability", "backbones", "basin"))
+    a.add_argument("analysis", choices=("stability", "backbones", "basin", "edges"))
     a.add_argument("--robot", default="hrp4_class", help="robot name or YAML path (default: hrp4_class)")
     a.add_argument("--out", default=None, help="output folder (default: out/stability, out/backbones or out/basin)")
     a.add_argument("--quick", action="store_true",
@@ -227,7 +254,8 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--env-id", default="propgc_env/HumanoidBalance-v1",
                    help="backbones: the env (default: v1, whose 1 ms step direct at 1 kHz needs; "
                         "propgc_env/HumanoidBalance-v3: the default env's 5 ms step, without direct at 1 kHz)")
-    a.add_argument("--seed", type=int, default=0, help="backbones, basin: seed of episode 0 (episode i: seed + i)")
+    a.add_argument("--seed", type=int, default=None,
+                   help="backbones, basin, edges: seed of episode 0 (episode i: seed + i; default 0, edges: 300)")
     a.add_argument("--seeds", type=positive_int, default=3,
                    help="basin: seeded episodes per cell on the perturbed stance (default: 3)")
     a.add_argument("--random-seeds", type=positive_int, default=50,
@@ -235,7 +263,9 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--heel-off", type=float, nargs=3, default=HEEL_OFF, metavar=("AZIMUTH", "FORCE", "SEED"),
                    help="basin: the push (degrees, N, seed) of the heel-off traces (default: %(default)s, the "
                         "held-out hrp4_class cell where v3 fell)")
-    a.set_defaults(func=lambda args: {"stability": analyse, "backbones": backbones, "basin": basin}[args.analysis](args))
+    a.add_argument("--workers", type=positive_int, default=None, help="basin, edges: processes (default: the cores)")
+    a.set_defaults(func=lambda args: {"stability": analyse, "backbones": backbones, "basin": basin,
+                                      "edges": edges}[args.analysis](args))
     return p
 
 

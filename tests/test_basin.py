@@ -150,3 +150,32 @@ def test_scenario_azimuth_range_reads_from_yaml_and_is_checked():
     assert load_scenario("hard").pushes.azimuth_range == PushConfig().azimuth_range
     with pytest.raises(ValueError, match="azimuth_range"):
         load_scenario({"name": "x", "pushes": {"azimuth_range": [1.0, 0.0]}})
+
+
+def test_the_edge_brackets_the_push_that_fells_the_robot():
+    """``edges.edge``: it stands at the bracket's low end and falls at its high end, at most the
+    tolerance apart (hrp4_class, forward, seed 300: the fresh seeds of the edge map)."""
+    from propgc_env.experiments import edges
+    stood, fell = edges.edge(DIRECT, "hrp4_class", 0.0, 300, tolerance=10.0)
+    assert 0 < fell - stood <= 10.0 and 80.0 < stood < 200.0
+    assert math.isnan(basin.episode(DIRECT, "hrp4_class", "perturbed", stood, 0.0, 300))
+    assert not math.isnan(basin.episode(DIRECT, "hrp4_class", "perturbed", fell, 0.0, 300))
+
+
+def test_the_edge_comparison_counts_brackets_below_overlapping_and_above():
+    from propgc_env.experiments.edges import EdgeMap, compare
+    em = EdgeMap("r", [0.0, 90.0], 300, 1, (40.0, 320.0), 5.0,
+                 edges={"a": [[[119.0, 123.0]], [[150.0, 155.0]]], "b": [[[123.0, 128.0]], [[150.0, 155.0]]]})
+    c = compare(em, "a", "b")
+    assert (c["below"], c["same"], c["above"], c["pairs"]) == (1, 1, 0, 2)
+    assert c["min_ratio"] == pytest.approx(121.0 / 125.5)
+    open_ended = EdgeMap("r", [0.0], 300, 1, (40.0, 320.0), 5.0, edges={"a": [[[320.0, math.inf]]], "b": [[[0.0, 40.0]]]})
+    assert open_ended.middle("a")[0, 0] == 320.0 and open_ended.middle("b")[0, 0] == 40.0
+
+
+@pytest.mark.parametrize("kwargs, match", [({"seeds": 0}, "seeds"), ({"force_range": (200.0, 100.0)}, "force_range"),
+                                           ({"tolerance": 0.0}, "tolerance"), ({"directions": ()}, "directions")])
+def test_bad_edge_arguments_are_errors_naming_them(kwargs, match):
+    from propgc_env.experiments import edges
+    with pytest.raises(ValueError, match=match):
+        edges.run(**kwargs, progress=False)

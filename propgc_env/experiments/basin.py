@@ -152,7 +152,7 @@ def random_pushes(robot: str = "hrp4_class", arms: tuple[Arm, ...] = ARMS, seeds
         raise ValueError("arms must name at least one arm, got ()")
     force = checks.non_negative("force", force)
     jobs = [(arm, robot, force, seed + k) for arm in arms for k in range(seeds)]
-    times = _map(_random_episode, jobs, workers, f"random pushes {robot}", progress)
+    times = parallel_map(_random_episode, jobs, workers, f"random pushes {robot}", progress)
     return {arm.label: times[i * seeds:(i + 1) * seeds] for i, arm in enumerate(arms)}
 
 
@@ -172,7 +172,7 @@ def _check_workers(workers) -> None:
         raise ValueError(f"workers must be an integer >= 1 or None, got {workers!r}")
 
 
-def _map(fn, jobs: list, workers: int | None, desc: str, progress: bool) -> list[float]:
+def parallel_map(fn, jobs: list, workers: int | None, desc: str, progress: bool) -> list:
     """``[fn(j) for j in jobs]`` in ``workers`` processes (default: the machine's cores), with a bar."""
     _check_workers(workers)
     workers = workers or min(len(jobs), os.cpu_count() or 1)
@@ -258,7 +258,7 @@ def run(robot: str = "hrp4_class", arms: tuple[Arm, ...] = ARMS, stances: tuple[
     keys = [(arm, s, a, f) for arm in arms for s in stances for a in directions for f in forces]
     jobs = [(arm, robot, s, f, a, seed + k, duration, push_time, seconds)
             for arm, s, a, f in keys for k in range(n_seeds[s])]
-    times = _map(_episode, jobs, workers, f"basin {robot}", progress)
+    times = parallel_map(_episode, jobs, workers, f"basin {robot}", progress)
     out = BasinMap(robot, [float(a) for a in directions], [float(f) for f in forces], n_seeds, duration, push_time,
                    seconds)
     i = 0

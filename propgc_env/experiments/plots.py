@@ -17,6 +17,7 @@ import numpy as np  # noqa: E402
 from ..atomic import replacing  # noqa: E402
 from .basin import BasinMap  # noqa: E402
 from .common import ROCKING_PTP  # noqa: E402
+from .edges import EdgeMap  # noqa: E402
 from .hip_load import PHASES, HipLoad, variance_reduction  # noqa: E402
 from .knee_load import KneeLoad  # noqa: E402
 from .push import PushResult  # noqa: E402
@@ -232,6 +233,28 @@ def basin_figure(bm: BasinMap, path: Path) -> Path:
             ax.set_rlabel_position(112.5)         # the force labels between left and back
     fig.suptitle(f"{bm.robot}: falls after one {bm.duration:g} s torso push (red: every seed fell; radius: N)",
                  fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def edges_figure(em: EdgeMap, path: Path) -> Path:
+    """Polar plot of each arm's basin edge (radius: the push magnitude that fells it, N) by
+    direction (angle, 0 = forward, 90 = left): the mean over the seeds as a line, the seeds' range shaded."""
+    fig, ax = plt.subplots(subplot_kw={"projection": "polar"}, figsize=(6, 6))
+    th = np.radians(np.append(em.directions, em.directions[0]))
+    for k, arm in enumerate(em.edges):
+        m = em.middle(arm)
+        close = lambda x: np.append(x, x[0])  # noqa: E731 - the line back to its start
+        ax.plot(th, close(m.mean(axis=1)), f"C{k}", lw=1.5, label=arm)
+        ax.fill_between(th, close(m.min(axis=1)), close(m.max(axis=1)), color=f"C{k}", alpha=0.2, lw=0)
+    ax.set_theta_zero_location("N")
+    ax.set_xticks(np.radians([0, 90, 180, 270]), ["fwd", "left", "back", "right"])
+    low = min(float(em.middle(arm).min()) for arm in em.edges)
+    ax.set_ylim(0.8 * low, None)                  # the radius starts near the weakest edge: differences show
+    ax.set_rlabel_position(112.5)
+    seeds = f"seed {em.seed}" if em.seeds == 1 else f"seeds {em.seed}-{em.seed + em.seeds - 1}"
+    ax.set_title(f"{em.robot}: basin edge, N (0.1 s torso push, {seeds}, +-{em.tolerance / 2:g} N)", fontsize=9)
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, -0.18), fontsize=8)
     fig.tight_layout()
     return _save(fig, path)
 
