@@ -141,6 +141,8 @@ class Args:
     """SB3 verbosity (1: log table each rollout, including time/fps)."""
 
     def __post_init__(self) -> None:
+        if not 0 <= self.seed < 2 ** 32:
+            raise ValueError(f"--seed must be in [0, 2**32 - 1] (numpy's and Gymnasium's seeds), got {self.seed}")
         if self.n_eval_episodes < 1:
             raise ValueError(f"--n-eval-episodes must be >= 1, got {self.n_eval_episodes}")
         if self.final_eval_episodes < 0:

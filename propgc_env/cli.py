@@ -85,11 +85,21 @@ def _run_one(exp: str, robot, args, out: Path) -> str:
 
 
 def reproduce(args: argparse.Namespace) -> int:
+    from .envs.humanoid_balance import standing_state
     robot = _robot(args.robot)
     if robot is None:
         return 1
+    try:
+        standing_state(args.robot)           # a robot the env refuses (it cannot stand) is refused here too
+    except ValueError as e:
+        print(f"propgc reproduce: {' '.join(str(e).split())}", file=sys.stderr)
+        return 1
     out = Path(args.out) / robot.config.name
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        print(f"propgc reproduce: --out {args.out}: cannot create {out}: {e.strerror or e}", file=sys.stderr)
+        return 1
     exps = EXPERIMENTS if args.experiment == "all" else (args.experiment,)
     sections = []
     for exp in exps:

@@ -1,4 +1,5 @@
-"""The first-order band-pass of the backbone's direct band (pure numpy; compiled step).
+"""The first-order filters: the band-pass of the backbone's direct band (pure numpy; compiled
+step), and the one-pole low-pass of the env's action filter (:func:`low_pass_alpha`).
 
 A high-pass at ``low_hz`` then a low-pass at ``high_hz``, each a first-order filter discretised
 at the backbone's rate ``rate_hz`` (backward Euler)::
@@ -19,6 +20,22 @@ import numpy as np
 from numba import njit
 
 from . import checks
+
+
+def low_pass_alpha(cutoff_hz: float, rate_hz: float) -> float:
+    """``alpha`` of the one-pole low-pass ``y_t = y_{t-1} + alpha (x_t - y_{t-1})`` sampled at
+    ``rate_hz`` whose gain at ``cutoff_hz`` is exactly ``1 / sqrt(2)`` (-3 dB), Hz both,
+    ``0 < cutoff_hz <= rate_hz / 2``.
+
+    With ``w = 2 pi cutoff / rate`` and ``b = 2 - cos w``: ``alpha = 1 - (b - sqrt(b^2 - 1))``,
+    the root of ``|alpha / (1 - (1 - alpha) e^{-jw})|^2 = 1/2`` in (0, 1). (The backward-Euler
+    form ``dt / (dt + 1 / (2 pi f))`` is -3 dB only for ``f << rate``: -3.9 dB at 4 Hz on 50 Hz.)"""
+    rate = checks.positive("rate_hz", rate_hz)
+    f = checks.positive("cutoff_hz", cutoff_hz)
+    if not (math.isfinite(rate) and f <= rate / 2.0):
+        raise ValueError(f"cutoff_hz must be in (0, rate_hz / 2 = {rate / 2:g}], got {cutoff_hz}")
+    b = 2.0 - math.cos(2.0 * math.pi * f / rate)
+    return 1.0 - (b - math.sqrt(b * b - 1.0))
 
 
 def band_pass_coefficients(low_hz: float, high_hz: float, rate_hz: float) -> tuple[float, float]:

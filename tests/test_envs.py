@@ -483,10 +483,10 @@ def test_the_action_filter_low_passes_the_set_points_and_observes_its_state():
     ``alpha``, ``1 - (1 - alpha)^2``, ... of ``action_scale``; the filter's state is the
     observation's ``filtered_action`` part (the policy stays Markov), reset to 0; off, the
     layout and the set points are the unfiltered ones."""
-    import math as _m
+    from propgc_env.filters import low_pass_alpha
     env = gym.make(HUMANOID_BALANCE_ID, action_filter_hz=2.0)
     u = env.unwrapped
-    alpha = u.dt / (u.dt + 1.0 / (2.0 * _m.pi * 2.0))
+    alpha = low_pass_alpha(2.0, 1.0 / u.dt)
     s = u._obs_slices["filtered_action"]
     obs, _ = env.reset(seed=0)
     np.testing.assert_array_equal(obs[s], 0.0)
@@ -505,6 +505,27 @@ def test_the_action_filter_low_passes_the_set_points_and_observes_its_state():
     for bad in (0.0, -1.0, 30.0, float("nan")):
         with pytest.raises(ValueError, match="action_filter_hz"):
             gym.make(HUMANOID_BALANCE_ID, action_filter_hz=bad)
+
+
+@pytest.mark.parametrize("cutoff", [1.0, 4.0, 12.5, 25.0])
+def test_the_action_filters_gain_at_its_cutoff_is_minus_3_db(cutoff):
+    """Issue 19: the env's action filter at 50 Hz, driven by a sine at its cutoff (up to the
+    Nyquist rate), has a steady-state gain of -3 dB within 0.1 dB (measured on the filter's
+    recursion, not its formula)."""
+    from propgc_env.filters import low_pass_alpha
+    alpha, n = low_pass_alpha(cutoff, 50.0), 4000
+    x = np.cos(2 * np.pi * cutoff * np.arange(n) / 50.0)        # amplitude 1 as sampled, the Nyquist rate too
+    y = np.zeros(n)
+    for t in range(1, n):
+        y[t] = y[t - 1] + alpha * (x[t] - y[t - 1])
+    tail = slice(n // 2, n)
+    fit = np.linalg.lstsq(np.stack([np.cos(2 * np.pi * cutoff * np.arange(n)[tail] / 50.0),
+                                    np.sin(2 * np.pi * cutoff * np.arange(n)[tail] / 50.0)], 1), y[tail], rcond=None)[0] \
+        if cutoff < 25.0 else np.array([np.abs(y[tail]).max(), 0.0])
+    gain_db = 20 * np.log10(np.hypot(*fit))
+    assert abs(gain_db + 3.0103) < 0.1
+    with pytest.raises(ValueError, match="cutoff_hz"):
+        low_pass_alpha(25.1, 50.0)
 
 
 @pytest.mark.parametrize("field", ["qvel", "qpos"])

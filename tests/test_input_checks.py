@@ -505,3 +505,28 @@ def test_boundscheck_turns_an_out_of_bounds_write_into_an_index_error(tmp_path):
         """, env={"NUMBA_BOUNDSCHECK": "1", "NUMBA_CACHE_DIR": cache})
     assert res.returncode == 0, res.stderr[-2000:]
     assert res.stdout.startswith("IndexError"), res.stdout
+
+
+def test_the_cli_refuses_a_robot_that_cannot_stand_and_an_unwritable_out_in_one_line(tmp_path, capsys):
+    """Issue 17's audit: `propgc reproduce table1 --robot gym_humanoid` exited 0 with a Table I in
+    which no fault changed anything (the env refuses that robot); `--out` on an unwritable path
+    printed a traceback. Both are now one line on stderr and exit status 1, with nothing written."""
+    from propgc_env.cli import main
+    out = tmp_path / "out"
+    assert main(["reproduce", "table1", "--robot", "gym_humanoid", "--quick", "--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("propgc reproduce: robot 'gym_humanoid' does not stand") and "\n" not in err
+    assert not out.exists()
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["reproduce", "table1", "--quick", "--out", str(blocker / "x")]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("propgc reproduce: --out") and "\n" not in err
+
+
+def test_train_refuses_a_seed_out_of_range_before_writing_anything(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "agents.train", "--n-timesteps", "100", "--seed", "-1",
+                           "--out", str(tmp_path / "run")], capture_output=True, text=True, timeout=120,
+                          cwd=Path(__file__).resolve().parents[1])
+    assert proc.returncode == 2 and "--seed must be in [0, 2**32 - 1]" in proc.stderr
+    assert not (tmp_path / "run").exists()

@@ -21,7 +21,7 @@ from gymnasium.error import ResetNeeded
 from gymnasium.utils import EzPickle
 from numba import njit
 
-from .. import gains, robots, sim
+from .. import filters, gains, robots, sim
 from ..controller import ESTIMATORS, Backbone
 from ..standing import stand
 from ..estimation import DEFAULT_BLEND_WEIGHT
@@ -289,7 +289,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `backbone_hz` | **int** | `200` | backbone (estimator + tau_gc) rate, Hz, >= 200, divides the physics rate (1 / `timestep`) |
     | `policy_hz` | **int** | `50` | policy rate, Hz, 25-50, divides `backbone_hz` |
     | `action_scale` | **float** | `0.15` | set-point offset at a = ±1, rad |
-    | `action_filter_hz` | **float / None** | `None` | first-order low-pass of the action at the policy rate, Hz, `0 < f <= policy_hz / 2`: the set points follow `y += alpha (a - y)`, `alpha = dt / (dt + 1 / (2 pi f))`; its state is observed (`filtered_action`); None: off (`y = a`) |
+    | `action_filter_hz` | **float / None** | `None` | first-order low-pass of the action at the policy rate, Hz, `0 < f <= policy_hz / 2`: the set points follow `y += alpha (a - y)`, `alpha` such that the gain at `f` is -3 dB exactly (`filters.low_pass_alpha`); its state is observed (`filtered_action`); None: off (`y = a`) |
     | `action_groups` | **tuple[str]** | `("legs", "torso")` | joint groups the policy drives (add `"arms"` for the arms); a bare string is an error |
     | `compliant_groups` | **tuple[str] / None** | `None` | groups under impedance (None: the action groups); the others keep the stiff gains |
     | `gain_rule` | **str** | v4-v1: `"dynamics"`; v0: `"ratios"` | compliant gains from the robot's dynamics, or `"ratios"` of its stiff gains (see Gains) |
@@ -547,7 +547,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._kpq = self.kp * self._q_des
         self._action, self._prev_action, self._filtered = np.zeros(n_a), np.zeros(n_a), np.zeros(n_a)
         f = self.config.action_filter_hz
-        self._filter_alpha = 1.0 if f is None else self.dt / (self.dt + 1.0 / (2.0 * math.pi * f))
+        self._filter_alpha = 1.0 if f is None else filters.low_pass_alpha(f, 1.0 / self.dt)
         self._terms = np.zeros(len(REWARD_TERMS))
         self._obs = np.zeros(n_obs, dtype=np.float32)
         self._noise = np.zeros(n_obs if self._noise_std.size else 0)
