@@ -116,8 +116,9 @@ class StudyConfig:
                              "(use the fields 'backbones' and 'train_scenario')")
 
     def trials(self) -> list[dict[str, Any]]:
-        """One cell per (backbone, seed), backbone-major."""
-        return [{"backbone": b, "seed": s, "name": f"{b}_s{s}"} for b in self.backbones for s in self.seeds]
+        """One cell per (backbone, seed), seed-major: every backbone's first seed runs before any
+        second seed, so a study cut short (and resumed later) holds every backbone."""
+        return [{"backbone": b, "seed": s, "name": f"{b}_s{s}"} for s in self.seeds for b in self.backbones]
 
     def path(self, p: str) -> Path:
         """``p`` read from the checkout when relative."""
