@@ -1,4 +1,6 @@
 # Issue 19's selection study, arm `filter`: zero + the env's first-order action filter at 4 Hz (its state observed).
+# Trained before the filter was made exactly -3 dB at its cutoff (filters.low_pass_alpha): with the
+# backward-Euler alpha of then (0.335) its -3 dB point was 3.3 Hz.
 # Every arm: v4, proportional_blend, seed 0, 500k steps on the `train` scenario, scored on 30
 # *validation* episodes of the same `train` mixture (reset seeds 50000 + i: neither the training
 # envs' seeds 0-31 and 10000+ nor the evaluation suites' 20000+). The arms differ only in the lines
