@@ -122,7 +122,11 @@ def report(paths: Sequence[str | Path]) -> str:
     lines = ["# Selection study (issue 19)", "",
              "Validation episodes of the training mixture; every arm's study file is in "
              "`configs/studies/selection/`. Rerun: `bash configs/studies/selection/run.sh`.", "",
-             table(rows), "", f"**Rule** (agents/selection.py): {why}.", "",
+             table(rows), "",
+             "One training seed per arm (a screen, not a study: differences of a few falls in 30 episodes are noise). "
+             "Chatter and power above 5 Hz are of the policy's action a_t, before the env's action filter where an "
+             "arm has one (the set points it applies move less).", "",
+             f"**Rule** (agents/selection.py): {why}.", "",
              f"**Picked:** {pick if pick else 'none'}."]
     if missing:
         lines += ["", f"Arms without scores yet: {', '.join(missing)}."]
