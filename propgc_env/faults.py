@@ -564,3 +564,84 @@ def paper_case(name: str, right_index: int = 0) -> FaultChain:
     if name not in cases:
         raise ValueError(f"unknown paper case {name!r}; known cases: {list(PAPER_CASES)}")
     return FaultChain(cases[name]())
+
+
+# ---- faults as numbers: the env's privileged encoding, the sensors' ranges, descriptions ----------
+
+FAULT_ENCODING = (
+    # (fault class, ((column name, value of the fault f given W = M g and WL = W * TORQUE_LENGTH), ...))
+    (UniformNoise, (("uniform_force_pp", lambda f, W, WL: f.force_pp / W),
+                    ("uniform_torque_pp", lambda f, W, WL: f.torque_pp / WL))),
+    (GaussianNoise, (("gaussian_force_std", lambda f, W, WL: f.force_std / W),
+                     ("gaussian_torque_std", lambda f, W, WL: f.torque_std / WL))),
+    (Rotation, (("rotation_roll", lambda f, W, WL: f.roll), ("rotation_pitch", lambda f, W, WL: f.pitch),
+                ("rotation_yaw", lambda f, W, WL: f.yaw))),
+    (Scale, (("scale", lambda f, W, WL: f.factor),)),
+    (Bias, tuple((f"bias_f{a}", lambda f, W, WL, k=k: f.force[k] / W) for k, a in enumerate("xyz"))
+     + tuple((f"bias_t{a}", lambda f, W, WL, k=k: f.torque[k] / WL) for k, a in enumerate("xyz"))),
+    (Dropout, (("dropout_probability", lambda f, W, WL: f.probability),)),
+    (Latency, (("latency_samples", lambda f, W, WL: f.samples / 10.0),)),
+    (Saturation, (("saturation_force", lambda f, W, WL: W / f.force_limit),
+                  ("saturation_torque", lambda f, W, WL: WL / f.torque_limit))),
+)
+"""The faults as numbers (the env's privileged observation), one definition: per fault kind its
+columns and how each is computed (scaled by the weight ``W``, N, and ``WL = W * length``, N·m).
+Repeated faults of one kind add their values, except the columns of :data:`MULTIPLIED`, which
+multiply (and are encoded minus 1)."""
+
+MULTIPLIED = ("scale",)
+"""Fault columns that compose by product (a scale on a scale), observed as ``product - 1``."""
+
+FAULT_PARAMS = tuple(name for _, columns in FAULT_ENCODING for name, _ in columns)
+"""Per-sensor layout of the privileged fault parameters (see the manual's Observation table),
+derived from :data:`FAULT_ENCODING`."""
+
+
+def encode_faults(faults: Sequence[SensorFault], m: int, weight: float, torque_weight: float) -> np.ndarray:
+    """(m, len(FAULT_PARAMS)) the per-sensor fault parameters of ``faults`` in the layout of
+    :data:`FAULT_PARAMS`: forces over ``weight`` (N), torques over ``torque_weight`` (N·m),
+    angles rad, latency samples / 10, saturation as weight / limit; zero (scale: 0, i.e. x1)
+    where a sensor has no fault of a kind."""
+    col = {name: i for i, name in enumerate(FAULT_PARAMS)}
+    product = [col[name] for name in MULTIPLIED]
+    v = np.zeros((m, len(FAULT_PARAMS)))
+    v[:, product] = 1.0
+    for f in faults:
+        rows = slice(None) if f.sensors is None else list(f.sensors)
+        for kind, columns in FAULT_ENCODING:
+            if isinstance(f, kind):
+                for name, value in columns:
+                    if name in MULTIPLIED:
+                        v[rows, col[name]] *= value(f, weight, torque_weight)
+                    else:
+                        v[rows, col[name]] += value(f, weight, torque_weight)
+    v[:, product] -= 1.0
+    return v
+
+
+def sensor_ranges(faults: Sequence[SensorFault], m: int) -> tuple[np.ndarray, np.ndarray]:
+    """(m,) force and torque ranges of the F/T sensors, N and N·m: a saturation fault is a sensor
+    whose range is its limit, and a controller knows its sensors' ranges; inf elsewhere."""
+    f_lim, t_lim = np.full(m, np.inf), np.full(m, np.inf)
+    for f in faults:
+        if isinstance(f, Saturation):
+            rows = slice(None) if f.sensors is None else list(f.sensors)
+            f_lim[rows] = np.minimum(f_lim[rows], f.force_limit)
+            t_lim[rows] = np.minimum(t_lim[rows], f.torque_limit)
+    return f_lim, t_lim
+
+
+def describe_fault(f: SensorFault) -> str:
+    """A short, deterministic description of a fault: ``kind(param=value, ...)``."""
+    kind = next(k for k, c in FAULT_KINDS.items() if type(f) is c)
+    parts = []
+    for fl in fields(f):
+        if not fl.init:
+            continue
+        v = getattr(f, fl.name)
+        if isinstance(v, np.ndarray):
+            v = "[" + ", ".join(f"{x:.4g}" for x in v) + "]"
+        elif isinstance(v, float):
+            v = f"{v:.4g}"
+        parts.append(f"{fl.name}={v}")
+    return f"{kind}({', '.join(parts)})"

@@ -456,7 +456,8 @@ def test_the_privileged_fault_layout_is_one_table_every_kind_is_in_it_and_each_c
     """FAULT_ENCODING (issue 17): every fault kind the scenarios can draw has its columns; the
     layout, the slices and each column's value follow from it. One fault per episode, scaled
     as the table says, is read back at its named column of its sensor."""
-    from propgc_env.envs.humanoid_balance import FAULT_ENCODING, FAULT_PARAMS, MULTIPLIED, structure_slices
+    from propgc_env.envs.humanoid_balance import structure_slices
+    from propgc_env.faults import FAULT_ENCODING, FAULT_PARAMS, MULTIPLIED
     from propgc_env.faults import Bias, Scale
 
     assert {kind for kind, _ in FAULT_ENCODING} == set(FAULT_KINDS.values())

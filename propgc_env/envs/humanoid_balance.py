@@ -9,7 +9,7 @@ from __future__ import annotations
 import copy
 import warnings
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -26,8 +26,7 @@ from ..controller import ESTIMATORS, Backbone
 from ..standing import stand
 from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO
-from ..faults import (FAULT_KINDS, Bias, Dropout, FaultChain, GaussianNoise, Latency, Rotation, Saturation, Scale,
-                      SensorFault, UniformNoise)
+from ..faults import FAULT_PARAMS, FaultChain, describe_fault, encode_faults, sensor_ranges
 from ..impedance import impedance_torque, impedance_unchecked
 from ..robots.base import Robot
 from . import overlays
@@ -42,33 +41,6 @@ SETTLE_SECONDS = 3.0
 
 LOAD_SCALE, PUSH_SCALE = 10.0, 100.0
 """Privileged loads (kg) and push forces (N) are divided by these."""
-
-FAULT_ENCODING = (
-    # (fault class, ((column name, value of the fault f given W = M g and WL = W * TORQUE_LENGTH), ...))
-    (UniformNoise, (("uniform_force_pp", lambda f, W, WL: f.force_pp / W),
-                    ("uniform_torque_pp", lambda f, W, WL: f.torque_pp / WL))),
-    (GaussianNoise, (("gaussian_force_std", lambda f, W, WL: f.force_std / W),
-                     ("gaussian_torque_std", lambda f, W, WL: f.torque_std / WL))),
-    (Rotation, (("rotation_roll", lambda f, W, WL: f.roll), ("rotation_pitch", lambda f, W, WL: f.pitch),
-                ("rotation_yaw", lambda f, W, WL: f.yaw))),
-    (Scale, (("scale", lambda f, W, WL: f.factor),)),
-    (Bias, tuple((f"bias_f{a}", lambda f, W, WL, k=k: f.force[k] / W) for k, a in enumerate("xyz"))
-     + tuple((f"bias_t{a}", lambda f, W, WL, k=k: f.torque[k] / WL) for k, a in enumerate("xyz"))),
-    (Dropout, (("dropout_probability", lambda f, W, WL: f.probability),)),
-    (Latency, (("latency_samples", lambda f, W, WL: f.samples / 10.0),)),
-    (Saturation, (("saturation_force", lambda f, W, WL: W / f.force_limit),
-                  ("saturation_torque", lambda f, W, WL: WL / f.torque_limit))),
-)
-"""The privileged fault parameters, one definition: per fault kind its columns and how each is
-computed (scaled by the weight ``W`` and ``W * TORQUE_LENGTH``). Repeated faults of one kind add
-their values, except the columns of :data:`MULTIPLIED`, which multiply (and are observed minus 1)."""
-
-MULTIPLIED = ("scale",)
-"""Fault columns that compose by product (a scale on a scale), observed as ``product - 1``."""
-
-FAULT_PARAMS = tuple(name for _, columns in FAULT_ENCODING for name, _ in columns)
-"""Per-sensor layout of the privileged fault parameters (see the manual's Observation table),
-derived from :data:`FAULT_ENCODING`."""
 
 
 def structure_slices(structure: dict[str, int]) -> dict[str, slice]:
@@ -590,7 +562,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
 
         fault_seed, noise_seed = rng.integers(0, 2 ** 63 - 1, size=2)
         self.backbone.faults = FaultChain(ep.faults)
-        self.backbone.set_sensor_limits(*_sensor_ranges(ep.faults, self._m))
+        self.backbone.set_sensor_limits(*sensor_ranges(ep.faults, self._m))
         self.backbone.reset(np.random.default_rng(int(fault_seed)), d)
         self._noise_rng = np.random.default_rng(int(noise_seed))
 
@@ -809,30 +781,17 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
 
     def _episode_constants(self, ep: Episode) -> None:
         """What stays fixed through the episode: the privileged observation's ``mass_error`` and
-        ``faults`` parts (per sensor in the layout of :data:`FAULT_PARAMS`, scaled) and the
+        ``faults`` parts (per sensor in the layout of :data:`propgc_env.faults.FAULT_PARAMS`, scaled by
+        :func:`propgc_env.faults.encode_faults`) and the
         fault descriptions of ``info``."""
         faults = ep.faults
-        W, WL = self._weight, self._weight * TORQUE_LENGTH
-        col = {name: i for i, name in enumerate(FAULT_PARAMS)}
-        product = [col[name] for name in MULTIPLIED]
-        v = np.zeros((self._m, len(FAULT_PARAMS)))
-        v[:, product] = 1.0
-        for f in faults:
-            rows = slice(None) if f.sensors is None else list(f.sensors)
-            for kind, columns in FAULT_ENCODING:
-                if isinstance(f, kind):
-                    for name, value in columns:
-                        if name in MULTIPLIED:
-                            v[rows, col[name]] *= value(f, W, WL)
-                        else:
-                            v[rows, col[name]] += value(f, W, WL)
-        v[:, product] -= 1.0
+        v = encode_faults(faults, self._m, self._weight, self._weight * TORQUE_LENGTH)
         s, p = self._priv_slices, self._privileged
         p[s["mass_error"]] = ep.mass_factor[1:] - 1.0
         p[s["faults"]] = v.ravel()
         constant = slice(s["mass_error"].start, None)
         np.clip(p[constant], -OBS_CLIP, OBS_CLIP, out=p[constant])
-        self._fault_names = tuple(_describe(f) for f in faults)
+        self._fault_names = tuple(describe_fault(f) for f in faults)
 
     def _reward_terms(self) -> dict[str, float]:
         """The reward terms of the manual's Reward table, from the state at the end of the step
@@ -962,31 +921,3 @@ def _command(a, act_idx, q_nom, scale, kp, tau_gc, action, prev_action, q_des, k
         kpq[i] = kp[i] * q_des[i]
         ctrl[i] = kpq[i] + tau_gc[i]
     return True
-
-
-def _sensor_ranges(faults, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """(m,) force and torque ranges of the F/T sensors, N and N·m: a saturation fault is a sensor
-    whose range is its limit, and a controller knows its sensors' ranges; inf elsewhere."""
-    f_lim, t_lim = np.full(m, np.inf), np.full(m, np.inf)
-    for f in faults:
-        if isinstance(f, Saturation):
-            rows = slice(None) if f.sensors is None else list(f.sensors)
-            f_lim[rows] = np.minimum(f_lim[rows], f.force_limit)
-            t_lim[rows] = np.minimum(t_lim[rows], f.torque_limit)
-    return f_lim, t_lim
-
-
-def _describe(f: SensorFault) -> str:
-    """A short, deterministic description of a fault: ``kind(param=value, ...)``."""
-    kind = next(k for k, c in FAULT_KINDS.items() if type(f) is c)
-    parts = []
-    for fl in fields(f):
-        if not fl.init:
-            continue
-        v = getattr(f, fl.name)
-        if isinstance(v, np.ndarray):
-            v = "[" + ", ".join(f"{x:.4g}" for x in v) + "]"
-        elif isinstance(v, float):
-            v = f"{v:.4g}"
-        parts.append(f"{fl.name}={v}")
-    return f"{kind}({', '.join(parts)})"
