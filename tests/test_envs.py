@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import re
 import warnings
 
 os.environ.setdefault("MUJOCO_GL", "egl")          # headless rendering (before any GL context)
@@ -542,3 +543,29 @@ def test_a_nan_state_ends_the_episode_instead_of_mujocos_silent_reset(field):
     env.reset(seed=0)                                 # a new episode starts clean
     _, _, terminated, _, _ = env.step(np.zeros(env.action_space.shape, np.float32))
     assert not terminated
+
+
+def test_step_and_reset_after_close_raise_and_closing_twice_is_fine():
+    """Issue 17's audit: ``step`` after ``close`` returned a reward."""
+    env = gym.make(HUMANOID_BALANCE_ID)
+    env.reset(seed=0)
+    env.close()
+    env.close()
+    for call in (lambda: env.step(np.zeros(env.action_space.shape)), lambda: env.reset(seed=0)):
+        with pytest.raises(RuntimeError, match="after close"):
+            call()
+
+
+@pytest.mark.parametrize("bad, match", [
+    (lambda n: np.zeros(n, dtype=complex), "real numbers, got dtype complex"),
+    (lambda n: np.zeros(n, dtype=bool), "real numbers, got dtype bool"),
+    (lambda n: np.ma.masked_array(np.zeros(n), mask=np.zeros(n, dtype=bool)), "masked array"),
+    (lambda n: np.array(["0"] * n), "real numbers, got dtype <U1"),
+])
+def test_complex_boolean_masked_or_text_actions_are_refused(bad, match):
+    """Issue 17's audit: such actions were accepted, dropping an imaginary part or a mask."""
+    env = gym.make(HUMANOID_BALANCE_ID).unwrapped
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=re.escape(match)):
+        env.step(bad(env.action_space.shape[0]))
+    env.step(np.zeros(env.action_space.shape[0], dtype=np.int64))     # integers are real numbers

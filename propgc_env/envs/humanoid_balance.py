@@ -504,6 +504,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._divergence = [d.warning[w] for w in _DIVERGENCE_WARNINGS]    # live views
         self._tau_gc = self.backbone.tau_gc               # held by the backbone (a view)
         # episode state (set by reset; None: reset() not called yet)
+        self._closed = False
         self._episode: Episode | None = None
         self._events: list[int] = []
         self._event_i = self._step_i = self._steps = 0
@@ -531,6 +532,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     # ------------------------------------------------------------------ Gymnasium API
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if self._closed:
+            raise RuntimeError("reset() after close(): the env is closed; make a new one")
         super().reset(seed=seed)
         rng = self.np_random
         m, d, std = self.model, self.data, self._standing
@@ -587,9 +590,16 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         return obs, info
 
     def step(self, action):
+        if self._closed:
+            raise RuntimeError("step() after close(): the env is closed; make a new one")
         if self._episode is None:
             raise ResetNeeded("call reset() before step(): the env has no episode yet")
-        a = np.asarray(action, dtype=np.float64)
+        if np.ma.isMaskedArray(action):
+            raise ValueError("action must be a plain array of real numbers, got a masked array")
+        a = np.asarray(action)
+        if a.dtype.kind not in "fiu":                    # a bool, complex or object action is not an action
+            raise ValueError(f"action must hold real numbers, got dtype {a.dtype}")
+        a = a.astype(np.float64, copy=False)
         if a.shape != self._action.shape:
             raise ValueError(f"action must have shape {self._action.shape}, got {a.shape}")
         if not _command(a, self._act_idx, self._q_nom, self.config.action_scale, self.kp, self._tau_gc,
@@ -646,6 +656,9 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
                 + overlays.foot_markers(d.site_xpos[self._idx.site], F_read @ R.T, bb.latest().F))
 
     def close(self):
+        """Close the renderer; the env is then closed: ``step`` and ``reset`` raise ``RuntimeError``
+        (closing twice is fine)."""
+        self._closed = True
         if self.mujoco_renderer is not None:
             self.mujoco_renderer.close()
             self.mujoco_renderer = None
