@@ -93,11 +93,14 @@ def probability(name: str, value: Any) -> float:
     return value
 
 
-def interval(name: str, value: Any, low: float = -math.inf) -> tuple[float, float]:
-    """``value`` as a finite ``(lo, hi)`` with ``low <= lo <= hi``."""
+def interval(name: str, value: Any, low: float = -math.inf, bound: Bound | None = None) -> tuple[float, float]:
+    """``value`` as a finite ``(lo, hi)`` with ``low <= lo <= hi`` (and ``hi <= bound.limit``
+    with a physical ``bound``)."""
     lo, hi = (float(v) for v in value)
     if not (math.isfinite(lo) and math.isfinite(hi) and low <= lo <= hi):
         raise ValueError(f"{name} must be a finite [lo, hi] with {low} <= lo <= hi, got {list(value)}")
+    if bound is not None and hi > bound.limit:
+        raise ValueError(f"{name} must stay within {bound}, got {list(value)}")
     return lo, hi
 
 

@@ -64,6 +64,10 @@ def test_an_alias_bomb_is_refused_at_once_with_a_short_message(tmp_path):
      f"at most {MAX_LIST} entries"),
     ("faults:\n  - {kind: dropout, params: {probability: 0.1, value: [" + ", ".join(["zero"] * (MAX_LIST + 1)) + "]}}\n",
      "faults[0].params.value", f"1 to {MAX_LIST} strings"),
+    # was accepted and failed only at reset, naming no field (issue 17's audit)
+    ("loads: {probability: 1.0, mass_range: [0.0, 1.0e+300]}\n", "loads.mass_range", "within 1e+06 kg"),
+    ("loads: {probability: 1.0, levels: [1.0e+300]}\n", "loads.levels", "[0, 1e+06 kg]"),
+    ("pushes: {probability: 1.0, force_range: [0.0, 1.0e+300]}\n", "pushes.force_range", "within 1e+09 N"),
 ])
 def test_sizes_and_counts_are_bounded_at_load_with_the_bound_in_the_message(tmp_path, text, field, bound):
     with pytest.raises(ScenarioError) as info:

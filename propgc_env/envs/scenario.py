@@ -132,9 +132,9 @@ class LoadConfig:
         checks.probability("field 'probability'", self.probability)
         if not self.attach or any(a not in ATTACH_POINTS for a in self.attach):
             raise ValueError(f"field 'attach' must list some of {list(ATTACH_POINTS)}, got {excerpt(list(self.attach))}")
-        checks.interval("field 'mass_range'", self.mass_range, low=0.0)
+        checks.interval("field 'mass_range'", self.mass_range, low=0.0, bound=checks.MASS)
         for m in self.levels:
-            checks.non_negative("field 'levels' (masses)", m)
+            checks.at_most("field 'levels' (masses)", m, checks.MASS)
         _count_range("field 'n_steps'", self.n_steps)
         checks.interval("field 't_range'", self.t_range)
 
@@ -165,7 +165,7 @@ class PushConfig:
     def __post_init__(self) -> None:
         checks.probability("field 'probability'", self.probability)
         _count_range("field 'n'", self.n)
-        checks.interval("field 'force_range'", self.force_range, low=0.0)
+        checks.interval("field 'force_range'", self.force_range, low=0.0, bound=checks.FORCE)
         checks.interval("field 'duration_range'", self.duration_range, low=1e-6)
         checks.interval("field 't_range'", self.t_range)
         checks.interval("field 'azimuth_range'", self.azimuth_range)
