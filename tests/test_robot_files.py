@@ -399,3 +399,20 @@ def test_a_robot_files_env_timestep_is_the_default_envs_physics_step(tmp_path):
     assert gym.make(HUMANOID_BALANCE_ID, robot=str(fine)).unwrapped.model.opt.timestep == 0.0025
     assert gym.make(HUMANOID_BALANCE_V3_ID, robot=str(fine)).unwrapped.model.opt.timestep == 0.005
     assert gym.make(HUMANOID_BALANCE_ID, robot=str(path)).unwrapped.model.opt.timestep == 0.005
+
+
+@pytest.mark.parametrize("mjcf, what", [("pkg:this/x.xml", "a module, not a package"),
+                                        ("pkg:os.path/x.xml", "not a top-level package name"),
+                                        ("pkg:no_such_package_xyz/x.xml", "not installed")])
+def test_a_pkg_path_finds_the_package_without_running_any_module(tmp_path, mjcf, what):
+    """Issue 17's audit: ``pkg:NAME/...`` imported NAME to find it (the standard library's ``this``
+    printed its poem). Now it is found, never imported; a module or an unknown name is an error."""
+    import subprocess
+    import sys
+    raw = raw_of("gym_humanoid")
+    raw["mjcf"] = mjcf
+    path = write(tmp_path, raw)
+    code = f"from propgc_env import robots\ntry:\n    robots.load({str(path)!r})\nexcept ValueError as e:\n    print('ERR', e)\n"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120).stdout
+    assert "Zen of Python" not in out and "ERR" in out and what in out and "field 'mjcf'" in out
+    assert robots.load(CONFIGS / "gym_humanoid.yaml").config.name == "gym_humanoid"   # pkg:gymnasium/... still resolves

@@ -61,7 +61,7 @@ left passive; a floor plane is added when the model has none.
 from __future__ import annotations
 
 import dataclasses
-import importlib.resources
+import importlib.util
 import math
 import re
 import warnings
@@ -132,13 +132,19 @@ def load_yaml(path: str | Path) -> Robot:
 
 
 def _resolve_mjcf(value: str, path: Path) -> Path:
-    """``pkg:NAME/sub/path.xml`` inside an installed package, else relative to the YAML file."""
+    """``pkg:NAME/sub/path.xml`` inside the installed top-level package ``NAME``, else relative to
+    the YAML file. The package is *found*, not imported (``importlib.util.find_spec`` of a
+    top-level name runs none of its code), so a robot file cannot make the loader run a module."""
     if value.startswith("pkg:"):
         package, _, rest = value[4:].partition("/")
-        try:
-            return Path(str(importlib.resources.files(package))) / rest
-        except (ModuleNotFoundError, ValueError, TypeError) as e:
-            raise RobotFileError(f"{path}: field 'mjcf': package {package!r} is not installed") from e
+        if not package.isidentifier():
+            raise RobotFileError(f"{path}: field 'mjcf': {package!r} is not a top-level package name")
+        spec = importlib.util.find_spec(package)
+        if spec is None:
+            raise RobotFileError(f"{path}: field 'mjcf': package {package!r} is not installed")
+        if not spec.submodule_search_locations:
+            raise RobotFileError(f"{path}: field 'mjcf': {package!r} is a module, not a package with files")
+        return Path(list(spec.submodule_search_locations)[0]) / rest
     return (path.parent / value).resolve()
 
 
