@@ -132,13 +132,29 @@ class CapsPPO(PPO):
             raise ValueError(f"CapsPPO needs a Box observation space, got {type(self.observation_space).__name__} "
                              f"(a Dict observation would need its policy part perturbed alone: not supported)")
         if not isinstance(self.action_space, spaces.Box):
-            raise ValueError(f"CapsPPO needs a Box action space (a continuous action mean), got {type(self.action_space).__name__}")
+            raise ValueError(f"CapsPPO needs a Box action space (a continuous action mean), "
+                             f"got {type(self.action_space).__name__}")
         self.rollout_buffer_class = CapsRolloutBuffer  # not saved (below): set again on load
         super()._setup_model()
 
     def _excluded_save_params(self) -> list[str]:
         # The zip then loads as a plain PPO (agents.evaluate) without importing this module's buffer.
         return [*super()._excluded_save_params(), "rollout_buffer_class"]
+
+    def _add_caps(self, loss: th.Tensor, rollout_data: CapsRolloutSamples, caps_temporal: list[float],
+                  caps_spatial: list[float]) -> th.Tensor:
+        """The CAPS lines of :meth:`train`: ``loss`` plus the weighted CAPS terms of a minibatch (their unweighted
+        values appended to ``caps_temporal`` and ``caps_spatial``)."""
+        temporal, spatial = caps_terms(self.policy, rollout_data.observations, rollout_data.has_next,  # CAPS
+                                       rollout_data.next_observations, self.caps_sigma)
+        caps_temporal.append(temporal.item())  # CAPS
+        if self.caps_temporal > 0:  # CAPS
+            loss = loss + self.caps_temporal * temporal  # CAPS
+        if spatial is not None:  # CAPS
+            caps_spatial.append(spatial.item())  # CAPS
+            if self.caps_spatial > 0:  # CAPS
+                loss = loss + self.caps_spatial * spatial  # CAPS
+        return loss
 
     def train(self) -> None:
         """PPO's update (SB3 2.9.2 ``PPO.train``) with the weighted CAPS terms added to each minibatch's loss."""
@@ -210,15 +226,7 @@ class CapsPPO(PPO):
 
                 loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
 
-                temporal, spatial = caps_terms(self.policy, rollout_data.observations, rollout_data.has_next,  # CAPS
-                                               rollout_data.next_observations, self.caps_sigma)
-                caps_temporal.append(temporal.item())  # CAPS
-                if self.caps_temporal > 0:  # CAPS
-                    loss = loss + self.caps_temporal * temporal  # CAPS
-                if spatial is not None:  # CAPS
-                    caps_spatial.append(spatial.item())  # CAPS
-                    if self.caps_spatial > 0:  # CAPS
-                        loss = loss + self.caps_spatial * spatial  # CAPS
+                loss = self._add_caps(loss, rollout_data, caps_temporal, caps_spatial)  # CAPS
 
                 # Calculate approximate form of reverse KL Divergence for early stopping
                 # see issue #417: https://github.com/DLR-RM/stable-baselines3/issues/417

@@ -257,7 +257,8 @@ class TrainConfig:
             name = next(k for k, v in caps.items() if v > 0)
             raise ValueError(f"{where}: field {name!r} (CAPS) applies to ppo only, not {self.algo}")
         if self.caps_spatial > 0 and self.caps_sigma == 0:
-            raise ValueError(f"{where}: field 'caps_sigma' must be > 0 when caps_spatial > 0 (without noise the spatial term is 0)")
+            raise ValueError(f"{where}: field 'caps_sigma' must be > 0 when caps_spatial > 0 "
+                             f"(without noise the spatial term is 0)")
         act = self.policy_kwargs.get("activation_fn")
         if act is not None and (not isinstance(act, str) or act.lower() not in ACTIVATIONS):
             raise ValueError(f"{where}: field 'policy_kwargs.activation_fn' must be one of {tuple(ACTIVATIONS)}, got {act!r}")
@@ -495,7 +496,7 @@ def _is_float(text: str) -> bool:
     return True
 
 
-def _check(value: Any, tp: Any, where: str) -> Any:
+def _check(value: Any, tp: Any, where: str) -> Any:  # noqa: C901 (one flat branch per annotation kind: a dispatch table)
     """``value`` if it has type ``tp`` (ints widen to float), else ``ValueError`` naming ``where``."""
     origin = typing.get_origin(tp)
     if tp is Any:

@@ -91,7 +91,8 @@ def resolve_vec(vec: str, env_id: str, n_envs: int) -> str:
     return "batched" if n_envs > 2 and has_batched_env(env_id) else "subproc"
 
 
-def make_env(env_id: str, rank: int, seed: int, env_kwargs: dict[str, Any], render_mode: str | None = None) -> Callable[[], gym.Env]:
+def make_env(env_id: str, rank: int, seed: int, env_kwargs: dict[str, Any],
+             render_mode: str | None = None) -> Callable[[], gym.Env]:
     """A thunk building env number ``rank``: :func:`build_env` -> ``Monitor``.
 
     ``Monitor`` sits directly on the env so ``info["episode"]`` holds the raw return and length

@@ -249,7 +249,8 @@ def run_episodes(venv, policy: Policy, episodes: int, seed: int, frames: list[np
                     stats.posture_rms.append(float(np.sqrt(posture_sq / steps)))
                 if box:
                     stats.chatter.append(chatter(np.asarray(actions)))
-                    stats.high_freq_power.append(high_freq_power(np.asarray(actions), rate_hz) if rate_hz > 0 else float("nan"))
+                    stats.high_freq_power.append(high_freq_power(np.asarray(actions), rate_hz)
+                                                 if rate_hz > 0 else float("nan"))
                 break
             if record:
                 frames.append(venv.get_images()[0])
@@ -287,14 +288,15 @@ def compare(policy: dict[str, Any], baseline: dict[str, Any]) -> dict[str, Any]:
         if key in policy and key in baseline:
             out[key] = float(policy[key] - baseline[key])
     if "posture_rms" in out:
-        out["posture_rms_ratio"] = float(policy["posture_rms"] / baseline["posture_rms"]) if baseline["posture_rms"] else float("nan")
+        out["posture_rms_ratio"] = (float(policy["posture_rms"] / baseline["posture_rms"]) if baseline["posture_rms"]
+                                    else float("nan"))
     return out
 
 
 # ---- one run, one setting -----------------------------------------------------------------------
-def evaluate_run(run_dir: str | Path, episodes: int = 10, env_overrides: dict[str, Any] | None = None, zero_action: bool = False,
-                 seed: int = DEFAULT_SEED, video: Path | None = None, best: bool = False, check_env: bool = True,
-                 vec: str = "dummy", beside_backbone: bool = False) -> dict[str, Any]:
+def evaluate_run(run_dir: str | Path, episodes: int = 10, env_overrides: dict[str, Any] | None = None,
+                 zero_action: bool = False, seed: int = DEFAULT_SEED, video: Path | None = None, best: bool = False,
+                 check_env: bool = True, vec: str = "dummy", beside_backbone: bool = False) -> dict[str, Any]:
     """Score a saved run's policy (and optionally the zero-action backbone) on ``episodes`` episodes;
     with ``video``, the policy's first episode is written to that file (with ``beside_backbone``, the
     same seeded episode under the zero action to its right); ``vec`` as :func:`make_eval_env`'s."""
@@ -414,7 +416,8 @@ def markdown_table(results: dict[str, dict[str, Any]]) -> str:
     per arm the posture RMS, the chatter and the share of the action power above 5 Hz."""
     extra = [f"{arm} {label}" for _, label, _ in SMOOTHNESS for arm in ("policy", "zero-action")]
     lines = [
-        "| setting | policy return | zero-action return | gain (± sem) | policy falls | zero-action falls | policy length | zero-action length | "
+        "| setting | policy return | zero-action return | gain (± sem) | policy falls | zero-action falls "
+        "| policy length | zero-action length | "
         + " | ".join(extra) + " |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | " + " | ".join("---" for _ in extra) + " |",
     ]
@@ -447,8 +450,8 @@ def print_result(result: dict[str, Any], prefix: str = "[evaluate]") -> None:
         print(format_summary("zero-action", result["zero_action"]))
         extra = f" | posture RMS x{g['posture_rms_ratio']:.2f}" if "posture_rms_ratio" in g else ""
         extra += f" | chatter {g['chatter']:+.3f}" if "chatter" in g else ""
-        print(f"{'gain':<12} return {g['mean_return']:+.2f} ± {g['sem_return']:.2f} (paired sem) | fall rate {g['fall_rate']:+.0%}{extra}",
-              flush=True)
+        print(f"{'gain':<12} return {g['mean_return']:+.2f} ± {g['sem_return']:.2f} (paired sem) "
+              f"| fall rate {g['fall_rate']:+.0%}{extra}", flush=True)
 
 
 # ---- where results go ---------------------------------------------------------------------------

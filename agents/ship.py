@@ -45,7 +45,8 @@ class Args:
 
 def _trial_files(study_dir: Path, trial: str) -> tuple[dict[str, Any], dict[str, Any], Path]:
     """(study config, the trial's scores, its run folder); ``ValueError`` saying what is missing."""
-    study_file, scores_file, run_dir = study_dir / "study.yml", study_dir / "scores" / f"{trial}.json", study_dir / "runs" / trial
+    study_file, scores_file, run_dir = (study_dir / "study.yml", study_dir / "scores" / f"{trial}.json",
+                                        study_dir / "runs" / trial)
     for p in (study_file, scores_file, run_dir / "model.zip"):
         if not p.exists():
             raise ValueError(f"{p} is missing: ship a trial of a study that has finished it")

@@ -18,7 +18,8 @@ import numpy as np
 
 from propgc_env.atomic import replacing, write_text
 
-METRICS = (("fall_rate", "falls", "{:.0%}"), ("mean_return", "return", "{:.1f}"), ("posture_rms", "posture RMS (rad)", "{:.4f}"))
+METRICS = (("fall_rate", "falls", "{:.0%}"), ("mean_return", "return", "{:.1f}"),
+           ("posture_rms", "posture RMS (rad)", "{:.4f}"))
 """(score key, column name, format of the mean and the s.e.)."""
 
 PROPORTIONAL = ("proportional_blend", "proportional")
@@ -137,7 +138,8 @@ def _versus(results, suite: str, a: str, b: str) -> str:
     ra, rb = cell(results, a, suite, "policy", "mean_return")[0], cell(results, b, suite, "policy", "mean_return")[0]
     noise = np.hypot(np.nan_to_num(sa), np.nan_to_num(sb))
     if fa == fb:
-        verdict = "the same fall rate; by return " + ("the first is ahead" if ra > rb else "the second is ahead" if rb > ra else "they tie")
+        verdict = "the same fall rate; by return " + ("the first is ahead" if ra > rb
+                                                      else "the second is ahead" if rb > ra else "they tie")
     elif abs(fa - fb) > 2 * noise and noise > 0:
         verdict = ("fewer" if fa < fb else "more") + " falls, by more than twice the combined s.e."
     else:
@@ -250,7 +252,8 @@ def capture_table(results: list[dict[str, Any]], suite: str, ratios: Sequence[fl
     if r.shape != pol.shape or np.isnan(r).any() or (r < 0).any():
         raise ValueError(f"ratios: one per episode of {suite!r} ({len(pol)}), each >= 0 (inf allowed), got {list(ratios)!r}")
     bins = np.where(r == 0.0, 0, 1 + np.searchsorted(CAPTURE_BINS, r, side="right"))
-    lines = ["| strongest push / capture bound | episodes | policy falls (all trials) | backbone-alone falls (all backbones) |",
+    lines = ["| strongest push / capture bound | episodes | policy falls (all trials) "
+             "| backbone-alone falls (all backbones) |",
              "| --- | --- | --- | --- |"]
     for i, label in enumerate(CAPTURE_LABELS):
         k = bins == i

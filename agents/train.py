@@ -146,14 +146,17 @@ class Args:
         if self.n_eval_episodes < 1:
             raise ValueError(f"--n-eval-episodes must be >= 1, got {self.n_eval_episodes}")
         if self.final_eval_episodes < 0:
-            raise ValueError(f"--final-eval-episodes must be >= 0 (0 skips the final evaluation), got {self.final_eval_episodes}")
+            raise ValueError(f"--final-eval-episodes must be >= 0 (0 skips the final evaluation), "
+                             f"got {self.final_eval_episodes}")
         if self.checkpoint_freq < 0:
-            raise ValueError(f"--checkpoint-freq must be >= 0 (0: checkpoints only on a stop and at the end), got {self.checkpoint_freq}")
+            raise ValueError(f"--checkpoint-freq must be >= 0 (0: checkpoints only on a stop and at the end), "
+                             f"got {self.checkpoint_freq}")
         if self.resume is not None and self.overwrite:
             raise ValueError("--resume continues a run and --overwrite replaces it: give one of them")
 
 
-RUNTIME = ("vec", "checkpoint_freq", "final_eval_episodes", "progress_bar", "tensorboard", "torch_threads", "device", "verbose")
+RUNTIME = ("vec", "checkpoint_freq", "final_eval_episodes", "progress_bar", "tensorboard", "torch_threads", "device",
+           "verbose")
 """Args a resumed run may change: they do not change what is trained."""
 NOT_SAVED = ("overwrite", "resume")
 """Args that say how to start, not what the run is (not in args.yml)."""
@@ -351,7 +354,8 @@ def run(plan: Plan) -> Path:
         seed_everything(seed, train_env, eval_env)
         model = _model(args, config, train_env, checkpoint)
         tensorboard = args.tensorboard and _available("tensorboard")
-        logger = make_logger(out, stdout=args.verbose > 0, tensorboard=tensorboard, resume_step=start_step if checkpoint else None)
+        logger = make_logger(out, stdout=args.verbose > 0, tensorboard=tensorboard,
+                             resume_step=start_step if checkpoint else None)
         model.set_logger(logger)
         clock = Clock(float(info.get("wall_time_s", 0.0)))
         stop = GracefulStop()
@@ -451,8 +455,10 @@ def git_commit() -> str | None:
     """HEAD of the checkout holding this file (with ``-dirty`` if it has changes), or None."""
     root = Path(__file__).resolve().parents[1]
     try:
-        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=root, capture_output=True, text=True, timeout=10).stdout.strip()
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10,
+                             check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=root, capture_output=True, text=True,
+                               timeout=10).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return None
     return sha + ("-dirty" if dirty else "") if sha else None
@@ -465,8 +471,8 @@ def _command() -> str | None:
 def _versions() -> dict[str, str]:
     import stable_baselines3
 
-    return {"python": platform.python_version(), "torch": torch.__version__, "stable_baselines3": stable_baselines3.__version__,
-            "gymnasium": gym.__version__, "numpy": np.__version__}
+    return {"python": platform.python_version(), "torch": torch.__version__,
+            "stable_baselines3": stable_baselines3.__version__, "gymnasium": gym.__version__, "numpy": np.__version__}
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -161,8 +161,49 @@ def time_ppo(make, steps: int, env_id: str, n_envs: int = 1, seed: int = 0, in_p
     return model.num_timesteps / wall
 
 
-def main() -> int:
-    """Print the tables; 0, or 1 when the replay check failed (see module docstring)."""
+def ppo_by_env_count(args: argparse.Namespace, configs: dict[str, dict]) -> None:
+    """Print PPO's steps/s (step 3) with each of ``--ppo-envs`` env counts: every config and ``Humanoid-v5``."""
+    makers = {k: (lambda kw=kw: gym.make(args.env_id, **kw)) for k, kw in configs.items()}
+    makers["Humanoid-v5"] = lambda: gym.make("Humanoid-v5")
+    for n_envs in args.ppo_envs:
+        ppo = {k: [] for k in makers}
+        for _ in range(args.ppo_repeats):      # interleaved, like the steps above
+            for k, make in makers.items():
+                ppo[k].append(time_ppo(make, args.ppo_steps, args.env_id, n_envs))
+        print(f"\nPPO, {n_envs} env{'s' if n_envs > 1 else ''}, {args.ppo_steps} steps, torch 1 thread "
+              f"(steps/s, fastest of {args.ppo_repeats}; runs):")
+        for k, runs in ppo.items():
+            print(f"  {k:12s}{max(runs):8.0f}   ({', '.join(f'{x:.0f}' for x in runs)})")
+        for k in configs:
+            r = [a / b for a, b in zip(ppo[k], ppo["Humanoid-v5"])]
+            print(f"  {k} / Humanoid-v5 (same repeat): {', '.join(f'{x:.2f}' for x in r)}")
+        if "candidate" in configs:
+            r = [a / b for a, b in zip(ppo["candidate"], ppo["env"])]
+            print(f"  candidate / env (same repeat): {', '.join(f'{x:.2f}' for x in r)}")
+
+
+def ppo_rollout_kept(args: argparse.Namespace, base_kwargs: dict, env_name: str) -> None:
+    """Print PPO's steps/s (step 3) for ``--ppo-in-process`` and ``--ppo-batched`` against the config's two
+    subprocesses, the rollout (``--ppo-rollout``) kept."""
+    make = (lambda: gym.make(args.env_id, **base_kwargs))
+    cases = {"2 subprocesses": {"n_envs": 2},
+             **{f"{n} in one process": {"n_envs": n, "in_process": True} for n in args.ppo_in_process},
+             **{f"{n} batched, {t} thread{'s' if t > 1 else ''}": {"n_envs": n, "batched": base_kwargs, "threads": t}
+                for n in args.ppo_batched for t in args.ppo_threads}}
+    ppo = {k: [] for k in cases}
+    for _ in range(args.ppo_repeats):
+        for k, kw in cases.items():
+            ppo[k].append(time_ppo(make, args.ppo_steps, args.env_id, rollout=args.ppo_rollout, **kw))
+    print(f"\nPPO on {env_name}, rollout {args.ppo_rollout} transitions kept ({args.ppo_steps} steps, "
+          f"torch 1 thread; steps/s, fastest of {args.ppo_repeats}; runs; / 2 subprocesses, same repeat):")
+    for k, runs in ppo.items():
+        r = [a / b for a, b in zip(runs, ppo["2 subprocesses"])]
+        print(f"  {k:28s}{max(runs):8.0f}   ({', '.join(f'{x:.0f}' for x in runs)})   "
+              f"x {', '.join(f'{x:.2f}' for x in r)}")
+
+
+def parse_args() -> argparse.Namespace:
+    """The command line (module docstring), checked."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--env-id", default=HUMANOID_BALANCE_ID, help="the env (default: %(default)s)")
     p.add_argument("--steps", type=positive_int, default=2000, help="env steps per timed run")
@@ -194,6 +235,13 @@ def main() -> int:
     for n in (2, *kept):                            # the rollout is kept only if each env count divides it
         if kept and args.ppo_rollout % n:
             p.error(f"--ppo-rollout {args.ppo_rollout} must be a multiple of every env count, got {n}")
+    return args
+
+
+def main() -> int:
+    """Print the tables; 0, or 1 when the replay check failed (see module docstring)."""
+    args = parse_args()
+    kept = (*args.ppo_in_process, *args.ppo_batched)  # the env counts of the PPO runs with the rollout kept
 
     base_kwargs = dict(robot=args.robot, backbone=args.backbone, scenario=args.scenario, **args.env_kwargs)
     configs = {"env": base_kwargs}
@@ -256,40 +304,10 @@ def main() -> int:
     print(f"raw physics replays the env's state bit for bit: {same}")
 
     if args.ppo_steps:
-        makers = {k: (lambda kw=kw: gym.make(args.env_id, **kw)) for k, kw in configs.items()}
-        makers["Humanoid-v5"] = lambda: gym.make("Humanoid-v5")
-        for n_envs in args.ppo_envs:
-            ppo = {k: [] for k in makers}
-            for _ in range(args.ppo_repeats):      # interleaved, like the steps above
-                for k, make in makers.items():
-                    ppo[k].append(time_ppo(make, args.ppo_steps, args.env_id, n_envs))
-            print(f"\nPPO, {n_envs} env{'s' if n_envs > 1 else ''}, {args.ppo_steps} steps, torch 1 thread "
-                  f"(steps/s, fastest of {args.ppo_repeats}; runs):")
-            for k, runs in ppo.items():
-                print(f"  {k:12s}{max(runs):8.0f}   ({', '.join(f'{x:.0f}' for x in runs)})")
-            for k in configs:
-                r = [a / b for a, b in zip(ppo[k], ppo["Humanoid-v5"])]
-                print(f"  {k} / Humanoid-v5 (same repeat): {', '.join(f'{x:.2f}' for x in r)}")
-            if "candidate" in configs:
-                r = [a / b for a, b in zip(ppo["candidate"], ppo["env"])]
-                print(f"  candidate / env (same repeat): {', '.join(f'{x:.2f}' for x in r)}")
+        ppo_by_env_count(args, configs)
 
     if args.ppo_steps and kept:
-        make = (lambda: gym.make(args.env_id, **base_kwargs))
-        cases = {"2 subprocesses": {"n_envs": 2},
-                 **{f"{n} in one process": {"n_envs": n, "in_process": True} for n in args.ppo_in_process},
-                 **{f"{n} batched, {t} thread{'s' if t > 1 else ''}": {"n_envs": n, "batched": base_kwargs, "threads": t}
-                    for n in args.ppo_batched for t in args.ppo_threads}}
-        ppo = {k: [] for k in cases}
-        for _ in range(args.ppo_repeats):
-            for k, kw in cases.items():
-                ppo[k].append(time_ppo(make, args.ppo_steps, args.env_id, rollout=args.ppo_rollout, **kw))
-        print(f"\nPPO on {env_name}, rollout {args.ppo_rollout} transitions kept ({args.ppo_steps} steps, "
-              f"torch 1 thread; steps/s, fastest of {args.ppo_repeats}; runs; / 2 subprocesses, same repeat):")
-        for k, runs in ppo.items():
-            r = [a / b for a, b in zip(runs, ppo["2 subprocesses"])]
-            print(f"  {k:28s}{max(runs):8.0f}   ({', '.join(f'{x:.0f}' for x in runs)})   "
-                  f"x {', '.join(f'{x:.2f}' for x in r)}")
+        ppo_rollout_kept(args, base_kwargs, env_name)
 
     if not same:
         print("error: the raw physics did not reproduce the env's state; the ratio above is not valid", file=sys.stderr)

@@ -12,9 +12,10 @@ per iteration per world and the two-thread speed-up for each amount of Python wo
 Measured on the 2-core development machine, two runs (load average 0.6-0.8; ``mj_step`` 26-37
 µs): 1.43-1.78 x with no Python between the steps, 1.35-1.50 x with 10 µs, 1.04-1.05 x with
 30 µs. With 30 µs of Python and about 30 µs of physics per iteration two threads could overlap
-one's physics with the other's Python (ideally 2 x); they do not, so each handoff of the GIL costs about as much as the work it frees. Threads
-can only help where a thread stays outside the GIL for much longer than that: many worlds'
-physics in one GIL-free call, not one ``mj_step`` at a time.
+one's physics with the other's Python (ideally 2 x); they do not, so each handoff of the GIL
+costs about as much as the work it frees. Threads can only help where a thread stays outside the
+GIL for much longer than that: many worlds' physics in one GIL-free call, not one ``mj_step`` at
+a time.
 """
 
 from __future__ import annotations

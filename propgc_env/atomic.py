@@ -1,9 +1,10 @@
 """Atomic writes: a file or a folder appears under its name complete, or not at all.
 
 The recipe for every file the project writes (agents/, the CLI's reports): write a hidden
-temporary sibling in the same folder, flush it to disk (``fsync``), then ``os.replace`` it onto its name. POSIX ``rename`` is atomic within one file
-system, so a reader (or a run resumed after a kill) sees the old file or the new one, never half
-of one. A kill leaves at most a hidden ``.<name>.tmp<pid>...`` sibling behind, which no loader reads.
+temporary sibling in the same folder, flush it to disk (``fsync``), then ``os.replace`` it onto
+its name. POSIX ``rename`` is atomic within one file system, so a reader (or a run resumed after
+a kill) sees the old file or the new one, never half of one. A kill leaves at most a hidden
+``.<name>.tmp<pid>...`` sibling behind, which no loader reads.
 """
 
 from __future__ import annotations

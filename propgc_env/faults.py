@@ -415,8 +415,9 @@ class FaultChain(Fault):
         return F, T
 
 
+# C901 waived (noqa below): a numba kernel, one pass over the compiled chain; a helper per kind would cost calls and clarity.
 @njit(cache=True, error_model="numpy")
-def _apply_faults(kinds, rows, params, ring, offset, capacity, count, normals, uniforms, F, T):  # pragma: no cover
+def _apply_faults(kinds, rows, params, ring, offset, capacity, count, normals, uniforms, F, T):  # pragma: no cover  # noqa: C901
     """Apply a compiled chain (:meth:`FaultChain.program`) to ``F``, ``T`` (m, 3) in place.
 
     ``params`` per kind: uniform (pp_F, pp_T); gaussian (std_F, std_T); rotation (R, 9 entries,

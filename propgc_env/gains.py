@@ -176,8 +176,8 @@ def integration_warning(robot: Robot, kp: np.ndarray, kd: np.ndarray, timestep: 
     k = int(np.argmax(omega_dt))
     if omega_dt[k] >= STIFFNESS_STEP_LIMIT:
         return (f"{where} resolves joint {robot.joints[k]!r}'s stiffness at sqrt(kp / M_ii) dt = {omega_dt[k]:.2f} "
-                f">= {STIFFNESS_STEP_LIMIT:g} (explicit in every integrator; semi-implicit Euler diverges at 2): use a timestep <= "
-                f"{1e3 * dt * STIFFNESS_STEP_LIMIT / omega_dt[k]:.2g} ms")
+                f">= {STIFFNESS_STEP_LIMIT:g} (explicit in every integrator; semi-implicit Euler diverges at 2): "
+                f"use a timestep <= {1e3 * dt * STIFFNESS_STEP_LIMIT / omega_dt[k]:.2g} ms")
     return None
 
 

@@ -36,9 +36,10 @@ taken for the ground-reaction wrench).
 
 Solver: DAQP (dual active-set, dense, MIT licence): about 7 µs per solve of the two-foot
 problem, about 0.12 ms per call with validation and set-up. SciPy's SLSQP is the
-dependency-free fallback (``solver="slsqp"``, or ``"auto"`` without DAQP): 0.25-0.6 ms per call. When the limits cannot be met (COM outside the support polygon, ``min_normal``
-too high) the function does not fail: it returns the same objective minimised under Eq. 8 and
-Eq. 11 alone (equality-constrained least squares, closed form), with ``feasible=False``.
+dependency-free fallback (``solver="slsqp"``, or ``"auto"`` without DAQP): 0.25-0.6 ms per call.
+When the limits cannot be met (COM outside the support polygon, ``min_normal`` too high) the
+function does not fail: it returns the same objective minimised under Eq. 8 and Eq. 11 alone
+(equality-constrained least squares, closed form), with ``feasible=False``.
 """
 
 from __future__ import annotations
@@ -222,17 +223,7 @@ def optimisation_result(supported_mass: float, gravity: np.ndarray, com_to_senso
     if solver == "auto" and backend == "slsqp":
         warnings.warn("daqp is not installed; the optimisation baseline uses SciPy's SLSQP "
                       "(slower). pip install daqp", RuntimeWarning, stacklevel=2)
-    if np.isfinite(q * y).all():                      # else the QP's linear term overflows
-        x, status = (_solve_daqp if backend == "daqp" else _solve_slsqp)(q, y, A, b, C, d)
-    else:
-        x, status = None, "solver_error"
-
-    if status == "optimal" and not _satisfies(x, A, b, C, d):
-        status = "solver_error"
-    if status != "optimal":
-        x = _equality_least_squares(q, y, A, b)
-        if not np.isfinite(x).all():                  # a reference too large to square
-            x = _equality_least_squares(q, np.zeros_like(y), A, b)
+    x, status = _solve(backend, q, y, A, b, C, d)
     W = (x * s).reshape(k, 6)
     if not np.isfinite(W).all():                      # pragma: no cover - readings near 1e308
         W = (_equality_least_squares(q, np.zeros_like(y), A, b) * s).reshape(k, 6)
@@ -315,6 +306,23 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def _solve(backend, q, y, A, b, C, d):
+    """``(x, status)``: the QP of :func:`_solve_daqp` solved with ``backend`` ("daqp" or "slsqp"); where
+    the status is not "optimal", ``x`` is :func:`_equality_least_squares` (Eq. 8 and Eq. 11 alone)."""
+    if np.isfinite(q * y).all():                      # else the QP's linear term overflows
+        x, status = (_solve_daqp if backend == "daqp" else _solve_slsqp)(q, y, A, b, C, d)
+    else:
+        x, status = None, "solver_error"
+
+    if status == "optimal" and not _satisfies(x, A, b, C, d):
+        status = "solver_error"
+    if status != "optimal":
+        x = _equality_least_squares(q, y, A, b)
+        if not np.isfinite(x).all():                  # a reference too large to square
+            x = _equality_least_squares(q, np.zeros_like(y), A, b)
+    return x, status
 
 
 def _solve_daqp(q, y, A, b, C, d):

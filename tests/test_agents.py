@@ -135,7 +135,8 @@ def test_non_finite_or_out_of_range_float_is_named(tmp_path, line, field):
 
 @pytest.mark.parametrize(
     "line, field",
-    [("tau: 0", "tau"), ("tau: 1.5", "tau"), ("learning_starts: -1", "learning_starts"), ("gradient_steps: 0", "gradient_steps"),
+    [("tau: 0", "tau"), ("tau: 1.5", "tau"), ("learning_starts: -1", "learning_starts"),
+     ("gradient_steps: 0", "gradient_steps"),
      ("ent_coef: autoo", "ent_coef"), ("ent_coef: auto_0", "ent_coef"), ("ent_coef: .nan", "ent_coef"),
      ("target_entropy: big", "target_entropy")],
 )
@@ -146,8 +147,8 @@ def test_sac_out_of_range_field_is_named(tmp_path, line, field):
 
 
 def test_in_range_string_forms_are_accepted(tmp_path):
-    path = write(tmp_path, "Pendulum-v1:\n  n_timesteps: 100\n  ent_coef: auto_0.1\n  target_entropy: auto\n  learning_starts: 0\n",
-                 "sac.yml")
+    path = write(tmp_path, "Pendulum-v1:\n  n_timesteps: 100\n  ent_coef: auto_0.1\n  target_entropy: auto\n"
+                 "  learning_starts: 0\n", "sac.yml")
     config = load_train_config(path, "Pendulum-v1")
     assert (config.hyperparams.ent_coef, config.hyperparams.target_entropy, config.hyperparams.learning_starts) == (
         "auto_0.1", "auto", 0)
@@ -352,7 +353,8 @@ def test_episode_log_reports_the_fall_rate_and_mean_reward_terms(tmp_path):
         assert float(values["reward_terms/a"]) == 3.0 and float(values["reward_terms/b"]) == -1.5
     tracker = EpisodeTracker(2)
     assert tracker.step([{"reward_terms": {"a": 1.0}}, {}], [False, True]) == [({}, True)]
-    assert tracker.step([{"reward_terms": {"a": 2.0}, "TimeLimit.truncated": True}, {}], [True, False]) == [({"a": 3.0}, False)]
+    assert (tracker.step([{"reward_terms": {"a": 2.0}, "TimeLimit.truncated": True}, {}], [True, False])
+            == [({"a": 3.0}, False)])
 
 
 def test_a_new_best_policy_is_a_new_complete_folder_even_at_a_step_saved_before(ppo_run, tmp_path):
@@ -560,7 +562,8 @@ def test_a_non_empty_out_is_refused_and_overwrite_replaces_only_a_run_folder_who
         assert pickle.load(fh).obs_rms.count < 256  # the new run's statistics, not the old run's
 
 
-@pytest.mark.parametrize("env_id, kwarg, message", [("Pendulum-v1", "gg=9.0", "env kwarg 'gg': Pendulum-v1 takes no such argument; did you mean 'g'?"),
+@pytest.mark.parametrize("env_id, kwarg, message", [("Pendulum-v1", "gg=9.0",
+                                                     "env kwarg 'gg': Pendulum-v1 takes no such argument; did you mean 'g'?"),
                                                     ("Pendulum-v1", "g=heavy", "fails in its first steps"),
                                                     (HUMANOID, "scenario=hardd", "unknown scenario 'hardd'")])
 def test_an_env_kwarg_error_is_one_line_before_any_worker_or_file(tmp_path, capsys, monkeypatch, env_id, kwarg, message):
@@ -642,7 +645,8 @@ def test_a_run_killed_by_sigint_and_sigkill_resumes_to_its_total_and_evaluates(t
     assert steps == sorted(set(steps)) and steps[0] == rollout and steps[-1] == record["n_timesteps"]
     evaluations = np.load(run / "evaluations.npz")["timesteps"]
     assert list(evaluations) == list(range(512, total + 1, 512))  # one history, each evaluation once
-    shown = subprocess.run([sys.executable, "-m", "agents.evaluate", str(run), "--episodes", "1", "--out", str(tmp_path / "eval")],
+    shown = subprocess.run([sys.executable, "-m", "agents.evaluate", str(run), "--episodes", "1",
+                            "--out", str(tmp_path / "eval")],
                            cwd=tmp_path, env=SUBPROCESS_ENV, capture_output=True, text=True, timeout=300)
     assert shown.returncode == 0, shown.stderr
     assert json.loads((tmp_path / "eval" / "eval.json").read_text())["policy"]["episodes"] == 1
@@ -709,7 +713,8 @@ def test_the_train_extra_installs_every_optional_feature():
     from agents.extras import OPTIONAL, missing
 
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
-    declared = {re.split(r"[<>=\[ ]", d)[0].lower() for d in project["dependencies"] + project["optional-dependencies"]["train"]}
+    declared = {re.split(r"[<>=\[ ]", d)[0].lower()
+                for d in project["dependencies"] + project["optional-dependencies"]["train"]}
     for feature, (modules, _) in OPTIONAL.items():
         assert {m.replace("_", "-") for m in modules} <= declared, feature
         assert missing(feature) is None, feature  # progress bar, TensorBoard and mp4 work out of the box

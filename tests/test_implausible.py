@@ -46,7 +46,8 @@ def test_sensor_ranges_are_checked_naming_the_argument(value):
 
 
 @pytest.mark.parametrize("kwargs, name", [({"blend_weight": "x"}, "blend_weight"), ({"blend_weight": 1.5}, "blend_weight"),
-                                          ({"overload": float("nan")}, "overload"), ({"force_limit": [1.0, 2.0, 3.0]}, "force_limit")])
+                                          ({"overload": float("nan")}, "overload"),
+                                          ({"force_limit": [1.0, 2.0, 3.0]}, "force_limit")])
 def test_backbone_refuses_bad_plausibility_and_blend_settings(kwargs, name):
     from propgc_env import robots
     from propgc_env.controller import Backbone

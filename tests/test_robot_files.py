@@ -252,7 +252,8 @@ def test_torque_motors_are_left_as_they_are(tmp_path):
 
 @pytest.mark.parametrize("extra, match", [
     ('<motor tendon="left_hipknee" name="hipknee" gear="1"/>', "actuator 'hipknee' .* tendon transmission"),
-    ('<motor joint="right_knee" name="knee2" gear="1"/>', "actuators 'right_knee' and 'knee2' .* both drive joint 'right_knee'"),
+    ('<motor joint="right_knee" name="knee2" gear="1"/>',
+     "actuators 'right_knee' and 'knee2' .* both drive joint 'right_knee'"),
 ])
 def test_unconvertible_actuators_are_errors_that_say_what_to_change(tmp_path, extra, match):
     raw = gym_xml(tmp_path, extra_actuators=extra)

@@ -16,10 +16,14 @@ def _study(tmp_path):
              "train_scenario": "train", "episodes": 4, "eval_seed": 20000}
     scores = {"backbone": "direct", "seed": 1, "name": "direct_s1", "n_timesteps": 4096, "wall_time_s": 10.0,
               "steps_per_s": 409.6, "git_commit": "abc", "curve": {},
-              "suites": {"hard": {"policy": {"fall_rate": 0.25, "mean_return": 900.0, "posture_rms": 0.05, "falls": [0, 1, 0, 0]},
-                                  "backbone": {"fall_rate": 0.5, "mean_return": 700.0, "posture_rms": 0.08, "falls": [1, 0, 1, 0]}},
-                         "default": {"policy": {"fall_rate": 0.0, "mean_return": 1200.0, "posture_rms": 0.01, "falls": [0] * 4},
-                                     "backbone": {"fall_rate": 0.0, "mean_return": 1190.0, "posture_rms": 0.01, "falls": [0] * 4}}}}
+              "suites": {"hard": {"policy": {"fall_rate": 0.25, "mean_return": 900.0, "posture_rms": 0.05,
+                                             "falls": [0, 1, 0, 0]},
+                                  "backbone": {"fall_rate": 0.5, "mean_return": 700.0, "posture_rms": 0.08,
+                                               "falls": [1, 0, 1, 0]}},
+                         "default": {"policy": {"fall_rate": 0.0, "mean_return": 1200.0, "posture_rms": 0.01,
+                                                "falls": [0] * 4},
+                                     "backbone": {"fall_rate": 0.0, "mean_return": 1190.0, "posture_rms": 0.01,
+                                                  "falls": [0] * 4}}}}
     d = tmp_path / "study"
     (d / "scores").mkdir(parents=True)
     (d / "runs" / "direct_s1").mkdir(parents=True)

@@ -104,7 +104,7 @@ class EnvConfig:
     timestep: float | str | None = ROBOT_STEP
     integrator: str | None = "implicitfast"
 
-    def __post_init__(self) -> None:
+    def __post_init__(self) -> None:  # noqa: C901 (checks the fields one after another: a flat list)
         def put(name: str, value: Any) -> None:
             object.__setattr__(self, name, value)
 

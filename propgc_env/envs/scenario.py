@@ -511,28 +511,38 @@ def _convert(t: Any, v: Any, path: str) -> Any:
             raise _FieldError(path, f"expected a string, got {excerpt(v)}")
         return v
     if origin is Union or origin is types.UnionType:
-        errors = []
-        for option in args:
-            try:
-                return _convert(option, v, path)
-            except _FieldError as e:
-                errors.append(e.message)
-        raise _FieldError(path, " or ".join(errors))
+        return _convert_union(args, v, path)
     if origin is tuple:
-        if not isinstance(v, (list, tuple)):
-            raise _FieldError(path, f"expected a list, got {excerpt(v)}")
-        if len(args) == 2 and args[1] is Ellipsis:
-            if len(v) > MAX_LIST:
-                raise _FieldError(path, f"expected at most {MAX_LIST} entries, got {len(v)}")
-            return tuple(_convert(args[0], x, f"{path}[{i}]") for i, x in enumerate(v))
-        if len(v) != len(args):
-            raise _FieldError(path, f"expected a list of {len(args)} values ([lo, hi]), got {excerpt(v)}")
-        return tuple(_convert(a, x, f"{path}[{i}]") for i, (a, x) in enumerate(zip(args, v)))
+        return _convert_tuple(args, v, path)
     if origin in (collections.abc.Mapping, dict):
         if not isinstance(v, collections.abc.Mapping):
             raise _FieldError(path, f"expected a mapping, got {excerpt(v)}")
         return dict(v)
     raise _FieldError(path, f"unsupported field type {t!r}")   # pragma: no cover
+
+
+def _convert_union(args: tuple[Any, ...], v: Any, path: str) -> Any:
+    """:func:`_convert` for a union of ``args``: the first option that converts ``v``, else every option's message."""
+    errors = []
+    for option in args:
+        try:
+            return _convert(option, v, path)
+        except _FieldError as e:
+            errors.append(e.message)
+    raise _FieldError(path, " or ".join(errors))
+
+
+def _convert_tuple(args: tuple[Any, ...], v: Any, path: str) -> tuple:
+    """:func:`_convert` for a ``tuple[...]`` hint with type arguments ``args``: ``tuple[X, ...]`` or fixed length."""
+    if not isinstance(v, (list, tuple)):
+        raise _FieldError(path, f"expected a list, got {excerpt(v)}")
+    if len(args) == 2 and args[1] is Ellipsis:
+        if len(v) > MAX_LIST:
+            raise _FieldError(path, f"expected at most {MAX_LIST} entries, got {len(v)}")
+        return tuple(_convert(args[0], x, f"{path}[{i}]") for i, x in enumerate(v))
+    if len(v) != len(args):
+        raise _FieldError(path, f"expected a list of {len(args)} values ([lo, hi]), got {excerpt(v)}")
+    return tuple(_convert(a, x, f"{path}[{i}]") for i, (a, x) in enumerate(zip(args, v)))
 
 
 # ------------------------------------------------------------------------------ sampling

@@ -281,8 +281,9 @@ def basin_mechanism_figure(blend: dict, direct: dict, path: Path) -> Path:
         ax[2].plot(blend["t"], blend["tau_gc"][:, k], f"C{k}-", label=f"{name}: {blend['backbone']} in the loop")
         ax[2].plot(blend["t"], blend["direct"][:, k], f"C{k}:", label=f"{name}: direct, same readings")
         ax[2].plot(blend["t"], blend["true"][:, k], f"C{k}-", lw=0.5, alpha=0.7)
-    ax[0].set_title(f"{blend['robot']}: {blend['force']:g} N x {blend['push_duration']:g} s push at azimuth {blend['azimuth']:g}° "
-                    f"(grey), zero action, seed {blend['seed']}, {blend['stance']} stance", fontsize=9)
+    ax[0].set_title(f"{blend['robot']}: {blend['force']:g} N x {blend['push_duration']:g} s push "
+                    f"at azimuth {blend['azimuth']:g}° (grey), zero action, seed {blend['seed']}, {blend['stance']} stance",
+                    fontsize=9)
     ax[2].set_ylabel("tau_gc, N·m (thin: MuJoCo static)")
     ax[2].set_xlabel("t, s")
     for a in ax:

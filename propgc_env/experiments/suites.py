@@ -127,9 +127,9 @@ def to_json(cells: list[Cell]) -> list[dict]:
 
 def capture_ratios(suite: str | Mapping[str, Any], episodes: int, seed: int = 0, env_id: str = ENV_ID,
                    env_kwargs: dict | None = None) -> list[float]:
-    """Per paired episode ``i`` of ``suite`` (a scenario name, path or mapping; reset with ``seed + i``, the draws every arm of a
-    comparison meets): the largest :func:`propgc_env.capture.capture_ratio` of its pushes, 0
-    without one.
+    """Per paired episode ``i`` of ``suite`` (a scenario name, path or mapping; reset with
+    ``seed + i``, the draws every arm of a comparison meets): the largest
+    :func:`propgc_env.capture.capture_ratio` of its pushes, 0 without one.
 
     Each push is taken alone on the standing robot as reset: its impulse (force x duration,
     horizontal), the robot's simulated mass (with the episode's mass errors) plus the load hung

@@ -72,7 +72,8 @@ import mujoco
 import numpy as np
 
 from .. import yamlfile
-from .base import DEFAULT_DIRECT_BAND_HZ, DEFAULT_ENV_TIMESTEP, ContactConfig, Gains, Robot, RobotConfig, lowest_point, subtree_mask
+from .base import (DEFAULT_DIRECT_BAND_HZ, DEFAULT_ENV_TIMESTEP, ContactConfig, Gains, Robot, RobotConfig, lowest_point,
+                   subtree_mask)
 
 _TOP_FIELDS = {"name", "mjcf", "base_body", "contacts", "posture", "groups", "gains", "torque_limits",
                "armature", "knees", "hips", "load_bodies", "base_height", "timestep", "direct_band_hz",
@@ -449,8 +450,8 @@ class _Builder:
                 if s >= 0 and (model.sensor_type[s] != int(kind) or site_id < 0
                                or model.sensor_objtype[s] != int(mujoco.mjtObj.mjOBJ_SITE)
                                or model.sensor_objid[s] != site_id):
-                    raise self.fail(f"{where}.{key}", f"sensor {sensor!r} is not a {kind.name.removeprefix('mjSENS_').lower()} "
-                                                      f"sensor on site {site!r}")
+                    raise self.fail(f"{where}.{key}", f"sensor {sensor!r} is not a "
+                                                      f"{kind.name.removeprefix('mjSENS_').lower()} sensor on site {site!r}")
                 if s < 0:
                     spec.add_sensor(name=sensor, type=kind, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
                 sensors[key] = sensor
@@ -470,6 +471,11 @@ class _Builder:
                 sole_half_extent=self.numbers(self.get(rc, "sole_half_extent", where + "."),
                                               where + ".sole_half_extent", "sole_half_extent", 2),
                 **sensors))
+        self._separate_limbs(model, bodies, out)
+        return out
+
+    def _separate_limbs(self, model: mujoco.MjModel, bodies: list[int], out: list[ContactConfig]) -> None:
+        """Fail where a contact's sensor body (``bodies``, ids of ``out``'s) is below another's."""
         for i, b in enumerate(bodies):
             inside = subtree_mask(model, b)
             for k, other in enumerate(bodies):
@@ -477,7 +483,6 @@ class _Builder:
                     raise self.fail(f"contacts[{k}].sensor_body", f"body {out[k].sensor_body!r} is below "
                                                                   f"contacts[{i}]'s sensor body {out[i].sensor_body!r}: "
                                                                   "each contact needs a limb of its own")
-        return out
 
     # ------------------------------------------------------------------ joints
 

@@ -29,7 +29,8 @@ def markdown(rep: StabilityReport) -> str:
              f"D = {rep.damping_time:g} s x K (capped at 0.5 M_ii / dt{_design(rep)}); other joints stiff.", "",
              "| joint | K (N·m/rad) | D (N·m·s/rad) |", "| --- | --- | --- |"]
     lines += [f"| {j} | {rep.kp[j]:.1f} | {rep.kd[j]:.2f} |" for j in rep.kp]
-    lines += ["", "| backbone | spectral radius (per update) | growth rate (1/s) | frequency (Hz) | dominant mode: largest joint components | feet Fz ratio, phase |",
+    lines += ["", "| backbone | spectral radius (per update) | growth rate (1/s) | frequency (Hz) "
+              "| dominant mode: largest joint components | feet Fz ratio, phase |",
               "| --- | --- | --- | --- | --- | --- |"]
     for r in rep.default:
         joints = ", ".join(f"{k} {v:.2f}" for k, v in (r.mode.joints if r.mode else {}).items())
@@ -44,15 +45,16 @@ def markdown(rep: StabilityReport) -> str:
                 lines.append(f"| {r['loop']} | {r['growth_rate']:.1e} | |")
             else:
                 lines.append(f"| {r['loop']} | {r['growth_rate']:+.3f} | {r['frequency']:.2f} |")
-    lines += ["", "Linear prediction vs the nonlinear loop (a small lateral push, the response projected on the dominant mode):", "",
+    lines += ["", "Linear prediction vs the nonlinear loop "
+              "(a small lateral push, the response projected on the dominant mode):", "",
               "| backbone | linear growth rate (1/s) | measured (1/s) | relative difference |", "| --- | --- | --- | --- |"]
     for c in rep.check:
         rel = abs(c["nonlinear"] - c["linear"]) / abs(c["linear"]) if c["linear"] else float("nan")
         lines.append(f"| {c['variant']} | {c['linear']:+.3f} | {c['nonlinear']:+.3f} | {100 * rel:.0f} % |")
     if rep.grid:
         variants = [r.variant for r in rep.default]
-        lines += ["", "Stability map: dominant growth rate (1/s; > 0 unstable) over the compliant gains and joint friction:", "",
-                  "| friction (N·m) | K / m g l | D / K (s) | " + " | ".join(variants) + " |",
+        lines += ["", "Stability map: dominant growth rate (1/s; > 0 unstable) over the compliant gains and joint friction:",
+                  "", "| friction (N·m) | K / m g l | D / K (s) | " + " | ".join(variants) + " |",
                   "| --- | --- | --- | " + " | ".join("---" for _ in variants) + " |"]
         for g in rep.grid:
             if "error" in g:
