@@ -413,7 +413,8 @@ def test_a_pkg_path_finds_the_package_without_running_any_module(tmp_path, mjcf,
     raw = raw_of("gym_humanoid")
     raw["mjcf"] = mjcf
     path = write(tmp_path, raw)
-    code = f"from propgc_env import robots\ntry:\n    robots.load({str(path)!r})\nexcept ValueError as e:\n    print('ERR', e)\n"
+    code = (f"from propgc_env import robots\ntry:\n    robots.load({str(path)!r})\n"
+            "except ValueError as e:\n    print('ERR', e)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120).stdout
     assert "Zen of Python" not in out and "ERR" in out and what in out and "field 'mjcf'" in out
     assert robots.load(CONFIGS / "gym_humanoid.yaml").config.name == "gym_humanoid"   # pkg:gymnasium/... still resolves
