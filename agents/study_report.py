@@ -223,6 +223,59 @@ def targets(results: list[dict[str, Any]], suite: str = "hard") -> str:
     return "\n".join(lines)
 
 
+SMOOTH_TARGETS = {"chatter": 0.03, "high_freq_power": 0.20, "calm_return": 0.99, "loads_posture": 0.5,
+                  "faults_posture": 0.7, "hard_falls": 0.5}
+"""Issue 19's targets: chatter (mean |a_t - a_{t-1}|) at most 0.03 and under 20 % of the action power
+above 5 Hz on every suite; ``default`` and ``faults`` return at least 99 % of the backbone alone's;
+posture RMS at most 0.5 x the backbone alone's on ``loads`` and 0.7 x on ``faults``, with no more
+falls than it on both; on ``hard`` at most half its falls and no episode lost that it survives."""
+
+
+def smooth_targets(results: list[dict[str, Any]], suites: Sequence[str]) -> str:
+    """Per trial, issue 19's targets (:data:`SMOOTH_TARGETS`) on the suites the study scored, each
+    figure with whether it is met; criteria on a suite the study did not score are left out."""
+    t = SMOOTH_TARGETS
+    head = ["backbone", "seed", f"chatter, worst suite (<= {t['chatter']:g})",
+            f"power above 5 Hz, worst suite (< {t['high_freq_power']:.0%})"]
+    have = set(suites)
+    head += [f"{s} return / alone's (>= {t['calm_return']:g})" for s in ("default", "faults") if s in have]
+    head += [f"{s} posture / alone's (<= {t[s + '_posture']:g}), falls vs alone" for s in ("loads", "faults") if s in have]
+    if "hard" in have:
+        head += [f"hard falls vs alone (<= {t['hard_falls']:g} x), fell where alone stood (0)"]
+    lines = ["| " + " | ".join(head) + " | all met |", "|" + " --- |" * (len(head) + 1)]
+
+    def mark(value: str, ok: bool) -> str:
+        return f"{value} {'yes' if ok else 'no'}"
+
+    for r in results:
+        sc, cells, met = r["suites"], [r["backbone"], str(r["seed"])], []
+        chatter = [sc[s]["policy"].get("chatter") for s in suites if sc[s]["policy"].get("chatter") is not None]
+        hf = [sc[s]["policy"].get("high_freq_power") for s in suites if sc[s]["policy"].get("high_freq_power") is not None]
+        for values, key, ok, fmt in ((chatter, "chatter", lambda v: v <= t["chatter"], "{:.3f}"),
+                                     (hf, "high_freq_power", lambda v: v < t["high_freq_power"], "{:.0%}")):
+            worst = max(values) if values else float("nan")
+            met.append(bool(values) and ok(worst))
+            cells.append(mark(fmt.format(worst), met[-1]))
+        for s in ("default", "faults"):
+            if s in have:
+                ratio = sc[s]["policy"]["mean_return"] / sc[s]["backbone"]["mean_return"]
+                met.append(ratio >= t["calm_return"])
+                cells.append(mark(f"{ratio:.3f}", met[-1]))
+        for s in ("loads", "faults"):
+            if s in have:
+                pol, bb = sc[s]["policy"], sc[s]["backbone"]
+                ratio = pol["posture_rms"] / bb["posture_rms"]
+                met.append(ratio <= t[s + "_posture"] and pol["fall_rate"] <= bb["fall_rate"])
+                cells.append(mark(f"x{ratio:.2f}, {pol['fall_rate']:.0%} vs {bb['fall_rate']:.0%}", met[-1]))
+        if "hard" in have:
+            pol, bb = sc["hard"]["policy"], sc["hard"]["backbone"]
+            worse = sum(p and not z for p, z in zip(pol["falls"], bb["falls"]))
+            met.append(pol["fall_rate"] <= t["hard_falls"] * bb["fall_rate"] and worse == 0)
+            cells.append(mark(f"{pol['fall_rate']:.0%} vs {bb['fall_rate']:.0%}, {worse}", met[-1]))
+        lines.append("| " + " | ".join(cells) + f" | {'yes' if all(met) else 'no'} |")
+    return "\n".join(lines)
+
+
 CAPTURE_BINS = (0.25, 0.5, 0.75, 1.0)
 """Edges of the capture-ratio bins of :func:`capture_table` (1: the capture-point bound)."""
 
@@ -350,6 +403,10 @@ def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Pat
     if suite is not None:
         lines += ["## Policy targets", "", f"On `{suite}`, per trial (issue 11: every seed of the best backbone "
                   "should meet all three):", "", targets(results, suite), ""]
+    if any(r["suites"][s]["policy"].get("chatter") is not None for r in results for s in suites):
+        lines += ["## Smoothness and posture targets", "", "Per trial, issue 19's targets (each figure with whether "
+                  "it is met; chatter is the policy's mean |a_t - a_{t-1}| in action units, agents.smoothness):", "",
+                  smooth_targets(results, suites), ""]
     if suite is not None and capture is not None:
         fig = plot_capture(results, suite, capture, path.with_name(f"{path.stem}_capture.png"))
         lines += ["## Falls against the push capture bound", "",

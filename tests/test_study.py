@@ -185,3 +185,21 @@ def test_the_selection_rule_keeps_safe_arms_then_lowest_posture_then_lowest_chat
     assert select([row("a", 0.1, 0.5, 0.2), row("b", 0.1, 0.6, 0.01)])[0] == "a"
     pick, why = select([row("unsafe", 0.3, 0.1, 0.01)])
     assert pick is None and "no choice" in why
+
+
+def test_the_smoothness_targets_mark_each_criterion_and_skip_unscored_suites():
+    from agents.study_report import smooth_targets
+
+    def arm(falls, ret, posture, chatter=None, hf=None):
+        return {"fall_rate": sum(falls) / len(falls), "falls": falls, "mean_return": ret, "posture_rms": posture,
+                "chatter": chatter, "high_freq_power": hf}
+    good = {"backbone": "b", "seed": 0, "suites": {
+        "default": {"policy": arm([0, 0], 995.0, 0.01, 0.02, 0.1), "backbone": arm([0, 0], 1000.0, 0.01)},
+        "loads": {"policy": arm([0, 0], 900.0, 0.004, 0.01, 0.1), "backbone": arm([1, 0], 800.0, 0.01)},
+        "hard": {"policy": arm([0, 1, 0, 0], 700.0, 0.01, 0.03, 0.15), "backbone": arm([1, 1, 0, 0], 600.0, 0.01)}}}
+    text = smooth_targets([good], ["default", "loads", "hard"])
+    assert "faults" not in text and text.splitlines()[-1].endswith("| yes |")
+    bad = {**good, "suites": {**good["suites"], "hard": {"policy": arm([1, 0, 0, 1], 700.0, 0.01, 0.05, 0.3),
+                                                         "backbone": arm([1, 1, 0, 0], 600.0, 0.01)}}}
+    row = smooth_targets([bad], ["default", "loads", "hard"]).splitlines()[-1]
+    assert "0.050 no" in row and "30% no" in row and "50% vs 50%, 1 no" in row and row.endswith("| no |")
