@@ -61,14 +61,16 @@ def card(study: dict[str, Any], scores: dict[str, Any], run: dict[str, Any], nam
     """The card's markdown, from the study config, the trial's scores and its ``run.json``."""
     suites = scores["suites"]
     rows = ["| suite | policy falls | backbone alone falls | policy return | backbone return | policy posture RMS (rad) "
-            "| backbone posture RMS (rad) | fell where the backbone alone did not |",
-            "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+            "| backbone posture RMS (rad) | fell where the backbone alone did not | policy chatter | power above 5 Hz |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     failures, calm = [], []
     for suite, s in suites.items():
         p, b = s["policy"], s["backbone"]
         worse = [i for i, (fp, fb) in enumerate(zip(p["falls"], b["falls"])) if fp and not fb]
+        chatter, hf = p.get("chatter"), p.get("high_freq_power")
         rows.append(f"| {suite} | {_pct(p['fall_rate'])} | {_pct(b['fall_rate'])} | {p['mean_return']:.1f} | "
-                    f"{b['mean_return']:.1f} | {p['posture_rms']:.4f} | {b['posture_rms']:.4f} | {len(worse)} |")
+                    f"{b['mean_return']:.1f} | {p['posture_rms']:.4f} | {b['posture_rms']:.4f} | {len(worse)} | "
+                    f"{'n/a' if chatter is None else f'{chatter:.3f}'} | {'n/a' if hf is None else _pct(hf)} |")
         if b["fall_rate"] == 0 and p["mean_return"] < b["mean_return"]:
             calm.append(f"{suite} {p['mean_return']:.0f} / {b['mean_return']:.0f}")
         if p["fall_rate"] > 0.05 or worse:
@@ -91,6 +93,8 @@ def card(study: dict[str, Any], scores: dict[str, Any], run: dict[str, Any], nam
         f"| env id | `{study['env_id']}` |",
         f"| trained on | {', '.join(f'`{k}={v}`' for k, v in env_kwargs.items())} |",
         f"| algorithm | SB3 {study['algo'].upper()}, hyperparameters in [`config.yml`](config.yml) |",
+        *([f"| training overrides | {', '.join(f'`{k}={v}`' for k, v in study['train_overrides'].items())} |"]
+          if study.get("train_overrides") else []),
         f"| seed | {scores['seed']} |",
         f"| budget | {scores['n_timesteps']:,} env steps |",
         f"| wall time | {wall:.0f} s at {scores['steps_per_s']:.0f} steps/s (2-core CPU, one CPU per trial) |"
@@ -100,7 +104,8 @@ def card(study: dict[str, Any], scores: dict[str, Any], run: dict[str, Any], nam
         + "; env fingerprint in [`run.json`](run.json) |", "",
         "## Scores", "",
         f"{study['episodes']} deterministic episodes per suite, episode i reset with seed {study['eval_seed']} + i for "
-        "both arms (policy and the backbone alone, zero action): paired.", "",
+        "both arms (policy and the backbone alone, zero action): paired. Chatter: the policy's mean "
+        "|a_t - a_{t-1}| (action units) and the share of its action power above 5 Hz (agents.smoothness).", "",
         *rows, "",
         "## Known failure cases", "",
         *(failures or ["- none on these suites (falls <= 5 % and no episode made to fall)."]), "",
