@@ -31,7 +31,7 @@ import numpy as np
 from propgc_env.atomic import write_text
 from agents.cli import parse_args
 from agents.runs import read_json
-from agents.study import ROOT, SCORES_DIR, StudyConfig, load_study
+from agents.study import SCORES_DIR, StudyConfig, default_dir, load_study
 
 POSTURE_TIE = 0.05
 """Posture RMS ratios this close to the best tie (step 3 of the rule)."""
@@ -79,7 +79,7 @@ def arm_rows(study: StudyConfig, scores: list[dict[str, Any]]) -> list[ArmRow]:
 def read_arm(path: str | Path) -> tuple[StudyConfig, list[dict[str, Any]]]:
     """A study file and the scores its trials have written so far (``runs/studies/<name>/scores``)."""
     study = load_study(path)
-    folder = ROOT / "runs" / "studies" / study.name / SCORES_DIR
+    folder = default_dir(study) / SCORES_DIR
     scores = [read_json(p) for p in sorted(folder.glob("*.json"))] if folder.is_dir() else []
     return study, scores
 

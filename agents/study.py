@@ -182,12 +182,11 @@ def score_trial(study: StudyConfig, out: Path, backbone: str, seed: int) -> dict
     if record is not None and (record.get("status") == "finished" or latest_policy(run_dir / CHECKPOINTS) is not None):
         train(Args(resume=str(run_dir), **runtime))
     else:                                          # new, or killed before its first checkpoint
-        env_kwargs = [f"{k}={json.dumps(v)}" for k, v in study.env_kwargs.items()]   # JSON is YAML
-        overrides = [f"{k}={json.dumps(v)}" for k, v in study.train_overrides.items()]
         train(Args(algo=study.algo, env_id=study.env_id,
                    config=str(study.path(study.agent_config)) if study.agent_config else None, seed=seed,
-                   n_timesteps=study.n_timesteps, out=str(run_dir), overwrite=True, overrides=overrides,
-                   env_kwargs=[f"backbone={backbone}", f"scenario={study.train_scenario}", *env_kwargs],
+                   n_timesteps=study.n_timesteps, out=str(run_dir), overwrite=True,
+                   overrides=_key_values(study.train_overrides),
+                   env_kwargs=[f"backbone={backbone}", f"scenario={study.train_scenario}", *_key_values(study.env_kwargs)],
                    eval_env_kwargs=[f"scenario={study.curve_suite}"], eval_freq=study.eval_freq,
                    n_eval_episodes=study.curve_episodes, **runtime))
     scores = {"backbone": backbone, "seed": seed, "name": name, **_run_facts(run_dir),
@@ -195,6 +194,11 @@ def score_trial(study: StudyConfig, out: Path, backbone: str, seed: int) -> dict
     scores_file.parent.mkdir(parents=True, exist_ok=True)
     write_json(scores_file, scores)
     return scores
+
+
+def _key_values(mapping: dict[str, Any]) -> list[str]:
+    """``mapping`` as agents.train's ``key=value`` items (values as JSON, which YAML reads back)."""
+    return [f"{k}={json.dumps(v)}" for k, v in mapping.items()]
 
 
 def _run_facts(run_dir: Path) -> dict[str, Any]:
@@ -249,8 +253,13 @@ class Args:
     """Continue the study in OUT after a kill: Tune's restore plus each trial's checkpoints."""
 
 
+def default_dir(study: StudyConfig) -> Path:
+    """A study's folder when no ``--out`` is given: ``runs/studies/<name>`` in the checkout."""
+    return ROOT / "runs" / "studies" / study.name
+
+
 def study_dir(study: StudyConfig, args: Args) -> Path:
-    return Path(args.out) if args.out else ROOT / "runs" / "studies" / study.name
+    return Path(args.out) if args.out else default_dir(study)
 
 
 def report_path(study: StudyConfig, out: Path, args: Args) -> Path:

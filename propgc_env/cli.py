@@ -85,12 +85,13 @@ def _run_one(exp: str, robot, args, out: Path) -> str:
 
 
 def reproduce(args: argparse.Namespace) -> int:
-    from .envs.humanoid_balance import standing_state
+    from .envs.humanoid_balance import SETTLE_SECONDS
+    from .standing import stand
     robot = _robot(args.robot)
     if robot is None:
         return 1
     try:
-        standing_state(args.robot)           # a robot the env refuses (it cannot stand) is refused here too
+        stand(robot, SETTLE_SECONDS)         # a robot the env refuses (it cannot stand) is refused here too
     except ValueError as e:
         print(f"propgc reproduce: {' '.join(str(e).split())}", file=sys.stderr)
         return 1
@@ -175,18 +176,18 @@ def basin(args: argparse.Namespace) -> int:
     if robot is None:
         return 1
     t0 = time.perf_counter()
-    args.seed = args.seed or 0
+    seed = args.seed or 0
     grid = dict(directions=(0.0, 90.0, 180.0, 270.0), forces=(80.0, 120.0, 160.0), seeds=1) if args.quick else \
         dict(seeds=args.seeds)
     try:
-        bm = bn.run(args.robot, seed=args.seed, **grid)
-        blend, direct, banded = (bn.forward_push(args.robot, arm, seed=args.seed)
+        bm = bn.run(args.robot, seed=seed, **grid)
+        blend, direct, banded = (bn.forward_push(args.robot, arm, seed=seed)
                                  for arm in (bn.BLEND_V2, bn.DIRECT, bn.BANDED_V3))
         az, force, heel_seed = args.heel_off
         heel_off = {arm.label: bn.forward_push(args.robot, arm, force=force, azimuth_deg=az, seed=int(heel_seed))
                     for arm in (bn.BANDED_V3, bn.DEFAULT, bn.DIRECT)}
-        windows = {w: bn.direct_window(args.robot, *w, seed=args.seed) for w in bn.WINDOWS}
-        falls = bn.random_pushes(args.robot, seeds=10 if args.quick else args.random_seeds, seed=args.seed)
+        windows = {w: bn.direct_window(args.robot, *w, seed=seed) for w in bn.WINDOWS}
+        falls = bn.random_pushes(args.robot, seeds=10 if args.quick else args.random_seeds, seed=seed)
     except ValueError as e:             # a robot that cannot stand
         print(f"propgc analyse basin: {' '.join(str(e).split())}", file=sys.stderr)
         return 1

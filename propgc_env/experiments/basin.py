@@ -147,7 +147,7 @@ def random_pushes(robot: str = "hrp4_class", arms: tuple[Arm, ...] = ARMS, seeds
     """Per arm, the fall times (s; NaN: stood) of ``seeds`` zero-action episodes of
     :func:`random_push_scenario`, reset with seeds ``seed .. seed + seeds - 1`` (every arm meets
     the same pushes and perturbations)."""
-    _check_seeds(seeds)
+    checks.integer("seeds", seeds, 1)
     if not arms:
         raise ValueError("arms must name at least one arm, got ()")
     force = checks.non_negative("force", force)
@@ -160,11 +160,6 @@ def _random_episode(args: tuple) -> float:
     arm, robot, force, seed = args
     return _fall_time(_env(arm.env_id, dict(arm.kwargs), robot, random_push_scenario(force), "perturbed",
                            RANDOM_PUSH["seconds"]), seed)
-
-
-def _check_seeds(seeds) -> None:
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-        raise ValueError(f"seeds must be an integer >= 1, got {seeds!r}")
 
 
 def _check_workers(workers) -> None:
@@ -245,7 +240,7 @@ def run(robot: str = "hrp4_class", arms: tuple[Arm, ...] = ARMS, stances: tuple[
     """The map: every arm x stance x direction x force, ``seeds`` paired episodes per cell
     (one on the deterministic ``settled`` stance), in ``workers`` processes (default: the
     machine's cores)."""
-    _check_seeds(seeds)
+    checks.integer("seeds", seeds, 1)
     if not (0 < duration and push_time + duration < seconds):
         raise ValueError(f"need 0 < duration and push_time + duration < seconds, got {duration}, {push_time}, {seconds}")
     if not directions or not forces:

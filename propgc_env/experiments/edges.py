@@ -90,8 +90,7 @@ def run(robot: str = "hrp4_class", arms: tuple[Arm, ...] = EDGE_ARMS, directions
         seeds: int = 3, seed: int = EDGE_SEED, force_range: tuple[float, float] = FORCE_RANGE, tolerance: float = TOLERANCE,
         workers: int | None = None, progress: bool = True) -> EdgeMap:
     """Every arm's edge in every direction for ``seeds`` seeds, in ``workers`` processes."""
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-        raise ValueError(f"seeds must be an integer >= 1, got {seeds!r}")
+    seeds = checks.integer("seeds", seeds, 1)
     lo, hi = (checks.positive("force_range", f) for f in force_range)
     if not lo < hi:
         raise ValueError(f"force_range must be (low, high) with low < high, got {force_range!r}")

@@ -242,9 +242,12 @@ def edges_figure(em: EdgeMap, path: Path) -> Path:
     direction (angle, 0 = forward, 90 = left): the mean over the seeds as a line, the seeds' range shaded."""
     fig, ax = plt.subplots(subplot_kw={"projection": "polar"}, figsize=(6, 6))
     th = np.radians(np.append(em.directions, em.directions[0]))
+
+    def close(x: np.ndarray) -> np.ndarray:            # the line back to its start
+        return np.append(x, x[0])
+
     for k, arm in enumerate(em.edges):
         m = em.middle(arm)
-        close = lambda x: np.append(x, x[0])  # noqa: E731 - the line back to its start
         ax.plot(th, close(m.mean(axis=1)), f"C{k}", lw=1.5, label=arm)
         ax.fill_between(th, close(m.min(axis=1)), close(m.max(axis=1)), color=f"C{k}", alpha=0.2, lw=0)
     ax.set_theta_zero_location("N")
