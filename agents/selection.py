@@ -22,6 +22,7 @@ With no arm passing step 1 there is no choice: the report says so.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -149,7 +150,11 @@ class Args:
 
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(Args, argv)
-    text = report(args.studies)
+    try:
+        text = report(args.studies)
+    except (OSError, ValueError) as e:           # a missing or bad study file, unreadable scores
+        print(f"agents.selection: error: {' '.join(str(e).split())}", file=sys.stderr)
+        sys.exit(2)
     print(text, end="")
     if args.out:
         path = Path(args.out)

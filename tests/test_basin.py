@@ -179,3 +179,12 @@ def test_bad_edge_arguments_are_errors_naming_them(kwargs, match):
     from propgc_env.experiments import edges
     with pytest.raises(ValueError, match=match):
         edges.run(**kwargs, progress=False)
+
+
+@pytest.mark.parametrize("kwargs, match", [({"tolerance": 0.0}, "tolerance"), ({"force_range": (100.0, 100.0)}, "force_range"),
+                                           ({"force_range": (float("nan"), 100.0)}, "force_range")])
+def test_one_edge_refuses_a_bracket_it_could_not_close(kwargs, match):
+    """``edges.edge`` called alone checks its bracket too (a zero tolerance never ends the bisection)."""
+    from propgc_env.experiments import edges
+    with pytest.raises(ValueError, match=match):
+        edges.edge(DIRECT, "hrp4_class", 0.0, 300, **kwargs)

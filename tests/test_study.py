@@ -203,3 +203,11 @@ def test_the_smoothness_targets_mark_each_criterion_and_skip_unscored_suites():
                                                          "backbone": arm([1, 1, 0, 0], 600.0, 0.01)}}}
     row = smooth_targets([bad], ["default", "loads", "hard"]).splitlines()[-1]
     assert "0.050 no" in row and "30% no" in row and "50% vs 50%, 1 no" in row and row.endswith("| no |")
+
+
+def test_the_selection_report_of_a_missing_study_file_is_one_line_and_exit_2(tmp_path, capsys):
+    from agents.selection import main as selection_main
+    with pytest.raises(SystemExit) as info:
+        selection_main([str(tmp_path / "nope.yml")])
+    err = capsys.readouterr().err.strip()
+    assert info.value.code == 2 and err.startswith("agents.selection: error:") and "\n" not in err

@@ -44,8 +44,9 @@ def edge(arm: Arm, robot: str, azimuth_deg: float, seed: int, force_range: tuple
          seconds: float = 6.0) -> tuple[float, float]:
     """``(stood, fell)``, N: the largest push found to stand and the smallest found to fall in
     one direction, at most ``tolerance`` apart. ``(0, lo)`` if it falls at ``lo`` already,
-    ``(hi, inf)`` if it stands at ``hi``."""
-    lo, hi = force_range
+    ``(hi, inf)`` if it stands at ``hi``. A bad bracket or tolerance is a ``ValueError`` naming it
+    (a tolerance of 0 would never end the bisection)."""
+    (lo, hi), tolerance = _bracket(force_range, tolerance)
 
     def stands(force: float) -> bool:
         return math.isnan(episode(arm, robot, "perturbed", force, azimuth_deg, seed, duration, push_time, seconds))
@@ -58,6 +59,14 @@ def edge(arm: Arm, robot: str, azimuth_deg: float, seed: int, force_range: tuple
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if stands(mid) else (lo, mid)
     return lo, hi
+
+
+def _bracket(force_range: tuple[float, float], tolerance: float) -> tuple[tuple[float, float], float]:
+    """``(lo, hi), tolerance`` checked: finite, ``0 < lo < hi`` N, ``tolerance > 0`` N."""
+    lo, hi = (checks.positive("force_range", f) for f in force_range)
+    if not lo < hi:
+        raise ValueError(f"force_range must be (low, high) with low < high, got {force_range!r}")
+    return (lo, hi), checks.positive("tolerance", tolerance)
 
 
 def _edge(job: tuple) -> tuple[float, float]:
@@ -91,10 +100,7 @@ def run(robot: str = "hrp4_class", arms: tuple[Arm, ...] = EDGE_ARMS, directions
         workers: int | None = None, progress: bool = True) -> EdgeMap:
     """Every arm's edge in every direction for ``seeds`` seeds, in ``workers`` processes."""
     seeds = checks.integer("seeds", seeds, 1)
-    lo, hi = (checks.positive("force_range", f) for f in force_range)
-    if not lo < hi:
-        raise ValueError(f"force_range must be (low, high) with low < high, got {force_range!r}")
-    tolerance = checks.positive("tolerance", tolerance)
+    (lo, hi), tolerance = _bracket(force_range, tolerance)
     if not directions:
         raise ValueError("directions must be non-empty")
     directions = tuple(checks.finite("directions", a) for a in directions)
