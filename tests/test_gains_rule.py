@@ -63,7 +63,8 @@ def test_v2_is_v1_on_a_5_ms_implicitfast_step():
 def test_every_robot_stands_with_a_zero_action_under_the_default_env(name):
     """The default env (stabilised backbone, gains from the robot's dynamics, the robot file's
     physics step) stands any robot that can stand, with no per-robot tuning of the gains: 4 s of a
-    zero action on the default scenario (the T1 fell in 0.5 s on the 5 ms step under v4)."""
+    zero action on the default scenario (the T1 fell at 2.0 s on the 5 ms step under v4:
+    scripts/zero_action_steps.py)."""
     from conftest import require_booster_t1
     {"jvrc1": require_jvrc1, "booster_t1": require_booster_t1}.get(name, lambda: None)()
     import warnings

@@ -67,6 +67,7 @@ load_bodies: [AR3, AL3]             # the forearms (the links the elbow pitch jo
 timestep: 0.001                     # the model's 2 ms is too coarse for explicit PD; 1 ms gives the env 200 Hz
 # The env's default step on the T1 (v4's timestep="robot"; the built-ins run 5 ms). Its light ankles
 # are not resolved at 5 ms (sqrt(kp / M_ii) dt = 1.9; the env warns), where v3's band grows into a
-# fall in 2.4 s of a zero action and v4's in 0.5 s (seed 0); at 2.5 ms v3 and v4 rock on the sole
-# edges (tilt 0.03 rad, sole 2.7°, seeds 0-1) where v2 does not; at 1 ms they stand as v2 does.
+# fall at 9.7 s of a zero action and v4's at 2.0 s (seed 0); at 2.5 ms v3 and v4 stand but rock on
+# the sole edges (peak tilt 0.033 rad, v2 0.007); at 1 ms they stand as v2 does (0.005). Measured with
+# python scripts/zero_action_steps.py --robot booster_t1 --ids v2 v3 v4 --timesteps 0.005 0.0025 robot
 env_timestep: 0.001
