@@ -2,10 +2,14 @@
 against Gymnasium's ``Humanoid-v5``, in simulated seconds per wall second and in PPO steps/s.
 
 1. Overhead. One env step (at v2's defaults: 4 physics steps of 5 ms, 4 backbone updates at
-   200 Hz) is timed against the raw physics it contains: its ``mj_step`` calls replayed on a
-   copy of its state with the same motor commands and applied forces (the same model, with its
-   affine actuators), interleaved step by step in the same run; the ratio is the env's overhead
-   factor (target <= 1.3).
+   200 Hz) is timed against the raw physics of the same robot in the same state: before each
+   env step its state (with its motor command and applied forces) is copied into a second
+   ``MjData`` (untimed), and after it that copy is stepped ``frame_skip`` times by
+   ``mujoco.mj_step``, interleaved step by step in the same run; the ratio is the env's overhead
+   factor (issue 18's target: <= 1.25). The env's physics runs inside its compiled step
+   (``propgc_env.envs.step_kernel``), whose command changes at every backbone tick; the copy
+   holds the step's first command, so the two trajectories differ by that command's change
+   within one step (the same contacts in practice; the mean ``qpos`` gap is printed).
 2. Simulated seconds per wall second: env dt (0.02 s) / wall time per env step, zero and random
    action, beside ``Humanoid-v5``'s (dt 0.015 s, random action) from the same repeats; their
    ratio per repeat is printed.
@@ -29,8 +33,7 @@ interleaved with the first, and the ratios candidate / env are printed.
         [--env-kwargs JSON] [--candidate JSON]
 
 The repeat with the fastest env step is reported (the machine may be shared); the ratio of
-every repeat is printed too. The exit status is 1 when the raw physics did not replay the env's
-state bit for bit: the ratio then compares different physics and is not valid.
+every repeat is printed too.
 """
 
 from __future__ import annotations
@@ -49,60 +52,29 @@ from propgc_env.cli import positive_int
 from propgc_env.envs import HUMANOID_BALANCE_ID
 
 
-class _PhysicsRecorder:
-    """Wraps ``mujoco.mj_step`` to record each call the env makes (its ``ctrl``, its
-    ``xfrc_applied`` and the step count), so that the raw physics can replay exactly the env's
-    physics. The recording (two small copies per call) is timed as part of the env step."""
-
-    def __init__(self) -> None:
-        self.calls: list[tuple[np.ndarray, np.ndarray, int]] = []
-        self._mj_step = mujoco.mj_step
-
-    def __enter__(self):
-        def recorded(m, d, nstep=1):
-            self.calls.append((d.ctrl.copy(), d.xfrc_applied.copy(), nstep))
-            self._mj_step(m, d, nstep)
-        mujoco.mj_step = recorded
-        return self
-
-    def __exit__(self, *exc) -> None:
-        mujoco.mj_step = self._mj_step
-
-
-def time_interleaved(env: gym.Env, steps: int, rng: np.random.Generator, zero: bool) -> tuple[float, float, bool]:
-    """Seconds per env step and per the raw physics inside it, interleaved step by step so
-    machine load hits both alike; and whether the raw physics reproduced the env's state.
-
-    Before each env step its state is copied into a second ``MjData`` (untimed); after it, the
-    env's ``mj_step`` calls are replayed on that copy with the same ``ctrl`` and applied forces
-    (set untimed), so the raw physics is exactly the physics the env step contained: the same
-    contacts, solver iterations and end state (checked bit for bit).
-    """
+def time_interleaved(env: gym.Env, steps: int, rng: np.random.Generator, zero: bool) -> tuple[float, float, float]:
+    """Seconds per env step and per the raw physics of the same state, interleaved step by step
+    so machine load hits both alike (module docstring, 1.), and the mean over steps of the
+    largest ``qpos`` gap between the env's step and the raw one."""
     u = env.unwrapped
     m = u.model
     d_raw = mujoco.MjData(m)
     env.reset(seed=0)
     shape = env.action_space.shape
-    t_env = t_raw = 0.0
-    same = True
-    with _PhysicsRecorder() as rec:
-        for _ in range(steps):
-            a = np.zeros(shape, np.float32) if zero else rng.uniform(-1, 1, shape).astype(np.float32)
-            mujoco.mj_copyData(d_raw, m, u.data)
-            rec.calls.clear()
-            t0 = time.perf_counter()
-            _, _, term, trunc, _ = env.step(a)
-            t_env += time.perf_counter() - t0
-            for ctrl, xfrc, nstep in rec.calls:
-                d_raw.ctrl[:] = ctrl
-                d_raw.xfrc_applied[:] = xfrc
-                t1 = time.perf_counter()
-                rec._mj_step(m, d_raw, nstep)
-                t_raw += time.perf_counter() - t1
-            same = same and np.array_equal(d_raw.qpos, u.data.qpos) and np.array_equal(d_raw.qvel, u.data.qvel)
-            if term or trunc:
-                env.reset()
-    return t_env / steps, t_raw / steps, same
+    t_env = t_raw = gap = 0.0
+    for _ in range(steps):
+        a = np.zeros(shape, np.float32) if zero else rng.uniform(-1, 1, shape).astype(np.float32)
+        mujoco.mj_copyData(d_raw, m, u.data)
+        t0 = time.perf_counter()
+        _, _, term, trunc, _ = env.step(a)
+        t_env += time.perf_counter() - t0
+        t1 = time.perf_counter()
+        mujoco.mj_step(m, d_raw, u.frame_skip)
+        t_raw += time.perf_counter() - t1
+        gap += float(np.abs(d_raw.qpos - u.data.qpos).max())
+        if term or trunc:
+            env.reset()
+    return t_env / steps, t_raw / steps, gap / steps
 
 
 def time_reference(env: gym.Env, steps: int, rng: np.random.Generator) -> float:
@@ -239,7 +211,7 @@ def parse_args() -> argparse.Namespace:
 
 
 def main() -> int:
-    """Print the tables; 0, or 1 when the replay check failed (see module docstring)."""
+    """Print the tables."""
     args = parse_args()
     kept = (*args.ppo_in_process, *args.ppo_batched)  # the env counts of the PPO runs with the rollout kept
 
@@ -268,7 +240,6 @@ def main() -> int:
         return min(runs, key=lambda r: r[0])
 
     ratios = lambda runs: ", ".join(f"{e / p:.2f}" for e, p, _ in runs)     # noqa: E731
-    same = True
     for k, env in envs.items():
         u = env.unwrapped
         (z_env, z_raw, _), (r_env, r_raw, _) = best(zero[k]), best(rand[k])
@@ -279,12 +250,12 @@ def main() -> int:
               f"{u.backbone_hz // u.policy_hz} backbone updates ({u.backbone_hz} Hz) per env step")
         print(f"{'':40s}{'steps/s':>10s}{'us/step':>10s}{'sim s/s':>10s}")
         rows = [(f"{env_name}, zero action", z_env, u.dt),
-                (f"  its raw physics (mj_step x {u.frame_skip})", z_raw, u.dt),
+                (f"  raw physics (mj_step x {u.frame_skip})", z_raw, u.dt),
                 (f"{env_name}, random action", r_env, u.dt),
-                (f"  its raw physics (mj_step x {u.frame_skip})", r_raw, u.dt)]
+                (f"  raw physics (mj_step x {u.frame_skip})", r_raw, u.dt)]
         for name, sec, dt in rows:
             print(f"{name:40s}{1.0 / sec:10.0f}{sec * 1e6:10.0f}{dt / sec:10.1f}")
-        print(f"ratio env step / raw physics (target <= 1.3): zero action {z_env / z_raw:.2f} "
+        print(f"ratio env step / raw physics (target <= 1.25): zero action {z_env / z_raw:.2f} "
               f"(repeats: {ratios(zero[k])}), random {r_env / r_raw:.2f} (repeats: {ratios(rand[k])})")
         print(f"overhead per env step: {(z_env - z_raw) * 1e6:.0f} us "
               f"({(z_env - z_raw) * 1e6 / (u.backbone_hz // u.policy_hz):.0f} us per backbone update)")
@@ -292,8 +263,9 @@ def main() -> int:
         print(f"simulated s per wall s / Humanoid-v5's (same repeat): zero action "
               f"{', '.join(f'{x:.2f}' for x in per)}; random "
               f"{', '.join(f'{(u.dt / r[0]) / (HUMANOID_V5_DT / h):.2f}' for r, h in zip(rand[k], v5))}")
+        print(f"raw physics vs the env's step, largest qpos gap, mean over steps: zero action "
+              f"{best(zero[k])[2]:.1e}, random {best(rand[k])[2]:.1e}")
         print()
-        same = same and all(r[2] for r in zero[k] + rand[k])
     v5_best = min(v5)
     print(f"{'Gymnasium Humanoid-v5, random action':40s}{1.0 / v5_best:10.0f}{v5_best * 1e6:10.0f}"
           f"{HUMANOID_V5_DT / v5_best:10.1f}")
@@ -301,7 +273,6 @@ def main() -> int:
         dt_c, dt_e = envs["candidate"].unwrapped.dt, envs["env"].unwrapped.dt
         sp = [(dt_c / c[0]) / (dt_e / e[0]) for c, e in zip(zero["candidate"], zero["env"])]
         print(f"candidate / env, simulated s per wall s, zero action (same repeat): {', '.join(f'{x:.2f}' for x in sp)}")
-    print(f"raw physics replays the env's state bit for bit: {same}")
 
     if args.ppo_steps:
         ppo_by_env_count(args, configs)
@@ -309,9 +280,6 @@ def main() -> int:
     if args.ppo_steps and kept:
         ppo_rollout_kept(args, base_kwargs, env_name)
 
-    if not same:
-        print("error: the raw physics did not reproduce the env's state; the ratio above is not valid", file=sys.stderr)
-        return 1
     return 0
 
 

@@ -42,8 +42,9 @@ ESTIMATORS = ("proportional", "proportional_blend", "direct", "model_only", "opt
 gravity compensation at all, impedance only; "proportional_blend": the stabilised backbone,
 :func:`estimation.proportional_blend`)."""
 
-_COMPILED = ("proportional", "proportional_blend", "direct")
-"""Estimators whose whole tick is one compiled call (:meth:`Backbone.update`)."""
+COMPILED_ESTIMATORS = ("proportional", "proportional_blend", "direct")
+"""The estimators whose whole tick is one compiled call (:meth:`Backbone.update`,
+:meth:`Backbone.kernel_args`): the RL backbones."""
 
 
 @dataclass
@@ -171,6 +172,7 @@ class Backbone:
         self._D_F, self._D_T = np.zeros((m, 3)), np.zeros((m, 3))
         self._band_hold = np.zeros(m, dtype=bool)
         self._bound: tuple = (None, None, ())    # see _bind
+        self._head: tuple = ((), ())              # the settings kernel_args' head was made of, and it
 
     def set_sensor_limits(self, force_limit=math.inf, torque_limit=math.inf) -> None:
         """The F/T sensors' ranges, N and N·m, scalars or (m,) per sensor (inf: unknown)."""
@@ -227,23 +229,60 @@ class Backbone:
             ValueError: the state is not finite (a diverged simulation); :attr:`tau_gc` keeps
                 the last finite value.
         """
-        if self.estimator not in _COMPILED:
+        if self.estimator not in COMPILED_ESTIMATORS:
             r = read(self.robot.model, data, self.idx,
                      soles=self.estimator == "optimisation" or self.band_hold_tilt is not None)
             self._F_raw[:], self._T_raw[:] = r.F_s, r.T_s
             est = self.apply_direct_band(r, self.estimate(r, *self.sense(r)))
             self._F_w[:], self._T_w[:], self._tau_gc[:], self._M = est.F, est.T, est.tau_gc, est.supported_mass
             return self._tau_gc
-        if data is not self._bound[0] or self._faults is not self._bound[1]:
-            self._bind(data)
+        head, args = self.kernel_args(data)
         self._faults.draw(self._rng)
-        self._M = _update_kernel(self.estimator != "direct", self._weight(self.estimator), self.mass_scale,
-                                 self.min_ratio, self.force_limit, self.torque_limit, self._max_force,
-                                 self.contacts.state, self.implausible, self.direct_band_hz is not None,
-                                 *self._band_coef, self._hold_cos(), self._band_hold, *self._bound[2])
+        self._M = update_kernel(*head, *args)
         if not math.isfinite(self._M):
             raise ValueError("the state is not finite (diverged simulation): no tau_gc")
         return self._tau_gc
+
+    def draw_ticks(self, normals: np.ndarray, uniforms: np.ndarray) -> None:
+        """The fault chain's random numbers of ``len(normals)`` successive ticks, from the
+        backbone's stream (:meth:`FaultChain.draw_ticks`): what :meth:`update` would draw."""
+        self._faults.draw_ticks(self._rng, normals, uniforms)
+
+    def kernel_args(self, data: mujoco.MjData) -> tuple[tuple, tuple]:
+        """``(head, args)``: :func:`update_kernel`'s arguments for ``data`` (an ``MjData`` of this
+        backbone's robot, checked), so that ``update_kernel(*head, *args)`` is one compiled tick
+        of :meth:`update` after :meth:`FaultChain.draw` (a compiled env step calls it so:
+        :mod:`propgc_env.envs.step_kernel`). ``head`` holds the settings read now (estimator,
+        blend weight, ``mass_scale``, limits, band coefficients) and the contact and band-hold
+        buffers; ``args`` the arrays bound to ``data`` and to the current fault chain (rebound
+        when either changes). Both are the same objects from call to call until a setting, the
+        fault chain or ``data`` changes (a compiled step compares them by identity). Only for the
+        compiled estimators (``ValueError`` otherwise)."""
+        if self.estimator not in COMPILED_ESTIMATORS:
+            raise ValueError(f"the {self.estimator!r} estimator has no compiled tick")
+        if data is not self._bound[0] or self._faults is not self._bound[1]:
+            self._bind(data)
+        settings = (self.mass_scale, self.min_ratio, self.blend_weight, self.force_limit, self.torque_limit)
+        cached, head = self._head
+        if len(cached) != len(settings) or any(a is not b for a, b in zip(cached, settings)):
+            head = (self.estimator != "direct", float(self._weight(self.estimator)),
+                    float(checks.non_negative("mass_scale", self.mass_scale)), float(self.min_ratio),
+                    self.force_limit, self.torque_limit, float(self._max_force), self.contacts.state,
+                    self.implausible, self.direct_band_hz is not None, *(float(c) for c in self._band_coef),
+                    self._hold_cos(), self._band_hold)
+            self._head = (settings, head)
+        return head, self._bound[2]
+
+    @property
+    def supported_mass(self) -> float:
+        """The supported mass of the last update, kg (times ``mass_scale`` for the proportional
+        estimators; 0 after :meth:`reset`)."""
+        return self._M
+
+    @supported_mass.setter
+    def supported_mass(self, value: float) -> None:
+        """Set by a compiled env step that ran :func:`update_kernel` itself."""
+        self._M = float(value)
 
     @property
     def tau_gc(self) -> np.ndarray:
@@ -384,7 +423,7 @@ class Backbone:
         if name == "none":
             zeros = np.zeros((m, 3))
             return Estimate(zeros, zeros, in_contact, np.zeros(len(readout.q)), F_s, T_s, 0.0)
-        if name in _COMPILED:                        # the backbones of RL loops: one compiled call
+        if name in COMPILED_ESTIMATORS:                        # the backbones of RL loops: one compiled call
             F_w, T_w, tau_gc = np.empty((m, 3)), np.empty((m, 3)), np.empty(len(readout.q))
             mm = self.mm
             M = _sensor_based_tau_gc(
@@ -559,7 +598,7 @@ def _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, 
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, torque_limit, max_force, state,
+def update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, torque_limit, max_force, state,
                    implausible, band, a_h, a_l, hold_cos, band_hold, body_mass, below, joint_subtree, joint_sensor,
                    compensated, xmat, base, site_xmat, sensordata, site, force_adr, torque_adr, xanchor, xaxis,
                    joint_ids, xipos, site_xpos, gravity, kinds, rows, params, ring, offset, capacity, count,

@@ -404,6 +404,28 @@ class FaultChain(Fault):
         if uniforms.size:
             rng.random(out=uniforms)
 
+    def draw_ticks(self, rng: np.random.Generator, normals: np.ndarray, uniforms: np.ndarray) -> None:
+        """The random numbers of ``len(normals)`` successive samples at once, row ``t`` holding
+        sample ``t``'s (``normals`` ``(k, n_normals)``, ``uniforms`` ``(k, n_uniforms)``, C order,
+        the program's sizes): the same numbers, from the same stream positions, as ``k`` calls
+        of :meth:`draw` (one fill when the chain draws one kind only)."""
+        prog = self._program
+        if prog is None:
+            raise RuntimeError("FaultChain.draw_ticks before FaultChain.program(m): nothing compiled yet")
+        if normals.shape[1:] != prog.normals.shape or uniforms.shape[1:] != prog.uniforms.shape \
+                or len(normals) != len(uniforms):
+            raise ValueError(f"normals and uniforms must have shapes (k, {prog.normals.size}) and "
+                             f"(k, {prog.uniforms.size}), got {normals.shape} and {uniforms.shape}")
+        if not uniforms.size:
+            if normals.size:
+                rng.standard_normal(out=normals)
+        elif not normals.size:
+            rng.random(out=uniforms)
+        else:                                    # draw's order: a sample's normals, then its uniforms
+            for n_t, u_t in zip(normals, uniforms):
+                rng.standard_normal(out=n_t)
+                rng.random(out=u_t)
+
     def apply(self, F, T, rng):
         F = np.array(F, dtype=float)
         T = np.array(T, dtype=float)

@@ -8,6 +8,9 @@
   compiled kernel indexes its arrays, that it fits a robot's index. (The
   backbone's per-tick path, :meth:`~propgc_env.controller.Backbone.update`, runs the same
   sensor conversion, :func:`_sensor_wrenches`, inside its compiled call.)
+* :data:`MJ_STEP` and :func:`step_handles` let a compiled kernel step an ``MjData`` itself
+  (``mj_step`` of the library the bindings loaded, called with the GIL released), so that an
+  env step runs with no Python between its physics steps (:mod:`propgc_env.envs.step_kernel`).
 * :func:`static_sensor_readings` and :func:`static_joint_torque` give the truth the tests and
   experiments compare against (the torque that holds the current state statically).
 
@@ -18,7 +21,9 @@ opposite: ``F_j = -R_site f``, ``T_j = -R_site t`` (world), converted here once.
 
 from __future__ import annotations
 
+import ctypes
 from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -33,6 +38,36 @@ INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
                "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
                "rk4": mujoco.mjtIntegrator.mjINT_RK4}
 """Integrator name (the env's ``integrator`` keyword, the CLIs' choices) -> MuJoCo's integrator."""
+
+
+def _library_mj_step():
+    """``mj_step(const mjModel*, mjData*)`` of the MuJoCo library that the Python bindings loaded
+    (``libmujoco.so.<version>`` beside them: the same code, and the same process-wide state,
+    as ``mujoco.mj_step``), as a ctypes function a numba kernel can call."""
+    folder = Path(mujoco.__file__).parent
+    names = [f"libmujoco.so.{mujoco.__version__}", f"libmujoco.{mujoco.__version__}.dylib", "mujoco.dll"]
+    path = next((folder / n for n in names if (folder / n).exists()), None)
+    if path is None:
+        raise ImportError(f"the MuJoCo library of mujoco {mujoco.__version__} is not beside its bindings ({folder})")
+    fn = ctypes.CDLL(str(path)).mj_step
+    fn.argtypes, fn.restype = (ctypes.c_void_p, ctypes.c_void_p), None
+    return fn
+
+
+MJ_STEP = _library_mj_step()
+"""MuJoCo's ``mj_step`` for compiled kernels: pass it as an argument (numba types it as a
+first-class function, so the kernel stays cacheable) with :func:`step_handles`' addresses.
+Bit-identical to ``mujoco.mj_step`` (tested). Warnings go where ``mujoco.mj_step``'s go (the
+data's ``warning`` counters); a MuJoCo *error* (``mju_error``: out of arena memory) raised
+inside a compiled kernel would end the process, where the bindings would raise: the env's
+models never reach one (their arena holds every contact the feet make)."""
+
+
+def step_handles(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """(2,) uint64: the addresses of ``model`` and ``data`` for :data:`MJ_STEP` in a kernel, valid
+    while both live (the caller keeps them). ``data`` must be of ``model`` (``ValueError``)."""
+    check_data(data, model)
+    return np.array([model._address, data._address], dtype=np.uint64)
 
 
 def steps_per_update(timestep: float, rate_hz: float) -> int | None:

@@ -66,7 +66,7 @@ def test_batched_vecenv_steps_as_dummy_vecenv_over_monitored_single_envs():
                 _same_info(batched.reset_infos[i], dummy.reset_infos[i], f"reset info {t}, {i}")
     assert ends[True] > 0 and ends[False] > 0                # time limits and falls both seen
     assert batched.get_attr("dt") == dummy.get_attr("dt")
-    assert batched.env_method("_base_height_tilt", indices=[1]) == dummy.env_method("_base_height_tilt", indices=[1])
+    assert batched.get_attr("_out", indices=[1])[0].tolist() == dummy.get_attr("_out", indices=[1])[0].tolist()
     batched.set_attr("tag", 5, indices=[0, 2])
     assert [getattr(e, "tag", None) for e in batched.env.envs] == [5, None, 5]
     batched.close()

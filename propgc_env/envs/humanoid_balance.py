@@ -19,21 +19,21 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 from gymnasium.utils import EzPickle
-from numba import njit
 
-from .. import filters, gains, robots, sim
-from ..controller import ESTIMATORS, Backbone
+from .. import checks, filters, gains, robots, sim
+from ..controller import COMPILED_ESTIMATORS, ESTIMATORS, Backbone
 from ..standing import stand
 from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO
 from ..faults import FAULT_PARAMS, FaultChain, describe_fault, encode_faults, sensor_ranges
-from ..impedance import impedance_torque, impedance_unchecked
+from ..impedance import impedance_torque
 from ..robots.base import Robot
 from . import overlays
 from .bodies import Bodies
+from . import step_kernel as sk
 from .config import DIRECT_BAND_HOLD_DEG, RENDER_MODES, ROBOT_BAND, ROBOT_STEP, EnvConfig, Rates
-from .observation import OBS_CLIP, STANDARD_GRAVITY, TORQUE_LENGTH, VEL_SCALE, observation
-from .reward import REWARD_TERMS, SIGMA_POSTURE, reward_terms, sole_centres, true_contact
+from .observation import OBS_CLIP, STANDARD_GRAVITY, TORQUE_LENGTH, VEL_SCALE
+from .reward import REWARD_TERMS, SIGMA_POSTURE
 from .scenario import Episode, ScenarioConfig, check_sensors, load_scenario, sample_episode
 
 SETTLE_SECONDS = 3.0
@@ -51,14 +51,12 @@ def structure_slices(structure: dict[str, int]) -> dict[str, slice]:
         start += size
     return out
 
+
 _DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
                         mujoco.mjtWarning.mjWARN_BADQACC)
 """MuJoCo's warnings of a diverged state. On the first two ``mj_step`` resets the data to the
 model's default pose and carries on, so an episode that hit one is over (terminated), not
 silently restarted."""
-
-_NEVER = 2 ** 62
-"""A physics-step index no episode reaches (no further disturbance event)."""
 
 
 @dataclass(frozen=True)
@@ -497,22 +495,16 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._weight_vec = np.array([self.weights[t] for t in REWARD_TERMS])
         self._base_z0 = float(self._standing.qpos[bd.base_qadr + 2])
         self._noise_std = self._obs_noise_std()
-        # where the observation's gyro and accelerometer entries come from (live views, see _get_obs)
+        # where the observation's gyro and accelerometer entries come from (live views, see step_kernel.observe)
         self._gyro_src = d.sensordata if bd.gyro_adr is not None else d.qvel
         self._gyro_idx = bd.gyro_adr if bd.gyro_adr is not None else bd.base_dof + np.arange(3, 6)
         self._acc_idx = bd.acc_adr if bd.acc_adr is not None else np.zeros(0, dtype=int)
-        self._divergence = [d.warning[w] for w in _DIVERGENCE_WARNINGS]    # live views
+        self._divergence_ids = np.array([int(w) for w in _DIVERGENCE_WARNINGS], dtype=np.int64)
         self._tau_gc = self.backbone.tau_gc               # held by the backbone (a view)
         # episode state (set by reset; None: reset() not called yet)
         self._closed = False
         self._episode: Episode | None = None
-        self._events: list[int] = []
-        self._event_i = self._step_i = self._steps = 0
-        self._divergence_seen = 0
-        self._diverged = False
-        self._dist_bodies = np.zeros(0, dtype=int)
-        self._dist_force = np.zeros((0, 3))
-        self._load_now, self._push_now = np.zeros(4), np.zeros(3)
+        self._arrays: sk.StepArrays | None = None             # the compiled step's views (made by reset)
         self._noise_rng = np.random.default_rng(0)
         self._fault_names: tuple[str, ...] = ()
         # buffers, written in place
@@ -521,13 +513,49 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._action, self._prev_action, self._filtered = np.zeros(n_a), np.zeros(n_a), np.zeros(n_a)
         f = self.config.action_filter_hz
         self._filter_alpha = 1.0 if f is None else filters.low_pass_alpha(f, 1.0 / self.dt)
-        self._terms = np.zeros(len(REWARD_TERMS))
-        self._obs = np.zeros(n_obs, dtype=np.float32)
         self._noise = np.zeros(n_obs if self._noise_std.size else 0)
-        self._privileged = np.zeros(sum(self.privileged_structure.values()), dtype=np.float32)
+        ticks = self.rates.ticks_per_step
+        self._draws = (np.zeros((ticks, 0)), np.zeros((ticks, 0)))   # a step's fault random numbers, per tick
         self._sole, self._sole_prev = np.zeros((m_s, 3)), np.zeros((m_s, 3))
-        self._contact, self._contact_prev = np.zeros(m_s, dtype=bool), np.zeros(m_s, dtype=bool)
+        self._contact_prev = np.zeros(m_s, dtype=bool)
         self._scratch = mujoco.MjData(m) if self.config.diagnostics else None
+        n = len(self._q_nom)
+        self.use_output_rows({          # what a step leaves for step()'s return (the batched env's rows)
+            "obs": np.zeros(n_obs, dtype=np.float32),
+            "privileged": np.zeros(sum(self.privileged_structure.values()), dtype=np.float32),
+            "clock": np.zeros(sk.CLOCK_SIZE, dtype=np.int64),     # step_kernel.STEP_I ... (counters)
+            "out": np.zeros(sk.OUT_SIZE),                         # step_kernel.REWARD ... (a step's scalars)
+            "reward_terms": np.zeros(len(REWARD_TERMS)),
+            "tau_gc": np.zeros(n), "tau_imp": np.zeros(n), "tau_motor": np.zeros(n),
+            "in_contact": np.zeros(m_s, dtype=bool), "implausible": np.zeros(m_s, dtype=bool),
+            "contact": np.zeros(m_s, dtype=bool), "load_mass": np.zeros(4), "push_force": np.zeros(3)})
+
+    def use_output_rows(self, rows: dict[str, np.ndarray]) -> None:
+        """Write each step's outputs into ``rows`` from now on: the observation, the privileged
+        part, the counters (``clock``), the step's scalars (``out``: ``step_kernel.REWARD`` ...),
+        the weighted reward terms and ``info``'s arrays, each a writeable C-contiguous array of
+        the shape and dtype of the env's own (:attr:`output_rows`). The batched env hands every
+        world rows of its batch arrays, so that the compiled step writes the batch in place.
+        Before the first :meth:`reset` (a ``ValueError`` after it, or for a wrong row)."""
+        if self._episode is not None:
+            raise ValueError("use_output_rows: call it before the first reset()")
+        own = getattr(self, "_rows", rows)
+        for key, row in own.items():
+            new = rows.get(key)
+            if not (isinstance(new, np.ndarray) and new.shape == row.shape and new.dtype == row.dtype
+                    and new.flags.c_contiguous and new.flags.writeable) or rows.keys() != own.keys():
+                raise ValueError(f"use_output_rows: rows[{key!r}] must be a writeable C-contiguous {row.dtype} "
+                                 f"array of shape {row.shape} (and the keys {sorted(own)})")
+        self._rows = dict(rows)
+        r = self._rows
+        self._obs, self._privileged, self._clock, self._out = r["obs"], r["privileged"], r["clock"], r["out"]
+        self._terms, self._tau_imp, self._contact = r["reward_terms"], r["tau_imp"], r["contact"]
+        self._load_now, self._push_now = r["load_mass"], r["push_force"]
+
+    @property
+    def output_rows(self) -> dict[str, np.ndarray]:
+        """The arrays each step writes its outputs into (:meth:`use_output_rows`), by name."""
+        return dict(self._rows)
 
     # ------------------------------------------------------------------ Gymnasium API
 
@@ -560,8 +588,9 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         # robot standing (not of one with its motors off): ctrl - kp q - kd qd = tau_settled.
         d.ctrl[:] = std.tau + self.kp * d.qpos[idx.qpos_ids] + self.kd * d.qvel[idx.dof_ids]
         mujoco.mj_forward(m, d)
-        self._divergence_seen = self._divergence_count()
-        self._diverged = False
+        c = self._clock
+        c[:] = 0
+        c[sk.DIVERGENCE_SEEN] = int(d.warning.number[self._divergence_ids].sum())
 
         fault_seed, noise_seed = rng.integers(0, 2 ** 63 - 1, size=2)
         self.backbone.faults = FaultChain(ep.faults)
@@ -570,8 +599,6 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._noise_rng = np.random.default_rng(int(noise_seed))
 
         self._setup_disturbances(ep)
-        self._step_i = 0
-        self._steps = 0
         self._q_des[:] = self._q_nom
         np.multiply(self.kp, self._q_des, out=self._kpq)
         self._action[:] = 0.0
@@ -579,11 +606,16 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._filtered[:] = 0.0
         self._episode_constants(ep)
         self._tick()
-        self._apply_disturbances_now()            # loads at t = 0 are visible in the first info
-        self._observe_feet()
+        self._arrays = w = self._step_arrays()
+        sk.apply_events(w)                        # loads at t = 0 are visible in the first info
+        sk.feet(w)
         self._contact_prev[:] = self._contact
         self._sole_prev[:] = self._sole
-        obs = self._get_obs()
+        self._draw_noise()
+        sk.observe(w)
+        sk.info_terms(w)
+        sk.write_info(w)
+        obs = self._observation()
         info = self._get_info()
         if self.render_mode == "human":
             self.render()
@@ -602,35 +634,67 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         a = a.astype(np.float64, copy=False)
         if a.shape != self._action.shape:
             raise ValueError(f"action must have shape {self._action.shape}, got {a.shape}")
-        if not _command(a, self._act_idx, self._q_nom, self.config.action_scale, self.kp, self._tau_gc,
-                        self._action, self._prev_action, self._q_des, self._kpq, self.data.ctrl,
-                        self._filter_alpha, self._filtered):
+        if not np.isfinite(a).all():
             raise ValueError("action must be finite")
+        if self.compiled_ticks:
+            w = self.step_arrays()
+            self.draw_step()
+            status = sk.env_step(sim.MJ_STEP, w, a)
+            self.backbone.supported_mass = self._out[sk.SUPPORTED]
+            if status != sk.OK:
+                raise ValueError("the state is not finite (diverged simulation): no tau_gc")
+        else:
+            w = self._arrays                                     # the same step with the backbone's ticks in Python
+            sk.command(w, a)
+            for k in range(self.rates.ticks_per_step):
+                if k:
+                    self._tick()
+                sk.advance(sim.MJ_STEP, w, self.rates.substeps_per_tick)
+            sk.after_physics(w)
+            self._tick()                          # the next block's update; its state is the obs
+            self._draw_noise()
+            sk.end_step(w)
+        return self.step_result()
 
-        for k in range(self.rates.ticks_per_step):
-            if k:
-                self._tick()
-            self._advance(self.rates.substeps_per_tick)
-        self._steps += 1
-        if self._divergence_count() > self._divergence_seen:
-            self._diverged = True
-        self._tick()                              # the next block's update; its state is the obs
+    def draw_step(self) -> None:
+        """Draw a compiled step's random numbers (the fault chain's per tick, the observation
+        noise), as the uncompiled step draws them."""
+        self.backbone.draw_ticks(*self._draws)
+        self._draw_noise()
 
-        self._observe_feet()
-        terms = self._reward_terms()
-        reward = float(sum(terms.values()))
-        self._contact_prev[:] = self._contact
-        self._sole_prev[:] = self._sole
-        z, tilt = self._base_height_tilt()
-        cfg = self.config
-        terminated = bool(self._diverged or z < cfg.fall_height_ratio * self._base_z0 or tilt > cfg.fall_tilt)
-        truncated = bool(self._steps >= self.max_episode_steps and not terminated)
-        obs = self._get_obs()
-        info = self._get_info((z, tilt))
-        info["reward_terms"] = terms
+    @property
+    def compiled_ticks(self) -> bool:
+        """Whether ``step`` runs as one compiled call (``step_kernel.env_step``): the backbone's
+        estimator has a compiled tick and its ``update`` is :class:`Backbone`'s own (a subclass
+        that overrides it, as an experiment may, gets its ticks called from Python)."""
+        bb = self.backbone
+        return bb.estimator in COMPILED_ESTIMATORS and type(bb).update is Backbone.update
+
+    def step_arrays(self) -> sk.StepArrays:
+        """The compiled step's arrays for the next step (:mod:`propgc_env.envs.step_kernel`),
+        made again when the backbone's kernel arguments changed since reset (a new fault chain,
+        sensor limits or ``mass_scale`` set on :attr:`backbone`)."""
+        w = self._arrays
+        head, args = self.backbone.kernel_args(self.data)
+        if head is not w.bb_head or args is not w.bb_args:
+            w = self._arrays = self._step_arrays()
+        return w
+
+    def step_result(self):
+        """``step``'s return after a step ran (compiled or not): the observation, the reward,
+        terminated, truncated and ``info`` (read from the step's buffers)."""
+        out = self._out
+        obs = self._observation()
+        info = self.step_info()
         if self.render_mode == "human":
             self.render()
-        return obs, reward, terminated, truncated, info
+        return obs, float(out[sk.REWARD]), bool(out[sk.TERMINATED]), bool(out[sk.TRUNCATED]), info
+
+    def step_info(self) -> dict[str, Any]:
+        """``step``'s ``info`` after a step ran: the state's and the reward terms."""
+        info = self._get_info()
+        info["reward_terms"] = dict(zip(REWARD_TERMS, self._terms.tolist()))
+        return info
 
     def render(self):
         if self.mujoco_renderer is None:
@@ -666,106 +730,93 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     # ------------------------------------------------------------------ simulation
 
     def _tick(self) -> None:
-        """One backbone update (read, fault, estimate ``tau_gc``), held in ``ctrl``."""
+        """One backbone update in Python (read, fault, estimate ``tau_gc``), held in ``ctrl``:
+        reset's, and each tick of the estimators without a compiled one."""
         try:
             self.backbone.update(self.data)
         except ValueError:
-            if np.isfinite(self.data.qpos).all() and not self._diverged:
+            if np.isfinite(self.data.qpos).all() and not self._clock[sk.DIVERGED]:
                 raise
-            self._diverged = True                 # a diverged state: hold the previous torque
+            self._clock[sk.DIVERGED] = 1          # a diverged state: hold the previous torque
         np.add(self._kpq, self._tau_gc, out=self.data.ctrl)
 
-    def _divergence_count(self) -> int:
-        """How many times MuJoCo has warned of a non-finite or huge ``qpos``, ``qvel`` or ``qacc``
-        (:data:`_DIVERGENCE_WARNINGS`) in this data's life."""
-        return sum(int(w.number) for w in self._divergence)
-
-    def _observe_feet(self) -> None:
-        """The true contact state and the sole centres now (``_contact``, ``_sole``)."""
-        d, idx = self.data, self._idx
-        true_contact(self.backbone.raw_readings[0], d.xmat, self._bodies.base, self.model.opt.gravity,
-                     self._weight, self._contact)
-        sole_centres(d.xpos, d.xmat, idx.sole_body, idx.sole_center, self._sole)
-
-    def _advance(self, n: int) -> None:
-        """``n`` physics steps, applying load and push changes at their steps."""
-        m, d = self.model, self.data
-        while n > 0:
-            if self._event_i < len(self._events) and self._step_i >= self._events[self._event_i]:
-                self._apply_disturbances_now()
-            nxt = self._events[self._event_i] if self._event_i < len(self._events) else _NEVER
-            s = int(min(n, nxt - self._step_i))
-            mujoco.mj_step(m, d, s)
-            self._step_i += s
-            n -= s
+    def _draw_noise(self) -> None:
+        if self._noise.size:                      # scenario obs_noise, Gaussian, one draw per step
+            self._noise_rng.standard_normal(out=self._noise)
 
     def _setup_disturbances(self, ep: Episode) -> None:
-        """Physics-step indices where a load or push changes. A change at time t applies from the
-        first physics step whose midpoint is at or after t."""
+        """The episode's loads and pushes as a table: the physics-step indices where one changes
+        (a change at time t applies from the first physics step whose midpoint is at or after t)
+        and, per row (row e: after e changes; row 0 at step 0), the forces on the disturbed
+        bodies (N, world, at their COMs), the hung masses and the total push, evaluated at the
+        midpoint of the row's first physics step (``step_kernel.apply_events`` writes them)."""
         dt = self.model.opt.timestep
         times = [] if ep.loads is None else [s.t_start for s in ep.loads.steps]
         for p in ep.pushes.pushes:
             times += [p.t_start, p.t_start + p.duration]
         steps = sorted({max(0, math.ceil(t / dt - 0.5)) for t in times})
-        self._events = steps
-        self._event_i = 0
-        bodies = set(ep.pushes.bodies) | (set(ep.loads.bodies) if ep.loads is not None else set())
-        self._dist_bodies = np.array(sorted(bodies), dtype=int)
-        self._dist_force = np.zeros((len(self._dist_bodies), 3))
-        self._load_now = np.zeros(4)
-        self._push_now = np.zeros(3)
+        bodies = sorted(set(ep.pushes.bodies) | (set(ep.loads.bodies) if ep.loads is not None else set()))
+        rows = {b: i for i, b in enumerate(bodies)}
+        force = np.zeros((len(steps) + 1, len(bodies), 3))
+        load, push = np.zeros((len(steps) + 1, 4)), np.zeros((len(steps) + 1, 3))
+        for e, step_i in enumerate([0] + steps):
+            t = (step_i + 0.5) * dt
+            load[e], push[e] = self._load_masses(t), self._push_force(t)
+            if ep.loads is not None:
+                for b, fb in zip(ep.loads.bodies, ep.loads.force_world(t, self.model.opt.gravity)):
+                    force[e, rows[b]] += fb
+            if ep.pushes.pushes:
+                for b, fb in zip(ep.pushes.bodies, ep.pushes.force_at(t)):
+                    force[e, rows[b]] += fb
+        checks.array(force, force.shape, "the episode's load and push forces", checks.FORCE)
+        self._disturbances = (np.array(steps, dtype=np.int64), force, load, push, np.array(bodies, dtype=np.int64))
+        self._load_now[:] = 0.0
+        self._push_now[:] = 0.0
 
-    def _apply_disturbances_now(self) -> None:
-        """Write the loads and pushes acting during the current physics step to ``xfrc_applied``."""
-        ep = self._episode
-        while self._event_i < len(self._events) and self._events[self._event_i] <= self._step_i:
-            self._event_i += 1
-        if not len(self._dist_bodies):
-            return
-        t = (self._step_i + 0.5) * self.model.opt.timestep
-        self._load_now = self._load_masses(t)     # what info / privileged report from now on
-        self._push_now = self._push_force(t)
-        f = self._dist_force
-        f[:] = 0.0
-        rows = {b: i for i, b in enumerate(self._dist_bodies)}
-        if ep.loads is not None:
-            fw = ep.loads.force_world(t, self.model.opt.gravity)
-            for b, fb in zip(ep.loads.bodies, fw):
-                f[rows[b]] += fb
-        if ep.pushes.pushes:
-            for b, fb in zip(ep.pushes.bodies, ep.pushes.force_at(t)):
-                f[rows[b]] += fb
-        sim.apply_body_forces(self.data, self._dist_bodies, f)
+    def _step_arrays(self) -> sk.StepArrays:
+        """The compiled step's views of this env's buffers (after reset's set-up: the fault
+        chain and the disturbance table are the episode's)."""
+        d, m, idx, bd, bb, cfg = self.data, self.model, self._idx, self._bodies, self.backbone, self.config
+        if self.compiled_ticks:
+            head, args = bb.kernel_args(d)
+            prog = bb.faults.program(self._m)
+            ticks = self.rates.ticks_per_step
+            if self._draws[0].shape[1:] != prog.normals.shape or self._draws[1].shape[1:] != prog.uniforms.shape:
+                self._draws = (np.zeros((ticks,) + prog.normals.shape), np.zeros((ticks,) + prog.uniforms.shape))
+            normals, uniforms = prog.normals, prog.uniforms
+        else:                                     # ticks in Python (``step``): no kernel arguments
+            head, args, normals, uniforms = (), (), np.zeros(0), np.zeros(0)
+        events, force, load, push, bodies = self._disturbances
+        s, F_raw = self._obs_slices, bb.raw_readings[0]
+        held_F, held_T = bb.held_readings
+        priv = self._privileged if cfg.privileged_obs else np.zeros(0, dtype=np.float32)
+        return sk.StepArrays(
+            sim.step_handles(m, d), self._clock, self._out, self.rates.ticks_per_step,
+            self.rates.substeps_per_tick, self.max_episode_steps,
+            self._act_idx, self._q_nom, self.kp, self.kd, self._action, self._prev_action, self._filtered,
+            self._q_des, self._kpq, d.ctrl, float(cfg.action_scale), float(self._filter_alpha),
+            head, args, self._tau_gc, normals, uniforms, *self._draws,
+            d.warning.number, self._divergence_ids,
+            events, force, load, push, bodies, d.xfrc_applied, self._load_now, self._push_now,
+            d.qpos, d.qvel, d.xmat, d.xpos, d.subtree_com, d.actuator_force, d.sensordata, m.opt.gravity,
+            F_raw, int(bd.base), float(self._weight), self._contact, self._contact_prev, self._sole, self._sole_prev,
+            idx.sole_body, idx.sole_center, self._qpos_act, self._q_nom_act, int(bd.torso), float(self.dt),
+            self._torque_scale, self._weight_vec, float(cfg.posture_sigma), self._terms,
+            int(bd.base_qadr), float(cfg.fall_height_ratio), float(self._base_z0), float(cfg.fall_tilt),
+            idx.qpos_ids, idx.dof_ids, self._gyro_src, self._gyro_idx, self._acc_idx, held_F, held_T,
+            self._inv_limit, self._noise_std, self._noise, self._obs,
+            s["filtered_action"].start if "filtered_action" in s else -1, priv,
+            self._priv_slices["load_mass"].start, self._priv_slices["push_force"].start, LOAD_SCALE, PUSH_SCALE,
+            self._tau_imp, idx.gear, bb.contacts.state, bb.implausible, self._rows["tau_gc"],
+            self._rows["tau_motor"], self._rows["in_contact"], self._rows["implausible"])
 
     # ------------------------------------------------------------------ observation, reward, info
 
-    def _base_height_tilt(self) -> tuple[float, float]:
-        d = self.data
-        z = float(d.qpos[self._bodies.base_qadr + 2])
-        w, x, y, _ = d.qpos[self._bodies.base_qadr + 3:self._bodies.base_qadr + 7]
-        n2 = w * w + x * x + y * y + _ * _
-        cos_tilt = 1.0 - 2.0 * (x * x + y * y) / n2 if n2 > 0 else -1.0    # R[2, 2] of the quaternion
-        return z, float(math.acos(min(1.0, max(-1.0, cos_tilt))))
-
-    def _get_obs(self):
-        d, idx, bb, o = self.data, self._idx, self.backbone, self._obs
-        if self._noise.size:                      # scenario obs_noise, Gaussian, one draw
-            self._noise_rng.standard_normal(out=self._noise)
-        F, T = bb.held_readings
-        if "filtered_action" in self._obs_slices:   # written first: the kernel's last pass clips it
-            o[self._obs_slices["filtered_action"]] = self._filtered
-        observation(d.qpos, d.qvel, idx.qpos_ids, idx.dof_ids, self._q_nom, d.xmat, self._bodies.base,
-                    self.model.opt.gravity, self._gyro_src, self._gyro_idx, d.sensordata,
-                    self._acc_idx, F, T, self._weight, self._tau_gc, self._inv_limit, self._action,
-                    self._noise_std, self._noise, o)
+    def _observation(self):
+        """The observation the last step or reset wrote (copies)."""
         if not self.config.privileged_obs:
-            return o.copy()
-        s, p = self._priv_slices, self._privileged    # the episode's constants are set in reset
-        p[s["load_mass"]] = self._load_now / LOAD_SCALE
-        p[s["push_force"]] = self._push_now / PUSH_SCALE
-        now = slice(0, s["push_force"].stop)
-        np.clip(p[now], -OBS_CLIP, OBS_CLIP, out=p[now])
-        return {"policy": o.copy(), "privileged": p.copy()}
+            return self._obs.copy()
+        return {"policy": self._obs.copy(), "privileged": self._privileged.copy()}
 
     def _obs_noise_std(self) -> np.ndarray:
         """(n_obs,) standard deviation of the observation noise, in observation units (empty: off)."""
@@ -806,38 +857,28 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         np.clip(p[constant], -OBS_CLIP, OBS_CLIP, out=p[constant])
         self._fault_names = tuple(describe_fault(f) for f in faults)
 
-    def _reward_terms(self) -> dict[str, float]:
-        """The reward terms of the manual's Reward table, from the state at the end of the step
-        (after :meth:`_observe_feet`)."""
-        d = self.data
-        reward_terms(d.qpos, self._qpos_act, self._q_nom_act, d.xmat, self._bodies.torso, d.subtree_com[0, :2],
-                     self._sole, self._idx.sole_body, self._contact, self._sole_prev, self._contact_prev,
-                     self.dt, d.actuator_force, self._torque_scale, self._action, self._prev_action,
-                     self._weight_vec, self.config.posture_sigma, self._terms)
-        return dict(zip(REWARD_TERMS, self._terms.tolist()))
-
-    def _get_info(self, z_tilt: tuple[float, float] | None = None) -> dict[str, Any]:
-        d, idx = self.data, self._idx
-        z, tilt = self._base_height_tilt() if z_tilt is None else z_tilt
-        q, qd = d.qpos[idx.qpos_sel], d.qvel[idx.dof_sel]
-        tau_imp = impedance_unchecked(q, qd, self._q_des, 0.0, self.kp, self.kd)   # gains, set points checked
+    def _get_info(self) -> dict[str, Any]:
+        """``info`` of the state the last step or reset left (copies of its output rows, written
+        by ``step_kernel.info_terms`` and ``write_info``)."""
+        r, out = self._rows, self._out
+        tau_imp = r["tau_imp"].copy()
         if not np.isfinite(tau_imp).all():        # a non-finite state: the checked call names it
-            tau_imp = impedance_torque(q, qd, self._q_des, 0.0, self.kp, self.kd)
-        err = d.qpos[self._qpos_act] - self._q_nom_act
+            d, idx = self.data, self._idx
+            tau_imp = impedance_torque(d.qpos[idx.qpos_sel], d.qvel[idx.dof_sel], self._q_des, 0.0, self.kp, self.kd)
         info = {
-            "tau_gc": self._tau_gc.copy(),
+            "tau_gc": r["tau_gc"].copy(),
             "tau_imp": tau_imp,
-            "tau_motor": d.actuator_force * idx.gear,
-            "in_contact": self.backbone.contacts.state.copy(),
-            "implausible": self.backbone.implausible.copy(),
-            "contact": self._contact.copy(),
-            "load_mass": self._load_now.copy(),
-            "push_force": self._push_now.copy(),
+            "tau_motor": r["tau_motor"].copy(),
+            "in_contact": r["in_contact"].copy(),
+            "implausible": r["implausible"].copy(),
+            "contact": r["contact"].copy(),
+            "load_mass": r["load_mass"].copy(),
+            "push_force": r["push_force"].copy(),
             "faults": self._fault_names,
-            "time": self._step_i * self.model.opt.timestep,
-            "base_height": z,
-            "tilt": tilt,
-            "posture_error": math.sqrt(float(np.add.reduce(err * err)) / err.size),   # np.mean's sum, divided
+            "time": int(self._clock[sk.STEP_I]) * self.model.opt.timestep,
+            "base_height": float(out[sk.HEIGHT]),
+            "tilt": float(out[sk.TILT]),
+            "posture_error": float(out[sk.POSTURE_ERROR]),
         }
         if self.config.diagnostics:
             info["diagnostics"] = self._diagnostics()
@@ -907,30 +948,3 @@ def _renderer(model: mujoco.MjModel, data: mujoco.MjData, base: int, config: Env
     default_cam = {"type": int(mujoco.mjtCamera.mjCAMERA_TRACKING), "trackbodyid": int(base),
                    "distance": 2.6, "elevation": -12.0, "azimuth": 135.0}
     return MujocoRenderer(model, data, default_cam, width, height, camera_id=cam_id, camera_name=cam_name)
-
-
-@njit(cache=True, error_model="numpy", nogil=True)
-def _command(a, act_idx, q_nom, scale, kp, tau_gc, action, prev_action, q_des, kpq, ctrl, alpha,
-             filtered):  # pragma: no cover - compiled
-    """A step's new set points and motor command; False (nothing changed) if ``a`` is not finite.
-
-    ``action`` <- clip(a, -1, 1) (the old one into ``prev_action``); with the action filter
-    (``alpha < 1``) ``filtered += alpha (action - filtered)``, else ``filtered = action``; the
-    action joints' set points ``q_des = q_nom + scale * filtered`` (rad); ``kpq = kp q_des`` and
-    ``ctrl = kpq + tau_gc`` (N·m: the affine actuators' input, see ``gains.configure_actuators``).
-    """
-    for i in range(a.shape[0]):
-        if not math.isfinite(a[i]):
-            return False
-    prev_action[:] = action
-    for i in range(a.shape[0]):
-        action[i] = min(max(a[i], -1.0), 1.0)
-        if alpha < 1.0:
-            filtered[i] += alpha * (action[i] - filtered[i])
-        else:
-            filtered[i] = action[i]
-        q_des[act_idx[i]] = q_nom[act_idx[i]] + scale * filtered[i]
-    for i in range(kp.shape[0]):
-        kpq[i] = kp[i] * q_des[i]
-        ctrl[i] = kpq[i] + tau_gc[i]
-    return True

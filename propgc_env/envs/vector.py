@@ -25,10 +25,16 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 from gymnasium.error import ClosedEnvironmentError, ResetNeeded
 from gymnasium.vector import AutoresetMode, VectorEnv
-from gymnasium.vector.utils import batch_space, create_empty_array
+from gymnasium import spaces as gym_spaces
+from gymnasium.vector.utils import batch_space
 
-from .. import checks
+from .. import checks, sim
+from . import step_kernel as sk
 from .humanoid_balance import HumanoidBalanceEnv
+from .reward import REWARD_TERMS
+
+_ROW_INFO = ("tau_gc", "tau_imp", "tau_motor", "in_contact", "implausible", "contact", "load_mass", "push_force")
+"""The single env's array ``info`` entries, in its order, each an output row of the same name."""
 
 AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
 """The autoreset modes the batched env offers (Gymnasium's semantics, https://farama.org/Vector-Autoreset-Mode)."""
@@ -109,7 +115,12 @@ class HumanoidBalanceVectorEnv(VectorEnv):
         self.single_action_space = first.action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._obs = create_empty_array(self.single_observation_space, n=self.num_envs, fn=np.zeros)
+        # every world writes its step's outputs into its row of these (HumanoidBalanceEnv.use_output_rows)
+        self._batch = {k: np.zeros((self.num_envs,) + v.shape, v.dtype) for k, v in first.output_rows.items()}
+        for i, env in enumerate(self.envs):
+            env.use_output_rows({k: v[i] for k, v in self._batch.items()})
+        self._obs = ({"policy": self._batch["obs"], "privileged": self._batch["privileged"]}
+                     if isinstance(self.single_observation_space, gym_spaces.Dict) else self._batch["obs"])
         self._rewards = np.zeros(self.num_envs)
         self._terminations = np.zeros(self.num_envs, dtype=bool)
         self._truncations = np.zeros(self.num_envs, dtype=bool)
@@ -119,6 +130,12 @@ class HumanoidBalanceVectorEnv(VectorEnv):
         self._started = np.zeros(self.num_envs, dtype=bool)     # worlds reset at least once
         self._pool = (ThreadPoolExecutor(self.num_threads - 1, thread_name_prefix="propgc-world")
                       if self.num_threads > 1 else None)
+        # the compiled step: every world's StepArrays in one typed list (made at the first step)
+        self._compiled = first.compiled_ticks
+        self._worlds = None                      # a numba typed list (step_kernel.world_list)
+        self._bound: list[sk.StepArrays | None] = [None] * self.num_envs
+        self._status = np.zeros(self.num_envs, dtype=np.int64)
+        self._reset_now = np.zeros(self.num_envs, dtype=bool)   # worlds reset in the last step
 
     # ------------------------------------------------------------------ Gymnasium API
 
@@ -149,42 +166,154 @@ class HumanoidBalanceVectorEnv(VectorEnv):
 
     def step(self, actions):
         """One env step of every world (``actions``: ``(num_envs, n_a)``), autoresetting per
-        :attr:`autoreset_mode`; returns batched ``(obs, rewards, terminations, truncations, info)``."""
-        obs, rewards, terminations, truncations, world_infos, finals = self.step_per_world(actions)
-        merged = [info if final is None else {"final_obs": final[0], "final_info": final[1], **info}
-                  for info, final in zip(world_infos, finals)]
-        return obs, rewards, terminations, truncations, vector_info(merged)
+        :attr:`autoreset_mode`; returns batched ``(obs, rewards, terminations, truncations, info)``.
+        With the compiled step and no ``diagnostics`` the info is built key by key from the
+        worlds' output rows (:meth:`_batch_info`), else world by world (:func:`vector_info`)."""
+        fast = self._compiled and not self.envs[0].config.diagnostics
+        self._step(actions, world_infos=not fast)
+        if fast and np.isfinite(self._batch["tau_imp"]).all():
+            info = self._batch_info()
+        else:                                   # (a non-finite tau_imp: the world's own info raises)
+            for i in np.flatnonzero(~self._reset_now):
+                if fast:
+                    self._infos[i] = self.envs[i].step_info()
+            info = vector_info([info if final is None else {"final_obs": final[0], "final_info": final[1], **info}
+                                for info, final in zip(self._infos, self._finals)])
+        return _copy(self._obs), self._rewards.copy(), self._terminations.copy(), self._truncations.copy(), info
 
     def step_per_world(self, actions) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]],
                                                list[Final]]:
         """:meth:`step` with each world's info as the single env gives it (a list of dicts, not
         the vector dict of arrays) and each world's :data:`Final` (SAME_STEP): what SB3's
         ``VecEnv`` API needs (``agents.vec``). The info lists are the env's own, not copies."""
+        self._step(actions, world_infos=True)
+        return (_copy(self._obs), self._rewards.copy(), self._terminations.copy(), self._truncations.copy(),
+                list(self._infos), list(self._finals))
+
+    def _step(self, actions, world_infos: bool) -> None:
+        """Step every world, autoresetting per :attr:`autoreset_mode`, the results in the batch
+        buffers; each world's info dict into ``_infos`` for the worlds reset in this step (their
+        reset info) and, with ``world_infos``, for every world; ``_finals`` (SAME_STEP);
+        ``_reset_now``: the worlds reset in this step."""
         self._check_open("step")
         if not self._started.all():
             raise ResetNeeded(f"call reset() before step(): worlds {np.flatnonzero(~self._started).tolist()} have "
                               f"no episode yet (no world was stepped)")
         a = self._check_actions(actions)
         same_step = self.autoreset_mode == AutoresetMode.SAME_STEP
-
-        def step_world(i: int) -> None:
-            env = self.envs[i]
-            self._finals[i] = None
-            if self._autoreset[i]:                  # NEXT_STEP: the episode ended in the last step
-                obs, self._infos[i] = env.reset()
-                self._rewards[i], self._terminations[i], self._truncations[i] = 0.0, False, False
-            else:
-                obs, self._rewards[i], self._terminations[i], self._truncations[i], self._infos[i] = env.step(a[i])
-                if same_step and (self._terminations[i] or self._truncations[i]):
-                    self._finals[i] = (obs, self._infos[i])
-                    obs, self._infos[i] = env.reset()
+        self._finals = [None] * self.num_envs
+        self._reset_now = self._autoreset.copy()
+        stepped = np.flatnonzero(~self._autoreset)
+        for i in np.flatnonzero(self._autoreset):    # NEXT_STEP: the episode ended in the last step
+            obs, self._infos[i] = self.envs[i].reset()
+            self._rewards[i], self._terminations[i], self._truncations[i] = 0.0, False, False
             _write_row(self._obs, i, obs)
-
-        self.map_worlds(step_world, range(self.num_envs))
-        if not same_step:
+        if self._compiled:
+            self._step_compiled(a, stepped, world_infos)
+        else:
+            self.map_worlds(lambda i: self._set_result(i, self.envs[i].step(a[i])), stepped)
+        if same_step:
+            for i in stepped:
+                if self._terminations[i] or self._truncations[i]:
+                    info = self._infos[i] if world_infos or not self._compiled else self.envs[i].step_info()
+                    self._finals[i] = (_row(self._obs, i), info)
+                    obs, self._infos[i] = self.envs[i].reset()
+                    _write_row(self._obs, i, obs)
+                    self._reset_now[i] = True
+        else:
             np.logical_or(self._terminations, self._truncations, out=self._autoreset)
-        return (_copy(self._obs), self._rewards.copy(), self._terminations.copy(), self._truncations.copy(),
-                list(self._infos), list(self._finals))
+
+    def _step_compiled(self, a: np.ndarray, ids: np.ndarray, world_infos: bool) -> None:
+        """One compiled env step of the worlds ``ids``: each world's random numbers drawn and its
+        arrays checked current (Python, per world), then ``step_kernel.env_step_worlds`` over
+        contiguous shares of ``ids``, one call per thread with the GIL released; the rewards and
+        ends read from the batch rows (the observations are there already), and with
+        ``world_infos`` each world's info dict."""
+        if not len(ids):
+            return
+        for i in ids:
+            env = self.envs[i]
+            w = env.step_arrays()
+            if w is not self._bound[i]:
+                self._bind(i, w)
+            env.draw_step()
+        shares = [share for share in np.array_split(ids.astype(np.int64), min(self.num_threads, len(ids))) if len(share)]
+        worlds, status = self._worlds, self._status
+
+        def run(share: np.ndarray) -> None:
+            sk.env_step_worlds(sim.MJ_STEP, worlds, a, share, status)
+
+        helpers = [self._pool.submit(run, share) for share in shares[1:]] if self._pool is not None else []
+        try:
+            for share in shares[:1] if helpers else shares:
+                run(share)
+        finally:
+            for h in helpers:
+                h.result()
+        out = self._batch["out"]
+        for i in ids:
+            self.envs[i].backbone.supported_mass = out[i, sk.SUPPORTED]
+        failed = ids[status[ids] != sk.OK]
+        if len(failed):
+            raise ValueError(f"world {failed[0]}: the state is not finite (diverged simulation): no tau_gc")
+        if world_infos:
+            for i in ids:
+                self._infos[i] = self.envs[i].step_info()
+        self._rewards[ids] = out[ids, sk.REWARD]
+        self._terminations[ids] = out[ids, sk.TERMINATED] > 0.0
+        self._truncations[ids] = out[ids, sk.TRUNCATED] > 0.0
+
+    def _batch_info(self) -> dict[str, Any]:
+        """:func:`vector_info` of this step's world infos, built key by key from the worlds'
+        output rows (which hold each world's last step, or its reset when it was reset in this
+        step): every key of the single env's info for every world; ``reward_terms`` for the
+        worlds stepped and not reset; ``final_obs`` and ``final_info`` for the worlds that
+        ended (SAME_STEP). The same arrays, dtypes and masks (tested)."""
+        b, n = self._batch, self.num_envs
+        every = np.ones(n, dtype=bool)
+        info: dict[str, Any] = {}
+
+        def put(key: str, value: Any, mask: np.ndarray = every) -> None:
+            info[key], info[f"_{key}"] = value, mask.copy()
+
+        for key in _ROW_INFO:
+            put(key, b[key].copy())
+        faults = np.full(n, None, dtype=object)
+        for i, env in enumerate(self.envs):
+            faults[i] = env._fault_names
+        put("faults", faults)
+        put("time", b["clock"][:, sk.STEP_I] * self.envs[0].model.opt.timestep)
+        for key, column in (("base_height", sk.HEIGHT), ("tilt", sk.TILT), ("posture_error", sk.POSTURE_ERROR)):
+            put(key, b["out"][:, column].copy())
+        stepped = ~self._reset_now
+        if stepped.any():
+            terms = np.where(stepped[:, None], b["reward_terms"], 0.0)
+            put("reward_terms", {k: v for j, t in enumerate(REWARD_TERMS)
+                                 for k, v in ((t, terms[:, j].copy()), (f"_{t}", stepped.copy()))}, stepped)
+        ended = np.array([f is not None for f in self._finals])
+        if ended.any():                         # as vector_info: the observations as objects, the infos merged
+            final_obs = np.full(n, None, dtype=object)
+            for i in np.flatnonzero(ended):
+                final_obs[i] = self._finals[i][0]
+            put("final_obs", final_obs, ended)
+            put("final_info", vector_info([None if f is None else f[1] for f in self._finals]), ended)
+        return info
+
+    def _set_result(self, i: int, result) -> None:
+        obs, self._rewards[i], self._terminations[i], self._truncations[i], self._infos[i] = result
+        _write_row(self._obs, i, obs)
+
+    def _bind(self, i: int, w: sk.StepArrays) -> None:
+        """World ``i``'s arrays into the compiled step's typed list (made with every world's
+        on the first call)."""
+        if self._worlds is None:
+            self._bound = [env.step_arrays() for env in self.envs]
+            self._worlds = sk.world_list(self._bound[0])
+            for other in self._bound[1:]:
+                sk.append_world(self._worlds, other)
+        else:
+            sk.set_world(self._worlds, i, w)
+        self._bound[i] = w
 
     def render(self):
         """The frame of world :attr:`render_world` (``render_mode="rgb_array"``), None without a render mode."""
@@ -339,6 +468,11 @@ def _write_row(out, i: int, obs) -> None:
             out[key][i] = value
     else:
         out[i] = obs
+
+
+def _row(obs, i: int):
+    """Row ``i`` of a batched observation, a copy (an array, or a dict of them)."""
+    return {k: v[i].copy() for k, v in obs.items()} if isinstance(obs, dict) else obs[i].copy()
 
 
 def _copy(obs):

@@ -1,0 +1,418 @@
+"""``HumanoidBalance``'s env step compiled: one call steps a world (or many) with no Python between
+its backbone ticks and physics steps.
+
+A world's arrays are one :class:`StepArrays`, a named tuple of views of its env's, backbone's
+and ``MjData``'s buffers (built by the env at each reset, after the checks of its parts:
+:meth:`~propgc_env.controller.Backbone.kernel_args`, :func:`propgc_env.sim.step_handles`). The
+kernels write through those views, so the env's Python state (``info``, rendering, the next
+reset) sees every step as if the env had run it itself.
+
+One env step (:func:`env_step`), in the order :meth:`HumanoidBalanceEnv.step` documents:
+
+1. the command (the action into the set points, ``ctrl = kp q_des + tau_gc``);
+2. ``ticks`` times: a backbone tick (all but the first: the previous step's last tick
+   holds), then ``substeps`` physics steps, the loads and pushes changing at their steps;
+3. the divergence check (MuJoCo's bad-state warnings), the step's last tick, whose state is
+   the observation's;
+4. the true contacts and sole centres, the reward terms, the termination, the observation and
+   ``info``'s torques and posture error.
+
+The random numbers are drawn before the call, by the env, from the same streams in the same
+order as the uncompiled path (:meth:`propgc_env.faults.FaultChain.draw_ticks`, the observation
+noise), so a compiled step is the same numbers as the Python one (tested to the bit).
+
+``clock`` and ``out`` hold a world's counters and scalar results (indices below).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+from numba.typed import List
+
+from ..controller import update_kernel
+from .observation import OBS_CLIP, observation
+from .reward import reward_terms, sole_centres, true_contact
+
+STEP_I, EVENT_I, STEPS, DIVERGED, DIVERGENCE_SEEN = range(5)
+"""``clock`` (int64): physics steps since reset, loads/pushes events passed, env steps since
+reset, 1 once the episode diverged, MuJoCo's bad-state warning count at reset."""
+CLOCK_SIZE = 5
+
+REWARD, HEIGHT, TILT, TERMINATED, TRUNCATED, POSTURE_ERROR, SUPPORTED = range(7)
+"""``out`` (float64): the step's reward, the base height (m) and torso-free base tilt (rad), the
+termination and truncation (0 / 1), the RMS set-point error of the action joints (rad) and the
+last tick's supported mass (kg, NaN after a diverged tick)."""
+OUT_SIZE = 7
+
+OK, TICK_FAILED = 0, 1
+""":func:`env_step`'s status: done; a tick's estimate was not finite while the state was
+(the env raises the backbone's ``ValueError``; the world stopped mid-step)."""
+
+_NEVER = 2 ** 62
+
+
+class StepArrays(NamedTuple):
+    """One world's arrays and constants for the compiled step (views; see the module docstring).
+
+    Shapes: ``n`` joints, ``n_a`` action joints, ``m`` sensors, ``T`` ticks per step, ``E``
+    load/push events (table rows ``E + 1``: row ``e`` holds what acts after ``e`` events), ``k``
+    disturbed bodies. Frames and units are those of the env's buffers they view.
+    """
+
+    mj: np.ndarray              # (2,) uint64, mjModel* and mjData* (sim.step_handles)
+    clock: np.ndarray           # (CLOCK_SIZE,) int64
+    out: np.ndarray             # (OUT_SIZE,) float64
+    ticks: int                  # backbone ticks per env step
+    substeps: int               # physics steps per tick
+    max_steps: int              # env steps before truncation
+    # the command
+    act_idx: np.ndarray         # (n_a,) action joints among the n
+    q_nom: np.ndarray           # (n,) rad
+    kp: np.ndarray              # (n,) N·m/rad
+    kd: np.ndarray              # (n,) N·m s/rad
+    action: np.ndarray          # (n_a,) clipped action; prev_action the last step's
+    prev_action: np.ndarray
+    filtered: np.ndarray        # (n_a,) the action filter's output (the action without a filter)
+    q_des: np.ndarray           # (n,) rad
+    kpq: np.ndarray             # (n,) kp q_des, N·m
+    ctrl: np.ndarray            # MjData.ctrl
+    action_scale: float         # rad per unit action
+    alpha: float                # the action filter's coefficient (1: none)
+    # the backbone's tick (Backbone.kernel_args) and its random numbers
+    bb_head: tuple
+    bb_args: tuple
+    tau_gc: np.ndarray          # (n,) N·m, the backbone's buffer
+    normals: np.ndarray         # the fault program's buffers, refilled per tick from the rows below
+    uniforms: np.ndarray
+    normals_ticks: np.ndarray   # (T, normals.size)
+    uniforms_ticks: np.ndarray  # (T, uniforms.size)
+    # divergence
+    warnings: np.ndarray        # MjData.warning.number, int32
+    divergence_ids: np.ndarray  # the bad qpos / qvel / qacc warnings
+    # loads and pushes
+    event_steps: np.ndarray     # (E,) int64, physics-step indices where they change
+    event_force: np.ndarray     # (E + 1, k, 3) N, world
+    event_load: np.ndarray      # (E + 1, 4) kg hung (info, privileged)
+    event_push: np.ndarray      # (E + 1, 3) N, world, the total push
+    dist_bodies: np.ndarray     # (k,) body ids
+    xfrc_applied: np.ndarray    # MjData.xfrc_applied
+    load_now: np.ndarray        # (4,) kg
+    push_now: np.ndarray        # (3,) N
+    # MjData's state and kinematics
+    qpos: np.ndarray
+    qvel: np.ndarray
+    xmat: np.ndarray
+    xpos: np.ndarray
+    subtree_com: np.ndarray
+    actuator_force: np.ndarray
+    sensordata: np.ndarray
+    gravity: np.ndarray         # model.opt.gravity, m/s²
+    # feet and reward (envs.reward)
+    F_raw: np.ndarray           # (m, 3) the backbone's unfaulted readings, base frame, N
+    base: int                   # base body id
+    weight: float               # controller model's M g, N
+    contact: np.ndarray         # (m,) bool, true contact now / at the last step
+    contact_prev: np.ndarray
+    sole: np.ndarray            # (m, 3) sole centres now / at the last step, world, m
+    sole_prev: np.ndarray
+    sole_body: np.ndarray       # (m,)
+    sole_center: np.ndarray     # (m, 3) in the sole body's frame, m
+    qpos_act: np.ndarray        # (n_a,) qpos addresses of the action joints
+    q_nom_act: np.ndarray       # (n_a,) rad
+    torso: int                  # torso body id
+    dt: float                   # env step, s
+    torque_scale: np.ndarray    # (n,) gear / torque limit
+    reward_weights: np.ndarray  # (len(REWARD_TERMS),)
+    posture_sigma: float        # rad
+    terms: np.ndarray           # (len(REWARD_TERMS),) the weighted terms
+    # termination
+    base_qadr: int              # the free joint's qpos address
+    fall_height: float          # fall_height_ratio and the standing base height z0 (m): fall below ratio * z0
+    base_z0: float
+    fall_tilt: float            # rad
+    # observation (envs.observation)
+    qpos_ids: np.ndarray        # (n,)
+    dof_ids: np.ndarray         # (n,)
+    gyro_src: np.ndarray        # sensordata or qvel
+    gyro_idx: np.ndarray        # (3,)
+    acc_idx: np.ndarray         # (3,) or (0,)
+    held_F: np.ndarray          # (m, 3) the backbone's faulted, held readings, base frame
+    held_T: np.ndarray
+    inv_limit: np.ndarray       # (n,) 1 / torque limit
+    noise_std: np.ndarray       # (n_obs,) or (0,)
+    noise: np.ndarray           # the step's standard normals
+    obs: np.ndarray             # (n_obs,) float32
+    filtered_at: int            # where the filtered action sits in obs (-1: no filter)
+    privileged: np.ndarray      # float32, (0,) without privileged observations
+    load_at: int                # the privileged load_mass and push_force slices' starts
+    push_at: int
+    load_scale: float           # kg and N per unit
+    push_scale: float
+    # info
+    tau_imp: np.ndarray         # (n,) N·m
+    gear: np.ndarray            # (n,) the motors' gears (tau = gear * actuator force)
+    contact_state: np.ndarray   # (m,) bool, the backbone's contact rule and implausible flags
+    implausible: np.ndarray
+    info_tau_gc: np.ndarray     # (n,) N·m: info's copies of tau_gc, of the motor torque,
+    info_tau_motor: np.ndarray
+    info_in_contact: np.ndarray  # and of the two flags
+    info_implausible: np.ndarray
+
+
+@njit(cache=True)
+def world_list(first):  # pragma: no cover - compiled
+    """A typed list holding the :class:`StepArrays` ``first`` (made in a cached kernel, so that
+    numba compiles the list's operations for this item type once, not in every process)."""
+    worlds = List()
+    worlds.append(first)
+    return worlds
+
+
+@njit(cache=True)
+def append_world(worlds, w):  # pragma: no cover - compiled
+    """Append ``w`` to the typed list ``worlds`` (:func:`world_list`)."""
+    worlds.append(w)
+
+
+@njit(cache=True)
+def set_world(worlds, i, w):  # pragma: no cover - compiled
+    """``worlds[i] = w`` in the typed list ``worlds`` (:func:`world_list`)."""
+    worlds[i] = w
+
+
+@njit(cache=True, nogil=True)
+def env_step_worlds(mj_step, worlds, actions, ids, status):  # pragma: no cover - compiled
+    """:func:`env_step` of the worlds ``ids`` (int64) of the typed list ``worlds`` with their rows
+    of ``actions`` ((N, n_a), finite: checked by the caller), their statuses into ``status`` (N,)."""
+    for i in ids:
+        status[i] = env_step(mj_step, worlds[i], actions[i])
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def env_step(mj_step, w, a):  # pragma: no cover - compiled
+    """One env step of the world ``w`` (:class:`StepArrays`) with the finite action ``a``; returns
+    :data:`OK` or :data:`TICK_FAILED`."""
+    command(w, a)
+    for k in range(w.ticks):
+        if k and not tick(w, k - 1):
+            return TICK_FAILED
+        advance(mj_step, w, w.substeps)
+    after_physics(w)
+    if not tick(w, w.ticks - 1):
+        return TICK_FAILED
+    end_step(w)
+    return OK
+
+
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
+def command(w, a):  # pragma: no cover - compiled
+    """The step's set points and motor command from the finite action ``a`` (n_a,):
+    ``action = clip(a, -1, 1)`` (the old one into ``prev_action``); with the action filter
+    (``alpha < 1``) ``filtered += alpha (action - filtered)``, else ``filtered = action``; the
+    action joints' ``q_des = q_nom + action_scale * filtered`` (rad); ``kpq = kp q_des`` and
+    ``ctrl = kpq + tau_gc`` (N·m: the affine actuators' input, ``gains.configure_actuators``)."""
+    w.prev_action[:] = w.action
+    for i in range(a.shape[0]):
+        w.action[i] = min(max(a[i], -1.0), 1.0)
+        if w.alpha < 1.0:
+            w.filtered[i] += w.alpha * (w.action[i] - w.filtered[i])
+        else:
+            w.filtered[i] = w.action[i]
+        j = w.act_idx[i]
+        w.q_des[j] = w.q_nom[j] + w.action_scale * w.filtered[i]
+    for i in range(w.kp.shape[0]):
+        w.kpq[i] = w.kp[i] * w.q_des[i]
+        w.ctrl[i] = w.kpq[i] + w.tau_gc[i]
+
+
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
+def tick(w, t):  # pragma: no cover - compiled
+    """One backbone tick with the step's ``t``-th random numbers, its ``tau_gc`` held in
+    ``ctrl``. A tick whose estimate is not finite keeps the last ``tau_gc``: on a diverged state
+    (non-finite ``qpos``, or a divergence already seen) it marks the episode diverged; on a
+    finite one it returns False (the env raises)."""
+    if w.normals.shape[0]:
+        w.normals[:] = w.normals_ticks[t]
+    if w.uniforms.shape[0]:
+        w.uniforms[:] = w.uniforms_ticks[t]
+    M = update_kernel(*w.bb_head, *w.bb_args)
+    w.out[SUPPORTED] = M
+    if not math.isfinite(M):
+        finite = True
+        for v in w.qpos:
+            finite = finite and math.isfinite(v)
+        if finite and not w.clock[DIVERGED]:
+            return False
+        w.clock[DIVERGED] = 1
+    for i in range(w.kpq.shape[0]):
+        w.ctrl[i] = w.kpq[i] + w.tau_gc[i]
+    return True
+
+
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
+def advance(mj_step, w, n):  # pragma: no cover - compiled
+    """``n`` physics steps of the world (``mj_step``: :data:`propgc_env.sim.MJ_STEP`), the loads
+    and pushes changing at their steps (:func:`apply_events`)."""
+    c, events = w.clock, w.event_steps
+    while n > 0:
+        if c[EVENT_I] < events.shape[0] and c[STEP_I] >= events[c[EVENT_I]]:
+            apply_events(w)
+        nxt = events[c[EVENT_I]] if c[EVENT_I] < events.shape[0] else _NEVER
+        s = min(n, nxt - c[STEP_I])
+        for _ in range(s):
+            mj_step(w.mj[0], w.mj[1])
+        c[STEP_I] += s
+        n -= s
+
+
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
+def apply_events(w):  # pragma: no cover - compiled
+    """Pass the events at or before the current physics step and write what then acts: the
+    disturbed bodies' ``xfrc_applied`` (force at the COM, world frame; torque zero), the hung
+    loads and the total push (table row = events passed)."""
+    c = w.clock
+    while c[EVENT_I] < w.event_steps.shape[0] and w.event_steps[c[EVENT_I]] <= c[STEP_I]:
+        c[EVENT_I] += 1
+    if not w.dist_bodies.shape[0]:
+        return
+    row = c[EVENT_I]
+    w.load_now[:] = w.event_load[row]
+    w.push_now[:] = w.event_push[row]
+    for b in range(w.dist_bodies.shape[0]):
+        for k in range(3):
+            w.xfrc_applied[w.dist_bodies[b], k] = w.event_force[row, b, k]
+            w.xfrc_applied[w.dist_bodies[b], 3 + k] = 0.0
+
+
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
+def divergence_count(w):  # pragma: no cover - compiled
+    """How many times MuJoCo warned of a non-finite or huge ``qpos``, ``qvel`` or ``qacc`` in
+    this data's life."""
+    total = 0
+    for i in w.divergence_ids:
+        total += w.warnings[i]
+    return total
+
+
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
+def after_physics(w):  # pragma: no cover - compiled
+    """Count the step; a new bad-state warning since reset marks the episode diverged (MuJoCo
+    reset the data to the default pose and carried on)."""
+    w.clock[STEPS] += 1
+    if divergence_count(w) > w.clock[DIVERGENCE_SEEN]:
+        w.clock[DIVERGED] = 1
+
+
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
+def end_step(w):  # pragma: no cover - compiled
+    """After the step's last tick: the true contacts and sole centres, the reward terms and
+    their sum, the step's contacts and soles kept for the next, the termination and truncation,
+    the observation and ``info``'s terms."""
+    feet(w)
+    reward_terms(w.qpos, w.qpos_act, w.q_nom_act, w.xmat, w.torso, w.subtree_com[0, :2], w.sole, w.sole_body,
+                 w.contact, w.sole_prev, w.contact_prev, w.dt, w.actuator_force, w.torque_scale, w.action,
+                 w.prev_action, w.reward_weights, w.posture_sigma, w.terms)
+    reward = 0.0
+    for v in w.terms:
+        reward += v
+    w.out[REWARD] = reward
+    w.contact_prev[:] = w.contact
+    w.sole_prev[:] = w.sole
+    info_terms(w)
+    write_info(w)
+    terminated = w.clock[DIVERGED] == 1 or w.out[HEIGHT] < w.fall_height * w.base_z0 or w.out[TILT] > w.fall_tilt
+    w.out[TERMINATED] = 1.0 if terminated else 0.0
+    w.out[TRUNCATED] = 1.0 if w.clock[STEPS] >= w.max_steps and not terminated else 0.0
+    observe(w)
+
+
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
+def feet(w):  # pragma: no cover - compiled
+    """The true contact state and the sole centres now (``contact``, ``sole``)."""
+    true_contact(w.F_raw, w.xmat, w.base, w.gravity, w.weight, w.contact)
+    sole_centres(w.xpos, w.xmat, w.sole_body, w.sole_center, w.sole)
+
+
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
+def observe(w):  # pragma: no cover - compiled
+    """The observation into ``obs`` (the step's noise drawn), and the privileged load and push
+    now (the episode's constants are written at reset)."""
+    if w.filtered_at >= 0:                        # written first: the kernel's last pass clips it
+        for i in range(w.filtered.shape[0]):
+            w.obs[w.filtered_at + i] = w.filtered[i]
+    observation(w.qpos, w.qvel, w.qpos_ids, w.dof_ids, w.q_nom, w.xmat, w.base, w.gravity, w.gyro_src,
+                w.gyro_idx, w.sensordata, w.acc_idx, w.held_F, w.held_T, w.weight, w.tau_gc, w.inv_limit,
+                w.action, w.noise_std, w.noise, w.obs)
+    if w.privileged.shape[0]:
+        p = w.privileged
+        for k in range(4):
+            p[w.load_at + k] = w.load_now[k] / w.load_scale
+        for k in range(3):
+            p[w.push_at + k] = w.push_now[k] / w.push_scale
+        for k in range(w.push_at + 3):
+            p[k] = min(max(p[k], -OBS_CLIP), OBS_CLIP)
+
+
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
+def info_terms(w):  # pragma: no cover - compiled
+    """``info``'s computed entries into ``out`` and ``tau_imp``: the base height and tilt
+    (``acos R[2, 2]`` of the base quaternion), the impedance torque ``kp (q_des - q) - kd qd``
+    (N·m, ``impedance_unchecked``'s operations) and the RMS set-point error of the action joints
+    (numpy's summation, :func:`numpy_sum`)."""
+    q0 = w.base_qadr
+    w.out[HEIGHT] = w.qpos[q0 + 2]
+    qw, x, y, z = w.qpos[q0 + 3], w.qpos[q0 + 4], w.qpos[q0 + 5], w.qpos[q0 + 6]
+    n2 = qw * qw + x * x + y * y + z * z
+    cos_tilt = 1.0 - 2.0 * (x * x + y * y) / n2 if n2 > 0 else -1.0
+    w.out[TILT] = math.acos(min(1.0, max(-1.0, cos_tilt)))
+    for i in range(w.kp.shape[0]):
+        e = (w.q_des[i] - w.qpos[w.qpos_ids[i]]) * w.kp[i]
+        w.tau_imp[i] = e + w.kd[i] * (0.0 - w.qvel[w.dof_ids[i]])
+    sq = np.empty(w.qpos_act.shape[0])
+    for i in range(sq.shape[0]):
+        err = w.qpos[w.qpos_act[i]] - w.q_nom_act[i]
+        sq[i] = err * err
+    w.out[POSTURE_ERROR] = math.sqrt(numpy_sum(sq) / sq.shape[0])
+
+
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
+def write_info(w):  # pragma: no cover - compiled
+    """``info``'s copies of the backbone's buffers (``tau_gc``, contact rule, implausible flags)
+    and the motor torque ``gear * actuator_force`` (N·m), as they are now."""
+    w.info_tau_gc[:] = w.tau_gc
+    for i in range(w.gear.shape[0]):
+        w.info_tau_motor[i] = w.actuator_force[i] * w.gear[i]
+    w.info_in_contact[:] = w.contact_state
+    w.info_implausible[:] = w.implausible
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def numpy_sum(a):  # pragma: no cover - compiled
+    """``np.add.reduce`` of a 1-d float64 array ``a`` to the bit: numpy's pairwise summation
+    (a plain loop below 8 elements; 8 accumulators over blocks of up to 128; halves, cut at a
+    multiple of 8, above). Tested against numpy."""
+    n = a.shape[0]
+    if n < 8:
+        res = 0.0 if n == 0 else a[0]
+        for i in range(1, n):
+            res += a[i]
+        return res
+    if n <= 128:
+        r = a[:8].copy()
+        i = 8
+        while i < n - n % 8:
+            for j in range(8):
+                r[j] += a[i + j]
+            i += 8
+        res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+        while i < n:
+            res += a[i]
+            i += 1
+        return res
+    half = n // 2
+    half -= half % 8
+    return numpy_sum(a[:half]) + numpy_sum(a[half:])

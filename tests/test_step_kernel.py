@@ -1,0 +1,173 @@
+"""The compiled env step (propgc_env.envs.step_kernel): the same numbers as the step with the
+backbone's ticks in Python, to the bit; its parts against numpy and MuJoCo; the batched env's
+key-by-key info against the world-by-world one."""
+
+from __future__ import annotations
+
+import contextlib
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+from numba import njit
+
+import propgc_env  # noqa: F401  (registers the ids)
+from propgc_env import sim
+from propgc_env.envs import HUMANOID_BALANCE_ID
+from propgc_env.envs import humanoid_balance as hb
+from propgc_env.envs import step_kernel as sk
+from propgc_env.envs.vector import vector_info
+from propgc_env.faults import Dropout, FaultChain, GaussianNoise, UniformNoise
+
+pytestmark = pytest.mark.kernels      # also run under NUMBA_BOUNDSCHECK=1 (.ci/run)
+
+
+@contextlib.contextmanager
+def _python_ticks(monkeypatch):
+    """The env steps with its backbone's ticks in Python (the path of the uncompiled estimators)."""
+    with monkeypatch.context() as patch:
+        patch.setattr(hb.HumanoidBalanceEnv, "compiled_ticks", False)
+        yield
+
+
+def _same(a, b, where: str) -> None:
+    if isinstance(a, dict):
+        assert a.keys() == b.keys(), where
+        for k in a:
+            _same(a[k], b[k], f"{where}.{k}")
+    elif isinstance(a, (tuple, list)):
+        assert type(a) is type(b) and len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b)):
+            _same(x, y, f"{where}[{i}]")
+    elif isinstance(a, np.ndarray) and a.dtype == object:
+        assert b.dtype == object and a.shape == b.shape and all(x == y for x, y in zip(a, b)), where
+    elif isinstance(a, np.ndarray):
+        assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True), where
+    else:
+        assert type(a) is type(b) and (a == b or (a != a and b != b)), where
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"scenario": "hard"}, {"scenario": "faults", "privileged_obs": True},
+                                    {"scenario": "loads", "backbone": "direct"},
+                                    {"scenario": "paper", "backbone": "proportional", "action_filter_hz": 5.0}],
+                         ids=["default", "hard", "faults+privileged", "loads+direct", "paper+proportional+filter"])
+def test_the_compiled_step_is_the_python_ticks_step_to_the_bit(kwargs, monkeypatch):
+    compiled = gym.make(HUMANOID_BALANCE_ID, **kwargs)
+    python = gym.make(HUMANOID_BALANCE_ID, **kwargs)
+    rng = np.random.default_rng(3)
+    ends = 0
+    for episode in range(2):
+        a = compiled.reset(seed=40 + episode)
+        with _python_ticks(monkeypatch):
+            b = python.reset(seed=40 + episode)
+        _same(a, b, "reset")
+        for t in range(120):
+            action = rng.uniform(-1, 1, compiled.action_space.shape)
+            a = compiled.step(action)
+            with _python_ticks(monkeypatch):
+                b = python.step(action)
+            _same(a, b, f"episode {episode}, step {t}")
+            if a[2] or a[3]:
+                ends += 1
+                break
+    assert compiled.unwrapped.backbone.supported_mass == python.unwrapped.backbone.supported_mass
+
+
+def test_draw_ticks_gives_the_numbers_of_successive_draws():
+    chain = FaultChain([GaussianNoise(force_std=1.0, torque_std=0.1), Dropout(probability=0.3),
+                        UniformNoise(force_pp=2.0, torque_pp=0.2)])
+    prog = chain.program(2)
+    assert prog.normals.size and prog.uniforms.size           # both kinds: the interleaved order
+    rng_a, rng_b = np.random.default_rng(9), np.random.default_rng(9)
+    normals, uniforms = np.zeros((4,) + prog.normals.shape), np.zeros((4,) + prog.uniforms.shape)
+    chain.draw_ticks(rng_a, normals, uniforms)
+    for t in range(4):
+        chain.draw(rng_b)
+        assert np.array_equal(normals[t], prog.normals) and np.array_equal(uniforms[t], prog.uniforms)
+    with pytest.raises(ValueError, match="shapes"):
+        chain.draw_ticks(rng_a, np.zeros((4, 1)), uniforms)
+
+
+def test_numpy_sum_is_numpys_sum_to_the_bit():
+    rng = np.random.default_rng(0)
+    for n in [*range(0, 40), 127, 128, 129, 256, 1000, 1001]:
+        for _ in range(20):
+            a = rng.standard_normal(n) * rng.uniform(0.1, 10.0)
+            assert sk.numpy_sum(a) == np.add.reduce(a), n
+
+
+@njit(cache=True)
+def _steps(mj_step, handles, n):  # pragma: no cover - compiled
+    for _ in range(n):
+        mj_step(handles[0], handles[1])
+
+
+def test_mj_step_from_a_kernel_is_mujocos_to_the_bit():
+    env = gym.make(HUMANOID_BALANCE_ID).unwrapped
+    env.reset(seed=0)
+    m, d = env.model, env.data
+    d.ctrl[:] += 0.5
+    ref = mujoco.MjData(m)
+    mujoco.mj_copyData(ref, m, d)
+    _steps(sim.MJ_STEP, sim.step_handles(m, d), 25)
+    mujoco.mj_step(m, ref, 25)
+    for field in ("qpos", "qvel", "sensordata", "xmat", "actuator_force"):
+        assert np.array_equal(getattr(d, field), getattr(ref, field)), field
+    other = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><freejoint/><geom size='.1'/></body>"
+                                           "</worldbody></mujoco>")
+    with pytest.raises(ValueError):
+        sim.step_handles(m, mujoco.MjData(other))
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_the_batched_info_built_key_by_key_is_the_world_by_world_one(mode):
+    kwargs = dict(num_envs=3, vectorization_mode="vector_entry_point", autoreset_mode=mode, num_threads=2,
+                  max_episode_seconds=0.2, fall_tilt=0.06, scenario="hard")
+    fast = gym.make_vec(HUMANOID_BALANCE_ID, **kwargs)
+    slow = gym.make_vec(HUMANOID_BALANCE_ID, **kwargs)
+    fast.reset(seed=2)
+    slow.reset(seed=2)
+    rng = np.random.default_rng(2)
+    finals = 0
+    for t in range(30):
+        actions = rng.uniform(-1, 1, fast.action_space.shape)
+        *_, info = fast.step(actions)
+        *_, world_infos, world_finals = slow.step_per_world(actions)
+        merged = [i if f is None else {"final_obs": f[0], "final_info": f[1], **i}
+                  for i, f in zip(world_infos, world_finals)]
+        expected = vector_info(merged)
+        assert set(info) == set(expected), t
+        for key, value in expected.items():
+            got = info[key]
+            if key == "final_obs":
+                for i in np.flatnonzero(expected["_final_obs"]):
+                    _same(got[i], value[i], f"step {t}, final_obs, world {i}")
+                finals += 1
+            elif isinstance(value, dict):
+                _same(got, value, f"step {t}, {key}")
+            else:
+                assert got.dtype == value.dtype, (t, key)
+                assert all(g == v for g, v in zip(got, value)) if value.dtype == object \
+                    else np.array_equal(got, value), (t, key)
+    assert mode == AutoresetMode.NEXT_STEP or finals
+    fast.close()
+    slow.close()
+
+
+def test_output_rows_are_checked_and_fixed_at_the_first_reset():
+    env = hb.HumanoidBalanceEnv()
+    rows = env.output_rows
+    with pytest.raises(ValueError, match="obs"):
+        env.use_output_rows({**rows, "obs": np.zeros(3, dtype=np.float32)})
+    with pytest.raises(ValueError, match="keys"):
+        env.use_output_rows({k: v for k, v in rows.items() if k != "obs"})
+    mine = {k: np.zeros_like(v) for k, v in rows.items()}
+    env.use_output_rows(mine)
+    obs, _ = env.reset(seed=0)
+    assert np.array_equal(mine["obs"], obs)                     # the env writes the rows it was given
+    obs, reward, *_ = env.step(np.zeros(env.action_space.shape))
+    assert np.array_equal(mine["obs"], obs) and mine["out"][sk.REWARD] == reward
+    with pytest.raises(ValueError, match="before the first reset"):
+        env.use_output_rows(mine)
