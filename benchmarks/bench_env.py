@@ -5,11 +5,12 @@ against Gymnasium's ``Humanoid-v5``, in simulated seconds per wall second and in
    200 Hz) is timed against the raw physics of the same robot in the same state: before each
    env step its state (with its motor command and applied forces) is copied into a second
    ``MjData`` (untimed), and after it that copy is stepped ``frame_skip`` times by
-   ``mujoco.mj_step``, interleaved step by step in the same run; the ratio is the env's overhead
-   factor (issue 18's target: <= 1.25). The env's physics runs inside its compiled step
-   (``propgc_env.envs.step_kernel``), whose command changes at every backbone tick; the copy
-   holds the step's first command, so the two trajectories differ by that command's change
-   within one step (the same contacts in practice; the mean ``qpos`` gap is printed).
+   ``mujoco.mj_step`` with the env step's last motor command and applied forces held,
+   interleaved step by step in the same run; the ratio is the env's overhead factor (issue 18's
+   target: <= 1.25). The env's physics runs inside its compiled step
+   (``propgc_env.envs.step_kernel``), whose command changes at every backbone tick, so the two
+   trajectories differ by that change within one step (the same contacts in practice; the mean
+   of the largest ``qpos`` gap is printed).
 2. Simulated seconds per wall second: env dt (0.02 s) / wall time per env step, zero and random
    action, beside ``Humanoid-v5``'s (dt 0.015 s, random action) from the same repeats; their
    ratio per repeat is printed.
@@ -68,6 +69,8 @@ def time_interleaved(env: gym.Env, steps: int, rng: np.random.Generator, zero: b
         t0 = time.perf_counter()
         _, _, term, trunc, _ = env.step(a)
         t_env += time.perf_counter() - t0
+        d_raw.ctrl[:] = u.data.ctrl                     # the step's last command (its new action's)
+        d_raw.xfrc_applied[:] = u.data.xfrc_applied
         t1 = time.perf_counter()
         mujoco.mj_step(m, d_raw, u.frame_skip)
         t_raw += time.perf_counter() - t1

@@ -505,6 +505,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._closed = False
         self._episode: Episode | None = None
         self._arrays: sk.StepArrays | None = None             # the compiled step's views (made by reset)
+        self._world = self._world_bound = None                 # [self._arrays] in a numba typed list, and it
+        self._world_ids, self._status = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)
         self._noise_rng = np.random.default_rng(0)
         self._fault_names: tuple[str, ...] = ()
         # buffers, written in place
@@ -638,10 +640,15 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             raise ValueError("action must be finite")
         if self.compiled_ticks:
             w = self.step_arrays()
+            if self._world is None:               # the one-world typed list: a cheaper call than w itself
+                self._world = sk.world_list(w)
+            elif self._world_bound is not w:
+                sk.set_world(self._world, 0, w)
+            self._world_bound = w
             self.draw_step()
-            status = sk.env_step(sim.MJ_STEP, w, a)
+            sk.env_step_worlds(sim.MJ_STEP, self._world, a.reshape(1, -1), self._world_ids, self._status)
             self.backbone.supported_mass = self._out[sk.SUPPORTED]
-            if status != sk.OK:
+            if self._status[0] != sk.OK:
                 raise ValueError("the state is not finite (diverged simulation): no tau_gc")
         else:
             w = self._arrays                                     # the same step with the backbone's ticks in Python

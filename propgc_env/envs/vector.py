@@ -1,19 +1,24 @@
-"""``HumanoidBalance`` as a Gymnasium vector env: N worlds in one process, stepped on threads.
+"""``HumanoidBalance`` as a Gymnasium vector env: N worlds in one process, stepped by one compiled
+call per thread.
 
 Each world *is* a :class:`~propgc_env.envs.humanoid_balance.HumanoidBalanceEnv` (its own copy of
-the MuJoCo model, its ``MjData``, backbone, fault chain and episode draw), and the vector env
-calls that env's own ``reset`` and ``step``: world i reproduces the single env by construction
-(``tests/test_vector_env.py`` checks it to 1e-9 through autoresets). The scenario's per-world
-model differences (link masses and inertias, joint friction) are written by each world's reset
-into its own model, so no world sees another's draw; a world that falls or diverges ends its own
-episode only.
+the MuJoCo model, its ``MjData``, backbone, fault chain and episode draw), so world i reproduces
+the single env by construction (``tests/test_vector_env.py`` checks it to 1e-9 through
+autoresets; in practice the bits agree). The scenario's per-world model differences (link
+masses and inertias, joint friction) are written by each world's reset into its own model, so
+no world sees another's draw; a world that falls or diverges ends its own episode only.
 
-Concurrency: ``mujoco.mj_step`` releases the GIL and the env's hot-path kernels (the backbone's
-200 Hz tick, the command, observation and reward kernels) are compiled ``nogil``, so worlds
-stepped on ``num_threads`` threads overlap their physics and kernels; the Python between those
-calls runs one thread at a time (the GIL). The calling thread steps worlds too; the others come
-from a pool that lives as long as the env. Which thread steps which world does not change any
-number: the worlds share no mutable state.
+The step: each world's random numbers are drawn in Python (the fault chain's for every tick,
+the observation noise: the single env's streams), then ``step_kernel.env_step_worlds`` steps the
+worlds, a contiguous share of them per thread, each share one compiled call with the GIL
+released: the whole env step of each world (its backbone ticks, its ``mj_step`` calls through
+:data:`propgc_env.sim.MJ_STEP`, reward, observation) with no Python between the physics steps.
+The worlds write their outputs into rows of the batch's arrays
+(:meth:`HumanoidBalanceEnv.use_output_rows`), so the observations, rewards, terminations and
+``info`` are read off those arrays. Which thread steps which world does not change any number:
+the worlds share no mutable state. A backbone without a compiled tick (``model_only``,
+``optimisation``, ``none``, or an overridden ``update``) steps each world through its env's own
+``step`` on the threads instead.
 """
 
 from __future__ import annotations
