@@ -608,15 +608,9 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._filtered[:] = 0.0
         self._episode_constants(ep)
         self._tick()
-        self._arrays = w = self._step_arrays()
-        sk.apply_events(w)                        # loads at t = 0 are visible in the first info
-        sk.feet(w)
-        self._contact_prev[:] = self._contact
-        self._sole_prev[:] = self._sole
+        self._arrays = self._step_arrays()
         self._draw_noise()
-        sk.observe(w)
-        sk.info_terms(w)
-        sk.write_info(w)
+        sk.begin_episode(self._arrays)            # loads at t = 0, feet, observation, info terms
         obs = self._observation()
         info = self._get_info()
         if self.render_mode == "human":

@@ -330,6 +330,20 @@ def end_step(w):  # pragma: no cover - compiled
     observe(w)
 
 
+@njit(cache=True, error_model="numpy", nogil=True)
+def begin_episode(w):  # pragma: no cover - compiled
+    """What reset leaves after its backbone tick, in one call (the noise drawn): the loads and
+    pushes at t = 0 (visible in the first info), the feet now and as the first step's previous
+    ones, the observation and ``info``'s terms."""
+    apply_events(w)
+    feet(w)
+    w.contact_prev[:] = w.contact
+    w.sole_prev[:] = w.sole
+    observe(w)
+    info_terms(w)
+    write_info(w)
+
+
 @njit(cache=True, error_model="numpy", nogil=True, inline="always")
 def feet(w):  # pragma: no cover - compiled
     """The true contact state and the sole centres now (``contact``, ``sole``)."""
