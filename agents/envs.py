@@ -122,9 +122,11 @@ def _in_worker(thunk: Callable[[], gym.Env]) -> Callable[[], gym.Env]:
 
 
 def make_vec_env(config: TrainConfig, n_envs: int, seed: int, vec: str = "dummy", training: bool = True,
-                 stats_path: Path | None = None, render_mode: str | None = None) -> VecEnv:
+                 stats_path: Path | None = None, render_mode: str | None = None,
+                 vec_threads: int | None = None) -> VecEnv:
     """``n_envs`` copies of the config's env vectorised as ``vec`` says (:data:`VEC_KINDS`), wrapped
-    in VecNormalize when the config normalises.
+    in VecNormalize when the config normalises; ``vec_threads``: the batched env's threads (None:
+    one per core, at most one per world).
 
     ``training=False`` freezes the statistics and returns raw rewards (``norm_reward=False``), as an
     evaluation env must. ``stats_path`` loads saved statistics (``vecnormalize.pkl``, through
@@ -136,7 +138,8 @@ def make_vec_env(config: TrainConfig, n_envs: int, seed: int, vec: str = "dummy"
         from agents.vec import BatchedVecEnv
 
         venv = _checked_build(config.env_id, config.env_kwargs,
-                              lambda: BatchedVecEnv(config.env_id, n_envs, config.env_kwargs, render_mode=render_mode))
+                              lambda: BatchedVecEnv(config.env_id, n_envs, config.env_kwargs, num_threads=vec_threads,
+                                                    render_mode=render_mode))
     else:
         fns = [make_env(config.env_id, i, seed, config.env_kwargs, render_mode) for i in range(n_envs)]
         venv = SubprocVecEnv([_in_worker(f) for f in fns]) if kind == "subproc" and n_envs > 1 else DummyVecEnv(fns)

@@ -169,6 +169,7 @@ def score_trial(study: StudyConfig, out: Path, backbone: str, seed: int) -> dict
     then its scores: the policy and the backbone alone on each suite, and the learning curve.
     The scores are kept in ``OUT/scores/<name>.json`` and reused when the trial runs again."""
     from agents.train import Args, train
+    from agents.vec import has_batched_env
 
     name = f"{backbone}_s{seed}"
     scores_file = out / SCORES_DIR / f"{name}.json"
@@ -176,7 +177,9 @@ def score_trial(study: StudyConfig, out: Path, backbone: str, seed: int) -> dict
     if saved is not None:
         return saved
     run_dir = out / RUNS_DIR / name
-    runtime = dict(vec="dummy", checkpoint_freq=study.checkpoint_freq, final_eval_episodes=0, progress_bar=False,
+    # in this process: the batched env on one thread (a trial per core), or SB3's DummyVecEnv
+    vec = "batched" if has_batched_env(study.env_id) else "dummy"
+    runtime = dict(vec=vec, vec_threads=1, checkpoint_freq=study.checkpoint_freq, final_eval_episodes=0, progress_bar=False,
                    tensorboard=True, torch_threads=1, verbose=0)
     record = read_json(run_dir / RUN_JSON) if (run_dir / RUN_JSON).is_file() else None
     if record is not None and (record.get("status") == "finished" or latest_policy(run_dir / CHECKPOINTS) is not None):

@@ -111,7 +111,7 @@ class Args:
     resume: str | None = None
     """Continue the run in this folder from its latest checkpoint to its total n_timesteps, with its
     saved args.yml and config.yml; other options may only repeat them, except the runtime ones
-    (--vec, --checkpoint-freq, --final-eval-episodes, --progress-bar, --tensorboard, --torch-threads,
+    (--vec, --vec-threads, --checkpoint-freq, --final-eval-episodes, --progress-bar, --tensorboard, --torch-threads,
     --device, --verbose)."""
     checkpoint_freq: int = 50_000
     """Save a checkpoint (model, VecNormalize statistics, step count; replay buffer for SAC) in
@@ -120,6 +120,9 @@ class Args:
     """Vectorised env: batched (all envs as worlds of one batched env in this process, on threads),
     subproc (SubprocVecEnv, one process per env), dummy (DummyVecEnv, in-process loop), or auto:
     batched when n_envs > 2 and the env has it, else subproc."""
+    vec_threads: int = 0
+    """Threads of the batched env (--vec batched): 0, one per core this process may use (at most
+    one per world); 1 steps every world on the calling thread (one trial per core, as a study runs)."""
     eval_freq: int = 10_000
     """Evaluate (deterministic policy, separate env) every this many env steps; <= 0 disables."""
     n_eval_episodes: int = 5
@@ -151,12 +154,14 @@ class Args:
         if self.checkpoint_freq < 0:
             raise ValueError(f"--checkpoint-freq must be >= 0 (0: checkpoints only on a stop and at the end), "
                              f"got {self.checkpoint_freq}")
+        if self.vec_threads < 0:
+            raise ValueError(f"--vec-threads must be >= 0 (0: one per core), got {self.vec_threads}")
         if self.resume is not None and self.overwrite:
             raise ValueError("--resume continues a run and --overwrite replaces it: give one of them")
 
 
-RUNTIME = ("vec", "checkpoint_freq", "final_eval_episodes", "progress_bar", "tensorboard", "torch_threads", "device",
-           "verbose")
+RUNTIME = ("vec", "vec_threads", "checkpoint_freq", "final_eval_episodes", "progress_bar", "tensorboard",
+           "torch_threads", "device", "verbose")
 """Args a resumed run may change: they do not change what is trained."""
 NOT_SAVED = ("overwrite", "resume")
 """Args that say how to start, not what the run is (not in args.yml)."""
@@ -345,7 +350,8 @@ def run(plan: Plan) -> Path:
     seed = args.seed + start_step
     stats = checkpoint / VECNORMALIZE if checkpoint and config.normalize is not None else None
 
-    train_env = make_vec_env(config, config.n_envs, seed, args.vec, training=True, stats_path=stats)
+    train_env = make_vec_env(config, config.n_envs, seed, args.vec, training=True, stats_path=stats,
+                             vec_threads=args.vec_threads or None)
     eval_env: VecEnv | None = None
     logger = None
     try:

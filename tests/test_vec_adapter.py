@@ -109,3 +109,16 @@ def test_train_uses_the_batched_env_and_evaluate_scores_the_same_episodes_throug
     batched = ev.evaluate_run(run, episodes=2, zero_action=True, seed=3, vec="batched")
     for arm in ("policy", "zero_action"):
         assert batched[arm] == dummy[arm]
+
+
+def test_vec_threads_reach_the_batched_env_and_are_checked():
+    from agents.config import config_path, load_train_config
+    from agents.envs import make_vec_env
+    from agents.train import Args
+
+    config = load_train_config(config_path("ppo"), HUMANOID_BALANCE_ID)
+    venv = make_vec_env(config, 3, seed=0, vec="batched", vec_threads=1)
+    assert venv.venv.env.num_threads == 1                  # under VecNormalize
+    venv.close()
+    with pytest.raises(ValueError, match="--vec-threads"):
+        Args(vec_threads=-1)
