@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -45,6 +46,79 @@ gravity compensation at all, impedance only; "proportional_blend": the stabilise
 COMPILED_ESTIMATORS = ("proportional", "proportional_blend", "direct")
 """The estimators whose whole tick is one compiled call (:meth:`Backbone.update`,
 :meth:`Backbone.kernel_args`): the RL backbones."""
+
+
+class TickSettings(NamedTuple):
+    """The first arguments of :func:`update_kernel`: the settings of a tick (read by
+    :meth:`Backbone.kernel_args`) and the contact and band-hold state it updates."""
+
+    proportional: bool          # the proportional estimators (False: direct)
+    weight: float               # the blend's proportional weight (1: plain proportional)
+    mass_scale: float           # the model mass's scale (start-up ramp), >= 0
+    min_ratio: float            # estimation.proportional's denominator floor
+    force_limit: np.ndarray     # (m,) N, the sensors' range (inf: unknown)
+    torque_limit: np.ndarray    # (m,) N·m
+    max_force: float            # N, overload x weight: a larger reading is implausible
+    state: np.ndarray           # (m,) bool, the contact rule's state
+    implausible: np.ndarray     # (m,) bool, the limbs whose reading is replaced
+    band: bool                  # the direct band on
+    a_h: float                  # its high-pass and low-pass coefficients
+    a_l: float
+    hold_cos: float             # cos of the band-hold tilt (-2: never)
+    band_hold: np.ndarray       # (m,) bool, the limbs whose band is held
+
+
+class TickArrays(NamedTuple):
+    """The other arguments of :func:`update_kernel`: the mass model, the robot's indices, the
+    ``MjData`` arrays read (views), the compiled fault chain (:class:`ChainProgram`'s fields) and
+    the backbone's buffers (base frame unless named: ``F_w``, ``T_w`` world, ``tau_*`` N·m)."""
+
+    body_mass: np.ndarray
+    below: np.ndarray
+    joint_subtree: np.ndarray
+    joint_sensor: np.ndarray
+    compensated: np.ndarray
+    xmat: np.ndarray
+    base: int
+    site_xmat: np.ndarray
+    sensordata: np.ndarray
+    site: np.ndarray
+    force_adr: np.ndarray
+    torque_adr: np.ndarray
+    xanchor: np.ndarray
+    xaxis: np.ndarray
+    joint_ids: np.ndarray
+    xipos: np.ndarray
+    site_xpos: np.ndarray
+    gravity: np.ndarray
+    kinds: np.ndarray
+    rows: np.ndarray
+    params: np.ndarray
+    ring: np.ndarray
+    offset: np.ndarray
+    capacity: np.ndarray
+    count: np.ndarray
+    normals: np.ndarray
+    uniforms: np.ndarray
+    F_raw: np.ndarray
+    T_raw: np.ndarray
+    F: np.ndarray
+    T: np.ndarray
+    last_F: np.ndarray
+    last_T: np.ndarray
+    on_force: float
+    off_force: float
+    F_w: np.ndarray
+    T_w: np.ndarray
+    tau_new: np.ndarray
+    tau_gc: np.ndarray
+    primed: np.ndarray
+    band_prev: np.ndarray
+    band_h: np.ndarray
+    band_y: np.ndarray
+    D_F: np.ndarray
+    D_T: np.ndarray
+    sole_body: np.ndarray
 
 
 @dataclass
@@ -248,7 +322,7 @@ class Backbone:
         backbone's stream (:meth:`FaultChain.draw_ticks`): what :meth:`update` would draw."""
         self._faults.draw_ticks(self._rng, normals, uniforms)
 
-    def kernel_args(self, data: mujoco.MjData) -> tuple[tuple, tuple]:
+    def kernel_args(self, data: mujoco.MjData) -> tuple[TickSettings, TickArrays]:
         """``(head, args)``: :func:`update_kernel`'s arguments for ``data`` (an ``MjData`` of this
         backbone's robot, checked), so that ``update_kernel(*head, *args)`` is one compiled tick
         of :meth:`update` after :meth:`FaultChain.draw` (a compiled env step calls it so:
@@ -265,11 +339,12 @@ class Backbone:
         settings = (self.mass_scale, self.min_ratio, self.blend_weight, self.force_limit, self.torque_limit)
         cached, head = self._head
         if len(cached) != len(settings) or any(a is not b for a, b in zip(cached, settings)):
-            head = (self.estimator != "direct", float(self._weight(self.estimator)),
-                    float(checks.non_negative("mass_scale", self.mass_scale)), float(self.min_ratio),
-                    self.force_limit, self.torque_limit, float(self._max_force), self.contacts.state,
-                    self.implausible, self.direct_band_hz is not None, *(float(c) for c in self._band_coef),
-                    self._hold_cos(), self._band_hold)
+            head = TickSettings(
+                self.estimator != "direct", float(self._weight(self.estimator)),
+                float(checks.non_negative("mass_scale", self.mass_scale)), float(self.min_ratio),
+                self.force_limit, self.torque_limit, float(self._max_force), self.contacts.state,
+                self.implausible, self.direct_band_hz is not None, *(float(c) for c in self._band_coef),
+                self._hold_cos(), self._band_hold)
             self._head = (settings, head)
         return head, self._bound[2]
 
@@ -317,13 +392,15 @@ class Backbone:
         compiled fault chain and the buffers. ``data`` of another model is a ``ValueError``."""
         check_data(data, idx=self.idx)                  # the kernel does not bound-check
         idx, c, mm = self.idx, self.contacts, self.mm
-        args = (mm.body_mass, mm.below, mm.joint_subtree, mm.joint_sensor, mm.compensated, data.xmat,
-                idx.base_body, data.site_xmat, data.sensordata, idx.site, idx.force_adr, idx.torque_adr,
-                data.xanchor, data.xaxis, idx.joint_ids, data.xipos, data.site_xpos, self.robot.model.opt.gravity,
-                *self._faults.program(len(idx.site)), self._F_raw, self._T_raw, self._F_work, self._T_work,
-                self._last_F, self._last_T, c.on_force, c.off_force, self._F_w, self._T_w, self._tau_new,
-                self._tau_gc, self._band_primed, self._band_prev, self._band_h, self._band_y, self._D_F, self._D_T)
-        self._bound = (data, self._faults, args + (self.idx.sole_body,))
+        args = TickArrays(
+            mm.body_mass, mm.below, mm.joint_subtree, mm.joint_sensor, mm.compensated, data.xmat, idx.base_body,
+            data.site_xmat, data.sensordata, idx.site, idx.force_adr, idx.torque_adr, data.xanchor, data.xaxis,
+            idx.joint_ids, data.xipos, data.site_xpos, self.robot.model.opt.gravity,
+            *self._faults.program(len(idx.site)), self._F_raw, self._T_raw, self._F_work, self._T_work,
+            self._last_F, self._last_T, c.on_force, c.off_force, self._F_w, self._T_w, self._tau_new,
+            self._tau_gc, self._band_primed, self._band_prev, self._band_h, self._band_y, self._D_F, self._D_T,
+            self.idx.sole_body)
+        self._bound = (data, self._faults, args)
 
     def _hold_cos(self) -> float:
         """``cos(band_hold_tilt)``: a sole whose z axis has a world-z component below it holds

@@ -171,3 +171,19 @@ def test_output_rows_are_checked_and_fixed_at_the_first_reset():
     assert np.array_equal(mine["obs"], obs) and mine["out"][sk.REWARD] == reward
     with pytest.raises(ValueError, match="before the first reset"):
         env.use_output_rows(mine)
+
+
+def test_the_tick_arguments_are_named_as_the_kernel_names_them():
+    import inspect
+
+    from propgc_env.controller import TickArrays, TickSettings, update_kernel
+    assert TickSettings._fields + TickArrays._fields == tuple(inspect.signature(update_kernel.py_func).parameters)
+    env = hb.HumanoidBalanceEnv()
+    env.reset(seed=0)
+    head, args = env.backbone.kernel_args(env.data)
+    assert isinstance(head, TickSettings) and isinstance(args, TickArrays)
+    assert args.tau_gc is env.backbone.tau_gc and args.sensordata.base is not None   # views, not copies
+    again = env.backbone.kernel_args(env.data)
+    assert again[0] is head and again[1] is args                                      # unchanged: the same objects
+    env.backbone.mass_scale = 0.9
+    assert env.backbone.kernel_args(env.data)[0] is not head                          # a setting changed: a new head

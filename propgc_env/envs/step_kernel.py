@@ -33,7 +33,7 @@ import numpy as np
 from numba import njit
 from numba.typed import List
 
-from ..controller import update_kernel
+from ..controller import TickArrays, TickSettings, update_kernel
 from .observation import OBS_CLIP, observation
 from .reward import reward_terms, sole_centres, true_contact
 
@@ -83,8 +83,8 @@ class StepArrays(NamedTuple):
     action_scale: float         # rad per unit action
     alpha: float                # the action filter's coefficient (1: none)
     # the backbone's tick (Backbone.kernel_args) and its random numbers
-    bb_head: tuple
-    bb_args: tuple
+    bb_head: TickSettings       # Backbone.kernel_args
+    bb_args: TickArrays
     tau_gc: np.ndarray          # (n,) N·m, the backbone's buffer
     normals: np.ndarray         # the fault program's buffers, refilled per tick from the rows below
     uniforms: np.ndarray
@@ -239,7 +239,14 @@ def tick(w, t):  # pragma: no cover - compiled
         w.normals[:] = w.normals_ticks[t]
     if w.uniforms.shape[0]:
         w.uniforms[:] = w.uniforms_ticks[t]
-    M = update_kernel(*w.bb_head, *w.bb_args)
+    h, a = w.bb_head, w.bb_args                   # controller.TickSettings, TickArrays
+    M = update_kernel(h.proportional, h.weight, h.mass_scale, h.min_ratio, h.force_limit, h.torque_limit, h.max_force,
+                      h.state, h.implausible, h.band, h.a_h, h.a_l, h.hold_cos, h.band_hold, a.body_mass, a.below,
+                      a.joint_subtree, a.joint_sensor, a.compensated, a.xmat, a.base, a.site_xmat, a.sensordata,
+                      a.site, a.force_adr, a.torque_adr, a.xanchor, a.xaxis, a.joint_ids, a.xipos, a.site_xpos,
+                      a.gravity, a.kinds, a.rows, a.params, a.ring, a.offset, a.capacity, a.count, a.normals,
+                      a.uniforms, a.F_raw, a.T_raw, a.F, a.T, a.last_F, a.last_T, a.on_force, a.off_force, a.F_w,
+                      a.T_w, a.tau_new, a.tau_gc, a.primed, a.band_prev, a.band_h, a.band_y, a.D_F, a.D_T, a.sole_body)
     w.out[SUPPORTED] = M
     if not math.isfinite(M):
         finite = True
