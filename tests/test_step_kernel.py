@@ -187,3 +187,32 @@ def test_the_tick_arguments_are_named_as_the_kernel_names_them():
     assert again[0] is head and again[1] is args                                      # unchanged: the same objects
     env.backbone.mass_scale = 0.9
     assert env.backbone.kernel_args(env.data)[0] is not head                          # a setting changed: a new head
+
+
+def test_set_point_rate_integrates_the_action_and_a_zero_action_holds_it():
+    env = hb.HumanoidBalanceEnv(set_point_rate=0.5)
+    env.reset(seed=0)
+    n_a, step = env.action_space.shape[0], 0.5 * env.dt
+    assert "set_point" in env.observation_structure
+    at = hb.structure_slices(env.observation_structure)["set_point"]
+    a = np.linspace(-1.0, 1.0, n_a)
+    for k in range(1, 4):
+        obs, *_ = env.step(a)
+        np.testing.assert_allclose(env._q_des[env._act_idx] - env._q_nom[env._act_idx],
+                                   np.clip(k * step * a, -env.action_scale, env.action_scale), atol=1e-15)
+    held = env._q_des.copy()
+    obs, *_ = env.step(np.zeros(n_a))
+    assert np.array_equal(env._q_des, held)                               # a zero action holds the offsets
+    np.testing.assert_allclose(obs[at], 3 * step * a / env.action_scale, rtol=0.0, atol=1e-6)   # float32, observed
+    for _ in range(40):                                                   # clipped at +-action_scale
+        env.step(np.ones(n_a))
+    np.testing.assert_allclose(env._q_des[env._act_idx] - env._q_nom[env._act_idx], env.action_scale, atol=1e-15)
+    env.reset(seed=1)
+    assert np.array_equal(env._q_des, env._q_nom)                         # reset clears them
+
+
+@pytest.mark.parametrize("value", [0.0, -1.0, float("nan"), True, "1", 1000.0])
+def test_set_point_rate_is_checked_naming_it(value):
+    from propgc_env.envs.config import EnvConfig
+    with pytest.raises(ValueError, match="set_point_rate"):
+        EnvConfig(set_point_rate=value)

@@ -72,6 +72,7 @@ class EnvConfig:
     policy_hz: int = 50
     action_scale: float = 0.15
     action_filter_hz: float | None = None
+    set_point_rate: float | None = None
     action_groups: tuple[str, ...] = ("legs", "torso")
     compliant_groups: tuple[str, ...] | None = None
     gain_rule: str = "dynamics"
@@ -133,6 +134,12 @@ class EnvConfig:
             if not f <= self.policy_hz / 2:
                 raise ValueError(f"action_filter_hz must be in (0, policy_hz / 2 = {self.policy_hz / 2:g}], got {f}")
             put("action_filter_hz", f)
+        if self.set_point_rate is not None:
+            _real("set_point_rate", self.set_point_rate)
+            rate = checks.positive("set_point_rate", self.set_point_rate)
+            if not rate <= MAX_SET_POINT_RATE:
+                raise ValueError(f"set_point_rate must be in (0, {MAX_SET_POINT_RATE:g}] rad/s, got {rate}")
+            put("set_point_rate", rate)
         put("action_groups", _groups("action_groups", self.action_groups))
         if not self.action_groups:
             raise ValueError("action_groups must name at least one joint group, got ()")
@@ -245,6 +252,9 @@ class Rates:
                    dt=dt * frame_skip,
                    max_episode_steps=max(1, int(round(config.max_episode_seconds * config.policy_hz))))
 
+
+MAX_SET_POINT_RATE = 100.0
+"""rad/s: the largest ``set_point_rate`` (at 50 Hz, 2 rad per step: far past ``action_scale``)."""
 
 _REALS = ("action_scale", "posture_sigma", "stiffness_ratio", "damping_time", "blend_weight", "impedance_kp_ratio",
           "impedance_kd_ratio", *(f"{t}_weight" for t in REWARD_TERMS),

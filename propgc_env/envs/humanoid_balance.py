@@ -175,6 +175,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `tau_gc` | n | the backbone's gravity compensation torque, held now | / torque limit |
     | `prev_action` | n_a | the previous action | 1 |
     | `filtered_action` | n_a | only with `action_filter_hz`: the filter's state, the set-point offsets applied / `action_scale` | 1 |
+    | `set_point` | n_a | only with `set_point_rate`: the integrated set-point offsets / `action_scale` | 1 |
 
     Observation noise (scenario `obs_noise`) is added to `joint_pos`, `joint_vel`, `gravity`,
     `gyro` and `accelerometer`; the sensor faults act on `force`/`torque` and the backbone alike.
@@ -260,6 +261,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `policy_hz` | **int** | `50` | policy rate, Hz, 25-50, divides `backbone_hz` |
     | `action_scale` | **float** | `0.15` | set-point offset at a = ±1, rad |
     | `action_filter_hz` | **float / None** | `None` | first-order low-pass of the action at the policy rate, Hz, `0 < f <= policy_hz / 2`: the set points follow `y += alpha (a - y)`, `alpha` such that the gain at `f` is -3 dB exactly (`filters.low_pass_alpha`); its state is observed (`filtered_action`); None: off (`y = a`) |
+    | `set_point_rate` | **float / None** | `None` | rad/s per unit action, `0 < r <= 100`: the action is the set points' *rate*: each step the action joints' offsets from the nominal posture move by `set_point_rate * dt * a` (after the action filter, if any), clipped to ±`action_scale`, so that a zero action holds the offsets (observed: `set_point`); None: the action is the offset itself (`action_scale * a`) |
     | `action_groups` | **tuple[str]** | `("legs", "torso")` | joint groups the policy drives (add `"arms"` for the arms); a bare string is an error |
     | `compliant_groups` | **tuple[str] / None** | `None` | groups under impedance (None: the action groups); the others keep the stiff gains |
     | `gain_rule` | **str** | v4-v1: `"dynamics"`; v0: `"ratios"` | compliant gains from the robot's dynamics, or `"ratios"` of its stiff gains (see Gains) |
@@ -333,6 +335,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         policy_hz: int = 50,
         action_scale: float = 0.15,
         action_filter_hz: float | None = None,
+        set_point_rate: float | None = None,
         action_groups: tuple[str, ...] = ("legs", "torso"),
         compliant_groups: tuple[str, ...] | None = None,
         gain_rule: str = "dynamics",
@@ -462,6 +465,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
                                       "tau_gc": n, "prev_action": n_a}
         if self.config.action_filter_hz is not None:      # the filter's state: the set points applied
             self.observation_structure["filtered_action"] = n_a
+        if self.config.set_point_rate is not None:           # the integrated set-point offsets
+            self.observation_structure["set_point"] = n_a
         self._obs_slices = structure_slices(self.observation_structure)
         self.privileged_structure = {"load_mass": 4, "push_force": 3, "mass_error": self.model.nbody - 1,
                                      "faults": len(FAULT_PARAMS) * m_s}
@@ -515,6 +520,9 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._action, self._prev_action, self._filtered = np.zeros(n_a), np.zeros(n_a), np.zeros(n_a)
         f = self.config.action_filter_hz
         self._filter_alpha = 1.0 if f is None else filters.low_pass_alpha(f, 1.0 / self.dt)
+        self._offset = np.zeros(n_a)              # set_point_rate: the set points' offsets from q_nom, rad
+        rate = self.config.set_point_rate
+        self._rate_step = 0.0 if rate is None else rate * self.dt    # rad per unit action and env step
         self._noise = np.zeros(n_obs if self._noise_std.size else 0)
         ticks = self.rates.ticks_per_step
         self._draws = (np.zeros((ticks, 0)), np.zeros((ticks, 0)))   # a step's fault random numbers, per tick
@@ -606,6 +614,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._action[:] = 0.0
         self._prev_action[:] = 0.0
         self._filtered[:] = 0.0
+        self._offset[:] = 0.0
         self._episode_constants(ep)
         self._tick()
         self._arrays = self._step_arrays()
@@ -808,7 +817,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             self._inv_limit, self._noise_std, self._noise, self._obs,
             s["filtered_action"].start if "filtered_action" in s else -1, priv,
             self._priv_slices["load_mass"].start, self._priv_slices["push_force"].start, LOAD_SCALE, PUSH_SCALE,
-            self._tau_imp, idx.gear, bb.contacts.state, bb.implausible, self._rows["tau_gc"],
+            self._tau_imp, self._rate_step, self._offset, s["set_point"].start if "set_point" in s else -1,
+            idx.gear, bb.contacts.state, bb.implausible, self._rows["tau_gc"],
             self._rows["tau_motor"], self._rows["in_contact"], self._rows["implausible"])
 
     # ------------------------------------------------------------------ observation, reward, info

@@ -154,6 +154,10 @@ class StepArrays(NamedTuple):
     push_scale: float
     # info
     tau_imp: np.ndarray         # (n,) N·m
+    # set-point rate actions (set_point_rate)
+    rate_step: float            # rad per unit action per env step (0: the action is the offset itself)
+    offset: np.ndarray          # (n_a,) the integrated set-point offsets, rad
+    set_point_at: int           # where offset / action_scale sits in obs (-1: not observed)
     gear: np.ndarray            # (n,) the motors' gears (tau = gear * actuator force)
     contact_state: np.ndarray   # (m,) bool, the backbone's contact rule and implausible flags
     implausible: np.ndarray
@@ -213,7 +217,9 @@ def command(w, a):  # pragma: no cover - compiled
     """The step's set points and motor command from the finite action ``a`` (n_a,):
     ``action = clip(a, -1, 1)`` (the old one into ``prev_action``); with the action filter
     (``alpha < 1``) ``filtered += alpha (action - filtered)``, else ``filtered = action``; the
-    action joints' ``q_des = q_nom + action_scale * filtered`` (rad); ``kpq = kp q_des`` and
+    action joints' ``q_des = q_nom + action_scale * filtered`` (rad), or with ``set_point_rate``
+    (``rate_step > 0``) ``q_des = q_nom + offset``, ``offset = clip(offset + rate_step * filtered,
+    ±action_scale)``; ``kpq = kp q_des`` and
     ``ctrl = kpq + tau_gc`` (N·m: the affine actuators' input, ``gains.configure_actuators``)."""
     w.prev_action[:] = w.action
     for i in range(a.shape[0]):
@@ -223,7 +229,11 @@ def command(w, a):  # pragma: no cover - compiled
         else:
             w.filtered[i] = w.action[i]
         j = w.act_idx[i]
-        w.q_des[j] = w.q_nom[j] + w.action_scale * w.filtered[i]
+        if w.rate_step > 0.0:                    # set_point_rate: the action moves the offset
+            w.offset[i] = min(max(w.offset[i] + w.rate_step * w.filtered[i], -w.action_scale), w.action_scale)
+            w.q_des[j] = w.q_nom[j] + w.offset[i]
+        else:
+            w.q_des[j] = w.q_nom[j] + w.action_scale * w.filtered[i]
     for i in range(w.kp.shape[0]):
         w.kpq[i] = w.kp[i] * w.q_des[i]
         w.ctrl[i] = w.kpq[i] + w.tau_gc[i]
@@ -365,6 +375,9 @@ def observe(w):  # pragma: no cover - compiled
     if w.filtered_at >= 0:                        # written first: the kernel's last pass clips it
         for i in range(w.filtered.shape[0]):
             w.obs[w.filtered_at + i] = w.filtered[i]
+    if w.set_point_at >= 0:
+        for i in range(w.offset.shape[0]):
+            w.obs[w.set_point_at + i] = w.offset[i] / w.action_scale
     observation(w.qpos, w.qvel, w.qpos_ids, w.dof_ids, w.q_nom, w.xmat, w.base, w.gravity, w.gyro_src,
                 w.gyro_idx, w.sensordata, w.acc_idx, w.held_F, w.held_T, w.weight, w.tau_gc, w.inv_limit,
                 w.action, w.noise_std, w.noise, w.obs)
