@@ -48,6 +48,11 @@ COMPILED_ESTIMATORS = ("proportional", "proportional_blend", "direct")
 :meth:`Backbone.kernel_args`): the RL backbones."""
 
 
+NOT_FINITE = "the state is not finite (diverged simulation): no tau_gc"
+"""The error of a tick whose estimate is not finite on a finite state (:meth:`Backbone.update`,
+and the compiled env step's tick)."""
+
+
 class TickSettings(NamedTuple):
     """The first arguments of :func:`update_kernel`: the settings of a tick (read by
     :meth:`Backbone.kernel_args`) and the contact and band-hold state it updates."""
@@ -314,7 +319,7 @@ class Backbone:
         self._faults.draw(self._rng)
         self._M = update_kernel(*head, *args)
         if not math.isfinite(self._M):
-            raise ValueError("the state is not finite (diverged simulation): no tau_gc")
+            raise ValueError(NOT_FINITE)
         return self._tau_gc
 
     def draw_ticks(self, normals: np.ndarray, uniforms: np.ndarray) -> None:

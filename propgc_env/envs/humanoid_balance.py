@@ -21,7 +21,7 @@ from gymnasium.error import ResetNeeded
 from gymnasium.utils import EzPickle
 
 from .. import checks, filters, gains, robots, sim
-from ..controller import COMPILED_ESTIMATORS, ESTIMATORS, Backbone
+from ..controller import COMPILED_ESTIMATORS, ESTIMATORS, NOT_FINITE, Backbone
 from ..standing import stand
 from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO
@@ -510,7 +510,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._closed = False
         self._episode: Episode | None = None
         self._arrays: sk.StepArrays | None = None             # the compiled step's views (made by reset)
-        self._world = self._world_bound = None                 # [self._arrays] in a numba typed list, and it
+        self._world: sk.Worlds | None = None                  # [self._arrays] in a numba typed list
         self._world_ids, self._status = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)
         self._noise_rng = np.random.default_rng(0)
         self._fault_names: tuple[str, ...] = ()
@@ -644,15 +644,13 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         if self.compiled_ticks:
             w = self.step_arrays()
             if self._world is None:               # the one-world typed list: a cheaper call than w itself
-                self._world = sk.world_list(w)
-            elif self._world_bound is not w:
-                sk.set_world(self._world, 0, w)
-            self._world_bound = w
+                self._world = sk.Worlds([w])
+            self._world.bind(0, w)
             self.draw_step()
-            sk.env_step_worlds(sim.MJ_STEP, self._world, a.reshape(1, -1), self._world_ids, self._status)
+            sk.env_step_worlds(sim.MJ_STEP, self._world.list, a.reshape(1, -1), self._world_ids, self._status)
             self.backbone.supported_mass = self._out[sk.SUPPORTED]
             if self._status[0] != sk.OK:
-                raise ValueError("the state is not finite (diverged simulation): no tau_gc")
+                raise ValueError(NOT_FINITE)
         else:
             w = self._arrays                                     # the same step with the backbone's ticks in Python
             sk.command(w, a)
@@ -789,13 +787,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         d, m, idx, bd, bb, cfg = self.data, self.model, self._idx, self._bodies, self.backbone, self.config
         if self.compiled_ticks:
             head, args = bb.kernel_args(d)
-            prog = bb.faults.program(self._m)
             ticks = self.rates.ticks_per_step
-            if self._draws[0].shape[1:] != prog.normals.shape or self._draws[1].shape[1:] != prog.uniforms.shape:
-                self._draws = (np.zeros((ticks,) + prog.normals.shape), np.zeros((ticks,) + prog.uniforms.shape))
-            normals, uniforms = prog.normals, prog.uniforms
+            if self._draws[0].shape[1:] != args.normals.shape or self._draws[1].shape[1:] != args.uniforms.shape:
+                self._draws = (np.zeros((ticks,) + args.normals.shape), np.zeros((ticks,) + args.uniforms.shape))
         else:                                     # ticks in Python (``step``): no kernel arguments
-            head, args, normals, uniforms = (), (), np.zeros(0), np.zeros(0)
+            head, args = (), ()
         events, force, load, push, bodies = self._disturbances
         s, F_raw = self._obs_slices, bb.raw_readings[0]
         held_F, held_T = bb.held_readings
@@ -805,7 +801,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             self.rates.substeps_per_tick, self.max_episode_steps,
             self._act_idx, self._q_nom, self.kp, self.kd, self._action, self._prev_action, self._filtered,
             self._q_des, self._kpq, d.ctrl, float(cfg.action_scale), float(self._filter_alpha),
-            head, args, self._tau_gc, normals, uniforms, *self._draws,
+            head, args, self._tau_gc, *self._draws,
             d.warning.number, self._divergence_ids,
             events, force, load, push, bodies, d.xfrc_applied, self._load_now, self._push_now,
             d.qpos, d.qvel, d.xmat, d.xpos, d.subtree_com, d.actuator_force, d.sensordata, m.opt.gravity,

@@ -86,10 +86,8 @@ class StepArrays(NamedTuple):
     bb_head: TickSettings       # Backbone.kernel_args
     bb_args: TickArrays
     tau_gc: np.ndarray          # (n,) N·m, the backbone's buffer
-    normals: np.ndarray         # the fault program's buffers, refilled per tick from the rows below
-    uniforms: np.ndarray
-    normals_ticks: np.ndarray   # (T, normals.size)
-    uniforms_ticks: np.ndarray  # (T, uniforms.size)
+    normals_ticks: np.ndarray   # (T, bb_args.normals.size): the fault program's random numbers per tick
+    uniforms_ticks: np.ndarray  # (T, bb_args.uniforms.size)
     # divergence
     warnings: np.ndarray        # MjData.warning.number, int32
     divergence_ids: np.ndarray  # the bad qpos / qvel / qacc warnings
@@ -165,6 +163,24 @@ class StepArrays(NamedTuple):
     info_tau_motor: np.ndarray
     info_in_contact: np.ndarray  # and of the two flags
     info_implausible: np.ndarray
+
+
+class Worlds:
+    """The worlds' :class:`StepArrays` in the typed list :func:`env_step_worlds` steps (:attr:`list`),
+    kept current by :meth:`bind`."""
+
+    def __init__(self, arrays: list[StepArrays]):
+        self.list = world_list(arrays[0])
+        for w in arrays[1:]:
+            append_world(self.list, w)
+        self._bound = list(arrays)
+
+    def bind(self, i: int, w: StepArrays) -> None:
+        """World ``i``'s arrays are ``w`` from now on (the list is written only when they changed:
+        a reset, or a backbone setting changed)."""
+        if w is not self._bound[i]:
+            set_world(self.list, i, w)
+            self._bound[i] = w
 
 
 @njit(cache=True)
@@ -245,11 +261,11 @@ def tick(w, t):  # pragma: no cover - compiled
     ``ctrl``. A tick whose estimate is not finite keeps the last ``tau_gc``: on a diverged state
     (non-finite ``qpos``, or a divergence already seen) it marks the episode diverged; on a
     finite one it returns False (the env raises)."""
-    if w.normals.shape[0]:
-        w.normals[:] = w.normals_ticks[t]
-    if w.uniforms.shape[0]:
-        w.uniforms[:] = w.uniforms_ticks[t]
     h, a = w.bb_head, w.bb_args                   # controller.TickSettings, TickArrays
+    if a.normals.shape[0]:
+        a.normals[:] = w.normals_ticks[t]
+    if a.uniforms.shape[0]:
+        a.uniforms[:] = w.uniforms_ticks[t]
     M = update_kernel(h.proportional, h.weight, h.mass_scale, h.min_ratio, h.force_limit, h.torque_limit, h.max_force,
                       h.state, h.implausible, h.band, h.a_h, h.a_l, h.hold_cos, h.band_hold, a.body_mass, a.below,
                       a.joint_subtree, a.joint_sensor, a.compensated, a.xmat, a.base, a.site_xmat, a.sensordata,

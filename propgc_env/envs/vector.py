@@ -34,6 +34,7 @@ from gymnasium import spaces as gym_spaces
 from gymnasium.vector.utils import batch_space
 
 from .. import checks, sim
+from ..controller import NOT_FINITE
 from . import step_kernel as sk
 from .humanoid_balance import HumanoidBalanceEnv
 from .reward import REWARD_TERMS
@@ -137,8 +138,7 @@ class HumanoidBalanceVectorEnv(VectorEnv):
                       if self.num_threads > 1 else None)
         # the compiled step: every world's StepArrays in one typed list (made at the first step)
         self._compiled = first.compiled_ticks
-        self._worlds = None                      # a numba typed list (step_kernel.world_list)
-        self._bound: list[sk.StepArrays | None] = [None] * self.num_envs
+        self._worlds: sk.Worlds | None = None    # made at the first compiled step
         self._status = np.zeros(self.num_envs, dtype=np.int64)
         self._reset_now = np.zeros(self.num_envs, dtype=bool)   # worlds reset in the last step
 
@@ -236,14 +236,14 @@ class HumanoidBalanceVectorEnv(VectorEnv):
         ``world_infos`` each world's info dict."""
         if not len(ids):
             return
+        if self._worlds is None:
+            self._worlds = sk.Worlds([env.step_arrays() for env in self.envs])
         for i in ids:
             env = self.envs[i]
-            w = env.step_arrays()
-            if w is not self._bound[i]:
-                self._bind(i, w)
+            self._worlds.bind(i, env.step_arrays())
             env.draw_step()
         shares = [share for share in np.array_split(ids.astype(np.int64), min(self.num_threads, len(ids))) if len(share)]
-        worlds, status = self._worlds, self._status
+        worlds, status = self._worlds.list, self._status
 
         def run(share: np.ndarray) -> None:
             sk.env_step_worlds(sim.MJ_STEP, worlds, a, share, status)
@@ -260,7 +260,7 @@ class HumanoidBalanceVectorEnv(VectorEnv):
             self.envs[i].backbone.supported_mass = out[i, sk.SUPPORTED]
         failed = ids[status[ids] != sk.OK]
         if len(failed):
-            raise ValueError(f"world {failed[0]}: the state is not finite (diverged simulation): no tau_gc")
+            raise ValueError(f"world {failed[0]}: {NOT_FINITE}")
         if world_infos:
             for i in ids:
                 self._infos[i] = self.envs[i].step_info()
@@ -307,18 +307,6 @@ class HumanoidBalanceVectorEnv(VectorEnv):
     def _set_result(self, i: int, result) -> None:
         obs, self._rewards[i], self._terminations[i], self._truncations[i], self._infos[i] = result
         _write_row(self._obs, i, obs)
-
-    def _bind(self, i: int, w: sk.StepArrays) -> None:
-        """World ``i``'s arrays into the compiled step's typed list (made with every world's
-        on the first call)."""
-        if self._worlds is None:
-            self._bound = [env.step_arrays() for env in self.envs]
-            self._worlds = sk.world_list(self._bound[0])
-            for other in self._bound[1:]:
-                sk.append_world(self._worlds, other)
-        else:
-            sk.set_world(self._worlds, i, w)
-        self._bound[i] = w
 
     def render(self):
         """The frame of world :attr:`render_world` (``render_mode="rgb_array"``), None without a render mode."""
