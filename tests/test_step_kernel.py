@@ -216,3 +216,31 @@ def test_set_point_rate_is_checked_naming_it(value):
     from propgc_env.envs.config import EnvConfig
     with pytest.raises(ValueError, match="set_point_rate"):
         EnvConfig(set_point_rate=value)
+
+
+def test_posture_integral_moves_the_set_points_against_the_joint_error():
+    """A zero action under ``posture_integral`` is the integral law
+    ``offset -= k dt (q - q_nom)`` on the action joints, from the angles before the step."""
+    env = hb.HumanoidBalanceEnv(set_point_rate=0.5, posture_integral=2.5)
+    env.reset(seed=0)
+    n_a, act = env.action_space.shape[0], env._act_idx
+    a = np.linspace(-1.0, 1.0, n_a)
+    for _ in range(5):
+        q = env.data.qpos[env._qpos_act].copy()
+        before = env._q_des[act] - env._q_nom[act]
+        env.step(a)
+        expected = np.clip(before + 0.5 * env.dt * a - 2.5 * env.dt * (q - env._q_nom_act),
+                           -env.action_scale, env.action_scale)
+        np.testing.assert_allclose(env._q_des[act] - env._q_nom[act], expected, rtol=0.0, atol=1e-15)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(posture_integral=1.0), "posture_integral needs set_point_rate"),
+    (dict(set_point_rate=0.5, posture_integral=0.0), "posture_integral"),
+    (dict(set_point_rate=0.5, posture_integral=float("nan")), "posture_integral"),
+    (dict(set_point_rate=0.5, posture_integral=51.0), "posture_integral"),
+])
+def test_posture_integral_is_checked_naming_it(kwargs, match):
+    from propgc_env.envs.config import EnvConfig
+    with pytest.raises(ValueError, match=match):
+        EnvConfig(**kwargs)

@@ -73,6 +73,7 @@ class EnvConfig:
     action_scale: float = 0.15
     action_filter_hz: float | None = None
     set_point_rate: float | None = None
+    posture_integral: float | None = None
     action_groups: tuple[str, ...] = ("legs", "torso")
     compliant_groups: tuple[str, ...] | None = None
     gain_rule: str = "dynamics"
@@ -140,6 +141,14 @@ class EnvConfig:
             if not rate <= MAX_SET_POINT_RATE:
                 raise ValueError(f"set_point_rate must be in (0, {MAX_SET_POINT_RATE:g}] rad/s, got {rate}")
             put("set_point_rate", rate)
+        if self.posture_integral is not None:
+            _real("posture_integral", self.posture_integral)
+            k_i = checks.positive("posture_integral", self.posture_integral)
+            if self.set_point_rate is None:
+                raise ValueError("posture_integral needs set_point_rate: the law moves the integrated set points")
+            if not k_i <= self.policy_hz:
+                raise ValueError(f"posture_integral must be in (0, policy_hz = {self.policy_hz}] 1/s, got {k_i}")
+            put("posture_integral", k_i)
         put("action_groups", _groups("action_groups", self.action_groups))
         if not self.action_groups:
             raise ValueError("action_groups must name at least one joint group, got ()")

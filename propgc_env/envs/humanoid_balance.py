@@ -262,6 +262,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `action_scale` | **float** | `0.15` | set-point offset at a = ±1, rad |
     | `action_filter_hz` | **float / None** | `None` | first-order low-pass of the action at the policy rate, Hz, `0 < f <= policy_hz / 2`: the set points follow `y += alpha (a - y)`, `alpha` such that the gain at `f` is -3 dB exactly (`filters.low_pass_alpha`); its state is observed (`filtered_action`); None: off (`y = a`) |
     | `set_point_rate` | **float / None** | `None` | rad/s per unit action, `0 < r <= 100`: the action is the set points' *rate*: each step the action joints' offsets from the nominal posture move by `set_point_rate * dt * a` (after the action filter, if any), clipped to ±`action_scale`, so that a zero action holds the offsets (observed: `set_point`); None: the action is the offset itself (`action_scale * a`) |
+    | `posture_integral` | **float / None** | `None` | 1/s, `0 < k <= policy_hz`, only with `set_point_rate`: an integral posture law built into the action, the residual's starting point (issue 19): each step the offsets also move by `-posture_integral * dt * (q - q_nom)` on the action joints (the true joint angles before the step, rad), so that a zero action takes the posture error a load causes out with a time constant of `1 / k` s; None: no law |
     | `action_groups` | **tuple[str]** | `("legs", "torso")` | joint groups the policy drives (add `"arms"` for the arms); a bare string is an error |
     | `compliant_groups` | **tuple[str] / None** | `None` | groups under impedance (None: the action groups); the others keep the stiff gains |
     | `gain_rule` | **str** | v4-v1: `"dynamics"`; v0: `"ratios"` | compliant gains from the robot's dynamics, or `"ratios"` of its stiff gains (see Gains) |
@@ -336,6 +337,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         action_scale: float = 0.15,
         action_filter_hz: float | None = None,
         set_point_rate: float | None = None,
+        posture_integral: float | None = None,
         action_groups: tuple[str, ...] = ("legs", "torso"),
         compliant_groups: tuple[str, ...] | None = None,
         gain_rule: str = "dynamics",
@@ -523,6 +525,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._offset = np.zeros(n_a)              # set_point_rate: the set points' offsets from q_nom, rad
         rate = self.config.set_point_rate
         self._rate_step = 0.0 if rate is None else rate * self.dt    # rad per unit action and env step
+        k_i = self.config.posture_integral
+        self._integral_step = 0.0 if k_i is None else k_i * self.dt  # rad of offset per rad of error and step
         self._noise = np.zeros(n_obs if self._noise_std.size else 0)
         ticks = self.rates.ticks_per_step
         self._draws = (np.zeros((ticks, 0)), np.zeros((ticks, 0)))   # a step's fault random numbers, per tick
@@ -813,7 +817,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             self._inv_limit, self._noise_std, self._noise, self._obs,
             s["filtered_action"].start if "filtered_action" in s else -1, priv,
             self._priv_slices["load_mass"].start, self._priv_slices["push_force"].start, LOAD_SCALE, PUSH_SCALE,
-            self._tau_imp, self._rate_step, self._offset, s["set_point"].start if "set_point" in s else -1,
+            self._tau_imp, self._rate_step, float(self._integral_step), self._offset, s["set_point"].start if "set_point" in s else -1,
             idx.gear, bb.contacts.state, bb.implausible, self._rows["tau_gc"],
             self._rows["tau_motor"], self._rows["in_contact"], self._rows["implausible"])
 

@@ -154,6 +154,7 @@ class StepArrays(NamedTuple):
     tau_imp: np.ndarray         # (n,) N·m
     # set-point rate actions (set_point_rate)
     rate_step: float            # rad per unit action per env step (0: the action is the offset itself)
+    integral_step: float        # posture_integral * dt: offset per rad of action-joint error and step (0: none)
     offset: np.ndarray          # (n_a,) the integrated set-point offsets, rad
     set_point_at: int           # where offset / action_scale sits in obs (-1: not observed)
     gear: np.ndarray            # (n,) the motors' gears (tau = gear * actuator force)
@@ -234,8 +235,8 @@ def command(w, a):  # pragma: no cover - compiled
     ``action = clip(a, -1, 1)`` (the old one into ``prev_action``); with the action filter
     (``alpha < 1``) ``filtered += alpha (action - filtered)``, else ``filtered = action``; the
     action joints' ``q_des = q_nom + action_scale * filtered`` (rad), or with ``set_point_rate``
-    (``rate_step > 0``) ``q_des = q_nom + offset``, ``offset = clip(offset + rate_step * filtered,
-    ±action_scale)``; ``kpq = kp q_des`` and
+    (``rate_step > 0``) ``q_des = q_nom + offset``, ``offset = clip(offset + rate_step * filtered
+    - integral_step * (q - q_nom), ±action_scale)`` (``q``: the action joint's angle now, rad); ``kpq = kp q_des`` and
     ``ctrl = kpq + tau_gc`` (N·m: the affine actuators' input, ``gains.configure_actuators``)."""
     w.prev_action[:] = w.action
     for i in range(a.shape[0]):
@@ -246,7 +247,8 @@ def command(w, a):  # pragma: no cover - compiled
             w.filtered[i] = w.action[i]
         j = w.act_idx[i]
         if w.rate_step > 0.0:                    # set_point_rate: the action moves the offset
-            w.offset[i] = min(max(w.offset[i] + w.rate_step * w.filtered[i], -w.action_scale), w.action_scale)
+            step = w.rate_step * w.filtered[i] - w.integral_step * (w.qpos[w.qpos_act[i]] - w.q_nom_act[i])
+            w.offset[i] = min(max(w.offset[i] + step, -w.action_scale), w.action_scale)
             w.q_des[j] = w.q_nom[j] + w.offset[i]
         else:
             w.q_des[j] = w.q_nom[j] + w.action_scale * w.filtered[i]
