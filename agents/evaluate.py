@@ -95,6 +95,10 @@ class Args:
     suite: list[str] = field(default_factory=list)
     """Score on several scenarios into one markdown table (always with the zero-action baseline).
     Each item is a scenario name/path, or k=v[,k=v] env kwargs."""
+    baseline_env_kwargs: list[str] = field(default_factory=list)
+    """Env kwargs of the zero-action baseline only, key=value, on top of the evaluated ones: e.g.
+    posture_integral=null for a policy whose action holds a built-in law, so that the baseline
+    is the backbone alone and not the law (the same episodes)."""
     video: bool = False
     """Record the policy's first episode to OUT/video.mp4 (rendered off-screen, MUJOCO_GL=egl); not with --suite."""
     video_beside_backbone: bool = False
@@ -119,6 +123,8 @@ class Args:
             raise ValueError("--video records one episode of one setting; it cannot be combined with --suite")
         if self.video_beside_backbone and not self.video:
             raise ValueError("--video-beside-backbone needs --video")
+        if self.baseline_env_kwargs and not (self.zero_action or self.suite):
+            raise ValueError("--baseline-env-kwargs sets the zero-action baseline: it needs --zero-action or --suite")
 
 
 # ---- loading a run ------------------------------------------------------------------------------
@@ -296,33 +302,43 @@ def compare(policy: dict[str, Any], baseline: dict[str, Any]) -> dict[str, Any]:
 # ---- one run, one setting -----------------------------------------------------------------------
 def evaluate_run(run_dir: str | Path, episodes: int = 10, env_overrides: dict[str, Any] | None = None,
                  zero_action: bool = False, seed: int = DEFAULT_SEED, video: Path | None = None, best: bool = False,
-                 check_env: bool = True, vec: str = "dummy", beside_backbone: bool = False) -> dict[str, Any]:
+                 check_env: bool = True, vec: str = "dummy", beside_backbone: bool = False,
+                 baseline_overrides: dict[str, Any] | None = None) -> dict[str, Any]:
     """Score a saved run's policy (and optionally the zero-action backbone) on ``episodes`` episodes;
     with ``video``, the policy's first episode is written to that file (with ``beside_backbone``, the
-    same seeded episode under the zero action to its right); ``vec`` as :func:`make_eval_env`'s."""
+    same seeded episode under the zero action to its right); ``vec`` as :func:`make_eval_env`'s;
+    ``baseline_overrides``: env kwargs of the zero-action arm only (:func:`evaluate_loaded`)."""
     return evaluate_loaded(load_run(run_dir, best, check_env), episodes, env_overrides, zero_action, seed, video, vec,
-                           beside_backbone)
+                           beside_backbone, baseline_overrides)
 
 
 def evaluate_loaded(run: LoadedRun, episodes: int = 10, env_overrides: dict[str, Any] | None = None, zero_action: bool = False,
                     seed: int = DEFAULT_SEED, video: Path | None = None, vec: str = "dummy",
-                    beside_backbone: bool = False) -> dict[str, Any]:
-    """:func:`evaluate_run` on an already loaded run, with the env kwargs ``env_overrides`` applied."""
+                    beside_backbone: bool = False, baseline_overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+    """:func:`evaluate_run` on an already loaded run, with the env kwargs ``env_overrides`` applied;
+    the zero-action arm (baseline and video) runs with ``baseline_overrides`` on top, in an env of
+    its own when they are given (the same episode seeds)."""
     config, files, model = run.config, run.files, run.model
     if env_overrides:
         config = config.replace(env_kwargs={**config.env_kwargs, **env_overrides})
     frames: list[np.ndarray] | None = [] if video else None
-    venv = make_eval_env(config, files, render_mode="rgb_array" if video else None, vec=vec)
+    render_mode = "rgb_array" if video else None
+    venv = make_eval_env(config, files, render_mode=render_mode, vec=vec)
+    alone_venv = (make_eval_env(config.replace(env_kwargs={**config.env_kwargs, **baseline_overrides}), files,
+                                render_mode=render_mode, vec=vec) if baseline_overrides else venv)
     try:
         policy_stats = run_episodes(venv, lambda obs: model.predict(obs, deterministic=True)[0], episodes, seed, frames)
-        baseline_stats = run_episodes(venv, zero_policy(venv.action_space), episodes, seed) if zero_action else None
+        zero = zero_policy(alone_venv.action_space)
+        baseline_stats = run_episodes(alone_venv, zero, episodes, seed) if zero_action else None
         if video and beside_backbone:
             alone: list[np.ndarray] = []
-            run_episodes(venv, zero_policy(venv.action_space), 1, seed, alone)
+            run_episodes(alone_venv, zero, 1, seed, alone)
             frames = side_by_side(frames or [], alone)
         fps = venv.get_attr("metadata")[0].get("render_fps", 30)
     finally:
         venv.close()
+        if alone_venv is not venv:
+            alone_venv.close()
 
     result: dict[str, Any] = {
         "run_dir": str(run.run_dir),
@@ -335,6 +351,8 @@ def evaluate_loaded(run: LoadedRun, episodes: int = 10, env_overrides: dict[str,
         "seed": seed,
         "policy": policy_stats.summary(),
     }
+    if baseline_overrides:
+        result["baseline_env_kwargs"] = dict(baseline_overrides)
     if baseline_stats is not None:
         result["zero_action"] = baseline_stats.summary()
         result["gain"] = compare(result["policy"], result["zero_action"])
@@ -386,8 +404,10 @@ def suite_variants(items: list[str]) -> dict[str, dict[str, Any]]:
 
 
 def evaluate_suite(run_dir: str | Path, variants: dict[str, dict[str, Any]], episodes: int = 10, seed: int = DEFAULT_SEED,
-                   best: bool = False, vec: str = "dummy") -> tuple[dict[str, Any], str]:
-    """Policy vs zero-action backbone on each variant: (results by label, markdown table).
+                   best: bool = False, vec: str = "dummy",
+                   baseline_overrides: dict[str, Any] | None = None) -> tuple[dict[str, Any], str]:
+    """Policy vs zero-action backbone on each variant: (results by label, markdown table);
+    ``baseline_overrides`` as :func:`evaluate_loaded`'s.
 
     The run is loaded (and its env checked) once for all variants, and every variant's kwarg
     names are checked before the first episode.
@@ -395,7 +415,10 @@ def evaluate_suite(run_dir: str | Path, variants: dict[str, dict[str, Any]], epi
     run = load_run(run_dir, best)
     for overrides in variants.values():
         check_env_kwargs(run.config.env_id, {**run.config.env_kwargs, **overrides})
-    results = {label: evaluate_loaded(run, episodes, overrides, zero_action=True, seed=seed, vec=vec)
+        if baseline_overrides:
+            check_env_kwargs(run.config.env_id, {**run.config.env_kwargs, **overrides, **baseline_overrides})
+    results = {label: evaluate_loaded(run, episodes, overrides, zero_action=True, seed=seed, vec=vec,
+                                      baseline_overrides=baseline_overrides)
                for label, overrides in variants.items()}
     return results, markdown_table(results)
 
@@ -492,8 +515,9 @@ def _evaluate(args: Args) -> dict[str, Any]:
     try:
         overrides = parse_overrides(args.env_kwargs)
         variants = suite_variants(args.suite)
+        baseline = parse_overrides(args.baseline_env_kwargs)
     except ValueError as e:
-        raise RunError(f"--env-kwargs / --suite: {e}") from e
+        raise RunError(f"--env-kwargs / --suite / --baseline-env-kwargs: {e}") from e
     if args.scenario is not None:
         overrides["scenario"] = args.scenario
     if args.backbone is not None:
@@ -501,7 +525,7 @@ def _evaluate(args: Args) -> dict[str, Any]:
 
     if args.suite:
         results, table = evaluate_suite(args.run_dir, {label: {**overrides, **v} for label, v in variants.items()},
-                                        args.episodes, args.seed, args.best, args.vec)
+                                        args.episodes, args.seed, args.best, args.vec, baseline or None)
         print(table)
         out.mkdir(parents=True, exist_ok=True)
         write_json(out / "eval_suite.json", results)
@@ -511,7 +535,7 @@ def _evaluate(args: Args) -> dict[str, Any]:
 
     result = evaluate_run(args.run_dir, args.episodes, overrides, args.zero_action, args.seed,
                           out / "video.mp4" if args.video else None, args.best, vec=args.vec,
-                          beside_backbone=args.video_beside_backbone)
+                          beside_backbone=args.video_beside_backbone, baseline_overrides=baseline or None)
     print_result(result)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "eval.json", result)

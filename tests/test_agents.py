@@ -225,7 +225,8 @@ def test_train_cli_rejects_bad_run_options(argv, message, capsys):
 
 @pytest.mark.parametrize("argv, message", [(["run", "--episodes", "0"], "--episodes must be >= 1"),
                                            (["run", "--suite", "default", "--video"], "cannot be combined with --suite"),
-                                           (["run", "--video-beside-backbone"], "needs --video")])
+                                           (["run", "--video-beside-backbone"], "needs --video"),
+                                           (["run", "--baseline-env-kwargs", "g=5.0"], "needs --zero-action or --suite")])
 def test_evaluate_cli_rejects_bad_options(argv, message, capsys):
     with pytest.raises(SystemExit):
         ev.main(argv)
@@ -451,6 +452,20 @@ def test_suite_loads_and_checks_the_run_once(ppo_run, monkeypatch):
     assert calls == ["Pendulum-v1"] and [r["env_kwargs"] for r in results.values()] == [{"g": 10.0}, {"g": 5.0}]
     with pytest.raises(RunError, match="env kwarg 'gg'.*did you mean 'g'"):  # every variant checked before any episode
         ev.evaluate_suite(ppo_run, {"a": {"g": 10.0}, "b": {"gg": 5.0}}, episodes=1)
+
+
+def test_the_baseline_env_kwargs_change_the_zero_action_arm_only(ppo_run):
+    """--baseline-env-kwargs (issue 19: the backbone alone beside a policy whose action holds a law):
+    the policy's episodes are the same, the zero action's are those of the other env, and an
+    unknown name is refused before any episode."""
+    same = ev.evaluate_run(ppo_run, episodes=2, zero_action=True, seed=7)
+    other = ev.evaluate_run(ppo_run, episodes=2, zero_action=True, seed=7, baseline_overrides={"g": 5.0})
+    alone = ev.evaluate_run(ppo_run, episodes=2, zero_action=True, seed=7, env_overrides={"g": 5.0})
+    assert other["policy"]["returns"] == same["policy"]["returns"]
+    assert other["zero_action"]["returns"] == alone["zero_action"]["returns"] != same["zero_action"]["returns"]
+    assert other["baseline_env_kwargs"] == {"g": 5.0} and "baseline_env_kwargs" not in same
+    with pytest.raises(RunError, match="env kwarg 'gg'"):
+        ev.evaluate_suite(ppo_run, {"a": {"g": 10.0}}, episodes=1, baseline_overrides={"gg": 5.0})
 
 
 def _damage(kind: str, path: Path) -> None:
