@@ -1,0 +1,26 @@
+# Issue 19's selection study, arm `integral_posture`: integral with the posture term at the loads' scale (posture_sigma 0.03 rad, configs/studies/posture.yml): the law alone holds 0.005 rad on the training mixture, where the default width (0.2 rad) prices a 0.02 rad offset at about 3 return per episode.
+# Every arm: v4, proportional_blend, seed 0, 500k steps on the `train` scenario, scored on 30
+# *validation* episodes of the same `train` mixture (reset seeds 50000 + i: neither the training
+# envs' seeds 0-31 and 10000+ nor the evaluation suites' 20000+). The arms differ only in the lines
+# `train_overrides` and `env_kwargs`. Run all: bash configs/studies/selection/run.sh
+# The backbone alone of this arm is the zero action *with the law*; the plain backbone's figures
+# on the same episodes are the other arms' "backbone alone".
+name: select_integral_posture
+algo: ppo
+env_id: propgc_env/HumanoidBalance-v4
+agent_config: configs/agents/ppo.yml
+backbones: [proportional_blend]
+seeds: [0]
+n_timesteps: 500000
+train_scenario: train
+env_kwargs: {"robot": "hrp4_class", "set_point_rate": 0.5, "posture_integral": 2.5, "posture_sigma": 0.03}
+train_overrides: {"zero_init_head": true}
+suites: [train]
+episodes: 30
+eval_seed: 50000
+curve_suite: train
+eval_freq: 100000
+curve_episodes: 10
+checkpoint_freq: 100000
+num_cpus: 1
+report: docs/selection/integral_posture.md
