@@ -77,6 +77,10 @@ class StudyConfig:
     train_overrides: dict[str, Any] = field(default_factory=dict)
     """Run-level fields of the agent config's entry to override (agents.train's ``--overrides``:
     zero_init_head, caps_temporal, caps_spatial, caps_sigma, n_envs, ...)."""
+    baseline_env_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Env kwargs of the zero-action arm only (agents.evaluate's ``--baseline-env-kwargs``): e.g.
+    ``{posture_integral: null}`` for a policy whose action holds the integral law, so that "the
+    backbone alone" is the backbone and not the law (the same episodes)."""
     suites: tuple[str, ...] = ("default", "pushes", "faults", "loads", "masses", "friction", "hard")
     """Scenario suites every policy and backbone is scored on."""
     episodes: int = 50
@@ -109,6 +113,8 @@ class StudyConfig:
             raise ValueError(f"field 'seeds' must hold integers >= 0, got {list(self.seeds)!r}")
         if self.checkpoint_freq < 0 or self.eval_seed < 0:
             raise ValueError("fields 'checkpoint_freq' and 'eval_seed' must be >= 0")
+        if not isinstance(self.baseline_env_kwargs, dict) or {"backbone", "scenario"} & set(self.baseline_env_kwargs):
+            raise ValueError("field 'baseline_env_kwargs' must be a mapping without 'backbone' or 'scenario'")
         if not isinstance(self.train_overrides, dict):
             raise ValueError("field 'train_overrides' must be a mapping of run-level fields (agents.train --overrides)")
         if not isinstance(self.env_kwargs, dict) or {"backbone", "scenario"} & set(self.env_kwargs):
@@ -229,13 +235,14 @@ def learning_curve(study: StudyConfig, run_dir: Path) -> dict[str, list[float]]:
 
 
 def suite_scores(study: StudyConfig, run_dir: Path) -> dict[str, dict[str, Any]]:
-    """Policy and backbone alone on every suite (paired episodes): per arm the fall rate, mean
+    """Policy and backbone alone (with ``baseline_env_kwargs``) on every suite (paired episodes): per arm the fall rate, mean
     return, posture RMS (rad), the per-episode falls and the policy's chatter (mean |a_t - a_{t-1}|,
     action units) and share of action power above 5 Hz (agents.smoothness)."""
     from agents.evaluate import evaluate_suite, suite_variants
 
     variants = {label: {**study.env_kwargs, **v} for label, v in suite_variants(list(study.suites)).items()}
-    results, _ = evaluate_suite(run_dir, variants, episodes=study.episodes, seed=study.eval_seed)
+    results, _ = evaluate_suite(run_dir, variants, episodes=study.episodes, seed=study.eval_seed,
+                                baseline_overrides=study.baseline_env_kwargs or None)
     keep = ("fall_rate", "mean_return", "posture_rms", "falls", "chatter", "high_freq_power")
     return {label: {"policy": {k: r["policy"].get(k) for k in keep},
                     "backbone": {k: r["zero_action"].get(k) for k in keep}} for label, r in results.items()}

@@ -384,12 +384,13 @@ def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Pat
     wall = [r["wall_time_s"] for r in results if r["wall_time_s"] is not None]
     wall_text = f"Training wall time per trial: {min(wall):.0f}-{max(wall):.0f} s. " if wall else ""
     commits = sorted({str(r["git_commit"]) for r in results})
+    baseline = f", env kwargs {study.baseline_env_kwargs}" if study.baseline_env_kwargs else ""
     lines = [
         f"# The backbone x policy study: `{study.name}`", "",
         f"{study.algo.upper()} residual policies on `{study.env_id}` {study.env_kwargs or ''}, trained on the "
         f"`{study.train_scenario}` scenario for {', '.join(map(str, steps))} env steps per cell; backbones "
         f"{', '.join(f'`{b}`' for b in _backbones(results))} x seeds {sorted({r['seed'] for r in results})}. "
-        f"Each policy and each backbone alone (zero action) is scored on {study.episodes} deterministic episodes "
+        f"Each policy and each backbone alone (zero action{baseline}) is scored on {study.episodes} deterministic episodes "
         f"per suite, episode i of every cell reset with seed {study.eval_seed} + i. Mean ± s.e. over seeds. "
         f"{wall_text}Commits: {', '.join(commits)}.",
         "", "Reproduce: `python -m agents.study <study file>` (configs/studies/); the trials run on Ray Tune.", "",

@@ -2,9 +2,9 @@
 # Every arm: v4, proportional_blend, seed 0, 500k steps on the `train` scenario, scored on 30
 # *validation* episodes of the same `train` mixture (reset seeds 50000 + i: neither the training
 # envs' seeds 0-31 and 10000+ nor the evaluation suites' 20000+). The arms differ only in the lines
-# `train_overrides` and `env_kwargs`. Run all: bash configs/studies/selection/run.sh
-# The backbone alone of this arm is the zero action *with the law*; the plain backbone's figures
-# on the same episodes are the other arms' "backbone alone".
+# `train_overrides`, `env_kwargs` and `baseline_env_kwargs`. Run all: bash configs/studies/selection/run.sh
+# Its "backbone alone" is the plain backbone (baseline_env_kwargs: the zero action without the law),
+# as every other arm's; the law alone's figures are in docs/selection/README.md.
 name: select_integral_caps_posture
 algo: ppo
 env_id: propgc_env/HumanoidBalance-v4
@@ -15,6 +15,7 @@ n_timesteps: 500000
 train_scenario: train
 env_kwargs: {"robot": "hrp4_class", "set_point_rate": 0.5, "posture_integral": 2.5, "posture_sigma": 0.03}
 train_overrides: {"zero_init_head": true, "caps_temporal": 1.0, "caps_spatial": 1.0, "caps_sigma": 0.1}
+baseline_env_kwargs: {"posture_integral": null}
 suites: [train]
 episodes: 30
 eval_seed: 50000
