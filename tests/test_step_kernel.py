@@ -234,8 +234,34 @@ def test_posture_integral_moves_the_set_points_against_the_joint_error():
         np.testing.assert_allclose(env._q_des[act] - env._q_nom[act], expected, rtol=0.0, atol=1e-15)
 
 
+def test_posture_integral_alone_adds_the_action_to_the_laws_offsets_and_takes_a_bias_out():
+    """Without ``set_point_rate``: ``q_des = q_nom + offset + action_scale a``, the law's offset
+    integrating the joint error, so that a constant action's posture error decays (to zero, in
+    the limit) where without the law it stays."""
+    n_steps, bias = 150, 0.1
+
+    def run(**kw):
+        env = hb.HumanoidBalanceEnv(scenario={}, reset_noise_scale=0.0, **kw)   # nothing drawn
+        env.reset(seed=0)
+        a = np.full(env.action_space.shape[0], bias)
+        for _ in range(n_steps):
+            q = env.data.qpos[env._qpos_act].copy()
+            before = env._offset.copy()
+            _, _, term, _, info = env.step(a)
+            assert not term
+        return env, q, before, info["posture_error"]
+
+    env, q, before, with_law = run(posture_integral=2.5)
+    assert "set_point" in env.observation_structure
+    offset = np.clip(before - 2.5 * env.dt * (q - env._q_nom_act), -env.action_scale, env.action_scale)
+    np.testing.assert_allclose(env._offset, offset, rtol=0.0, atol=1e-15)
+    np.testing.assert_allclose(env._q_des[env._act_idx], env._q_nom_act + offset + env.action_scale * bias,
+                               rtol=0.0, atol=1e-15)
+    _, _, _, without = run()
+    assert without > 0.005 and with_law < 0.1 * without       # 3 s at k = 2.5 /s: e^-7.5 of the bias left
+
+
 @pytest.mark.parametrize("kwargs, match", [
-    (dict(posture_integral=1.0), "posture_integral needs set_point_rate"),
     (dict(set_point_rate=0.5, posture_integral=0.0), "posture_integral"),
     (dict(set_point_rate=0.5, posture_integral=float("nan")), "posture_integral"),
     (dict(set_point_rate=0.5, posture_integral=51.0), "posture_integral"),

@@ -144,8 +144,6 @@ class EnvConfig:
         if self.posture_integral is not None:
             _real("posture_integral", self.posture_integral)
             k_i = checks.positive("posture_integral", self.posture_integral)
-            if self.set_point_rate is None:
-                raise ValueError("posture_integral needs set_point_rate: the law moves the integrated set points")
             if not k_i <= self.policy_hz:
                 raise ValueError(f"posture_integral must be in (0, policy_hz = {self.policy_hz}] 1/s, got {k_i}")
             put("posture_integral", k_i)

@@ -175,7 +175,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `tau_gc` | n | the backbone's gravity compensation torque, held now | / torque limit |
     | `prev_action` | n_a | the previous action | 1 |
     | `filtered_action` | n_a | only with `action_filter_hz`: the filter's state, the set-point offsets applied / `action_scale` | 1 |
-    | `set_point` | n_a | only with `set_point_rate`: the integrated set-point offsets / `action_scale` | 1 |
+    | `set_point` | n_a | only with `set_point_rate` or `posture_integral`: the integrated set-point offsets / `action_scale` | 1 |
 
     Observation noise (scenario `obs_noise`) is added to `joint_pos`, `joint_vel`, `gravity`,
     `gyro` and `accelerometer`; the sensor faults act on `force`/`torque` and the backbone alike.
@@ -262,7 +262,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `action_scale` | **float** | `0.15` | set-point offset at a = ±1, rad |
     | `action_filter_hz` | **float / None** | `None` | first-order low-pass of the action at the policy rate, Hz, `0 < f <= policy_hz / 2`: the set points follow `y += alpha (a - y)`, `alpha` such that the gain at `f` is -3 dB exactly (`filters.low_pass_alpha`); its state is observed (`filtered_action`); None: off (`y = a`) |
     | `set_point_rate` | **float / None** | `None` | rad/s per unit action, `0 < r <= 100`: the action is the set points' *rate*: each step the action joints' offsets from the nominal posture move by `set_point_rate * dt * a` (after the action filter, if any), clipped to ±`action_scale`, so that a zero action holds the offsets (observed: `set_point`); None: the action is the offset itself (`action_scale * a`) |
-    | `posture_integral` | **float / None** | `None` | 1/s, `0 < k <= policy_hz`, only with `set_point_rate`: an integral posture law built into the action, the residual's starting point (issue 19): each step the offsets also move by `-posture_integral * dt * (q - q_nom)` on the action joints (the true joint angles before the step, rad), so that a zero action takes the posture error a load causes out with a time constant of `1 / k` s; None: no law |
+    | `posture_integral` | **float / None** | `None` | 1/s, `0 < k <= policy_hz`: an integral posture law built into the action, the residual's starting point (issue 19): each step the integrated offsets move by `-posture_integral * dt * (q - q_nom)` on the action joints (the true joint angles before the step, rad; with `set_point_rate`, besides the action's rate), clipped to ±`action_scale` (observed: `set_point`). Without `set_point_rate` the action's offset `action_scale * a` adds to them, so that any constant error, a load's or the policy's own bias, is taken out with a time constant of `1 / k` s; None: no law |
     | `action_groups` | **tuple[str]** | `("legs", "torso")` | joint groups the policy drives (add `"arms"` for the arms); a bare string is an error |
     | `compliant_groups` | **tuple[str] / None** | `None` | groups under impedance (None: the action groups); the others keep the stiff gains |
     | `gain_rule` | **str** | v4-v1: `"dynamics"`; v0: `"ratios"` | compliant gains from the robot's dynamics, or `"ratios"` of its stiff gains (see Gains) |
@@ -467,8 +467,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
                                       "tau_gc": n, "prev_action": n_a}
         if self.config.action_filter_hz is not None:      # the filter's state: the set points applied
             self.observation_structure["filtered_action"] = n_a
-        if self.config.set_point_rate is not None:           # the integrated set-point offsets
-            self.observation_structure["set_point"] = n_a
+        if self.config.set_point_rate is not None or self.config.posture_integral is not None:
+            self.observation_structure["set_point"] = n_a     # the integrated set-point offsets
         self._obs_slices = structure_slices(self.observation_structure)
         self.privileged_structure = {"load_mass": 4, "push_force": 3, "mass_error": self.model.nbody - 1,
                                      "faults": len(FAULT_PARAMS) * m_s}
@@ -522,7 +522,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._action, self._prev_action, self._filtered = np.zeros(n_a), np.zeros(n_a), np.zeros(n_a)
         f = self.config.action_filter_hz
         self._filter_alpha = 1.0 if f is None else filters.low_pass_alpha(f, 1.0 / self.dt)
-        self._offset = np.zeros(n_a)              # set_point_rate: the set points' offsets from q_nom, rad
+        self._offset = np.zeros(n_a)              # set_point_rate / posture_integral: the integrated offsets, rad
         rate = self.config.set_point_rate
         self._rate_step = 0.0 if rate is None else rate * self.dt    # rad per unit action and env step
         k_i = self.config.posture_integral

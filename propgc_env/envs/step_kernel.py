@@ -234,9 +234,11 @@ def command(w, a):  # pragma: no cover - compiled
     """The step's set points and motor command from the finite action ``a`` (n_a,):
     ``action = clip(a, -1, 1)`` (the old one into ``prev_action``); with the action filter
     (``alpha < 1``) ``filtered += alpha (action - filtered)``, else ``filtered = action``; the
-    action joints' ``q_des = q_nom + action_scale * filtered`` (rad), or with ``set_point_rate``
-    (``rate_step > 0``) ``q_des = q_nom + offset``, ``offset = clip(offset + rate_step * filtered
-    - integral_step * (q - q_nom), ±action_scale)`` (``q``: the action joint's angle now, rad); ``kpq = kp q_des`` and
+    action joints' ``q_des = q_nom + action_scale * filtered`` (rad); the integrated offsets
+    ``offset = clip(offset + rate_step * filtered - integral_step * (q - q_nom), ±action_scale)``
+    (``q``: the action joint's angle now, rad) move with ``set_point_rate`` (``rate_step > 0``:
+    ``q_des = q_nom + offset``) or ``posture_integral`` (``integral_step > 0``; without a rate:
+    ``q_des = q_nom + offset + action_scale * filtered``); ``kpq = kp q_des`` and
     ``ctrl = kpq + tau_gc`` (N·m: the affine actuators' input, ``gains.configure_actuators``)."""
     w.prev_action[:] = w.action
     for i in range(a.shape[0]):
@@ -246,10 +248,13 @@ def command(w, a):  # pragma: no cover - compiled
         else:
             w.filtered[i] = w.action[i]
         j = w.act_idx[i]
-        if w.rate_step > 0.0:                    # set_point_rate: the action moves the offset
+        if w.rate_step > 0.0 or w.integral_step > 0.0:    # the integrated offsets move
             step = w.rate_step * w.filtered[i] - w.integral_step * (w.qpos[w.qpos_act[i]] - w.q_nom_act[i])
             w.offset[i] = min(max(w.offset[i] + step, -w.action_scale), w.action_scale)
+        if w.rate_step > 0.0:                    # set_point_rate: the action moves the offset
             w.q_des[j] = w.q_nom[j] + w.offset[i]
+        elif w.integral_step > 0.0:              # the law's offset, the action's on top
+            w.q_des[j] = w.q_nom[j] + w.offset[i] + w.action_scale * w.filtered[i]
         else:
             w.q_des[j] = w.q_nom[j] + w.action_scale * w.filtered[i]
     for i in range(w.kp.shape[0]):
