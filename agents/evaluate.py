@@ -161,10 +161,11 @@ def load_run(run_dir: str | Path, best: bool = False, check_env: bool = True) ->
     return LoadedRun(run_dir, config, files, model, env)
 
 
-def make_eval_env(config: TrainConfig, files: Path, render_mode: str | None = None, vec: str = "dummy"):
+def make_eval_env(config: TrainConfig, files: Path | None, render_mode: str | None = None, vec: str = "dummy"):
     """One env (``vec``: DummyVecEnv or the batched env's adapter) with the VecNormalize statistics
-    in ``files`` (when the run normalises), frozen, rewards raw."""
-    stats = files / VECNORMALIZE if config.normalize is not None else None
+    in ``files`` (when the run normalises; None: fresh ones, for an arm that ignores its
+    observations), frozen, rewards raw."""
+    stats = files / VECNORMALIZE if config.normalize is not None and files is not None else None
     return make_vec_env(config, 1, DEFAULT_SEED, vec, training=False, stats_path=stats, render_mode=render_mode)
 
 
@@ -324,7 +325,8 @@ def evaluate_loaded(run: LoadedRun, episodes: int = 10, env_overrides: dict[str,
     frames: list[np.ndarray] | None = [] if video else None
     render_mode = "rgb_array" if video else None
     venv = make_eval_env(config, files, render_mode=render_mode, vec=vec)
-    alone_venv = (make_eval_env(config.replace(env_kwargs={**config.env_kwargs, **baseline_overrides}), files,
+    # the zero action reads no observation: its env needs no statistics (its observation may differ)
+    alone_venv = (make_eval_env(config.replace(env_kwargs={**config.env_kwargs, **baseline_overrides}), None,
                                 render_mode=render_mode, vec=vec) if baseline_overrides else venv)
     try:
         policy_stats = run_episodes(venv, lambda obs: model.predict(obs, deterministic=True)[0], episodes, seed, frames)
