@@ -12,15 +12,13 @@ the rest in the env's set-up.
 from __future__ import annotations
 
 import math
-import numbers
 import os
 from dataclasses import dataclass
 from typing import Any, Mapping
 
 import mujoco
-import numpy as np
 
-from .. import checks
+from .. import checks, fields
 from ..controller import ESTIMATORS, direct_band
 from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO, DynamicGains, ImpedanceRatios
@@ -61,8 +59,9 @@ jvrc1's (45°, 160 N) cell worse (docs/reproduction.md §8)."""
 class EnvConfig:
     """Every keyword of the env, with the env's defaults (v4's; the manual's Arguments table).
 
-    Values are normalised on construction: numbers to ``float`` / ``int``, group lists to
-    tuples. A bad value raises ``ValueError`` whose message starts with the keyword.
+    Values are checked and normalised on construction, by their type hints first
+    (:func:`propgc_env.fields.convert`: numbers to ``float`` / ``int``, group lists to tuples),
+    then by range. A bad value raises ``ValueError`` naming the keyword.
     """
 
     robot: str | os.PathLike = "hrp4_class"
@@ -107,18 +106,9 @@ class EnvConfig:
     integrator: str | None = "implicitfast"
 
     def __post_init__(self) -> None:  # noqa: C901 (checks the fields one after another: a flat list)
-        def put(name: str, value: Any) -> None:
-            object.__setattr__(self, name, value)
-
-        if not isinstance(self.robot, (str, os.PathLike)):
-            raise ValueError(f"robot must be a robot name or a robot YAML path, got {self.robot!r}")
+        fields.convert(self)                     # each keyword's type (propgc_env.fields); its range below
         if self.backbone not in ESTIMATORS:
             raise ValueError(f"backbone must be one of {ESTIMATORS}, got {self.backbone!r}")
-        if not isinstance(self.scenario, (str, os.PathLike, Mapping, ScenarioConfig)):
-            raise ValueError(f"scenario must be a scenario name, a YAML path, a mapping or a ScenarioConfig, "
-                             f"got {self.scenario!r}")
-        put("backbone_hz", checks.integer("backbone_hz", self.backbone_hz))
-        put("policy_hz", checks.integer("policy_hz", self.policy_hz))
         if self.backbone_hz < MIN_BACKBONE_HZ:
             raise ValueError(f"backbone_hz must be >= {MIN_BACKBONE_HZ} and divide the physics rate, "
                              f"got {self.backbone_hz}")
@@ -126,84 +116,55 @@ class EnvConfig:
         if not lo <= self.policy_hz <= hi or self.backbone_hz % self.policy_hz:
             raise ValueError(f"policy_hz must be in [{lo}, {hi}] and divide backbone_hz={self.backbone_hz}, "
                              f"got {self.policy_hz}")
-        for name in _REALS:
-            _real(name, getattr(self, name))
-        put("action_scale", checks.positive("action_scale", self.action_scale))
+        checks.positive("action_scale", self.action_scale)
         if self.action_filter_hz is not None:
-            _real("action_filter_hz", self.action_filter_hz)
             f = checks.positive("action_filter_hz", self.action_filter_hz)
             if not f <= self.policy_hz / 2:
                 raise ValueError(f"action_filter_hz must be in (0, policy_hz / 2 = {self.policy_hz / 2:g}], got {f}")
-            put("action_filter_hz", f)
         if self.set_point_rate is not None:
-            _real("set_point_rate", self.set_point_rate)
             rate = checks.positive("set_point_rate", self.set_point_rate)
             if not rate <= MAX_SET_POINT_RATE:
                 raise ValueError(f"set_point_rate must be in (0, {MAX_SET_POINT_RATE:g}] rad/s, got {rate}")
-            put("set_point_rate", rate)
         if self.posture_integral is not None:
-            _real("posture_integral", self.posture_integral)
             k_i = checks.positive("posture_integral", self.posture_integral)
             if self.set_point_rate is None:
                 raise ValueError("posture_integral needs set_point_rate: the law moves the integrated set points")
             if not k_i <= self.policy_hz:
                 raise ValueError(f"posture_integral must be in (0, policy_hz = {self.policy_hz}] 1/s, got {k_i}")
-            put("posture_integral", k_i)
-        put("action_groups", _groups("action_groups", self.action_groups))
         if not self.action_groups:
             raise ValueError("action_groups must name at least one joint group, got ()")
-        if self.compliant_groups is not None:
-            put("compliant_groups", _groups("compliant_groups", self.compliant_groups))
         if self.gain_rule not in GAIN_RULES:
             raise ValueError(f"gain_rule must be one of {GAIN_RULES}, got {self.gain_rule!r}")
-        put("stiffness_ratio", checks.positive("stiffness_ratio", self.stiffness_ratio))
-        put("damping_time", checks.non_negative("damping_time", self.damping_time))
-        put("blend_weight", checks.probability("blend_weight", self.blend_weight))   # a fraction in [0, 1]
+        checks.positive("stiffness_ratio", self.stiffness_ratio)
+        checks.non_negative("damping_time", self.damping_time)
+        checks.probability("blend_weight", self.blend_weight)   # a fraction in [0, 1]
         if not (isinstance(self.direct_band_hz, str) and self.direct_band_hz == ROBOT_BAND):   # checked for any backbone
-            put("direct_band_hz", direct_band(self.direct_band_hz, self.backbone_hz))
+            object.__setattr__(self, "direct_band_hz", direct_band(self.direct_band_hz, self.backbone_hz))
         if self.direct_band_hold_deg is not None:
-            _real("direct_band_hold_deg", self.direct_band_hold_deg)
             hold = checks.positive("direct_band_hold_deg", self.direct_band_hold_deg)
             if not hold < 90.0:
                 raise ValueError(f"direct_band_hold_deg must be in (0, 90) degrees, got {hold}")
-            put("direct_band_hold_deg", hold)
-        put("impedance_kp_ratio", checks.non_negative("impedance_kp_ratio", self.impedance_kp_ratio))
-        put("impedance_kd_ratio", checks.non_negative("impedance_kd_ratio", self.impedance_kd_ratio))
-        put("posture_sigma", checks.positive("posture_sigma", self.posture_sigma))
-        for term in REWARD_TERMS:
-            name = f"{term}_weight"
-            w = checks.finite(name, getattr(self, name))
+        checks.non_negative("impedance_kp_ratio", self.impedance_kp_ratio)
+        checks.non_negative("impedance_kd_ratio", self.impedance_kd_ratio)
+        checks.positive("posture_sigma", self.posture_sigma)
+        for term, w in self.weights.items():
             if abs(w) > MAX_REWARD_WEIGHT:
-                raise ValueError(f"{name} must be in [-{MAX_REWARD_WEIGHT:g}, {MAX_REWARD_WEIGHT:g}], got {w}")
-            put(name, w)
-        put("fall_height_ratio", float(self.fall_height_ratio))
+                raise ValueError(f"{term}_weight must be in [-{MAX_REWARD_WEIGHT:g}, {MAX_REWARD_WEIGHT:g}], got {w}")
         if not 0.0 < self.fall_height_ratio < 1.0:
             raise ValueError(f"fall_height_ratio must be in (0, 1), got {self.fall_height_ratio}")
-        put("fall_tilt", float(self.fall_tilt))
         if not 0.0 < self.fall_tilt <= math.pi:
             raise ValueError(f"fall_tilt must be in (0, pi], got {self.fall_tilt}")
-        put("max_episode_seconds", checks.positive("max_episode_seconds", self.max_episode_seconds))
-        put("reset_noise_scale", checks.non_negative("reset_noise_scale", self.reset_noise_scale))
-        for name in ("diagnostics", "privileged_obs", "render_overlays", "render_effects"):
-            v = getattr(self, name)
-            if not isinstance(v, (bool, np.bool_)):
-                raise ValueError(f"{name} must be True or False, got {v!r}")
-            put(name, bool(v))
+        checks.positive("max_episode_seconds", self.max_episode_seconds)
+        checks.non_negative("reset_noise_scale", self.reset_noise_scale)
         if self.render_mode is not None and self.render_mode not in RENDER_MODES:
             raise ValueError(f"render_mode must be None or one of {list(RENDER_MODES)}, got {self.render_mode!r}")
         for name in ("width", "height"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v <= 0:
-                raise ValueError(f"{name} must be a positive integer, got {v!r}")
-            put(name, int(v))
-        c = self.camera
-        if c is not None and (isinstance(c, bool) or not isinstance(c, (str, int, np.integer))):
-            raise ValueError(f"camera must be None, a camera name or a camera id, got {c!r}")
-        if self.timestep is not None and not (isinstance(self.timestep, str) and self.timestep == ROBOT_STEP):
-            if isinstance(self.timestep, str):
-                raise ValueError(f"timestep must be a step in s, {ROBOT_STEP!r} or None, got {self.timestep!r}")
-            _real("timestep", self.timestep)
-            put("timestep", checks.positive("timestep", self.timestep))
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)!r}")
+        if isinstance(self.timestep, str) and self.timestep != ROBOT_STEP:
+            raise ValueError(f"timestep must be a step in s, {ROBOT_STEP!r} or None, got {self.timestep!r}")
+        if isinstance(self.timestep, float):
+            checks.positive("timestep", self.timestep)
         if self.integrator is not None and self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be None or one of {list(INTEGRATORS)}, got {self.integrator!r}")
 
@@ -264,23 +225,3 @@ class Rates:
 
 MAX_SET_POINT_RATE = 100.0
 """rad/s: the largest ``set_point_rate`` (at 50 Hz, 2 rad per step: far past ``action_scale``)."""
-
-_REALS = ("action_scale", "posture_sigma", "stiffness_ratio", "damping_time", "blend_weight", "impedance_kp_ratio",
-          "impedance_kd_ratio", *(f"{t}_weight" for t in REWARD_TERMS),
-          "fall_height_ratio", "fall_tilt", "max_episode_seconds", "reset_noise_scale")
-"""Keywords that must be real numbers (``timestep`` too, where not None)."""
-
-
-def _real(name: str, value: Any) -> None:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-
-
-def _groups(name: str, value: Any) -> tuple[str, ...]:
-    """``value`` as a tuple of group names; a bare string is refused (it would be read letter by
-    letter)."""
-    if isinstance(value, str) or not isinstance(value, (tuple, list)):
-        raise ValueError(f"{name} must be a tuple of group names, got {value!r}")
-    if not all(isinstance(g, str) for g in value):
-        raise ValueError(f"{name} must be a tuple of group names, got {value!r}")
-    return tuple(value)

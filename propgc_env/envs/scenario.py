@@ -17,9 +17,10 @@ below, field for field (``configs/scenarios/hard.yaml`` uses every field)::
     obs_noise: {joint_pos: 0.001}
 
 Units SI (kg, N, s, rad). A range ``[lo, hi]`` is drawn uniformly per episode (integers: every
-integer in ``[lo, hi]`` equally likely). Unknown or ill-typed fields raise ``ValueError``
-naming the field (``scenario 'x': field 'loads.mass_range': ...``). Sizes are bounded, the
-bound in the message: every integer (a count: pushes and load steps per episode, latency
+integer in ``[lo, hi]`` equally likely). The dataclasses are built by :func:`propgc_env.fields.build`:
+unknown or ill-typed fields raise ``ValueError`` naming the field (``scenario 'x': field
+'loads.mass_range[1]' must be a finite number, got 'ten'``). Sizes are bounded, the bound in the
+message (:data:`RULES`): every integer (a count: pushes and load steps per episode, latency
 samples, or a sensor index) is in ``[0, MAX_COUNT]``, every list has at most ``MAX_LIST``
 entries, and files are read by :func:`propgc_env.yamlfile.read` (at most 64 KiB, no YAML
 aliases, no key given twice). Messages quote at most a short excerpt of a value.
@@ -30,7 +31,6 @@ Public API: :class:`ScenarioConfig` (and its parts), :func:`load_scenario`,
 
 from __future__ import annotations
 
-import collections.abc
 import dataclasses
 import functools
 import math
@@ -42,7 +42,7 @@ from typing import Any, Mapping, Union
 
 import numpy as np
 
-from .. import checks
+from .. import checks, fields
 from ..yamlfile import excerpt, read as read_yaml
 from ..disturbances import LoadSchedule, PushSchedule, sample_load_schedule, sample_pushes
 from ..faults import FAULT_KINDS, SensorFault, make_fault
@@ -65,8 +65,8 @@ MAX_LIST = 100
 """Most entries of any list in a scenario (fault entries, levels, attach points, sensor
 indices, the choices of a string parameter)."""
 
-MAX_MESSAGE = 240
-"""Longest error message kept from a check that quotes a value, characters."""
+RULES = fields.Rules(int_range=(0, MAX_COUNT), max_list=MAX_LIST)
+"""The bounds of every integer and list of a scenario, for :func:`propgc_env.fields.build`."""
 
 SENSOR_SELECTIONS = ("all", "one", "each")
 """``all``: one fault on every sensor; ``one``: on one sensor drawn per episode; ``each``: an
@@ -74,17 +74,6 @@ independent draw (parameters and ``probability``) per sensor."""
 
 
 # ------------------------------------------------------------------ value checks
-
-
-def _is_number(v: Any) -> bool:
-    """An int or float (not a bool) that converts to a float (an int of 400 digits does not)."""
-    if not isinstance(v, (int, float)) or isinstance(v, bool):
-        return False
-    try:
-        float(v)
-    except OverflowError:
-        return False
-    return True
 
 
 def _is_count(v: Any) -> bool:
@@ -97,13 +86,6 @@ def _count_range(name: str, value: Any) -> None:
     if not (len(value) == 2 and all(_is_count(v) for v in value) and value[0] <= value[1]):
         raise ValueError(f"{name} must be integers [lo, hi] with 0 <= lo <= hi <= {MAX_COUNT}, "
                          f"got {excerpt(list(value))}")
-
-
-def _label(x: Any) -> str:
-    """A field name or a scenario name for a message: a string cut to 60 characters, else an excerpt."""
-    if isinstance(x, str):
-        return x if len(x) <= 60 else x[:57] + "..."
-    return excerpt(x)
 
 
 @dataclass(frozen=True)
@@ -206,7 +188,7 @@ class FaultConfig:
         specs = _fault_param_specs(self.kind)
         for name, value in self.params.items():
             if name not in specs:
-                raise ValueError(f"field 'params.{_label(name)}': unknown parameter for fault kind {self.kind!r}; "
+                raise ValueError(f"field 'params.{fields.label(name)}': unknown parameter for fault kind {self.kind!r}; "
                                  f"known: {sorted(specs)}")
             _check_param(self.kind, name, specs[name], value)
         # Build a fault from the lower ends and one from the upper ends of the ranges, and one
@@ -362,7 +344,7 @@ def _fault_param_specs(kind: str) -> dict[str, _ParamSpec]:
 
 def _is_pair(v: Any) -> bool:
     """A finite ``[lo, hi]`` with lo <= hi (a range to draw from)."""
-    return (isinstance(v, (list, tuple)) and len(v) == 2 and all(_is_number(x) and math.isfinite(x) for x in v)
+    return (isinstance(v, (list, tuple)) and len(v) == 2 and all(fields.is_number(x) and math.isfinite(x) for x in v)
             and v[0] <= v[1])
 
 
@@ -376,11 +358,11 @@ def _check_param(kind: str, name: str, spec: _ParamSpec, value: Any) -> None:
         ok = _is_count(value) or (_is_pair(value) and all(_is_count(v) for v in value))
         what = f"an integer in [0, {MAX_COUNT}] or a [lo, hi] pair of them"
     elif spec.kind == "float":
-        ok = _is_number(value) or _is_pair(value)
+        ok = fields.is_number(value) or _is_pair(value)
         what = "a number or a [lo, hi] pair"
     else:
         ok = _is_pair(value) or (isinstance(value, (list, tuple)) and len(value) == 3 and (
-            all(_is_number(v) for v in value) or all(_is_pair(v) for v in value)))
+            all(fields.is_number(v) for v in value) or all(_is_pair(v) for v in value)))
         what = "[x, y, z], a [lo, hi] pair or three [lo, hi] pairs"
     if not ok:
         raise ValueError(f"{where} of fault kind {kind!r} must be {what}, got {excerpt(value)}")
@@ -405,10 +387,10 @@ def _param_draw(spec: _ParamSpec, value: Any, rng: np.random.Generator) -> Any:
     if spec.kind == "int":
         return value if isinstance(value, int) else int(rng.integers(value[0], value[1] + 1))
     if spec.kind == "float":
-        return float(value) if _is_number(value) else float(rng.uniform(value[0], value[1]))
+        return float(value) if fields.is_number(value) else float(rng.uniform(value[0], value[1]))
     if _is_pair(value):
         return rng.uniform(value[0], value[1], size=3)              # each component U(lo, hi)
-    if all(_is_number(v) for v in value):
+    if all(fields.is_number(v) for v in value):
         return np.array(value, dtype=float)
     return np.array([rng.uniform(lo, hi) for lo, hi in value])    # component k: U(lo_k, hi_k)
 
@@ -435,7 +417,7 @@ def load_scenario(spec: str | Path | Mapping | ScenarioConfig) -> ScenarioConfig
     if isinstance(spec, ScenarioConfig):
         return spec
     if isinstance(spec, Mapping):
-        return _from_dict(dict(spec), _label(spec.get("name", "custom")))
+        return _from_dict(dict(spec), fields.label(spec.get("name", "custom")))
     key = str(spec)
     path = Path(key)
     if path.suffix not in (".yaml", ".yml"):
@@ -457,92 +439,9 @@ def load_scenario(spec: str | Path | Mapping | ScenarioConfig) -> ScenarioConfig
 
 def _from_dict(raw: dict, where: str) -> ScenarioConfig:
     try:
-        return _build(ScenarioConfig, raw, "")
-    except _FieldError as e:
-        raise ScenarioError(f"scenario {where!r}: field {excerpt(e.path)}: {e.message}") from None
-
-
-class _FieldError(Exception):
-    def __init__(self, path: str, message: str):
-        super().__init__(path, message)
-        self.path, self.message = path, message
-
-
-def _build(cls: type, raw: Any, prefix: str) -> Any:
-    """Instantiate dataclass ``cls`` from a mapping, converting each field by its type hint."""
-    if not isinstance(raw, Mapping):
-        raise _FieldError(prefix.rstrip(".") or "<top>", f"expected a mapping, got {excerpt(raw)}")
-    hints = typing.get_type_hints(cls)
-    known = {f.name for f in dataclasses.fields(cls) if f.init}
-    for key in raw:
-        if key not in known:
-            raise _FieldError(prefix + _label(key), f"unknown field; known fields: {sorted(known)}")
-    kwargs = {k: _convert(hints[k], v, prefix + k) for k, v in raw.items()}
-    try:
-        return cls(**kwargs)
-    except TypeError as e:                       # a required field is missing
-        raise _FieldError(prefix.rstrip(".") or "<top>", str(e)) from None
-    except ValueError as e:
-        msg = str(e) if len(str(e)) <= MAX_MESSAGE else str(e)[:MAX_MESSAGE - 3] + "..."
-        if msg.startswith("field '"):            # "field 'x' ..." -> full path
-            name, _, rest = msg[len("field '"):].partition("'")
-            raise _FieldError(prefix + name, rest.lstrip(": ")) from None
-        raise _FieldError(prefix.rstrip(".") or "<top>", msg) from None
-
-
-def _convert(t: Any, v: Any, path: str) -> Any:
-    origin, args = typing.get_origin(t), typing.get_args(t)
-    if dataclasses.is_dataclass(t):
-        return _build(t, v, path + ".")
-    if t is bool:
-        if not isinstance(v, bool):
-            raise _FieldError(path, f"expected true or false, got {excerpt(v)}")
-        return v
-    if t is int:
-        if not _is_count(v):
-            raise _FieldError(path, f"expected an integer in [0, {MAX_COUNT}], got {excerpt(v)}")
-        return v
-    if t is float:
-        if not _is_number(v) or not math.isfinite(v):
-            raise _FieldError(path, f"expected a finite number, got {excerpt(v)}")
-        return float(v)
-    if t is str:
-        if not isinstance(v, str):
-            raise _FieldError(path, f"expected a string, got {excerpt(v)}")
-        return v
-    if origin is Union or origin is types.UnionType:
-        return _convert_union(args, v, path)
-    if origin is tuple:
-        return _convert_tuple(args, v, path)
-    if origin in (collections.abc.Mapping, dict):
-        if not isinstance(v, collections.abc.Mapping):
-            raise _FieldError(path, f"expected a mapping, got {excerpt(v)}")
-        return dict(v)
-    raise _FieldError(path, f"unsupported field type {t!r}")   # pragma: no cover
-
-
-def _convert_union(args: tuple[Any, ...], v: Any, path: str) -> Any:
-    """:func:`_convert` for a union of ``args``: the first option that converts ``v``, else every option's message."""
-    errors = []
-    for option in args:
-        try:
-            return _convert(option, v, path)
-        except _FieldError as e:
-            errors.append(e.message)
-    raise _FieldError(path, " or ".join(errors))
-
-
-def _convert_tuple(args: tuple[Any, ...], v: Any, path: str) -> tuple:
-    """:func:`_convert` for a ``tuple[...]`` hint with type arguments ``args``: ``tuple[X, ...]`` or fixed length."""
-    if not isinstance(v, (list, tuple)):
-        raise _FieldError(path, f"expected a list, got {excerpt(v)}")
-    if len(args) == 2 and args[1] is Ellipsis:
-        if len(v) > MAX_LIST:
-            raise _FieldError(path, f"expected at most {MAX_LIST} entries, got {len(v)}")
-        return tuple(_convert(args[0], x, f"{path}[{i}]") for i, x in enumerate(v))
-    if len(v) != len(args):
-        raise _FieldError(path, f"expected a list of {len(args)} values ([lo, hi]), got {excerpt(v)}")
-    return tuple(_convert(a, x, f"{path}[{i}]") for i, (a, x) in enumerate(zip(args, v)))
+        return fields.build(ScenarioConfig, raw, f"scenario {where!r}", rules=RULES)
+    except fields.FieldError as e:
+        raise ScenarioError(str(e)) from None
 
 
 # ------------------------------------------------------------------------------ sampling
