@@ -33,18 +33,14 @@ from __future__ import annotations
 
 import ast
 import dataclasses
-import difflib
-import functools
 import math
-import types
-import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 import yaml
 
-from propgc_env import yamlfile
+from propgc_env import fields, yamlfile
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs" / "agents"
 """Where ``configs/agents/<algo>.yml`` live in the checkout."""
@@ -138,6 +134,10 @@ class SACHyperparams:
 HYPERPARAMS: dict[str, type] = {"ppo": PPOHyperparams, "sac": SACHyperparams}
 """The hyperparameter dataclass of each algorithm name."""
 
+RULES = fields.Rules(number_strings=True)
+"""How :func:`propgc_env.fields.build` reads an entry: a float field takes a string that reads as
+a number too (YAML 1.1 reads ``3e-4``, without a dot, as a string)."""
+
 # (predicate, wording) pairs shared by several fields of RANGES
 _POSITIVE_INT = (lambda x: x >= 1, ">= 1")
 _POSITIVE = (lambda x: x > 0, "> 0")
@@ -204,7 +204,8 @@ class TrainConfig:
     # ---- construction -------------------------------------------------------------------------
     @classmethod
     def from_entry(cls, env_id: str, algo: str, entry: dict[str, Any], where: str = "") -> TrainConfig:
-        """Build and check a config from one YAML entry (a flat dict, zoo style)."""
+        """Build and check a config from one YAML entry (a flat dict, zoo style): the fields'
+        types by :func:`propgc_env.fields.build`, their ranges by :meth:`validate`."""
         where = where or env_id
         if algo not in HYPERPARAMS:
             raise ValueError(f"{where}: unknown algo {algo!r}; expected one of {sorted(HYPERPARAMS)}")
@@ -213,26 +214,14 @@ class TrainConfig:
         hp_cls = HYPERPARAMS[algo]
         run_fields = {f.name for f in dataclasses.fields(cls)} - {"env_id", "algo", "hyperparams"}
         hp_fields = {f.name for f in dataclasses.fields(hp_cls)}
-        _reject_unknown(entry, run_fields | hp_fields, where)
-        hp = _build(hp_cls, {k: v for k, v in entry.items() if k in hp_fields}, where)
+        fields.check_keys(entry, run_fields | hp_fields, where)
+        hp = fields.build(hp_cls, {k: v for k, v in entry.items() if k in hp_fields}, where, rules=RULES)
         run = {k: v for k, v in entry.items() if k in run_fields}
         if isinstance(run.get("policy_kwargs"), str):
             run["policy_kwargs"] = zoo_policy_kwargs(run["policy_kwargs"], f"{where}: field 'policy_kwargs'")
-        if "n_timesteps" not in run:
-            raise ValueError(f"{where}: missing required field 'n_timesteps'")
-        normalize = run.pop("normalize", None)
-        if normalize is True:
-            normalize = NormalizeConfig()
-        elif normalize is False or normalize is None:
-            normalize = None
-        elif isinstance(normalize, dict):
-            _reject_unknown(normalize, {f.name for f in dataclasses.fields(NormalizeConfig)}, f"{where}.normalize")
-            normalize = _build(NormalizeConfig, normalize, f"{where}.normalize")
-        else:
-            raise ValueError(f"{where}: field 'normalize' expects a bool or a mapping, got {normalize!r}")
-        hints = _hints(cls)
-        checked = {k: _check(v, hints[k], f"{where}: field {k!r}") for k, v in run.items()}
-        config = cls(env_id=env_id, algo=algo, hyperparams=hp, normalize=normalize, **checked)
+        if isinstance(run.get("normalize"), bool):          # true: VecNormalize with its defaults; false: none
+            run["normalize"] = {} if run["normalize"] else None
+        config = fields.build(cls, {**run, "env_id": env_id, "algo": algo, "hyperparams": hp}, where, rules=RULES)
         config.validate(where)
         return config
 
@@ -274,11 +263,8 @@ class TrainConfig:
 
     def replace(self, **changes: Any) -> TrainConfig:
         """A copy with some run-level fields changed (checked again)."""
-        config = dataclasses.replace(self, **changes)
-        hints = _hints(TrainConfig)
-        for k in changes:
-            if k not in ("hyperparams", "normalize"):
-                _check(getattr(config, k), hints[k], f"override {k!r}")
+        current = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        config = fields.build(TrainConfig, {**current, **changes}, "override", rules=RULES)
         config.validate("override")
         return config
 
@@ -452,93 +438,17 @@ def resolve_policy_kwargs(policy_kwargs: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-# ---- type checking ------------------------------------------------------------------------------
-@functools.cache
-def _hints(cls: type) -> dict[str, Any]:
-    """``cls``'s resolved field annotations (computed once per class)."""
-    return typing.get_type_hints(cls)
-
-
-def _reject_unknown(raw: dict[str, Any], allowed: set[str], where: str) -> None:
-    for key in raw:
-        if key not in allowed:
-            close = difflib.get_close_matches(str(key), sorted(allowed), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ValueError(f"{where}: unknown field {key!r}{hint} (known: {', '.join(sorted(allowed))})")
-
-
-def _build(cls: type, raw: dict[str, Any], where: str) -> Any:
-    hints = _hints(cls)
-    return cls(**{k: _check(v, hints[k], f"{where}: field {k!r}") for k, v in raw.items()})
-
-
 def _string_number(name: str, value: str, where: str) -> float | str:
     """The number a string field value stands for (``lin_X``, ``auto_X`` -> X; checked like the
     field's plain numbers), ``"auto"`` itself where the field learns its value; otherwise
     ``ValueError`` naming the field and the forms it accepts (:data:`_STRING_FORMS`)."""
-    if name == "learning_rate" and value.startswith("lin_") and _is_float(value[4:]):
+    if name == "learning_rate" and value.startswith("lin_") and fields.reads_as_float(value[4:]):
         return float(value[4:])
     if name in ("ent_coef", "target_entropy") and value == "auto":
         return value
-    if name == "ent_coef" and value.startswith("auto_") and _is_float(value[5:]):
+    if name == "ent_coef" and value.startswith("auto_") and fields.reads_as_float(value[5:]):
         initial = float(value[5:])
         if not initial > 0:  # SB3 learns log(ent_coef) from this start
             raise ValueError(f"{where}: field 'ent_coef' must start its learned value > 0, got {value!r}")
         return initial
     raise ValueError(f"{where}: field {name!r} must be {_STRING_FORMS.get(name, 'a number')}, got {value!r}")
-
-
-def _is_float(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
-def _check(value: Any, tp: Any, where: str) -> Any:  # noqa: C901 (one flat branch per annotation kind: a dispatch table)
-    """``value`` if it has type ``tp`` (ints widen to float), else ``ValueError`` naming ``where``."""
-    origin = typing.get_origin(tp)
-    if tp is Any:
-        return value
-    if origin in (typing.Union, types.UnionType):
-        options = typing.get_args(tp)
-        # Try str last: YAML 1.1 reads `3e-4` (no dot) as a string, which a float field accepts.
-        for option in sorted(options, key=lambda o: o is str):
-            try:
-                return _check(value, option, where)
-            except ValueError:
-                continue
-        raise ValueError(f"{where} expects {_name(tp)}, got {type(value).__name__} {value!r}")
-    if tp is type(None):
-        if value is None:
-            return None
-    elif tp is bool:
-        if isinstance(value, bool):
-            return value
-    elif tp is int:
-        if isinstance(value, int) and not isinstance(value, bool):
-            return value
-    elif tp is float:
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            return float(value)
-        if isinstance(value, str) and _is_float(value):
-            return float(value)
-    elif tp is str:
-        if isinstance(value, str):
-            return value
-    elif origin is dict:
-        key_tp, value_tp = typing.get_args(tp)
-        if isinstance(value, dict):
-            return {_check(k, key_tp, f"{where} key"): _check(v, value_tp, f"{where}[{k!r}]") for k, v in value.items()}
-    elif origin is list:
-        (item_tp,) = typing.get_args(tp)
-        if isinstance(value, list):
-            return [_check(v, item_tp, f"{where}[{i}]") for i, v in enumerate(value)]
-    else:
-        raise TypeError(f"{where}: unsupported annotation {tp!r}")
-    raise ValueError(f"{where} expects {_name(tp)}, got {type(value).__name__} {value!r}")
-
-
-def _name(tp: Any) -> str:
-    return getattr(tp, "__name__", None) or str(tp).replace("typing.", "")

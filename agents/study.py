@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from propgc_env import yamlfile
+from propgc_env import fields, yamlfile
 from propgc_env.atomic import write_text
 from agents.cli import parse_args
 from agents.jsonio import write_json
@@ -97,21 +97,20 @@ class StudyConfig:
     """The report's path (default OUT/learning.md); figures go beside it."""
 
     def __post_init__(self) -> None:
+        """The ranges; the types are :func:`study_from_dict`'s (:func:`propgc_env.fields.build`)."""
         for name in ("n_timesteps", "episodes", "eval_freq", "curve_episodes", "num_cpus"):
             v = getattr(self, name)
-            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+            if v < 1:
                 raise ValueError(f"field {name!r} must be an integer >= 1, got {v!r}")
         for name in ("backbones", "seeds", "suites"):
             v = getattr(self, name)
             if not v or len(set(v)) != len(v):
                 raise ValueError(f"field {name!r} must be a non-empty list without repeats, got {list(v)!r}")
-        if any(not isinstance(s, int) or isinstance(s, bool) or s < 0 for s in self.seeds):
+        if any(s < 0 for s in self.seeds):
             raise ValueError(f"field 'seeds' must hold integers >= 0, got {list(self.seeds)!r}")
         if self.checkpoint_freq < 0 or self.eval_seed < 0:
             raise ValueError("fields 'checkpoint_freq' and 'eval_seed' must be >= 0")
-        if not isinstance(self.train_overrides, dict):
-            raise ValueError("field 'train_overrides' must be a mapping of run-level fields (agents.train --overrides)")
-        if not isinstance(self.env_kwargs, dict) or {"backbone", "scenario"} & set(self.env_kwargs):
+        if {"backbone", "scenario"} & set(self.env_kwargs):
             raise ValueError("field 'env_kwargs' must be a mapping without 'backbone' or 'scenario' "
                              "(use the fields 'backbones' and 'train_scenario')")
 
@@ -132,22 +131,14 @@ def load_study(path: str | Path) -> StudyConfig:
         raw = yamlfile.read(path)
     except (OSError, ValueError) as e:
         raise ValueError(f"study file {path}: cannot read: {e}") from None
-    if not isinstance(raw, dict):
-        raise ValueError(f"study file {path}: expected a mapping at the top level")
     return study_from_dict(raw, str(path))
 
 
 def study_from_dict(raw: dict[str, Any], where: str) -> StudyConfig:
-    """A :class:`StudyConfig` from a mapping (a study file's content or ``study.yml``)."""
-    known = {f.name for f in dataclasses.fields(StudyConfig)}
-    unknown = sorted(set(raw) - known)
-    if unknown:
-        raise ValueError(f"study file {where}: unknown field {unknown[0]!r}; known fields: {sorted(known)}")
-    values = {k: tuple(v) if k in ("backbones", "seeds", "suites") and isinstance(v, list) else v for k, v in raw.items()}
-    try:
-        return StudyConfig(**values)
-    except (TypeError, ValueError) as e:
-        raise ValueError(f"study file {where}: {e}") from None
+    """A :class:`StudyConfig` from a mapping (a study file's content or ``study.yml``), each field
+    checked by its type (:func:`propgc_env.fields.build`: lists to tuples) and its range;
+    ``ValueError`` naming the file and the field."""
+    return fields.build(StudyConfig, raw, f"study file {where}")
 
 
 def study_to_dict(study: StudyConfig) -> dict[str, Any]:
@@ -307,7 +298,11 @@ def run_study(study: StudyConfig, out: Path, address: str | None = None, resume:
             ray.init(num_cpus=study.num_cpus, _temp_dir=str(temp), **init)
         else:
             ray.init(address=address, **init)
-        trainable = tune.with_resources(run_trial, {"cpu": 1})
+        # The trainable by reference to this module, imported in the trial's process: under `python -m
+        # agents.study` this module is __main__, which Ray would pickle by value, without the globals
+        # that StudyConfig's type hints name (propgc_env.fields reads them).
+        from agents import study as module
+        trainable = tune.with_resources(module.run_trial, {"cpu": 1})
         path = out / TUNE_DIR
         if resume and tune.Tuner.can_restore(str(path)):
             tuner = tune.Tuner.restore(str(path), trainable, resume_unfinished=True, resume_errored=True)

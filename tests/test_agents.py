@@ -104,7 +104,7 @@ def test_unknown_field_is_a_value_error_naming_it(tmp_path):
 
 def test_unknown_normalize_field_is_named(tmp_path):
     path = write(tmp_path, "Pendulum-v1:\n  n_timesteps: 100\n  normalize: {norm_ob: true}\n")
-    with pytest.raises(ValueError, match=r"normalize.*unknown field 'norm_ob'"):
+    with pytest.raises(ValueError, match=r"unknown field 'normalize.norm_ob'.*did you mean 'norm_obs'"):
         load_train_config(path, "Pendulum-v1")
 
 

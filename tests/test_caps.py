@@ -177,8 +177,8 @@ def entry(tmp_path, lines: str, algo: str = "ppo"):
     ("caps_temporal: -0.1", "field 'caps_temporal' must be >= 0"),
     ("caps_spatial: -1", "field 'caps_spatial' must be >= 0"),
     ("caps_sigma: -0.05", "field 'caps_sigma' must be >= 0"),
-    ("caps_temporal: .nan", "field 'caps_temporal' must be finite"),
-    ("caps_temporal: big", "field 'caps_temporal' expects float"),
+    ("caps_temporal: .nan", "field 'caps_temporal' must be a finite number, got nan"),
+    ("caps_temporal: big", "field 'caps_temporal' must be a finite number, got 'big'"),
     ("caps_temporl: 0.1", "unknown field 'caps_temporl'.*did you mean 'caps_temporal'"),
     ("caps_spatial: 0.1", "field 'caps_sigma' must be > 0 when caps_spatial > 0"),
 ])
