@@ -109,6 +109,10 @@ def test_bad_study_files_name_the_field(tmp_path):
         study_from_dict({**raw, "env_kwargs": {"backbone": "direct"}}, "s.yml")
     with pytest.raises(ValueError, match="'train_overrides' must be a mapping"):
         study_from_dict({**raw, "train_overrides": ["zero_init_head"]}, "s.yml")
+    with pytest.raises(ValueError, match="'baseline_env_kwargs' must be a mapping without 'backbone'"):
+        study_from_dict({**raw, "baseline_env_kwargs": {"scenario": "hard"}}, "s.yml")
+    with pytest.raises(ValueError, match="'baseline_env_kwargs' must be a mapping"):
+        study_from_dict({**raw, "baseline_env_kwargs": ["posture_integral"]}, "s.yml")
     assert mean_se([0.0, 1.0]) == pytest.approx((0.5, 0.5))
 
 
@@ -165,12 +169,14 @@ def test_the_capture_section_bins_episodes_by_their_strongest_push():
 
 
 def test_every_selection_arm_is_a_valid_study_that_differs_only_in_its_arm_lines():
-    """configs/studies/selection/: the arms share everything but train_overrides and env_kwargs,
-    and score on validation seeds (the training mixture at 50000+, not the suites' 20000+)."""
+    """configs/studies/selection/: the arms share everything but train_overrides, env_kwargs and
+    baseline_env_kwargs, and score on validation seeds (the training mixture at 50000+, not the
+    suites' 20000+)."""
     import dataclasses
     arms = [load_study(p) for p in sorted((ROOT / "configs" / "studies" / "selection").glob("*.yml"))]
     assert len(arms) >= 2
-    shared = [dataclasses.replace(a, name="", report=None, train_overrides={}, env_kwargs={}) for a in arms]
+    shared = [dataclasses.replace(a, name="", report=None, train_overrides={}, env_kwargs={}, baseline_env_kwargs={})
+              for a in arms]
     assert all(s == shared[0] for s in shared)
     assert arms[0].suites == (arms[0].train_scenario,) and arms[0].eval_seed == 50_000
 
