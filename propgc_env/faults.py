@@ -620,21 +620,23 @@ FAULT_PARAMS = tuple(name for _, columns in FAULT_ENCODING for name, _ in column
 derived from :data:`FAULT_ENCODING`."""
 
 
-def encode_faults(faults: Sequence[SensorFault], m: int, weight: float, torque_weight: float) -> np.ndarray:
-    """(m, len(FAULT_PARAMS)) the per-sensor fault parameters of ``faults`` in the layout of
-    :data:`FAULT_PARAMS`: forces over ``weight`` (N), torques over ``torque_weight`` (N·m),
-    angles rad, latency samples / 10, saturation as weight / limit; zero (scale: 0, i.e. x1)
-    where a sensor has no fault of a kind."""
-    col = {name: i for i, name in enumerate(FAULT_PARAMS)}
-    product = [col[name] for name in MULTIPLIED]
-    v = np.zeros((m, len(FAULT_PARAMS)))
+def encode_faults(faults: Sequence[SensorFault], m: int, weight: float, torque_weight: float,
+                  encoding: tuple = FAULT_ENCODING, multiplied: tuple[str, ...] = MULTIPLIED) -> np.ndarray:
+    """(m, columns) the per-sensor fault parameters of ``faults`` in the layout of ``encoding``
+    (by default :data:`FAULT_ENCODING`, whose columns are :data:`FAULT_PARAMS`): forces over
+    ``weight`` (N), torques over ``torque_weight`` (N·m), angles rad, latency samples / 10,
+    saturation as weight / limit; zero (the ``multiplied`` columns: 0, i.e. x1) where a sensor
+    has no fault of a kind."""
+    col = {name: i for i, name in enumerate(name for _, columns in encoding for name, _ in columns)}
+    product = [col[name] for name in multiplied]
+    v = np.zeros((m, len(col)))
     v[:, product] = 1.0
     for f in faults:
         rows = slice(None) if f.sensors is None else list(f.sensors)
-        for kind, columns in FAULT_ENCODING:
+        for kind, columns in encoding:
             if isinstance(f, kind):
                 for name, value in columns:
-                    if name in MULTIPLIED:
+                    if name in multiplied:
                         v[rows, col[name]] *= value(f, weight, torque_weight)
                     else:
                         v[rows, col[name]] += value(f, weight, torque_weight)

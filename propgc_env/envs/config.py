@@ -24,7 +24,7 @@ from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO, DynamicGains, ImpedanceRatios
 from ..robots.base import RobotConfig
 from ..sim import INTEGRATORS, steps_per_update
-from .reward import REWARD_TERMS, SIGMA_POSTURE
+from .reward import REWARD_TERMS, REWARD_WEIGHTS, SIGMA_POSTURE
 from .scenario import ScenarioConfig
 
 RENDER_MODES = ("human", "rgb_array")
@@ -83,13 +83,13 @@ class EnvConfig:
     blend_weight: float = DEFAULT_BLEND_WEIGHT
     direct_band_hz: tuple[float, float] | str | None = ROBOT_BAND
     direct_band_hold_deg: float | None = DIRECT_BAND_HOLD_DEG
-    posture_weight: float = 0.5
+    posture_weight: float = REWARD_WEIGHTS["posture"]
     posture_sigma: float = SIGMA_POSTURE
-    upright_weight: float = 1.0
-    com_weight: float = 1.0
-    feet_weight: float = 0.5
-    torque_weight: float = 0.1
-    action_rate_weight: float = 0.1
+    upright_weight: float = REWARD_WEIGHTS["upright"]
+    com_weight: float = REWARD_WEIGHTS["com"]
+    feet_weight: float = REWARD_WEIGHTS["feet"]
+    torque_weight: float = REWARD_WEIGHTS["torque"]
+    action_rate_weight: float = REWARD_WEIGHTS["action_rate"]
     fall_height_ratio: float = 0.7
     fall_tilt: float = 0.6
     max_episode_seconds: float = 10.0

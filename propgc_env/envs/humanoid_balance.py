@@ -33,7 +33,7 @@ from .bodies import Bodies
 from . import step_kernel as sk
 from .config import DIRECT_BAND_HOLD_DEG, RENDER_MODES, ROBOT_BAND, ROBOT_STEP, EnvConfig, Rates
 from .observation import OBS_CLIP, STANDARD_GRAVITY, TORQUE_LENGTH, VEL_SCALE
-from .reward import REWARD_TERMS, SIGMA_POSTURE
+from .reward import REWARD_TERMS, REWARD_WEIGHTS, SIGMA_POSTURE, rewards_markdown, weight_vector
 from .scenario import Episode, ScenarioConfig, check_sensors, load_scenario, sample_episode
 
 SETTLE_SECONDS = 3.0
@@ -188,7 +188,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `load_mass` | 4 | hung mass at right elbow, left elbow, right hand, left hand | / 10 kg |
     | `push_force` | 3 | push force on the push body, world frame | / 100 N |
     | `mass_error` | nb - 1 | simulated / nominal mass - 1, per body | 1 |
-    | `faults` | 18 m | per sensor: `FAULT_PARAMS` (uniform pp F, T; gaussian std F, T; rotation roll, pitch, yaw; scale - 1; bias F(3), T(3); dropout probability; latency samples; saturation 1/limit F, T) | forces / (M g), torques / (M g · 0.1 m), rad, samples / 10, limits as weight / limit |
+    | `faults` | <FAULT_COUNT> m | per sensor: `FAULT_PARAMS` (<FAULT_PARAMS>) | forces / (M g), torques / (M g · 0.1 m), rad, samples / 10, limits as weight / limit |
 
     Repeated faults of one kind add their parameters (scales multiply). The diagnostics below
     are never part of the observation.
@@ -196,14 +196,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     ## Rewards
     `reward = sum(info["reward_terms"].values())`; each term is bounded:
 
-    | Term | Formula | Weight kwarg (default) |
-    | --- | --- | --- |
-    | `posture` | $w \exp(-\overline{(q - q_{nom})^2}/\sigma_q^2)$ over the action joints, $\sigma_q$ = `posture_sigma` (0.2 rad) | `posture_weight` (0.5) |
-    | `upright` | $w \exp(-(\theta_{torso}/0.2)^2)$, torso tilt from vertical (rad) | `upright_weight` (1.0) |
-    | `com` | $w \exp(-(d/0.05)^2)$, $d$ = horizontal distance (m) of the COM from the support centre (mean of the in-contact soles) | `com_weight` (1.0) |
-    | `feet` | $-w \cdot \frac1m \sum_j c_j (1 - \exp(-(\theta_j/0.1)^2 - (v_j/0.05)^2))$, sole tilt $\theta_j$ (rad) and horizontal speed $v_j$ (m/s) of the feet in contact ($c_j$) | `feet_weight` (0.5) |
-    | `torque` | $-w \cdot \overline{(\tau/\tau_{max})^2}$, motor torques at the end of the step | `torque_weight` (0.1) |
-    | `action_rate` | $-w \cdot \overline{((a_t - a_{t-1})/2)^2}$ | `action_rate_weight` (0.1) |
+    <REWARDS_TABLE>
 
     ## Starting State
     The robot's settled standing state (3 s under stiff PD with direct compensation on the
@@ -348,13 +341,13 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         blend_weight: float = DEFAULT_BLEND_WEIGHT,
         direct_band_hz: tuple[float, float] | str | None = ROBOT_BAND,
         direct_band_hold_deg: float | None = DIRECT_BAND_HOLD_DEG,
-        posture_weight: float = 0.5,
+        posture_weight: float = REWARD_WEIGHTS["posture"],
         posture_sigma: float = SIGMA_POSTURE,
-        upright_weight: float = 1.0,
-        com_weight: float = 1.0,
-        feet_weight: float = 0.5,
-        torque_weight: float = 0.1,
-        action_rate_weight: float = 0.1,
+        upright_weight: float = REWARD_WEIGHTS["upright"],
+        com_weight: float = REWARD_WEIGHTS["com"],
+        feet_weight: float = REWARD_WEIGHTS["feet"],
+        torque_weight: float = REWARD_WEIGHTS["torque"],
+        action_rate_weight: float = REWARD_WEIGHTS["action_rate"],
         fall_height_ratio: float = 0.7,
         fall_tilt: float = 0.6,
         max_episode_seconds: float = 10.0,
@@ -499,7 +492,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self._q_nom_act = self._q_nom[self._act_idx]
         self._qpos_act = idx.qpos_ids[self._act_idx]
         self._torque_scale = idx.gear * self._inv_limit    # actuator force -> tau / tau_max
-        self._weight_vec = np.array([self.weights[t] for t in REWARD_TERMS])
+        self._weight_vec = weight_vector(self.weights)
         self._base_z0 = float(self._standing.qpos[bd.base_qadr + 2])
         self._noise_std = self._obs_noise_std()
         # where the observation's gyro and accelerometer entries come from (live views, see step_kernel.observe)
@@ -914,6 +907,20 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         sim.make_static(self.model, scratch)
         out["true"] = sim.static_joint_torque(self.model, scratch, self._idx)
         return out
+
+
+def manual_tables(doc: str, rewards: str = rewards_markdown(), fault_params: tuple[str, ...] = FAULT_PARAMS) -> str:
+    """The manual ``doc`` with the tables that have one definition elsewhere written in: the
+    Rewards table (:func:`~propgc_env.envs.reward.rewards_markdown`, each row indented as the
+    marker ``<REWARDS_TABLE>``) and the privileged ``faults`` row's columns (``<FAULT_COUNT>``,
+    ``<FAULT_PARAMS>``: :data:`~propgc_env.faults.FAULT_PARAMS`)."""
+    indent = next(line[:line.index("<REWARDS_TABLE>")] for line in doc.splitlines() if "<REWARDS_TABLE>" in line)
+    table = ("\n" + indent).join(rewards.splitlines())
+    return (doc.replace("<REWARDS_TABLE>", table).replace("<FAULT_COUNT>", str(len(fault_params)))
+            .replace("<FAULT_PARAMS>", ", ".join(f"`{p}`" for p in fault_params)))
+
+
+HumanoidBalanceEnv.__doc__ = manual_tables(HumanoidBalanceEnv.__doc__)
 
 
 def _private_model(nominal: Robot, config: EnvConfig) -> tuple[mujoco.MjModel, Robot, mujoco.MjData]:

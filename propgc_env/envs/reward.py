@@ -9,25 +9,73 @@ sole centres that the next step's slip term compares against.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from ..frames import to_base, up_load
 
-REWARD_TERMS = ("posture", "upright", "com", "feet", "torque", "action_rate")
-"""The terms, in the order of the kernel's output and of ``info["reward_terms"]``; each has a
-``<term>_weight`` env keyword (the manual's Rewards table, ``EnvConfig``)."""
-
-POSTURE, UPRIGHT, COM, FEET, TORQUE, ACTION_RATE = (REWARD_TERMS.index(t) for t in (
-    "posture", "upright", "com", "feet", "torque", "action_rate"))
-"""Each term's index in :data:`REWARD_TERMS` (the kernel's ``weights`` and ``out``)."""
-
 SIGMA_POSTURE = 0.2     # rad, RMS set-point error of the action joints (the default of the env's posture_sigma)
 SIGMA_TILT = 0.2        # rad, torso tilt from vertical
 SIGMA_COM = 0.05        # m, horizontal COM distance from the support centre
 SIGMA_FOOT_TILT = 0.1   # rad, sole tilt from the floor
 SIGMA_SLIP = 0.05       # m/s, horizontal sole speed while in contact
+
+
+class RewardTerm(NamedTuple):
+    """One reward term: its ``name`` (``info["reward_terms"]``'s key; the env keyword
+    ``<name>_weight``), its default ``weight`` and its ``formula`` for the manual (markdown; the
+    widths written in from the ``SIGMA_*`` constants)."""
+
+    name: str
+    weight: float
+    formula: str
+
+
+REWARD_TABLE = (
+    RewardTerm("posture", 0.5, r"$w \exp(-\overline{(q - q_{nom})^2}/\sigma_q^2)$ over the action joints, "
+               rf"$\sigma_q$ = `posture_sigma` ({SIGMA_POSTURE:g} rad)"),
+    RewardTerm("upright", 1.0, rf"$w \exp(-(\theta_{{torso}}/{SIGMA_TILT:g})^2)$, torso tilt from vertical (rad)"),
+    RewardTerm("com", 1.0, rf"$w \exp(-(d/{SIGMA_COM:g})^2)$, $d$ = horizontal distance (m) of the COM from the "
+               "support centre (mean of the in-contact soles)"),
+    RewardTerm("feet", 0.5, r"$-w \cdot \frac1m \sum_j c_j (1 - \exp(-(\theta_j/"
+               rf"{SIGMA_FOOT_TILT:g})^2 - (v_j/{SIGMA_SLIP:g})^2))$, sole tilt $\theta_j$ (rad) and horizontal "
+               "speed $v_j$ (m/s) of the feet in contact ($c_j$)"),
+    RewardTerm("torque", 0.1, r"$-w \cdot \overline{(\tau/\tau_{max})^2}$, motor torques at the end of the step"),
+    RewardTerm("action_rate", 0.1, r"$-w \cdot \overline{((a_t - a_{t-1})/2)^2}$"),
+)
+"""The reward's terms, one definition: their order is the kernel's output's and
+``info["reward_terms"]``'s; :data:`REWARD_TERMS`, :data:`REWARD_WEIGHTS`, the env keywords'
+defaults and the manual's Rewards table (:func:`rewards_markdown`) are read off it."""
+
+REWARD_TERMS = tuple(t.name for t in REWARD_TABLE)
+"""The terms' names, in :data:`REWARD_TABLE`'s order."""
+
+REWARD_WEIGHTS = {t.name: t.weight for t in REWARD_TABLE}
+"""Term -> default weight (the env keyword ``<term>_weight``'s default)."""
+
+POSTURE, UPRIGHT, COM, FEET, TORQUE, ACTION_RATE = (REWARD_TERMS.index(t) for t in (
+    "posture", "upright", "com", "feet", "torque", "action_rate"))
+"""Each term's index in :data:`REWARD_TERMS` (the kernel's ``weights`` and ``out``)."""
+
+
+def rewards_markdown(table: tuple[RewardTerm, ...] = REWARD_TABLE) -> str:
+    """The manual's Rewards table: one row per term of ``table``, its formula and its weight
+    keyword with the default."""
+    rows = ["| Term | Formula | Weight kwarg (default) |", "| --- | --- | --- |"]
+    rows += [f"| `{t.name}` | {t.formula} | `{t.name}_weight` ({t.weight!r}) |" for t in table]
+    return "\n".join(rows)
+
+
+def weight_vector(weights: dict[str, float], table: tuple[RewardTerm, ...] = REWARD_TABLE) -> np.ndarray:
+    """The kernel's ``weights`` (len(table),) in ``table``'s order from term -> weight;
+    ``ValueError`` naming a term that has no weight."""
+    missing = [t.name for t in table if t.name not in weights]
+    if missing:
+        raise ValueError(f"no weight for the reward term(s) {missing}")
+    return np.array([float(weights[t.name]) for t in table])
+
 
 CONTACT_FRACTION = 0.05
 """A foot is (truly) in contact when its sensor carries more than this fraction of the weight."""
