@@ -113,6 +113,14 @@ def indices(name: str, values: Any, nonempty: bool = False) -> tuple[int, ...]:
     return ids
 
 
+def at_least(name: str, value: Any, low: float) -> float:
+    """``value`` as a finite float ``>= low``; else ``ValueError`` naming ``name``."""
+    v = finite(name, value)
+    if not v >= low:
+        raise ValueError(f"{name} must be >= {low:g}, got {v}")
+    return v
+
+
 def at_most(name: str, value: Any, bound: Bound, low: float = 0.0) -> float:
     """``value`` as a finite float in ``[low, bound.limit]``."""
     value = _number(name, value)

@@ -81,14 +81,14 @@ def supported_mass_and_com(mm: MassModel, body_com: np.ndarray, in_contact: np.n
     body_com = checks.array(body_com, (nb, 3), "body_com", checks.LENGTH)
     in_contact = checks.mask(in_contact, m, optional=False)
     com = np.empty(3)
-    M = _supported_mass_and_com(mm.body_mass, mm.below, in_contact, body_com, com)
+    M = supported_mass_and_com_kernel(mm.body_mass, mm.below, in_contact, body_com, com)
     if not M > 0.0:
         raise ValueError("supported part has no mass: every body is below an in-contact sensor")
     return M, com
 
 
 @njit(cache=True, error_model="numpy")
-def _supported_mass_and_com(body_mass, below, in_contact, body_com, com):  # pragma: no cover
+def supported_mass_and_com_kernel(body_mass, below, in_contact, body_com, com):  # pragma: no cover
     M = 0.0
     com[:] = 0.0
     for b in range(body_mass.shape[0]):
@@ -138,13 +138,13 @@ def gravity_torque(mm: MassModel, anchors: np.ndarray, axes: np.ndarray, body_co
     gravity = checks.array(gravity, (3,), "gravity", checks.GRAVITY)
     in_contact = checks.mask(in_contact, m, optional=False)
     out = np.empty(n) if out is None else checks.out_buffer("out", out, (n,))
-    _gravity_torque(mm.body_mass, mm.joint_subtree, mm.joint_sensor, mm.below, mm.compensated,
+    gravity_torque_kernel(mm.body_mass, mm.joint_subtree, mm.joint_sensor, mm.below, mm.compensated,
                     *args, in_contact, gravity, out)
     return out
 
 
 @njit(cache=True, error_model="numpy")
-def _gravity_torque(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
+def gravity_torque_kernel(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
                     body_com, sensor_pos, F, T, in_contact, g, out):  # pragma: no cover - compiled
     n, m = joint_sensor.shape
     nb = body_mass.shape[0]

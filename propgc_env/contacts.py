@@ -52,12 +52,12 @@ class ContactDetector:
         F_s = checks.as_float(F_s, "F_s")
         if F_s.shape != (len(self._state), 3):
             raise ValueError(f"F_s must have shape ({len(self._state)}, 3), got {F_s.shape}")
-        _contact_update(F_s, checks.gravity(gravity), self._state, self.on_force, self.off_force)
+        contact_update_kernel(F_s, checks.gravity(gravity), self._state, self.on_force, self.off_force)
         return self._state.copy()
 
 
 @njit(cache=True, error_model="numpy")
-def _contact_update(F_s, gravity, state, on_force, off_force):  # pragma: no cover - compiled
+def contact_update_kernel(F_s, gravity, state, on_force, off_force):  # pragma: no cover - compiled
     for j in range(F_s.shape[0]):
         load = up_load(F_s[j], gravity)
         if load > on_force:          # NaN compares False both ways: the state is kept
@@ -93,7 +93,7 @@ def implausible(F_s: np.ndarray, T_s: np.ndarray, weight: float, force_limit=mat
     f_lim = sensor_limits(force_limit, len(F_s), "force_limit")
     t_lim = sensor_limits(torque_limit, len(F_s), "torque_limit")
     flags = np.zeros(len(F_s), dtype=bool)
-    _implausible(F_s, T_s, float(max_force), f_lim, t_lim, flags)
+    implausible_kernel(F_s, T_s, float(max_force), f_lim, t_lim, flags)
     return flags
 
 
@@ -109,7 +109,7 @@ def sensor_limits(value, m: int, name: str) -> np.ndarray:
 
 
 @njit(cache=True, error_model="numpy")
-def _implausible(F_s, T_s, max_force, force_limit, torque_limit, flags):  # pragma: no cover - compiled
+def implausible_kernel(F_s, T_s, max_force, force_limit, torque_limit, flags):  # pragma: no cover - compiled
     """:func:`implausible` into ``flags`` (``max_force = overload * weight``)."""
     for j in range(F_s.shape[0]):
         zero = True

@@ -26,17 +26,17 @@ import numpy as np
 from numba import njit
 
 from . import checks, estimation
-from .compensation import (MassModel, _gravity_torque, _supported_mass_and_com, gravity_torque,
+from .compensation import (MassModel, gravity_torque_kernel, supported_mass_and_com_kernel, gravity_torque,
                            supported_mass_and_com)
-from .contacts import DEFAULT_OVERLOAD, ContactDetector, _contact_update, _implausible, sensor_limits
-from .estimation import _check_min_ratio, _model_only, _proportional_blend
-from .faults import Fault, FaultChain, _apply_faults
-from .filters import _band_pass_step, band_pass_coefficients
+from .contacts import DEFAULT_OVERLOAD, ContactDetector, contact_update_kernel, implausible_kernel, sensor_limits
+from .estimation import MIN_RATIO_FLOOR, model_only_kernel, proportional_blend_kernel
+from .faults import Fault, FaultChain, apply_faults_kernel
+from .filters import band_pass_step, band_pass_coefficients
 from .frames import to_base, up_load
 from .impedance import impedance_torque
 from .optimisation import optimisation
 from .robots.base import Robot
-from .sim import Readout, RobotIndex, _sensor_wrenches, check_data, index, read
+from .sim import Readout, RobotIndex, sensor_wrenches_kernel, check_data, index, read
 
 ESTIMATORS = ("proportional", "proportional_blend", "direct", "model_only", "optimisation", "none")
 """Backbone estimator names: how the contact wrenches in ``tau_gc`` are obtained ("none": no
@@ -224,7 +224,7 @@ class Backbone:
         off = 0.5 * on if contact_off is None else contact_off
         self.contacts = ContactDetector(len(self.idx.site), on, off)
         self.faults = faults
-        self.min_ratio = _check_min_ratio(min_ratio)
+        self.min_ratio = checks.at_least("min_ratio", min_ratio, MIN_RATIO_FLOOR)
         self.mu = mu
         self.blend_weight = checks.probability("blend_weight", blend_weight)     # a fraction in [0, 1]
         self._max_force = checks.positive("overload", overload) * weight
@@ -474,7 +474,7 @@ class Backbone:
         _hold_last_finite(np.ascontiguousarray(F, dtype=float), np.ascontiguousarray(T, dtype=float),
                           self._last_F, self._last_T)
         F, T = self._last_F.copy(), self._last_T.copy()
-        _implausible(self._last_F, self._last_T, self._max_force, self.force_limit, self.torque_limit,
+        implausible_kernel(self._last_F, self._last_T, self._max_force, self.force_limit, self.torque_limit,
                      self.implausible)
         return F, T
 
@@ -563,7 +563,7 @@ def _sensor_based_tau_gc(proportional, weight, body_mass, below, joint_subtree, 
     supported mass used (times ``mass_scale`` for the proportional ones)."""
     M = _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, T_s, in_contact, implausible,
                                body_com, sensor_pos, gravity, mass_scale, min_ratio, F_w, T_w)
-    _gravity_torque(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
+    gravity_torque_kernel(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
                     body_com, sensor_pos, F_w, T_w, in_contact, gravity, tau_gc)
     return M
 
@@ -601,7 +601,7 @@ def _band_advance(x, primed, prev, h, y, a_h, a_l, hold):  # pragma: no cover - 
         y[:] = 0.0
         primed[0] = True
     for j in range(x.shape[0]):
-        _band_pass_step(x[j], prev[j], h[j], y[j], 1.0 if hold[j] else a_h, a_l)
+        band_pass_step(x[j], prev[j], h[j], y[j], 1.0 if hold[j] else a_h, a_l)
 
 
 @njit(cache=True, error_model="numpy")
@@ -638,7 +638,7 @@ def _substitute_implausible(F_s, T_s, implausible, mass, g_base, r, in_contact):
     if implausible.any():
         m = F_s.shape[0]
         F_m, T_m = np.empty((m, 3)), np.empty((m, 3))
-        _model_only(mass, g_base, r, in_contact, F_m, T_m)
+        model_only_kernel(mass, g_base, r, in_contact, F_m, T_m)
         for j in range(m):
             if implausible[j]:
                 F_use[j], T_use[j] = F_m[j], T_m[j]
@@ -655,7 +655,7 @@ def _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, 
     supported mass (times ``mass_scale`` for the proportional ones)."""
     m = F_s.shape[0]
     com = np.empty(3)
-    M = _supported_mass_and_com(body_mass, below, in_contact, body_com, com)
+    M = supported_mass_and_com_kernel(body_mass, below, in_contact, body_com, com)
     g_base = to_base(R_base, gravity, np.empty(3))
     r, d = np.empty((m, 3)), np.empty(3)
     for j in range(m):                             # r_j = s_j - c, base frame
@@ -666,7 +666,7 @@ def _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, 
     F_b, T_b = np.empty((m, 3)), np.empty((m, 3))
     if proportional:
         M *= mass_scale
-        _proportional_blend(F_use, T_use, M, g_base, r, in_contact, min_ratio, weight, F_b, T_b)
+        proportional_blend_kernel(F_use, T_use, M, g_base, r, in_contact, min_ratio, weight, F_b, T_b)
     else:
         for j in range(m):
             for k in range(3):
@@ -698,15 +698,15 @@ def update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, torq
     the gravity torque into ``tau_new``, copied to ``tau_gc`` if finite. Returns the supported
     mass, NaN (``tau_gc`` kept; the band's state not advanced) if not finite."""
     R_base = xmat[base].reshape(3, 3)
-    _sensor_wrenches(site_xmat, sensordata, site, force_adr, torque_adr, R_base, F_raw, T_raw)
+    sensor_wrenches_kernel(site_xmat, sensordata, site, force_adr, torque_adr, R_base, F_raw, T_raw)
     F[:] = F_raw
     T[:] = T_raw
-    _apply_faults(kinds, rows, params, ring, offset, capacity, count, normals, uniforms, F, T)
+    apply_faults_kernel(kinds, rows, params, ring, offset, capacity, count, normals, uniforms, F, T)
     m, n = F.shape[0], joint_ids.shape[0]
     _hold_last_finite(F, T, last_F, last_T)
     g_base = to_base(R_base, gravity, np.empty(3))
-    _implausible(last_F, last_T, max_force, force_limit, torque_limit, implausible)
-    _contact_update(last_F, g_base, state, on_force, off_force)
+    implausible_kernel(last_F, last_T, max_force, force_limit, torque_limit, implausible)
+    contact_update_kernel(last_F, g_base, state, on_force, off_force)
     for j in range(m):
         state[j] = state[j] or implausible[j]
     anchors, axes, sensor_pos = np.empty((n, 3)), np.empty((n, 3)), np.empty((m, 3))
@@ -734,7 +734,7 @@ def update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, torq
             for k in range(3):
                 F_w[j, k] += band_y[j, k]
                 T_w[j, k] += band_y[j, 3 + k]
-    _gravity_torque(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
+    gravity_torque_kernel(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
                     xipos, sensor_pos, F_w, T_w, state, gravity, tau_new)
     for i in range(n):
         if not math.isfinite(tau_new[i]):

@@ -245,7 +245,7 @@ def _check_proportional(F_s, T_s, supported_mass, gravity, com_to_sensor, in_con
     supported_mass = checks.at_most("supported_mass", supported_mass, checks.MASS)
     mass = checks.at_most("mass_scale * supported_mass", checks.non_negative("mass_scale", mass_scale)
                           * supported_mass, checks.MASS)
-    return F_s, T_s, mask, float(mass), gravity, r, _check_min_ratio(min_ratio)
+    return F_s, T_s, mask, float(mass), gravity, r, checks.at_least("min_ratio", min_ratio, MIN_RATIO_FLOOR)
 
 
 DEFAULT_BLEND_WEIGHT = 0.5
@@ -281,18 +281,18 @@ def proportional_blend(F_s: np.ndarray, T_s: np.ndarray, supported_mass: float, 
         F_s, T_s, supported_mass, gravity, com_to_sensor, in_contact, mass_scale, min_ratio)
     weight = checks.probability("weight", weight)             # a fraction in [0, 1]
     F, T = np.zeros_like(F_s), np.zeros_like(T_s)
-    _proportional_blend(F_s, T_s, mass, gravity, r, mask, min_ratio, weight, F, T)
+    proportional_blend_kernel(F_s, T_s, mass, gravity, r, mask, min_ratio, weight, F, T)
     return F, T
 
 
 @njit(cache=True, error_model="numpy")
-def _proportional_blend(F_s, T_s, mass, gravity, r, mask, min_ratio, weight, F, T):  # pragma: no cover
+def proportional_blend_kernel(F_s, T_s, mass, gravity, r, mask, min_ratio, weight, F, T):  # pragma: no cover
     """:func:`proportional_blend` for finite inputs, into (m, 3) ``F``, ``T``."""
     _proportional(F_s, T_s, mass, gravity, r, mask, min_ratio, F, T)
     if weight >= 1.0:
         return
     F_m, T_m = np.empty_like(F), np.empty_like(T)
-    _model_only(mass, gravity, r, mask, F_m, T_m)
+    model_only_kernel(mass, gravity, r, mask, F_m, T_m)
     for j in range(F.shape[0]):
         for k in range(3):
             F[j, k] = weight * F[j, k] + (1.0 - weight) * F_m[j, k]
@@ -327,12 +327,12 @@ def model_only(supported_mass: float, gravity: np.ndarray, com_to_sensor: np.nda
     supported_mass = checks.at_most("supported_mass", supported_mass, checks.MASS)
     F = np.zeros_like(r)
     T = np.zeros_like(r)
-    _model_only(float(supported_mass), gravity, r, mask, F, T)
+    model_only_kernel(float(supported_mass), gravity, r, mask, F, T)
     return F, T
 
 
 @njit(cache=True, error_model="numpy")
-def _model_only(mass, gravity, r, mask, F, T):  # pragma: no cover - compiled
+def model_only_kernel(mass, gravity, r, mask, F, T):  # pragma: no cover - compiled
     """The lever-rule split of :func:`model_only` for finite inputs, into (m, 3) ``F``, ``T``
     (zero where not in contact; all zero when no limb is, or gravity is zero)."""
     F[:] = 0.0
@@ -372,7 +372,7 @@ def _model_only(mass, gravity, r, mask, F, T):  # pragma: no cover - compiled
 
 @njit(cache=True, error_model="numpy")
 def _lever_shares(A):  # pragma: no cover - compiled
-    """``pinv(A) @ [1, 0, 0, 0]`` for the (4, k) system of :func:`_model_only` (row 0 ones, rows
+    """``pinv(A) @ [1, 0, 0, 0]`` for the (4, k) system of :func:`model_only_kernel` (row 0 ones, rows
     1-3 the sensors' horizontal offsets ``p_j`` from the COM). One limb: ``1 / (1 + |p|^2)``.
     Two limbs in closed form (the env's case, no SVD): with ``d = p1 - p2``, the normal
     equations give ``(-p2.d, p1.d) / det``, ``det = |d|^2 + |p1 x p2|^2`` (written so that
@@ -416,9 +416,3 @@ def startup_mass_scale(t: float, t_start: float, t_end: float, initial: float = 
 _PHI_BOUND = checks.Bound(1e150, "")
 
 
-def _check_min_ratio(min_ratio: float) -> float:
-    """``min_ratio`` of :func:`proportional` as a finite float >= :data:`MIN_RATIO_FLOOR`."""
-    value = checks.finite("min_ratio", min_ratio)
-    if not value >= MIN_RATIO_FLOOR:
-        raise ValueError(f"min_ratio must be >= {MIN_RATIO_FLOOR:g}, got {value}")
-    return value

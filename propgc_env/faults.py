@@ -62,7 +62,7 @@ class Fault(ABC):
         """
 
 
-# Kernel codes of the fault kinds (the rows of a compiled chain; see _apply_faults).
+# Kernel codes of the fault kinds (the rows of a compiled chain; see apply_faults_kernel).
 _UNIFORM, _GAUSSIAN, _ROTATION, _SCALE, _BIAS, _DROPOUT, _LATENCY, _SATURATION = range(8)
 _N_PARAMS = 9
 
@@ -71,7 +71,7 @@ _N_PARAMS = 9
 class SensorFault(Fault):
     """A fault acting on the rows ``sensors`` of the reading (``None``: every sensor).
 
-    The arithmetic of every kind is in one compiled kernel (:func:`_apply_faults`); a subclass
+    The arithmetic of every kind is in one compiled kernel (:func:`apply_faults_kernel`); a subclass
     holds and validates the parameters and says how it is encoded (:meth:`_params`, its
     ``_kind`` code, how many random numbers a sample draws). ``apply`` on a single fault runs
     it as a chain of one.
@@ -113,7 +113,7 @@ class SensorFault(Fault):
         return mask
 
     def _params(self) -> np.ndarray:
-        """(_N_PARAMS,) the parameters as the kernel reads them (see :func:`_apply_faults`)."""
+        """(_N_PARAMS,) the parameters as the kernel reads them (see :func:`apply_faults_kernel`)."""
         return np.zeros(_N_PARAMS)
 
 
@@ -325,11 +325,11 @@ class Saturation(SensorFault):
 
 class ChainProgram(NamedTuple):
     """A :class:`FaultChain` compiled for readings of ``m`` sensors (``k`` members): the leading
-    arguments of :func:`_apply_faults`, in order."""
+    arguments of :func:`apply_faults_kernel`, in order."""
 
     kinds: np.ndarray       # (k,) int64, the members' kind codes
     rows: np.ndarray        # (k, m) bool, the sensors each member acts on
-    params: np.ndarray      # (k, _N_PARAMS) float, see _apply_faults
+    params: np.ndarray      # (k, _N_PARAMS) float, see apply_faults_kernel
     ring: np.ndarray        # latency buffers, flat: capacity[i] readings of m x 6 from offset[i]
     offset: np.ndarray      # (k,) int64
     capacity: np.ndarray    # (k,) int64, samples + 1 for latency members, else 0
@@ -343,7 +343,7 @@ class FaultChain(Fault):
 
     Every member chooses its own sensors; nested chains are flattened. The chain is compiled,
     per reading size ``m``, into the arrays of :meth:`program`, and a sample is one call of
-    :func:`_apply_faults` after :meth:`draw` has drawn its random numbers: one standard-normal
+    :func:`apply_faults_kernel` after :meth:`draw` has drawn its random numbers: one standard-normal
     and one uniform draw from ``rng`` per sample, consumed by the members in order (each
     member's F rows, then its T rows). The latency buffers live in the chain.
     """
@@ -433,13 +433,13 @@ class FaultChain(Fault):
             raise ValueError(f"F and T must both have shape (m, 3), got {F.shape} and {T.shape}")
         prog = self.program(F.shape[0])
         self.draw(rng)
-        _apply_faults(*prog, F, T)
+        apply_faults_kernel(*prog, F, T)
         return F, T
 
 
 # C901 waived (noqa below): a numba kernel, one pass over the compiled chain; a helper per kind would cost calls and clarity.
 @njit(cache=True, error_model="numpy")
-def _apply_faults(kinds, rows, params, ring, offset, capacity, count, normals, uniforms, F, T):  # pragma: no cover  # noqa: C901
+def apply_faults_kernel(kinds, rows, params, ring, offset, capacity, count, normals, uniforms, F, T):  # pragma: no cover  # noqa: C901
     """Apply a compiled chain (:meth:`FaultChain.program`) to ``F``, ``T`` (m, 3) in place.
 
     ``params`` per kind: uniform (pp_F, pp_T); gaussian (std_F, std_T); rotation (R, 9 entries,

@@ -57,7 +57,7 @@ def band_pass_coefficients(low_hz: float, high_hz: float, rate_hz: float) -> tup
 
 
 @njit(cache=True, error_model="numpy")
-def _band_pass_step(x, x_prev, h, y, a_h, a_l):  # pragma: no cover - compiled
+def band_pass_step(x, x_prev, h, y, a_h, a_l):  # pragma: no cover - compiled
     """One sample of the band-pass, elementwise over same-shaped arrays, in place: ``x`` the new
     input; ``x_prev``, ``h`` (high-pass output) and ``y`` (band-pass output) the state, ``y``
     also the result."""
@@ -81,6 +81,6 @@ def band_pass(x: np.ndarray, low_hz: float, high_hz: float, rate_hz: float) -> n
     prev, h, y = flat[0].copy(), np.zeros(flat.shape[1]), np.zeros(flat.shape[1])
     out = np.empty_like(flat)
     for t in range(len(flat)):
-        _band_pass_step(flat[t], prev, h, y, a_h, a_l)
+        band_pass_step(flat[t], prev, h, y, a_h, a_l)
         out[t] = y
     return out.reshape(x.shape)

@@ -7,7 +7,7 @@
   names the robot it was read from, and :meth:`Readout.check` is the one check, before any
   compiled kernel indexes its arrays, that it fits a robot's index. (The
   backbone's per-tick path, :meth:`~propgc_env.controller.Backbone.update`, runs the same
-  sensor conversion, :func:`_sensor_wrenches`, inside its compiled call.)
+  sensor conversion, :func:`sensor_wrenches_kernel`, inside its compiled call.)
 * :data:`MJ_STEP` and :func:`step_handles` let a compiled kernel step an ``MjData`` itself
   (``mj_step`` of the library the bindings loaded, called with the GIL released), so that an
   env step runs with no Python between its physics steps (:mod:`propgc_env.envs.step_kernel`).
@@ -331,12 +331,12 @@ def sensor_wrenches_world(data: mujoco.MjData, idx: RobotIndex) -> tuple[np.ndar
             raise ValueError(f"idx.{name} must be ({m},) integer ids with id + {width} <= {end} (data's model), "
                              f"got {ids!r}")
     F, T = np.empty((len(idx.site), 3)), np.empty((len(idx.site), 3))
-    _sensor_wrenches(data.site_xmat, data.sensordata, idx.site, idx.force_adr, idx.torque_adr, np.eye(3), F, T)
+    sensor_wrenches_kernel(data.site_xmat, data.sensordata, idx.site, idx.force_adr, idx.torque_adr, np.eye(3), F, T)
     return F, T
 
 
 @njit(cache=True, error_model="numpy")
-def _sensor_wrenches(site_xmat, sensordata, site, force_adr, torque_adr, R_base, F, T):  # pragma: no cover
+def sensor_wrenches_kernel(site_xmat, sensordata, site, force_adr, torque_adr, R_base, F, T):  # pragma: no cover
     """F_j = -R_base^T R_site f_j (and T_j alike): DESIGN's convention, in R_base's frame."""
     for j in range(site.shape[0]):
         R = site_xmat[site[j]].reshape(3, 3)
@@ -366,7 +366,7 @@ def read(model: mujoco.MjModel, data: mujoco.MjData, idx: RobotIndex, soles: boo
     R_base = data.xmat[idx.base_body].reshape(3, 3).copy()
     m = len(idx.site)
     F_s, T_s = np.empty((m, 3)), np.empty((m, 3))
-    _sensor_wrenches(data.site_xmat, data.sensordata, idx.site, idx.force_adr, idx.torque_adr, R_base, F_s, T_s)
+    sensor_wrenches_kernel(data.site_xmat, data.sensordata, idx.site, idx.force_adr, idx.torque_adr, R_base, F_s, T_s)
     sole_pos = sole_R = None
     if soles:
         sole_R = data.xmat[idx.sole_body].reshape(-1, 3, 3)

@@ -180,7 +180,7 @@ def _lever_system(P: np.ndarray) -> np.ndarray:
 
 
 def test_the_two_limb_lever_shares_are_pinvs_without_the_svd():
-    """The closed form of _model_only's two-limb least squares (issue 18): equal to numpy's
+    """The closed form of model_only_kernel's two-limb least squares (issue 18): equal to numpy's
     pinv to 1e-12 relative wherever A is not ill-conditioned (cond < 1e4: feet at least a few
     mm apart), and closer than pinv to the exact rational solution; one and three limbs too;
     coincident sensors give pinv's minimum-norm split."""

@@ -495,10 +495,10 @@ def test_boundscheck_turns_an_out_of_bounds_write_into_an_index_error(tmp_path):
     cache = os.environ.get("NUMBA_CACHE_DIR") if os.environ.get("NUMBA_BOUNDSCHECK") == "1" else str(tmp_path)
     res = run_isolated("""
         import numpy as np
-        from propgc_env.contacts import _contact_update
+        from propgc_env.contacts import contact_update_kernel
         state = np.zeros(2, dtype=bool)
         try:
-            _contact_update(np.tile([0.0, 0.0, 100.0], (5, 1)), np.array([0.0, 0.0, -9.81]), state, 20.0, 10.0)
+            contact_update_kernel(np.tile([0.0, 0.0, 100.0], (5, 1)), np.array([0.0, 0.0, -9.81]), state, 20.0, 10.0)
             print("no error")
         except IndexError as e:
             print("IndexError:", e)
