@@ -85,7 +85,7 @@ def _run_one(exp: str, robot, args, out: Path) -> str:
 
 
 def reproduce(args: argparse.Namespace) -> int:
-    from .envs.humanoid_balance import SETTLE_SECONDS
+    from .standing import SETTLE_SECONDS
     from .standing import stand
     robot = _robot(args.robot)
     if robot is None:

@@ -1,15 +1,20 @@
 """Standing a robot up: the settled stance every experiment, env and analysis starts from.
 
 :func:`settle` runs stiff PD plus a compensation from the nominal posture; :func:`stand` picks
-the first compensation of :data:`SETTLE_ESTIMATORS` whose result :func:`check_standing` accepts.
+the first compensation of :data:`SETTLE_ESTIMATORS` whose result :func:`check_standing` accepts;
+:func:`standing_state` is the env's per-process cache of a robot's settled state.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from .controller import Backbone, apply_torque
+from .robots import load as load_robot
 from .robots.base import Robot
 from .sim import read
 
@@ -89,3 +94,36 @@ def stand(robot: Robot, seconds: float = 3.0) -> mujoco.MjData:
     raise ValueError(f"robot {robot.config.name!r} does not stand after settling {seconds:g} s under stiff PD "
                      f"with any of {', '.join(SETTLE_ESTIMATORS)} compensation ({'; '.join(errors)}): check its "
                      "posture, gains and base_height in the robot file")
+
+
+SETTLE_SECONDS = 3.0
+"""Simulated time the env's standing state is settled for (:func:`stand`), s."""
+
+
+@dataclass(frozen=True)
+class Standing:
+    """A robot (nominal, shared, never modified) and its settled standing state."""
+
+    robot: Robot
+    qpos: np.ndarray
+    qvel: np.ndarray
+    tau: np.ndarray         # (n,) joint torques holding that state (the settle's last command), N·m
+
+
+_STANDING: dict[str, Standing] = {}
+
+
+def standing_state(robot: str) -> Standing:
+    """The robot and its settled standing state, computed once per process and robot (cached).
+
+    :func:`standing.stand` (stiff PD with the first compensation that stands the robot) for
+    ``SETTLE_SECONDS``; ValueError naming the robot when none does.
+    """
+    path = Path(str(robot))
+    key = str(path.resolve()) if path.suffix in (".yaml", ".yml") else str(robot)
+    if key not in _STANDING:
+        r = load_robot(robot)
+        d = stand(r, SETTLE_SECONDS)
+        tau = d.actuator_force * r.model.actuator_gear[:, 0]
+        _STANDING[key] = Standing(r, d.qpos.copy(), d.qvel.copy(), tau.copy())
+    return _STANDING[key]

@@ -19,7 +19,8 @@ from propgc_env import gains, robots, sim
 from propgc_env.envs import (HUMANOID_BALANCE_ID, HUMANOID_BALANCE_V0_ID, HUMANOID_BALANCE_V1_ID, HUMANOID_BALANCE_V2_ID,
                              HUMANOID_BALANCE_V3_ID, V1_KWARGS, make_version)
 from propgc_env.envs.config import MAX_REWARD_WEIGHT, EnvConfig, Rates
-from propgc_env.envs.humanoid_balance import HumanoidBalanceEnv, standing_state
+from propgc_env.envs.humanoid_balance import HumanoidBalanceEnv
+from propgc_env.standing import standing_state
 from propgc_env.robots.dynamics import joint_scales
 
 # ------------------------------------------------------------------ the typed config

@@ -9,8 +9,6 @@ from __future__ import annotations
 import copy
 import warnings
 import math
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Mapping
 
 import gymnasium
@@ -20,9 +18,9 @@ from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 from gymnasium.utils import EzPickle
 
-from .. import checks, filters, gains, robots, sim
+from .. import checks, filters, gains, sim
 from ..controller import COMPILED_ESTIMATORS, ESTIMATORS, NOT_FINITE, Backbone
-from ..standing import stand
+from ..standing import standing_state
 from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO
 from ..faults import FAULT_PARAMS, FaultChain, describe_fault, encode_faults, sensor_ranges
@@ -35,9 +33,6 @@ from .config import DIRECT_BAND_HOLD_DEG, RENDER_MODES, ROBOT_BAND, ROBOT_STEP, 
 from .observation import OBS_CLIP, STANDARD_GRAVITY, TORQUE_LENGTH, VEL_SCALE
 from .reward import REWARD_TERMS, REWARD_WEIGHTS, SIGMA_POSTURE, rewards_markdown, weight_vector
 from .scenario import Episode, ScenarioConfig, check_sensors, load_scenario, sample_episode
-
-SETTLE_SECONDS = 3.0
-"""Simulated time the standing state is settled for (stiff PD + direct compensation), s."""
 
 LOAD_SCALE, PUSH_SCALE = 10.0, 100.0
 """Privileged loads (kg) and push forces (N) are divided by these."""
@@ -57,35 +52,6 @@ _DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWA
 """MuJoCo's warnings of a diverged state. On the first two ``mj_step`` resets the data to the
 model's default pose and carries on, so an episode that hit one is over (terminated), not
 silently restarted."""
-
-
-@dataclass(frozen=True)
-class _Standing:
-    """A robot (nominal, shared, never modified) and its settled standing state."""
-
-    robot: Robot
-    qpos: np.ndarray
-    qvel: np.ndarray
-    tau: np.ndarray         # (n,) joint torques holding that state (the settle's last command), N·m
-
-
-_STANDING: dict[str, _Standing] = {}
-
-
-def standing_state(robot: str) -> _Standing:
-    """The robot and its settled standing state, computed once per process and robot (cached).
-
-    :func:`standing.stand` (stiff PD with the first compensation that stands the robot) for
-    ``SETTLE_SECONDS``; ValueError naming the robot when none does.
-    """
-    path = Path(str(robot))
-    key = str(path.resolve()) if path.suffix in (".yaml", ".yml") else str(robot)
-    if key not in _STANDING:
-        r = robots.load(robot)
-        d = stand(r, SETTLE_SECONDS)
-        tau = d.actuator_force * r.model.actuator_gear[:, 0]
-        _STANDING[key] = _Standing(r, d.qpos.copy(), d.qvel.copy(), tau.copy())
-    return _STANDING[key]
 
 
 class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
