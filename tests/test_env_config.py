@@ -215,10 +215,10 @@ def test_a_robot_that_cannot_stand_is_refused_naming_it():
 def test_step_before_reset_raises_and_leaves_the_physics_untouched():
     env = HumanoidBalanceEnv()
     d = env.data
-    before = (d.time, d.qpos.copy(), d.qvel.copy(), d.ctrl.copy(), env._q_des.copy(), env._action.copy())
+    before = (d.time, d.qpos.copy(), d.qvel.copy(), d.ctrl.copy(), env._ep.q_des.copy(), env._ep.action.copy())
     with pytest.raises(ResetNeeded, match=r"reset\(\)"):
         env.step(np.ones(env.action_space.shape))
-    after = (d.time, d.qpos, d.qvel, d.ctrl, env._q_des, env._action)
+    after = (d.time, d.qpos, d.qvel, d.ctrl, env._ep.q_des, env._ep.action)
     assert before[0] == after[0] and all(np.array_equal(x, y) for x, y in zip(before[1:], after[1:]))
     env.reset(seed=0)
     env.step(np.zeros(env.action_space.shape))         # and works after a reset

@@ -162,7 +162,7 @@ def _numpy_observation(env, r):
     F, T = bb.held_readings
     parts = [r.q - env.robot.q_nominal, 0.1 * r.qd, r.to_base(np.array([0.0, 0.0, -1.0])),
              d.sensordata[gyro], d.sensordata[acc] / 9.81, F.ravel() / W, T.ravel() / (W * 0.1),
-             bb.tau_gc / limit, env._action]
+             bb.tau_gc / limit, env._ep.action]
     assert sum(map(len, parts)) == env.observation_space.shape[0]
     return np.clip(np.concatenate(parts), -100, 100)
 
@@ -175,7 +175,7 @@ def _numpy_reward_terms(env, r, prev, action, prev_action):
     contact = r.F_s @ (-r.to_base(r.gravity) / np.linalg.norm(r.gravity)) > 0.05 * W
     act = env.robot.joint_mask("legs", "torso")
     posture = w["posture"] * np.exp(-np.mean((r.q[act] - env.robot.q_nominal[act]) ** 2) / env.config.posture_sigma ** 2)
-    torso_tilt = np.arccos(np.clip(d.xmat[env._bodies.torso][8], -1, 1))
+    torso_tilt = np.arccos(np.clip(d.xmat[env._const.bodies.torso][8], -1, 1))
     support = r.sole_pos[contact, :2].mean(axis=0) if contact.any() else r.sole_pos[:, :2].mean(axis=0)
     com = w["com"] * np.exp(-np.sum((d.subtree_com[0, :2] - support) ** 2) / 0.05 ** 2)
     foot_tilt = np.arccos(np.clip(r.sole_rotation[:, 2, 2], -1, 1))
@@ -288,11 +288,11 @@ def test_zero_action_commands_impedance_about_nominal_plus_held_tau_gc():
     for _ in range(10):
         env.step(np.zeros(env.action_space.shape))
     m, d, idx = env.model, env.data, env.backbone.idx
-    assert np.array_equal(env._q_des, env.robot.q_nominal)
+    assert np.array_equal(env._ep.q_des, env.robot.q_nominal)
     mujoco.mj_forward(m, d)
     q, qd = d.qpos[idx.qpos_ids], d.qvel[idx.dof_ids]
     tau = motor_torque(impedance_torque(q, qd, env.robot.q_nominal, 0.0, env.kp, env.kd),
-                       env._tau_gc, env.robot.torque_limit)
+                       env._buf.tau_gc, env.robot.torque_limit)
     np.testing.assert_allclose(d.actuator_force * idx.gear, tau, atol=1e-9)
 
 
@@ -301,7 +301,7 @@ def test_action_moves_the_set_points_of_the_action_joints_only():
     env.reset(seed=0)
     a = np.linspace(-1, 1, env.action_space.shape[0])
     env.step(a)
-    delta = env._q_des - env.robot.q_nominal
+    delta = env._ep.q_des - env.robot.q_nominal
     mask = env.robot.joint_mask("legs", "torso")
     np.testing.assert_allclose(delta[mask], 0.2 * a)
     assert not delta[~mask].any()
@@ -468,13 +468,13 @@ def test_the_privileged_fault_layout_is_one_table_every_kind_is_in_it_and_each_c
     u = env.unwrapped
     s = structure_slices(u.privileged_structure)
     assert s["faults"].stop == env.observation_space["privileged"].shape[0]
-    W = u._weight
+    W = u._const.weight
     for fault, name, expect in [(Bias(force=[6.0, 0.0, 0.0], sensors=(1,)), "bias_fx", 6.0 / W),
                                 (Scale(factor=1.25, sensors=(1,)), "scale", 0.25)]:
         obs, _ = env.reset(seed=0)
-        u._episode.faults = [fault]
-        u._episode_constants(u._episode)
-        per_sensor = u._privileged[s["faults"]].reshape(u._m, len(FAULT_PARAMS))
+        u._ep.episode.faults = [fault]
+        u._episode_constants(u._ep.episode)
+        per_sensor = u._buf.privileged[s["faults"]].reshape(u._const.m, len(FAULT_PARAMS))
         col = FAULT_PARAMS.index(name)
         assert per_sensor[1, col] == pytest.approx(expect)
         assert per_sensor[0, col] == 0.0 and np.count_nonzero(per_sensor) == 1
@@ -489,7 +489,7 @@ def test_the_action_filter_low_passes_the_set_points_and_observes_its_state():
     env = gym.make(HUMANOID_BALANCE_ID, action_filter_hz=2.0)
     u = env.unwrapped
     alpha = low_pass_alpha(2.0, 1.0 / u.dt)
-    s = u._obs_slices["filtered_action"]
+    s = u._const.obs_slices["filtered_action"]
     obs, _ = env.reset(seed=0)
     np.testing.assert_array_equal(obs[s], 0.0)
     one = np.ones(env.action_space.shape, dtype=np.float32)
@@ -497,13 +497,13 @@ def test_the_action_filter_low_passes_the_set_points_and_observes_its_state():
         obs, *_ = env.step(one)
         expect = 1.0 - (1.0 - alpha) ** k
         np.testing.assert_allclose(obs[s], expect, rtol=1e-6)
-        offsets = u._q_des[u._act_idx] - u._q_nom[u._act_idx]
+        offsets = u._ep.q_des[u._const.act_idx] - u._const.q_nom[u._const.act_idx]
         np.testing.assert_allclose(offsets, u.config.action_scale * expect, rtol=1e-12)
     obs, _ = env.reset(seed=0)
     np.testing.assert_array_equal(obs[s], 0.0)
     plain = gym.make(HUMANOID_BALANCE_ID).unwrapped
     assert "filtered_action" not in plain.observation_structure
-    assert env.observation_space.shape[0] == plain.observation_space.shape[0] + len(u._act_idx)
+    assert env.observation_space.shape[0] == plain.observation_space.shape[0] + len(u._const.act_idx)
     for bad in (0.0, -1.0, 30.0, float("nan")):
         with pytest.raises(ValueError, match="action_filter_hz"):
             gym.make(HUMANOID_BALANCE_ID, action_filter_hz=bad)

@@ -20,7 +20,7 @@ def test_the_reward_names_weights_and_manual_are_read_off_the_table():
     assert reward.REWARD_WEIGHTS == {t.name: t.weight for t in reward.REWARD_TABLE}
     env = HumanoidBalanceEnv()
     assert env.config.weights == reward.REWARD_WEIGHTS                      # the keywords' defaults
-    np.testing.assert_array_equal(env._weight_vec, [t.weight for t in reward.REWARD_TABLE])
+    np.testing.assert_array_equal(env._const.weight_vec, [t.weight for t in reward.REWARD_TABLE])
     assert reward.rewards_markdown() in "\n".join(line.strip() for line in HumanoidBalanceEnv.__doc__.splitlines())
     table = reward.rewards_markdown()                                         # the widths are the constants'
     assert f"(d/{reward.SIGMA_COM:g})^2" in table and f"(v_j/{reward.SIGMA_SLIP:g})^2" in table

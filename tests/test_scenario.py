@@ -129,7 +129,7 @@ def friction_env(joint_friction: dict):
 def test_joint_friction_is_drawn_at_reset_on_the_controlled_joints_and_restored_otherwise():
     env = friction_env({"probability": 0.5, "base": 0.5, "scale_range": [0.5, 2.0]})
     u = env.unwrapped
-    dofs = u._idx.dof_ids
+    dofs = u._const.idx.dof_ids
     others = np.setdiff1d(np.arange(u.model.nv), dofs)
     drawn = 0
     try:
@@ -137,7 +137,7 @@ def test_joint_friction_is_drawn_at_reset_on_the_controlled_joints_and_restored_
             env.reset(seed=seed)
             fr = u.model.dof_frictionloss
             assert (fr[others] == 0.0).all()                   # the free joint never gets friction
-            if u._episode.friction_factor is None:
+            if u._ep.episode.friction_factor is None:
                 assert (fr[dofs] == 0.0).all()                 # nominal (0 N·m) restored
             else:
                 drawn += 1
@@ -156,7 +156,7 @@ def test_joint_friction_slows_the_joints_with_everything_else_the_same():
     for base in (0.0, 20.0):
         env = friction_env({"probability": 1.0, "base": base, "scale_range": [1.0, 1.0]})
         u = env.unwrapped
-        upper = u._idx.dof_ids[~u._leg]
+        upper = u._const.idx.dof_ids[~u._const.leg]
         try:
             env.reset(seed=3)
             v = 0.0
@@ -165,7 +165,7 @@ def test_joint_friction_slows_the_joints_with_everything_else_the_same():
                 v += float(np.abs(u.data.qvel[upper]).sum())
             d = u.data
             rows = d.efc_type[:d.nefc] == mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF
-            assert rows.sum() == (len(u._idx.dof_ids) if base else 0)
+            assert rows.sum() == (len(u._const.idx.dof_ids) if base else 0)
             assert (np.abs(d.efc_force[:d.nefc][rows]) <= base + 1e-9).all()
         finally:
             env.close()

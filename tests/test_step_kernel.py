@@ -198,17 +198,18 @@ def test_set_point_rate_integrates_the_action_and_a_zero_action_holds_it():
     a = np.linspace(-1.0, 1.0, n_a)
     for k in range(1, 4):
         obs, *_ = env.step(a)
-        np.testing.assert_allclose(env._q_des[env._act_idx] - env._q_nom[env._act_idx],
+        np.testing.assert_allclose(env._ep.q_des[env._const.act_idx] - env._const.q_nom[env._const.act_idx],
                                    np.clip(k * step * a, -env.action_scale, env.action_scale), atol=1e-15)
-    held = env._q_des.copy()
+    held = env._ep.q_des.copy()
     obs, *_ = env.step(np.zeros(n_a))
-    assert np.array_equal(env._q_des, held)                               # a zero action holds the offsets
+    assert np.array_equal(env._ep.q_des, held)                               # a zero action holds the offsets
     np.testing.assert_allclose(obs[at], 3 * step * a / env.action_scale, rtol=0.0, atol=1e-6)   # float32, observed
     for _ in range(40):                                                   # clipped at +-action_scale
         env.step(np.ones(n_a))
-    np.testing.assert_allclose(env._q_des[env._act_idx] - env._q_nom[env._act_idx], env.action_scale, atol=1e-15)
+    act = env._const.act_idx
+    np.testing.assert_allclose(env._ep.q_des[act] - env._const.q_nom[act], env.action_scale, atol=1e-15)
     env.reset(seed=1)
-    assert np.array_equal(env._q_des, env._q_nom)                         # reset clears them
+    assert np.array_equal(env._ep.q_des, env._const.q_nom)                         # reset clears them
 
 
 @pytest.mark.parametrize("value", [0.0, -1.0, float("nan"), True, "1", 1000.0])
@@ -223,15 +224,15 @@ def test_posture_integral_moves_the_set_points_against_the_joint_error():
     ``offset -= k dt (q - q_nom)`` on the action joints, from the angles before the step."""
     env = hb.HumanoidBalanceEnv(set_point_rate=0.5, posture_integral=2.5)
     env.reset(seed=0)
-    n_a, act = env.action_space.shape[0], env._act_idx
+    n_a, act = env.action_space.shape[0], env._const.act_idx
     a = np.linspace(-1.0, 1.0, n_a)
     for _ in range(5):
-        q = env.data.qpos[env._qpos_act].copy()
-        before = env._q_des[act] - env._q_nom[act]
+        q = env.data.qpos[env._const.qpos_act].copy()
+        before = env._ep.q_des[act] - env._const.q_nom[act]
         env.step(a)
-        expected = np.clip(before + 0.5 * env.dt * a - 2.5 * env.dt * (q - env._q_nom_act),
+        expected = np.clip(before + 0.5 * env.dt * a - 2.5 * env.dt * (q - env._const.q_nom_act),
                            -env.action_scale, env.action_scale)
-        np.testing.assert_allclose(env._q_des[act] - env._q_nom[act], expected, rtol=0.0, atol=1e-15)
+        np.testing.assert_allclose(env._ep.q_des[act] - env._const.q_nom[act], expected, rtol=0.0, atol=1e-15)
 
 
 def test_posture_integral_alone_adds_the_action_to_the_laws_offsets_and_takes_a_bias_out():
@@ -245,17 +246,17 @@ def test_posture_integral_alone_adds_the_action_to_the_laws_offsets_and_takes_a_
         env.reset(seed=0)
         a = np.full(env.action_space.shape[0], bias)
         for _ in range(n_steps):
-            q = env.data.qpos[env._qpos_act].copy()
-            before = env._offset.copy()
+            q = env.data.qpos[env._const.qpos_act].copy()
+            before = env._ep.offset.copy()
             _, _, term, _, info = env.step(a)
             assert not term
         return env, q, before, info["posture_error"]
 
     env, q, before, with_law = run(posture_integral=2.5)
     assert "set_point" in env.observation_structure
-    offset = np.clip(before - 2.5 * env.dt * (q - env._q_nom_act), -env.action_scale, env.action_scale)
-    np.testing.assert_allclose(env._offset, offset, rtol=0.0, atol=1e-15)
-    np.testing.assert_allclose(env._q_des[env._act_idx], env._q_nom_act + offset + env.action_scale * bias,
+    offset = np.clip(before - 2.5 * env.dt * (q - env._const.q_nom_act), -env.action_scale, env.action_scale)
+    np.testing.assert_allclose(env._ep.offset, offset, rtol=0.0, atol=1e-15)
+    np.testing.assert_allclose(env._ep.q_des[env._const.act_idx], env._const.q_nom_act + offset + env.action_scale * bias,
                                rtol=0.0, atol=1e-15)
     _, _, _, without = run()
     assert without > 0.005 and with_law < 0.1 * without       # 3 s at k = 2.5 /s: e^-7.5 of the bias left

@@ -66,7 +66,8 @@ def test_batched_vecenv_steps_as_dummy_vecenv_over_monitored_single_envs():
                 _same_info(batched.reset_infos[i], dummy.reset_infos[i], f"reset info {t}, {i}")
     assert ends[True] > 0 and ends[False] > 0                # time limits and falls both seen
     assert batched.get_attr("dt") == dummy.get_attr("dt")
-    assert batched.get_attr("_out", indices=[1])[0].tolist() == dummy.get_attr("_out", indices=[1])[0].tolist()
+    rows_b, rows_d = batched.get_attr("output_rows", indices=[1])[0], dummy.get_attr("output_rows", indices=[1])[0]
+    assert rows_b["out"].tolist() == rows_d["out"].tolist()
     batched.set_attr("tag", 5, indices=[0, 2])
     assert [getattr(e, "tag", None) for e in batched.env.envs] == [5, None, 5]
     batched.close()

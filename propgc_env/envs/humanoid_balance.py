@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 import warnings
 import math
+from dataclasses import dataclass
 from typing import Any, Mapping
 
 import gymnasium
@@ -20,7 +21,7 @@ from gymnasium.utils import EzPickle
 
 from .. import checks, filters, gains, sim
 from ..controller import COMPILED_ESTIMATORS, ESTIMATORS, NOT_FINITE, Backbone
-from ..standing import standing_state
+from ..standing import Standing, standing_state
 from ..estimation import DEFAULT_BLEND_WEIGHT
 from ..gains import DAMPING_TIME, STIFFNESS_RATIO
 from ..faults import FAULT_PARAMS, FaultChain, describe_fault, encode_faults, sensor_ranges
@@ -45,6 +46,86 @@ def structure_slices(structure: dict[str, int]) -> dict[str, slice]:
         out[name] = slice(start, start + size)
         start += size
     return out
+
+
+@dataclass(eq=False, slots=True)
+class ModelConstants:
+    """What the robot, the config and the nominal model fix for the env's life: set by
+    ``__init__``'s set-up, never written after it (a declared field each: slots)."""
+
+    standing: Standing | None = None        # the robot and its settled standing state (shared, read-only)
+    idx: Any = None                         # sim.RobotIndex: joint, sensor and site ids
+    bodies: Bodies | None = None            # base, torso, load and push bodies, IMU
+    m: int = 0                              # F/T sensors
+    act_mask: np.ndarray | None = None      # (n,) bool, the action joints
+    act_idx: np.ndarray | None = None       # (n_a,) their indices among the n
+    q_nom: np.ndarray | None = None         # (n,) nominal posture, rad
+    q_nom_act: np.ndarray | None = None     # (n_a,) of the action joints, rad
+    qpos_act: np.ndarray | None = None      # (n_a,) their qpos addresses
+    obs_slices: dict | None = None          # observation_structure's slices
+    priv_slices: dict | None = None         # privileged_structure's slices
+    mass0: np.ndarray | None = None         # nominal body masses, kg (the scenario scales them per episode)
+    inertia0: np.ndarray | None = None      # nominal body inertias, kg m²
+    friction0: np.ndarray | None = None     # nominal joint friction loss, N·m
+    weight: float = 0.0                     # the controller model's M g, N
+    leg: np.ndarray | None = None           # (n,) bool, joints whose subtree holds a foot (no reset noise)
+    inv_limit: np.ndarray | None = None     # (n,) 1 / torque limit, 1/(N·m)
+    torque_scale: np.ndarray | None = None  # (n,) gear / torque limit
+    weight_vec: np.ndarray | None = None    # the reward's weights, reward.REWARD_TABLE's order
+    base_z0: float = 0.0                    # standing base height, m
+    noise_std: np.ndarray | None = None     # (n_obs,) observation noise, obs units (empty: off)
+    gyro_src: np.ndarray | None = None      # MjData.sensordata or qvel: where the gyro is read (a view)
+    gyro_idx: np.ndarray | None = None      # (3,)
+    acc_idx: np.ndarray | None = None       # (3,) or (0,)
+    divergence_ids: np.ndarray | None = None  # MuJoCo's diverged-state warnings
+    filter_alpha: float = 1.0               # the action filter's coefficient (1: none)
+    rate_step: float = 0.0                  # set_point_rate * dt, rad per unit action and step
+    integral_step: float = 0.0              # posture_integral * dt, offset per rad of error and step
+
+
+@dataclass(eq=False, slots=True)
+class EpisodeState:
+    """What ``reset`` sets: the episode's draw and what each step carries to the next (in
+    place). Nothing here outlives an episode."""
+
+    episode: Episode | None = None          # the scenario's draw (None before the first reset)
+    noise_rng: np.random.Generator | None = None   # the observation noise's stream
+    fault_names: tuple[str, ...] = ()       # info["faults"]
+    disturbances: tuple | None = None       # the loads and pushes table (_setup_disturbances)
+    arrays: Any = None                      # step_kernel.StepArrays, the compiled step's views
+    draws: tuple | None = None              # (ticks, ...) the fault chain's random numbers of a step
+    q_des: np.ndarray | None = None         # (n,) set points, rad
+    kpq: np.ndarray | None = None           # (n,) kp q_des, N·m
+    action: np.ndarray | None = None        # (n_a,) the last clipped action; prev_action the one before
+    prev_action: np.ndarray | None = None
+    filtered: np.ndarray | None = None      # (n_a,) the action filter's state
+    offset: np.ndarray | None = None        # (n_a,) the integrated set-point offsets, rad
+    sole: np.ndarray | None = None          # (m, 3) sole centres at the last step, world, m
+    sole_prev: np.ndarray | None = None
+    contact_prev: np.ndarray | None = None  # (m,) true contact at the step before
+
+
+@dataclass(eq=False, slots=True)
+class Buffers:
+    """Arrays written in place: the rows each step leaves its outputs in (``use_output_rows``;
+    ``clock``'s counters are zeroed by ``reset``), the step's random numbers and scratch."""
+
+    rows: dict | None = None                # name -> row (output_rows)
+    obs: np.ndarray | None = None           # (n_obs,) float32; privileged (n_priv,) float32
+    privileged: np.ndarray | None = None
+    clock: np.ndarray | None = None         # step_kernel.STEP_I ... counters
+    out: np.ndarray | None = None           # step_kernel.REWARD ... a step's scalars
+    terms: np.ndarray | None = None         # the weighted reward terms
+    tau_imp: np.ndarray | None = None       # (n,) N·m
+    contact: np.ndarray | None = None       # (m,) bool, true contact now
+    load_now: np.ndarray | None = None      # (4,) kg; push_now (3,) N, world
+    push_now: np.ndarray | None = None
+    tau_gc: np.ndarray | None = None        # (n,) N·m, the backbone's buffer (a view)
+    noise: np.ndarray | None = None         # (n_obs,) the step's standard normals (empty: no noise)
+    scratch: Any = None                     # MjData for diagnostics
+    world: Any = None                       # step_kernel.Worlds holding the one world
+    world_ids: np.ndarray | None = None     # (1,) int64, the world's index and status
+    status: np.ndarray | None = None
 
 
 _DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
@@ -330,26 +411,27 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         integrator: str | None = "implicitfast",
     ):
         kwargs = {name: value for name, value in locals().items() if name not in ("self", "__class__")}
+        self._const, self._ep, self._buf = ModelConstants(), EpisodeState(), Buffers()   # the env's state, by kind
         EzPickle.__init__(self, **kwargs)
         self.config = cfg = EnvConfig(**kwargs)              # every keyword checked here
         self.render_mode = cfg.render_mode
         self.scenario: ScenarioConfig = load_scenario(cfg.scenario)
-        self._standing = standing_state(cfg.robot)
-        self.model, self.robot, self.data = _private_model(self._standing.robot, cfg)
+        self._const.standing = standing_state(cfg.robot)
+        self.model, self.robot, self.data = _private_model(self._const.standing.robot, cfg)
         self.rates = Rates.of(cfg, self.model.opt.timestep)
         self.metadata = {**self.metadata, "render_fps": cfg.policy_hz}
         self._set_joints_and_gains()
         self.backbone = Backbone(self.robot, cfg.backbone, body_mass=self.model.body_mass.copy(),
                                  blend_weight=cfg.blend_weight, direct_band_hz=self._direct_band(cfg),
                                  rate_hz=cfg.backbone_hz, band_hold_tilt=_radians(cfg.direct_band_hold_deg))
-        self._idx = self.backbone.idx
-        gains.configure_actuators(self.model, self._idx, self.kp, self.kd, self.robot.torque_limit)
-        self._m = len(self._idx.site)
-        check_sensors(self.scenario, self._m)
-        self._bodies = Bodies.find(self.robot, self._idx, self.scenario.pushes.body)
+        self._const.idx = self.backbone.idx
+        gains.configure_actuators(self.model, self._const.idx, self.kp, self.kd, self.robot.torque_limit)
+        self._const.m = len(self._const.idx.site)
+        check_sensors(self.scenario, self._const.m)
+        self._const.bodies = Bodies.find(self.robot, self._const.idx, self.scenario.pushes.body)
         self._set_spaces()
         self._allocate()
-        self.mujoco_renderer = _renderer(self.model, self.data, self._bodies.base, cfg)
+        self.mujoco_renderer = _renderer(self.model, self.data, self._const.bodies.base, cfg)
 
     # ------------------------------------------------------------------ set-up parts
 
@@ -372,13 +454,13 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     def design_timestep(self) -> float:
         """The step the compliant gains are designed at, s: the robot model's own (1 ms for the
         built-in robots), whatever the env's ``timestep``."""
-        return float(self._standing.robot.model.opt.timestep)
+        return float(self._const.standing.robot.model.opt.timestep)
 
     @property
     def episode(self) -> Episode | None:
         """This episode's draw from the scenario (loads, pushes, faults, mass and friction
         factors), fixed at ``reset``; None before the first reset. Read-only: the env keeps it."""
-        return self._episode
+        return self._ep.episode
 
     @property
     def backbone_hz(self) -> int:
@@ -404,11 +486,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     def _set_joints_and_gains(self) -> None:
         """The action joints and the gains: compliant on ``compliant_groups``, stiff elsewhere."""
         cfg, rb = self.config, self.robot
-        self._act_mask = _group_mask(rb, "action_groups", cfg.action_groups)
+        self._const.act_mask = _group_mask(rb, "action_groups", cfg.action_groups)
         compliant = _group_mask(rb, "compliant_groups",
                                 cfg.action_groups if cfg.compliant_groups is None else cfg.compliant_groups)
-        self._act_idx = np.flatnonzero(self._act_mask)
-        self.action_joints = tuple(rb.joints[i] for i in self._act_idx)
+        self._const.act_idx = np.flatnonzero(self._const.act_mask)
+        self.action_joints = tuple(rb.joints[i] for i in self._const.act_idx)
         # The gains are the controller: designed at the robot model's own step (its damping cap),
         # not at the env's ``timestep``, so that every physics step runs the same controller.
         self.kp, self.kd = gains.compliant(rb, compliant, cfg.impedance, self.design_timestep)
@@ -416,11 +498,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
                                             int(self.model.opt.integrator))
         if message is not None:
             warnings.warn(message, RuntimeWarning, stacklevel=3)
-        self._q_nom = rb.q_nominal.copy()
+        self._const.q_nom = rb.q_nominal.copy()
 
     def _set_spaces(self) -> None:
         """Observation and action spaces (the manual's tables) and their layouts."""
-        n, m_s, n_a = len(self.robot.joints), self._m, len(self._act_idx)
+        n, m_s, n_a = len(self.robot.joints), self._const.m, len(self._const.act_idx)
         self.observation_structure = {"joint_pos": n, "joint_vel": n, "gravity": 3, "gyro": 3,
                                       "accelerometer": 3, "force": 3 * m_s, "torque": 3 * m_s,
                                       "tau_gc": n, "prev_action": n_a}
@@ -428,10 +510,10 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             self.observation_structure["filtered_action"] = n_a
         if self.config.set_point_rate is not None or self.config.posture_integral is not None:
             self.observation_structure["set_point"] = n_a     # the integrated set-point offsets
-        self._obs_slices = structure_slices(self.observation_structure)
+        self._const.obs_slices = structure_slices(self.observation_structure)
         self.privileged_structure = {"load_mass": 4, "push_force": 3, "mass_error": self.model.nbody - 1,
                                      "faults": len(FAULT_PARAMS) * m_s}
-        self._priv_slices = structure_slices(self.privileged_structure)
+        self._const.priv_slices = structure_slices(self.privileged_structure)
         policy_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (sum(self.observation_structure.values()),), np.float32)
         if self.config.privileged_obs:
             n_priv = sum(self.privileged_structure.values())
@@ -442,57 +524,53 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         self.action_space = spaces.Box(-1.0, 1.0, (n_a,), np.float32)
 
     def _allocate(self) -> None:
-        """Constants derived from the robot, the episode state and every reusable buffer."""
-        m, d, rb, idx, bd = self.model, self.data, self.robot, self._idx, self._bodies
-        m_s, n_a = self._m, len(self._act_idx)
+        """The constants derived from the robot (:class:`ModelConstants`), the episode state's
+        arrays (:class:`EpisodeState`) and every reusable buffer (:class:`Buffers`)."""
+        m, d, rb, c = self.model, self.data, self.robot, self._const
+        idx, bd = c.idx, c.bodies
+        m_s, n_a = c.m, len(c.act_idx)
         n_obs = sum(self.observation_structure.values())
-        # constants
-        self._mass0 = m.body_mass.copy()
-        self._inertia0 = m.body_inertia.copy()
-        self._friction0 = m.dof_frictionloss[idx.dof_ids].copy()
+        c.mass0 = m.body_mass.copy()
+        c.inertia0 = m.body_inertia.copy()
+        c.friction0 = m.dof_frictionloss[idx.dof_ids].copy()
         mm = self.backbone.mm
-        self._weight = mm.total_mass * float(np.linalg.norm(m.opt.gravity))
-        self._leg = mm.joint_sensor.any(axis=1) | ~mm.compensated     # joints whose subtree holds a foot
+        c.weight = mm.total_mass * float(np.linalg.norm(m.opt.gravity))
+        c.leg = mm.joint_sensor.any(axis=1) | ~mm.compensated     # joints whose subtree holds a foot
         limit = rb.torque_limit
-        self._inv_limit = np.where(np.isfinite(limit), 1.0 / np.where(np.isfinite(limit), limit, 1.0), 0.01)
-        self._q_nom_act = self._q_nom[self._act_idx]
-        self._qpos_act = idx.qpos_ids[self._act_idx]
-        self._torque_scale = idx.gear * self._inv_limit    # actuator force -> tau / tau_max
-        self._weight_vec = weight_vector(self.weights)
-        self._base_z0 = float(self._standing.qpos[bd.base_qadr + 2])
-        self._noise_std = self._obs_noise_std()
+        c.inv_limit = np.where(np.isfinite(limit), 1.0 / np.where(np.isfinite(limit), limit, 1.0), 0.01)
+        c.q_nom_act = c.q_nom[c.act_idx]
+        c.qpos_act = idx.qpos_ids[c.act_idx]
+        c.torque_scale = idx.gear * c.inv_limit    # actuator force -> tau / tau_max
+        c.weight_vec = weight_vector(self.weights)
+        c.base_z0 = float(c.standing.qpos[bd.base_qadr + 2])
+        c.noise_std = self._obs_noise_std()
         # where the observation's gyro and accelerometer entries come from (live views, see step_kernel.observe)
-        self._gyro_src = d.sensordata if bd.gyro_adr is not None else d.qvel
-        self._gyro_idx = bd.gyro_adr if bd.gyro_adr is not None else bd.base_dof + np.arange(3, 6)
-        self._acc_idx = bd.acc_adr if bd.acc_adr is not None else np.zeros(0, dtype=int)
-        self._divergence_ids = np.array([int(w) for w in _DIVERGENCE_WARNINGS], dtype=np.int64)
-        self._tau_gc = self.backbone.tau_gc               # held by the backbone (a view)
-        # episode state (set by reset; None: reset() not called yet)
-        self._closed = False
-        self._episode: Episode | None = None
-        self._arrays: sk.StepArrays | None = None             # the compiled step's views (made by reset)
-        self._world: sk.Worlds | None = None                  # [self._arrays] in a numba typed list
-        self._world_ids, self._status = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)
-        self._noise_rng = np.random.default_rng(0)
-        self._fault_names: tuple[str, ...] = ()
-        # buffers, written in place
-        self._q_des = self._q_nom.copy()
-        self._kpq = self.kp * self._q_des
-        self._action, self._prev_action, self._filtered = np.zeros(n_a), np.zeros(n_a), np.zeros(n_a)
+        c.gyro_src = d.sensordata if bd.gyro_adr is not None else d.qvel
+        c.gyro_idx = bd.gyro_adr if bd.gyro_adr is not None else bd.base_dof + np.arange(3, 6)
+        c.acc_idx = bd.acc_adr if bd.acc_adr is not None else np.zeros(0, dtype=int)
+        c.divergence_ids = np.array([int(w) for w in _DIVERGENCE_WARNINGS], dtype=np.int64)
         f = self.config.action_filter_hz
-        self._filter_alpha = 1.0 if f is None else filters.low_pass_alpha(f, 1.0 / self.dt)
-        self._offset = np.zeros(n_a)              # set_point_rate / posture_integral: the integrated offsets, rad
-        rate = self.config.set_point_rate
-        self._rate_step = 0.0 if rate is None else rate * self.dt    # rad per unit action and env step
-        k_i = self.config.posture_integral
-        self._integral_step = 0.0 if k_i is None else k_i * self.dt  # rad of offset per rad of error and step
-        self._noise = np.zeros(n_obs if self._noise_std.size else 0)
+        c.filter_alpha = 1.0 if f is None else filters.low_pass_alpha(f, 1.0 / self.dt)
+        rate, k_i = self.config.set_point_rate, self.config.posture_integral
+        c.rate_step = 0.0 if rate is None else rate * self.dt        # rad per unit action and env step
+        c.integral_step = 0.0 if k_i is None else k_i * self.dt      # rad of offset per rad of error and step
+        self._closed = False
+        ep = self._ep                             # reset sets the rest (episode None: not reset yet)
+        ep.noise_rng = np.random.default_rng(0)
+        ep.q_des = c.q_nom.copy()
+        ep.kpq = self.kp * ep.q_des
+        ep.action, ep.prev_action, ep.filtered = np.zeros(n_a), np.zeros(n_a), np.zeros(n_a)
+        ep.offset = np.zeros(n_a)
         ticks = self.rates.ticks_per_step
-        self._draws = (np.zeros((ticks, 0)), np.zeros((ticks, 0)))   # a step's fault random numbers, per tick
-        self._sole, self._sole_prev = np.zeros((m_s, 3)), np.zeros((m_s, 3))
-        self._contact_prev = np.zeros(m_s, dtype=bool)
-        self._scratch = mujoco.MjData(m) if self.config.diagnostics else None
-        n = len(self._q_nom)
+        ep.draws = (np.zeros((ticks, 0)), np.zeros((ticks, 0)))   # sized to the fault chain by _step_arrays
+        ep.sole, ep.sole_prev = np.zeros((m_s, 3)), np.zeros((m_s, 3))
+        ep.contact_prev = np.zeros(m_s, dtype=bool)
+        b = self._buf
+        b.tau_gc = self.backbone.tau_gc           # held by the backbone (a view)
+        b.world_ids, b.status = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)
+        b.noise = np.zeros(n_obs if c.noise_std.size else 0)
+        b.scratch = mujoco.MjData(m) if self.config.diagnostics else None
+        n = len(self._const.q_nom)
         self.use_output_rows({          # what a step leaves for step()'s return (the batched env's rows)
             "obs": np.zeros(n_obs, dtype=np.float32),
             "privileged": np.zeros(sum(self.privileged_structure.values()), dtype=np.float32),
@@ -510,25 +588,25 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         the shape and dtype of the env's own (:attr:`output_rows`). The batched env hands every
         world rows of its batch arrays, so that the compiled step writes the batch in place.
         Before the first :meth:`reset` (a ``ValueError`` after it, or for a wrong row)."""
-        if self._episode is not None:
+        if self._ep.episode is not None:
             raise ValueError("use_output_rows: call it before the first reset()")
-        own = getattr(self, "_rows", rows)
+        own = self._buf.rows if self._buf.rows is not None else rows
         for key, row in own.items():
             new = rows.get(key)
             if not (isinstance(new, np.ndarray) and new.shape == row.shape and new.dtype == row.dtype
                     and new.flags.c_contiguous and new.flags.writeable) or rows.keys() != own.keys():
                 raise ValueError(f"use_output_rows: rows[{key!r}] must be a writeable C-contiguous {row.dtype} "
                                  f"array of shape {row.shape} (and the keys {sorted(own)})")
-        self._rows = dict(rows)
-        r = self._rows
-        self._obs, self._privileged, self._clock, self._out = r["obs"], r["privileged"], r["clock"], r["out"]
-        self._terms, self._tau_imp, self._contact = r["reward_terms"], r["tau_imp"], r["contact"]
-        self._load_now, self._push_now = r["load_mass"], r["push_force"]
+        self._buf.rows = dict(rows)
+        r = self._buf.rows
+        self._buf.obs, self._buf.privileged, self._buf.clock, self._buf.out = r["obs"], r["privileged"], r["clock"], r["out"]
+        self._buf.terms, self._buf.tau_imp, self._buf.contact = r["reward_terms"], r["tau_imp"], r["contact"]
+        self._buf.load_now, self._buf.push_now = r["load_mass"], r["push_force"]
 
     @property
     def output_rows(self) -> dict[str, np.ndarray]:
         """The arrays each step writes its outputs into (:meth:`use_output_rows`), by name."""
-        return dict(self._rows)
+        return dict(self._buf.rows)
 
     # ------------------------------------------------------------------ Gymnasium API
 
@@ -537,23 +615,23 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             raise RuntimeError("reset() after close(): the env is closed; make a new one")
         super().reset(seed=seed)
         rng = self.np_random
-        m, d, std = self.model, self.data, self._standing
-        ep = sample_episode(self.scenario, rng, self._bodies.attach, self._bodies.push_body, self._m, m.nbody,
-                            len(self._idx.dof_ids))
-        self._episode = ep
-        m.body_mass[:] = self._mass0 * ep.mass_factor
-        m.body_inertia[:] = self._inertia0 * ep.mass_factor[:, None]
-        friction = self._friction0                # N·m; the controller's model keeps the nominal one
+        m, d, std = self.model, self.data, self._const.standing
+        ep = sample_episode(self.scenario, rng, self._const.bodies.attach, self._const.bodies.push_body, self._const.m, m.nbody,
+                            len(self._const.idx.dof_ids))
+        self._ep.episode = ep
+        m.body_mass[:] = self._const.mass0 * ep.mass_factor
+        m.body_inertia[:] = self._const.inertia0 * ep.mass_factor[:, None]
+        friction = self._const.friction0                # N·m; the controller's model keeps the nominal one
         if ep.friction_factor is not None:
             friction = (friction + self.scenario.joint_friction.base) * ep.friction_factor
-        m.dof_frictionloss[self._idx.dof_ids] = friction
+        m.dof_frictionloss[self._const.idx.dof_ids] = friction
 
         mujoco.mj_resetData(m, d)
         d.qpos[:] = std.qpos
         d.qvel[:] = std.qvel
         s = self.config.reset_noise_scale
-        idx = self._idx
-        upper = ~self._leg
+        idx = self._const.idx
+        upper = ~self._const.leg
         k = int(upper.sum())
         d.qpos[idx.qpos_ids[upper]] += rng.uniform(-s, s, size=k)   # U(±s) rad, joints outside the legs
         d.qvel[idx.dof_ids[upper]] += rng.uniform(-s, s, size=k)    # U(±s) rad/s, same joints
@@ -561,28 +639,28 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         # robot standing (not of one with its motors off): ctrl - kp q - kd qd = tau_settled.
         d.ctrl[:] = std.tau + self.kp * d.qpos[idx.qpos_ids] + self.kd * d.qvel[idx.dof_ids]
         mujoco.mj_forward(m, d)
-        c = self._clock
+        c = self._buf.clock
         c[:] = 0
-        c[sk.DIVERGENCE_SEEN] = int(d.warning.number[self._divergence_ids].sum())
+        c[sk.DIVERGENCE_SEEN] = int(d.warning.number[self._const.divergence_ids].sum())
 
         fault_seed, noise_seed = rng.integers(0, 2 ** 63 - 1, size=2)
         self.backbone.faults = FaultChain(ep.faults)
-        self.backbone.set_sensor_limits(*sensor_ranges(ep.faults, self._m))
+        self.backbone.set_sensor_limits(*sensor_ranges(ep.faults, self._const.m))
         self.backbone.reset(np.random.default_rng(int(fault_seed)), d)
-        self._noise_rng = np.random.default_rng(int(noise_seed))
+        self._ep.noise_rng = np.random.default_rng(int(noise_seed))
 
         self._setup_disturbances(ep)
-        self._q_des[:] = self._q_nom
-        np.multiply(self.kp, self._q_des, out=self._kpq)
-        self._action[:] = 0.0
-        self._prev_action[:] = 0.0
-        self._filtered[:] = 0.0
-        self._offset[:] = 0.0
+        self._ep.q_des[:] = self._const.q_nom
+        np.multiply(self.kp, self._ep.q_des, out=self._ep.kpq)
+        self._ep.action[:] = 0.0
+        self._ep.prev_action[:] = 0.0
+        self._ep.filtered[:] = 0.0
+        self._ep.offset[:] = 0.0
         self._episode_constants(ep)
         self._tick()
-        self._arrays = self._step_arrays()
+        self._ep.arrays = self._step_arrays()
         self._draw_noise()
-        sk.begin_episode(self._arrays)            # loads at t = 0, feet, observation, info terms
+        sk.begin_episode(self._ep.arrays)            # loads at t = 0, feet, observation, info terms
         obs = self._observation()
         info = self._get_info()
         if self.render_mode == "human":
@@ -592,7 +670,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     def step(self, action):
         if self._closed:
             raise RuntimeError("step() after close(): the env is closed; make a new one")
-        if self._episode is None:
+        if self._ep.episode is None:
             raise ResetNeeded("call reset() before step(): the env has no episode yet")
         if np.ma.isMaskedArray(action):
             raise ValueError("action must be a plain array of real numbers, got a masked array")
@@ -600,22 +678,22 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         if a.dtype.kind not in "fiu":                    # a bool, complex or object action is not an action
             raise ValueError(f"action must hold real numbers, got dtype {a.dtype}")
         a = a.astype(np.float64, copy=False)
-        if a.shape != self._action.shape:
-            raise ValueError(f"action must have shape {self._action.shape}, got {a.shape}")
+        if a.shape != self._ep.action.shape:
+            raise ValueError(f"action must have shape {self._ep.action.shape}, got {a.shape}")
         if not np.isfinite(a).all():
             raise ValueError("action must be finite")
         if self.compiled_ticks:
             w = self.step_arrays()
-            if self._world is None:               # the one-world typed list: a cheaper call than w itself
-                self._world = sk.Worlds([w])
-            self._world.bind(0, w)
+            if self._buf.world is None:               # the one-world typed list: a cheaper call than w itself
+                self._buf.world = sk.Worlds([w])
+            self._buf.world.bind(0, w)
             self.draw_step()
-            sk.env_step_worlds(sim.MJ_STEP, self._world.list, a.reshape(1, -1), self._world_ids, self._status)
-            self.backbone.supported_mass = self._out[sk.SUPPORTED]
-            if self._status[0] != sk.OK:
+            sk.env_step_worlds(sim.MJ_STEP, self._buf.world.list, a.reshape(1, -1), self._buf.world_ids, self._buf.status)
+            self.backbone.supported_mass = self._buf.out[sk.SUPPORTED]
+            if self._buf.status[0] != sk.OK:
                 raise ValueError(NOT_FINITE)
         else:
-            w = self._arrays                                     # the same step with the backbone's ticks in Python
+            w = self._ep.arrays                                     # the same step with the backbone's ticks in Python
             sk.command(w, a)
             for k in range(self.rates.ticks_per_step):
                 if k:
@@ -630,7 +708,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     def draw_step(self) -> None:
         """Draw a compiled step's random numbers (the fault chain's per tick, the observation
         noise), as the uncompiled step draws them."""
-        self.backbone.draw_ticks(*self._draws)
+        self.backbone.draw_ticks(*self._ep.draws)
         self._draw_noise()
 
     @property
@@ -645,16 +723,16 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         """The compiled step's arrays for the next step (:mod:`propgc_env.envs.step_kernel`),
         made again when the backbone's kernel arguments changed since reset (a new fault chain,
         sensor limits or ``mass_scale`` set on :attr:`backbone`)."""
-        w = self._arrays
+        w = self._ep.arrays
         head, args = self.backbone.kernel_args(self.data)
         if head is not w.bb_head or args is not w.bb_args:
-            w = self._arrays = self._step_arrays()
+            w = self._ep.arrays = self._step_arrays()
         return w
 
     def step_result(self):
         """``step``'s return after a step ran (compiled or not): the observation, the reward,
         terminated, truncated and ``info`` (read from the step's buffers)."""
-        out = self._out
+        out = self._buf.out
         obs = self._observation()
         info = self.step_info()
         if self.render_mode == "human":
@@ -664,7 +742,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     def step_info(self) -> dict[str, Any]:
         """``step``'s ``info`` after a step ran: the state's and the reward terms."""
         info = self._get_info()
-        info["reward_terms"] = dict(zip(REWARD_TERMS, self._terms.tolist()))
+        info["reward_terms"] = dict(zip(REWARD_TERMS, self._buf.terms.tolist()))
         return info
 
     def render(self):
@@ -674,7 +752,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         viewer = self.mujoco_renderer._get_viewer(self.render_mode)   # gymnasium's viewer for the mode
         for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
             viewer.scn.flags[flag] = self.config.render_effects
-        if self.config.render_overlays and self._episode is not None:
+        if self.config.render_overlays and self._ep.episode is not None:
             for marker in self.overlay_markers():     # drawn by the next render, then cleared
                 viewer.add_marker(**marker)
         return self.mujoco_renderer.render(self.render_mode)
@@ -683,12 +761,12 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         """What :meth:`render` draws over the robot now (:mod:`propgc_env.envs.overlays`, world
         frame): the push while it acts, the hung loads, and each foot's force as the backbone read
         it and as it estimated it."""
-        d, bd, bb = self.data, self._bodies, self.backbone
+        d, bd, bb = self.data, self._const.bodies, self.backbone
         R = d.xmat[bd.base].reshape(3, 3)
         F_read, _ = bb.held_readings                   # base frame
-        return (overlays.push_markers(d.xipos[bd.push_body], self._push_now)
-                + overlays.load_markers(d.xipos[bd.load_rows], self._load_now)
-                + overlays.foot_markers(d.site_xpos[self._idx.site], F_read @ R.T, bb.latest().F))
+        return (overlays.push_markers(d.xipos[bd.push_body], self._buf.push_now)
+                + overlays.load_markers(d.xipos[bd.load_rows], self._buf.load_now)
+                + overlays.foot_markers(d.site_xpos[self._const.idx.site], F_read @ R.T, bb.latest().F))
 
     def close(self):
         """Close the renderer; the env is then closed: ``step`` and ``reset`` raise ``RuntimeError``
@@ -706,14 +784,14 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         try:
             self.backbone.update(self.data)
         except ValueError:
-            if np.isfinite(self.data.qpos).all() and not self._clock[sk.DIVERGED]:
+            if np.isfinite(self.data.qpos).all() and not self._buf.clock[sk.DIVERGED]:
                 raise
-            self._clock[sk.DIVERGED] = 1          # a diverged state: hold the previous torque
-        np.add(self._kpq, self._tau_gc, out=self.data.ctrl)
+            self._buf.clock[sk.DIVERGED] = 1          # a diverged state: hold the previous torque
+        np.add(self._ep.kpq, self._buf.tau_gc, out=self.data.ctrl)
 
     def _draw_noise(self) -> None:
-        if self._noise.size:                      # scenario obs_noise, Gaussian, one draw per step
-            self._noise_rng.standard_normal(out=self._noise)
+        if self._buf.noise.size:                      # scenario obs_noise, Gaussian, one draw per step
+            self._ep.noise_rng.standard_normal(out=self._buf.noise)
 
     def _setup_disturbances(self, ep: Episode) -> None:
         """The episode's loads and pushes as a table: the physics-step indices where one changes
@@ -740,53 +818,53 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
                 for b, fb in zip(ep.pushes.bodies, ep.pushes.force_at(t)):
                     force[e, rows[b]] += fb
         checks.array(force, force.shape, "the episode's load and push forces", checks.FORCE)
-        self._disturbances = (np.array(steps, dtype=np.int64), force, load, push, np.array(bodies, dtype=np.int64))
-        self._load_now[:] = 0.0
-        self._push_now[:] = 0.0
+        self._ep.disturbances = (np.array(steps, dtype=np.int64), force, load, push, np.array(bodies, dtype=np.int64))
+        self._buf.load_now[:] = 0.0
+        self._buf.push_now[:] = 0.0
 
     def _step_arrays(self) -> sk.StepArrays:
         """The compiled step's views of this env's buffers (after reset's set-up: the fault
         chain and the disturbance table are the episode's)."""
-        d, m, idx, bd, bb, cfg = self.data, self.model, self._idx, self._bodies, self.backbone, self.config
+        d, m, idx, bd, bb, cfg = self.data, self.model, self._const.idx, self._const.bodies, self.backbone, self.config
         if self.compiled_ticks:
             head, args = bb.kernel_args(d)
             ticks = self.rates.ticks_per_step
-            if self._draws[0].shape[1:] != args.normals.shape or self._draws[1].shape[1:] != args.uniforms.shape:
-                self._draws = (np.zeros((ticks,) + args.normals.shape), np.zeros((ticks,) + args.uniforms.shape))
+            if self._ep.draws[0].shape[1:] != args.normals.shape or self._ep.draws[1].shape[1:] != args.uniforms.shape:
+                self._ep.draws = (np.zeros((ticks,) + args.normals.shape), np.zeros((ticks,) + args.uniforms.shape))
         else:                                     # ticks in Python (``step``): no kernel arguments
             head, args = (), ()
-        events, force, load, push, bodies = self._disturbances
-        s, F_raw = self._obs_slices, bb.raw_readings[0]
+        events, force, load, push, bodies = self._ep.disturbances
+        s, F_raw = self._const.obs_slices, bb.raw_readings[0]
         held_F, held_T = bb.held_readings
-        priv = self._privileged if cfg.privileged_obs else np.zeros(0, dtype=np.float32)
+        priv = self._buf.privileged if cfg.privileged_obs else np.zeros(0, dtype=np.float32)
         return sk.StepArrays(
-            sim.step_handles(m, d), self._clock, self._out, self.rates.ticks_per_step,
+            sim.step_handles(m, d), self._buf.clock, self._buf.out, self.rates.ticks_per_step,
             self.rates.substeps_per_tick, self.max_episode_steps,
-            self._act_idx, self._q_nom, self.kp, self.kd, self._action, self._prev_action, self._filtered,
-            self._q_des, self._kpq, d.ctrl, float(cfg.action_scale), float(self._filter_alpha),
-            head, args, self._tau_gc, *self._draws,
-            d.warning.number, self._divergence_ids,
-            events, force, load, push, bodies, d.xfrc_applied, self._load_now, self._push_now,
+            self._const.act_idx, self._const.q_nom, self.kp, self.kd, self._ep.action, self._ep.prev_action, self._ep.filtered,
+            self._ep.q_des, self._ep.kpq, d.ctrl, float(cfg.action_scale), float(self._const.filter_alpha),
+            head, args, self._buf.tau_gc, *self._ep.draws,
+            d.warning.number, self._const.divergence_ids,
+            events, force, load, push, bodies, d.xfrc_applied, self._buf.load_now, self._buf.push_now,
             d.qpos, d.qvel, d.xmat, d.xpos, d.subtree_com, d.actuator_force, d.sensordata, m.opt.gravity,
-            F_raw, int(bd.base), float(self._weight), self._contact, self._contact_prev, self._sole, self._sole_prev,
-            idx.sole_body, idx.sole_center, self._qpos_act, self._q_nom_act, int(bd.torso), float(self.dt),
-            self._torque_scale, self._weight_vec, float(cfg.posture_sigma), self._terms,
-            int(bd.base_qadr), float(cfg.fall_height_ratio), float(self._base_z0), float(cfg.fall_tilt),
-            idx.qpos_ids, idx.dof_ids, self._gyro_src, self._gyro_idx, self._acc_idx, held_F, held_T,
-            self._inv_limit, self._noise_std, self._noise, self._obs,
+            F_raw, int(bd.base), float(self._const.weight), self._buf.contact, self._ep.contact_prev, self._ep.sole, self._ep.sole_prev,
+            idx.sole_body, idx.sole_center, self._const.qpos_act, self._const.q_nom_act, int(bd.torso), float(self.dt),
+            self._const.torque_scale, self._const.weight_vec, float(cfg.posture_sigma), self._buf.terms,
+            int(bd.base_qadr), float(cfg.fall_height_ratio), float(self._const.base_z0), float(cfg.fall_tilt),
+            idx.qpos_ids, idx.dof_ids, self._const.gyro_src, self._const.gyro_idx, self._const.acc_idx, held_F, held_T,
+            self._const.inv_limit, self._const.noise_std, self._buf.noise, self._buf.obs,
             s["filtered_action"].start if "filtered_action" in s else -1, priv,
-            self._priv_slices["load_mass"].start, self._priv_slices["push_force"].start, LOAD_SCALE, PUSH_SCALE,
-            self._tau_imp, self._rate_step, float(self._integral_step), self._offset, s["set_point"].start if "set_point" in s else -1,
-            idx.gear, bb.contacts.state, bb.implausible, self._rows["tau_gc"],
-            self._rows["tau_motor"], self._rows["in_contact"], self._rows["implausible"])
+            self._const.priv_slices["load_mass"].start, self._const.priv_slices["push_force"].start, LOAD_SCALE, PUSH_SCALE,
+            self._buf.tau_imp, self._const.rate_step, float(self._const.integral_step), self._ep.offset, s["set_point"].start if "set_point" in s else -1,
+            idx.gear, bb.contacts.state, bb.implausible, self._buf.rows["tau_gc"],
+            self._buf.rows["tau_motor"], self._buf.rows["in_contact"], self._buf.rows["implausible"])
 
     # ------------------------------------------------------------------ observation, reward, info
 
     def _observation(self):
         """The observation the last step or reset wrote (copies)."""
         if not self.config.privileged_obs:
-            return self._obs.copy()
-        return {"policy": self._obs.copy(), "privileged": self._privileged.copy()}
+            return self._buf.obs.copy()
+        return {"policy": self._buf.obs.copy(), "privileged": self._buf.privileged.copy()}
 
     def _obs_noise_std(self) -> np.ndarray:
         """(n_obs,) standard deviation of the observation noise, in observation units (empty: off)."""
@@ -798,17 +876,17 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
 
     def _load_masses(self, t: float) -> np.ndarray:
         """(4,) kg hung at right elbow, left elbow, right hand, left hand at time ``t``."""
-        ep = self._episode
+        ep = self._ep.episode
         out = np.zeros(4)
         if ep.loads is not None:
             mass = ep.loads.mass_at(t) / len(ep.loads.bodies)
             for b in ep.loads.bodies:
-                out[np.flatnonzero(self._bodies.load_rows == b)[:1]] += mass
+                out[np.flatnonzero(self._const.bodies.load_rows == b)[:1]] += mass
         return out
 
     def _push_force(self, t: float) -> np.ndarray:
         """(3,) N, world: the total push force at time ``t``."""
-        ep = self._episode
+        ep = self._ep.episode
         if not ep.pushes.pushes:
             return np.zeros(3)
         return ep.pushes.force_at(t).sum(axis=0)
@@ -819,22 +897,22 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         :func:`propgc_env.faults.encode_faults`) and the
         fault descriptions of ``info``."""
         faults = ep.faults
-        v = encode_faults(faults, self._m, self._weight, self._weight * TORQUE_LENGTH)
-        s, p = self._priv_slices, self._privileged
+        v = encode_faults(faults, self._const.m, self._const.weight, self._const.weight * TORQUE_LENGTH)
+        s, p = self._const.priv_slices, self._buf.privileged
         p[s["mass_error"]] = ep.mass_factor[1:] - 1.0
         p[s["faults"]] = v.ravel()
         constant = slice(s["mass_error"].start, None)
         np.clip(p[constant], -OBS_CLIP, OBS_CLIP, out=p[constant])
-        self._fault_names = tuple(describe_fault(f) for f in faults)
+        self._ep.fault_names = tuple(describe_fault(f) for f in faults)
 
     def _get_info(self) -> dict[str, Any]:
         """``info`` of the state the last step or reset left (copies of its output rows, written
         by ``step_kernel.info_terms`` and ``write_info``)."""
-        r, out = self._rows, self._out
+        r, out = self._buf.rows, self._buf.out
         tau_imp = r["tau_imp"].copy()
         if not np.isfinite(tau_imp).all():        # a non-finite state: the checked call names it
-            d, idx = self.data, self._idx
-            tau_imp = impedance_torque(d.qpos[idx.qpos_sel], d.qvel[idx.dof_sel], self._q_des, 0.0, self.kp, self.kd)
+            d, idx = self.data, self._const.idx
+            tau_imp = impedance_torque(d.qpos[idx.qpos_sel], d.qvel[idx.dof_sel], self._ep.q_des, 0.0, self.kp, self.kd)
         info = {
             "tau_gc": r["tau_gc"].copy(),
             "tau_imp": tau_imp,
@@ -844,8 +922,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             "contact": r["contact"].copy(),
             "load_mass": r["load_mass"].copy(),
             "push_force": r["push_force"].copy(),
-            "faults": self._fault_names,
-            "time": int(self._clock[sk.STEP_I]) * self.model.opt.timestep,
+            "faults": self._ep.fault_names,
+            "time": int(self._buf.clock[sk.STEP_I]) * self.model.opt.timestep,
             "base_height": float(out[sk.HEIGHT]),
             "tilt": float(out[sk.TILT]),
             "posture_error": float(out[sk.POSTURE_ERROR]),
@@ -858,7 +936,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         """Every other estimator's ``tau_gc`` from the backbone's readings and contact mask, and
         the true static torque of the current state (computed on a copy of the data)."""
         out = {}                                  # an estimator that cannot run on this state is left out
-        r = sim.read(self.model, self.data, self._idx)
+        r = sim.read(self.model, self.data, self._const.idx)
         F, T = (x.copy() for x in self.backbone.held_readings)
         mask = self.backbone.contacts.state.copy()
         for name in ESTIMATORS:
@@ -868,10 +946,10 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
                 out[name] = self.backbone.estimate(r, F, T, estimator=name, in_contact=mask).tau_gc
             except ValueError:
                 continue
-        scratch = self._scratch
+        scratch = self._buf.scratch
         mujoco.mj_copyData(scratch, self.model, self.data)
         sim.make_static(self.model, scratch)
-        out["true"] = sim.static_joint_torque(self.model, scratch, self._idx)
+        out["true"] = sim.static_joint_torque(self.model, scratch, self._const.idx)
         return out
 
 
