@@ -10,11 +10,13 @@ before it starts any worker process.
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import inspect
 import signal
+import threading
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 import gymnasium as gym
 from gymnasium.envs.registration import load_env_creator
@@ -121,6 +123,25 @@ def _in_worker(thunk: Callable[[], gym.Env]) -> Callable[[], gym.Env]:
     return worker_thunk
 
 
+@contextlib.contextmanager
+def _signals_ignored() -> Iterator[None]:
+    """SIGINT and SIGTERM ignored while SubprocVecEnv starts its workers (issue 17's audit: a
+    Ctrl-C during a resume's start-up killed half-started workers, and the main process printed
+    BrokenPipe tracebacks). A worker started by "spawn" inherits the ignored disposition, so it
+    never sees a Ctrl-C meant for the main process, not even before its thunk ignores it. A Ctrl-C
+    in those seconds is ignored by the main process too (a signal blocked in the main thread alone
+    is taken by another thread); the next one stops the run as usual."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    handlers = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in handlers.items():
+            signal.signal(s, h)
+
+
 def make_vec_env(config: TrainConfig, n_envs: int, seed: int, vec: str = "dummy", training: bool = True,
                  stats_path: Path | None = None, render_mode: str | None = None,
                  vec_threads: int | None = None) -> VecEnv:
@@ -142,7 +163,11 @@ def make_vec_env(config: TrainConfig, n_envs: int, seed: int, vec: str = "dummy"
                                                     render_mode=render_mode))
     else:
         fns = [make_env(config.env_id, i, seed, config.env_kwargs, render_mode) for i in range(n_envs)]
-        venv = SubprocVecEnv([_in_worker(f) for f in fns]) if kind == "subproc" and n_envs > 1 else DummyVecEnv(fns)
+        if kind == "subproc" and n_envs > 1:
+            with _signals_ignored():                 # "spawn": the workers keep the ignored signals (forkserver resets them)
+                venv = SubprocVecEnv([_in_worker(f) for f in fns], start_method="spawn")
+        else:
+            venv = DummyVecEnv(fns)
     if config.normalize is None:
         return venv
     try:

@@ -13,12 +13,13 @@ wall time, steps/s, final evaluation of the policy against the zero-action backb
 Crash safety. Every file is written atomically (:mod:`propgc_env.atomic`). Every ``--checkpoint-freq``
 env steps the model, its VecNormalize statistics and its step count (plus the replay buffer of
 an off-policy algorithm) are saved together in ``checkpoints/step_<k>/``. Ctrl-C (SIGINT) or
-SIGTERM stops at the next env step, saves a checkpoint and exits 0; after a SIGKILL the latest
-checkpoint is still there. ``--resume RUN`` continues from it to the run's total
-``n_timesteps``, with its saved args and config; the logs continue from step k. A resumed run is
-not bit-identical to an uninterrupted one (its envs restart their episodes and its generators are
-seeded ``seed + k``). A non-empty ``--out`` is refused unless ``--overwrite`` (which removes the
-old run whole first) or ``--resume``.
+SIGTERM stops at the next env step, saves a checkpoint and exits 0, from the start-up on (one
+during start-up: nothing is trained; while SubprocVecEnv workers start, it is ignored:
+``agents.envs._signals_ignored``); after a SIGKILL the latest checkpoint is still there.
+``--resume RUN`` continues from it to the run's total ``n_timesteps``, with its saved args and
+config; the logs continue from step k. A resumed run is not bit-identical to an uninterrupted
+one (its envs restart their episodes and its generators are seeded ``seed + k``). A non-empty
+``--out`` is refused unless ``--overwrite`` (which removes the old run whole first) or ``--resume``.
 
 Bad input fails before anything starts: the config and the overrides are checked, and one env
 is built in the main process (for the env fingerprint) before any worker process or file; the
@@ -350,6 +351,20 @@ def run(plan: Plan) -> Path:
     seed = args.seed + start_step
     stats = checkpoint / VECNORMALIZE if checkpoint and config.normalize is not None else None
 
+    stop = GracefulStop()               # from here a first Ctrl-C (or SIGTERM) stops the run at a clean point
+    with stop:
+        trained = _start_and_learn(plan, stop, info, start_step, seed, stats)
+    if trained:
+        _finish(plan.args, out, record)
+    return out
+
+
+def _start_and_learn(plan: Plan, stop: GracefulStop, info: dict[str, Any], start_step: int, seed: int,
+                     stats: Path | None) -> bool:
+    """:func:`run`'s part while ``stop`` watches the signals: start-up, learning (skipped when a
+    signal came during start-up), the checkpoint and the records. True when the run reached its
+    total (False: stopped by a signal, its checkpoint saved and its record "interrupted")."""
+    args, config, out, record, checkpoint = plan.args, plan.config, plan.out, plan.record, plan.checkpoint
     train_env = make_vec_env(config, config.n_envs, seed, args.vec, training=True, stats_path=stats,
                              vec_threads=args.vec_threads or None)
     eval_env: VecEnv | None = None
@@ -364,7 +379,6 @@ def run(plan: Plan) -> Path:
                              resume_step=start_step if checkpoint else None)
         model.set_logger(logger)
         clock = Clock(float(info.get("wall_time_s", 0.0)))
-        stop = GracefulStop()
         checkpoints = Checkpoints(out, args.checkpoint_freq, clock, start_step)
         callbacks: list[BaseCallback] = [StopOnSignal(stop), EpisodeLog(), checkpoints]
         if eval_env is not None:
@@ -377,12 +391,13 @@ def run(plan: Plan) -> Path:
               f"({resolve_vec(args.vec, config.env_id, config.n_envs)}) "
               f"| {config.n_timesteps} steps" + (f" (resumed at {start_step})" if checkpoint else "")
               + f" | seed {args.seed} | -> {out}", flush=True)
-        if remaining > 0:
+        if remaining > 0 and stop.signal is None:
             progress_bar = args.progress_bar and _available("progress_bar")
-            with stop:
-                model.learn(total_timesteps=remaining, callback=CallbackList(callbacks), progress_bar=progress_bar,
-                            reset_num_timesteps=checkpoint is None)
-        last = checkpoints.save() if model.num_timesteps != checkpoints.last_step else latest_policy(out / CHECKPOINTS)
+            model.learn(total_timesteps=remaining, callback=CallbackList(callbacks), progress_bar=progress_bar,
+                        reset_num_timesteps=checkpoint is None)
+        last = latest_policy(out / CHECKPOINTS)
+        if model.num_timesteps != checkpoints.last_step or last is None:   # (a signal before step 0: a step-0 one)
+            last = checkpoints.save()
         wall = clock.elapsed()
         record.update(n_timesteps=int(model.num_timesteps), wall_time_s=round(wall, 2),
                       steps_per_s=round(model.num_timesteps / wall, 2) if wall > 0 else None)
@@ -391,7 +406,7 @@ def run(plan: Plan) -> Path:
             write_json(out / RUN_JSON, record)
             print(f"[train] {stop.signal}: stopped at step {model.num_timesteps} of {config.n_timesteps}, checkpoint {last}; "
                   f"continue with: python -m agents.train --resume {out}", flush=True)
-            return out
+            return False
         print(f"[train] {model.num_timesteps} steps in {wall:.1f} s: {record['steps_per_s']} steps/s", flush=True)
         write_final_policy(out, model)
     finally:
@@ -400,8 +415,7 @@ def run(plan: Plan) -> Path:
         train_env.close()
         if eval_env is not None:
             eval_env.close()
-    _finish(args, out, record)
-    return out
+    return True
 
 
 def zero_action_head(model: BaseAlgorithm) -> None:

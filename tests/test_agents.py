@@ -902,3 +902,29 @@ def test_agent_configs_refuse_an_alias_bomb_but_take_merge_keys(tmp_path):
     with pytest.raises(ValueError, match="more than"):
         load_agent_file(deep)
     assert time.perf_counter() - t0 < 1.0
+
+
+def _report_sigint(queue) -> None:
+    """A spawned process's first act: say how it handles SIGINT (before any code of ours sets it)."""
+    queue.put(str(signal.getsignal(signal.SIGINT)))
+
+
+def test_workers_start_with_the_signals_ignored_and_the_main_handler_comes_back():
+    """Issue 17's audit: a Ctrl-C during a resume's start-up killed half-started SubprocVecEnv
+    workers (BrokenPipe tracebacks). While make_vec_env starts them (agents.envs._signals_ignored),
+    a process spawned then ignores SIGINT from its first instruction; afterwards the main process's
+    handler is back."""
+    import multiprocessing as mp
+
+    from agents.envs import _signals_ignored
+
+    ctx = mp.get_context("spawn")
+    before = signal.getsignal(signal.SIGINT)
+    queue = ctx.Queue()
+    with _signals_ignored():
+        assert signal.getsignal(signal.SIGINT) == signal.SIG_IGN == signal.getsignal(signal.SIGTERM)
+        child = ctx.Process(target=_report_sigint, args=(queue,))
+        child.start()
+    assert signal.getsignal(signal.SIGINT) is before
+    assert queue.get(timeout=120) == str(signal.SIG_IGN)
+    child.join(timeout=60)

@@ -530,3 +530,14 @@ def test_train_refuses_a_seed_out_of_range_before_writing_anything(tmp_path):
                           cwd=Path(__file__).resolve().parents[1])
     assert proc.returncode == 2 and "--seed must be in [0, 2**32 - 1]" in proc.stderr
     assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("argv", [["--env-kwargs", "action_scale=[0.1"], ["--overrides", "n_envs=[2"]])
+def test_train_refuses_a_key_value_that_is_not_yaml_in_one_line_before_writing_anything(argv, tmp_path, capsys):
+    """Issue 17's audit: ``--env-kwargs 'action_scale=[0.1'`` gave yaml's traceback."""
+    from agents import train
+    with pytest.raises(SystemExit) as exit_:
+        train.main([*argv, "--n-timesteps", "10", "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err.strip()
+    assert exit_.value.code == 2 and "\n" not in err and "not valid YAML" in err and argv[1].split("=")[0] in err
+    assert not (tmp_path / "run").exists()
