@@ -463,6 +463,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         return self._ep.episode
 
     @property
+    def fault_names(self) -> tuple[str, ...]:
+        """This episode's sensor faults, described (``info["faults"]``); () before the first reset."""
+        return self._ep.fault_names
+
+    @property
     def backbone_hz(self) -> int:
         return self.config.backbone_hz
 

@@ -285,7 +285,7 @@ class HumanoidBalanceVectorEnv(VectorEnv):
             put(key, b[key].copy())
         faults = np.full(n, None, dtype=object)
         for i, env in enumerate(self.envs):
-            faults[i] = env._ep.fault_names
+            faults[i] = env.fault_names
         put("faults", faults)
         put("time", b["clock"][:, sk.STEP_I] * self.envs[0].model.opt.timestep)
         for key, column in (("base_height", sk.HEIGHT), ("tilt", sk.TILT), ("posture_error", sk.POSTURE_ERROR)):
