@@ -340,31 +340,29 @@ def train(args: Args) -> Path:
 
 def run(plan: Plan) -> Path:
     """Train a prepared run to its total, or until a signal; see the module docstring."""
-    args, config, out, record, checkpoint = plan.args, plan.config, plan.out, plan.record, plan.checkpoint
+    args, out, record = plan.args, plan.out, plan.record
     if record.get("status") == "finished":
         print(f"[train] {out} has finished already ({record.get('n_timesteps')} steps): nothing to resume", flush=True)
         return out
     if args.torch_threads > 0:
         torch.set_num_threads(args.torch_threads)
-    info = policy_info(checkpoint) if checkpoint else {}
-    start_step = int(info.get("num_timesteps", 0))
-    seed = args.seed + start_step
-    stats = checkpoint / VECNORMALIZE if checkpoint and config.normalize is not None else None
-
     stop = GracefulStop()               # from here a first Ctrl-C (or SIGTERM) stops the run at a clean point
     with stop:
-        trained = _start_and_learn(plan, stop, info, start_step, seed, stats)
+        trained = _start_and_learn(plan, stop)
     if trained:
-        _finish(plan.args, out, record)
+        _finish(args, out, record)
     return out
 
 
-def _start_and_learn(plan: Plan, stop: GracefulStop, info: dict[str, Any], start_step: int, seed: int,
-                     stats: Path | None) -> bool:
+def _start_and_learn(plan: Plan, stop: GracefulStop) -> bool:
     """:func:`run`'s part while ``stop`` watches the signals: start-up, learning (skipped when a
     signal came during start-up), the checkpoint and the records. True when the run reached its
     total (False: stopped by a signal, its checkpoint saved and its record "interrupted")."""
     args, config, out, record, checkpoint = plan.args, plan.config, plan.out, plan.record, plan.checkpoint
+    info = policy_info(checkpoint) if checkpoint else {}
+    start_step = int(info.get("num_timesteps", 0))
+    seed = args.seed + start_step
+    stats = checkpoint / VECNORMALIZE if checkpoint and config.normalize is not None else None
     train_env = make_vec_env(config, config.n_envs, seed, args.vec, training=True, stats_path=stats,
                              vec_threads=args.vec_threads or None)
     eval_env: VecEnv | None = None

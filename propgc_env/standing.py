@@ -116,7 +116,7 @@ _STANDING: dict[str, Standing] = {}
 def standing_state(robot: str) -> Standing:
     """The robot and its settled standing state, computed once per process and robot (cached).
 
-    :func:`standing.stand` (stiff PD with the first compensation that stands the robot) for
+    :func:`stand` (stiff PD with the first compensation that stands the robot) for
     ``SETTLE_SECONDS``; ValueError naming the robot when none does.
     """
     path = Path(str(robot))

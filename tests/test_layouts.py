@@ -38,6 +38,7 @@ def test_a_reward_term_added_to_a_table_reaches_the_weights_and_the_manual():
     manual = manual_tables(doc, reward.rewards_markdown(extra))
     rows = [line for line in manual.splitlines() if line.startswith("    | `")]
     assert len(rows) == len(extra) and rows[-1].startswith("    | `stillness` |") and "`stillness_weight` (0.2)" in rows[-1]
+    assert manual_tables("no markers\n") == "no markers\n"                     # a doc without them is left as it is
 
 
 @dataclass(frozen=True, eq=False)

@@ -7,8 +7,9 @@ The class docstring of :class:`HumanoidBalanceEnv` is the user manual.
 from __future__ import annotations
 
 import copy
-import warnings
 import math
+import re
+import warnings
 from dataclasses import dataclass
 from typing import Any, Mapping
 
@@ -859,7 +860,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             self._const.inv_limit, self._const.noise_std, self._buf.noise, self._buf.obs,
             s["filtered_action"].start if "filtered_action" in s else -1, priv,
             self._const.priv_slices["load_mass"].start, self._const.priv_slices["push_force"].start, LOAD_SCALE, PUSH_SCALE,
-            self._buf.tau_imp, self._const.rate_step, float(self._const.integral_step), self._ep.offset, s["set_point"].start if "set_point" in s else -1,
+            self._buf.tau_imp, self._const.rate_step, self._const.integral_step, self._ep.offset, s["set_point"].start if "set_point" in s else -1,
             idx.gear, bb.contacts.state, bb.implausible, self._buf.rows["tau_gc"],
             self._buf.rows["tau_motor"], self._buf.rows["in_contact"], self._buf.rows["implausible"])
 
@@ -962,14 +963,16 @@ def manual_tables(doc: str, rewards: str = rewards_markdown(), fault_params: tup
     """The manual ``doc`` with the tables that have one definition elsewhere written in: the
     Rewards table (:func:`~propgc_env.envs.reward.rewards_markdown`, each row indented as the
     marker ``<REWARDS_TABLE>``) and the privileged ``faults`` row's columns (``<FAULT_COUNT>``,
-    ``<FAULT_PARAMS>``: :data:`~propgc_env.faults.FAULT_PARAMS`)."""
-    indent = next(line[:line.index("<REWARDS_TABLE>")] for line in doc.splitlines() if "<REWARDS_TABLE>" in line)
-    table = ("\n" + indent).join(rewards.splitlines())
-    return (doc.replace("<REWARDS_TABLE>", table).replace("<FAULT_COUNT>", str(len(fault_params)))
+    ``<FAULT_PARAMS>``: :data:`~propgc_env.faults.FAULT_PARAMS`); a marker that is not there is
+    left out."""
+    doc = re.sub(r"^( *)<REWARDS_TABLE>", lambda m: m.group(1) + ("\n" + m.group(1)).join(rewards.splitlines()),
+                 doc, flags=re.M)
+    return (doc.replace("<FAULT_COUNT>", str(len(fault_params)))
             .replace("<FAULT_PARAMS>", ", ".join(f"`{p}`" for p in fault_params)))
 
 
-HumanoidBalanceEnv.__doc__ = manual_tables(HumanoidBalanceEnv.__doc__)
+if HumanoidBalanceEnv.__doc__ is not None:       # None under python -OO
+    HumanoidBalanceEnv.__doc__ = manual_tables(HumanoidBalanceEnv.__doc__)
 
 
 def _private_model(nominal: Robot, config: EnvConfig) -> tuple[mujoco.MjModel, Robot, mujoco.MjData]:
