@@ -262,6 +262,42 @@ def test_posture_integral_alone_adds_the_action_to_the_laws_offsets_and_takes_a_
     assert without > 0.005 and with_law < 0.1 * without       # 3 s at k = 2.5 /s: e^-7.5 of the bias left
 
 
+def test_posture_integral_to_the_command_takes_out_the_yield_and_keeps_the_commanded_posture():
+    """``posture_integral_reference="command"``: the law's error is ``q - (q_nom + action_scale a)``.
+    Under a 6 kg elbow load and a constant crouch-and-lean command (both legs alike, so that double
+    support can take it) the joints go to the commanded posture (the offsets to the yield), where
+    the "nominal" law takes the command out too and no law leaves the yield."""
+    crouch = {"R_HIP_P": -0.2, "L_HIP_P": -0.2, "R_KNEE_P": 0.4, "L_KNEE_P": 0.4, "R_ANKLE_P": -0.2,
+              "L_ANKLE_P": -0.2, "CHEST_P": 0.3}
+    load = {"loads": {"probability": 1.0, "attach": ["elbows"], "mass_range": [6.0, 6.0], "n_steps": [1, 1],
+                      "t_range": [0.2, 0.2]}}
+
+    def run(**kw):
+        env = hb.HumanoidBalanceEnv(scenario=load, reset_noise_scale=0.0, **kw)
+        env.reset(seed=0)
+        a = np.array([crouch.get(name, 0.0) for name in env.action_joints])
+        for _ in range(200):                      # 4 s: 1 / k = 0.4 s
+            q = env.data.qpos[env._const.qpos_act].copy()
+            before = env._ep.offset.copy()
+            _, _, term, _, _ = env.step(a)
+            assert not term
+        command = env.action_scale * a
+        return env, q, before, command, env.data.qpos[env._const.qpos_act] - env._const.q_nom_act - command
+
+    env, q, before, command, off_command = run(posture_integral=2.5, posture_integral_reference="command")
+    offset = np.clip(before - 2.5 * env.dt * (q - env._const.q_nom_act - command), -env.action_scale,
+                     env.action_scale)
+    np.testing.assert_allclose(env._ep.offset, offset, rtol=0.0, atol=1e-15)
+    np.testing.assert_allclose(env._ep.q_des[env._const.act_idx], env._const.q_nom_act + offset + command,
+                               rtol=0.0, atol=1e-15)
+    *_, no_law = run()
+    *_, nominal = run(posture_integral=2.5)
+    yield_ = np.abs(no_law).max()
+    assert yield_ > 0.01                                         # the load bends the compliant joints
+    assert np.abs(off_command).max() < 0.01 * yield_             # the command reached, the yield taken out
+    np.testing.assert_allclose(nominal, -command, rtol=0.0, atol=0.01 * yield_)   # nominal: back to q_nom
+
+
 @pytest.mark.parametrize("kwargs, match", [
     (dict(set_point_rate=0.5, posture_integral=0.0), "posture_integral"),
     (dict(set_point_rate=0.5, posture_integral=float("nan")), "posture_integral"),
@@ -270,4 +306,15 @@ def test_posture_integral_alone_adds_the_action_to_the_laws_offsets_and_takes_a_
 def test_posture_integral_is_checked_naming_it(kwargs, match):
     from propgc_env.envs.config import EnvConfig
     with pytest.raises(ValueError, match=match):
+        EnvConfig(**kwargs)
+
+
+@pytest.mark.parametrize("kwargs", [
+    dict(posture_integral=2.5, posture_integral_reference="commanded"),
+    dict(posture_integral_reference="command"),
+    dict(posture_integral=2.5, set_point_rate=0.5, posture_integral_reference="command"),
+])
+def test_posture_integral_reference_is_checked_naming_it(kwargs):
+    from propgc_env.envs.config import EnvConfig
+    with pytest.raises(ValueError, match="posture_integral_reference"):
         EnvConfig(**kwargs)

@@ -53,6 +53,14 @@ DIRECT_BAND_HOLD_DEG = 3.0
 basin map's validation seeds any threshold from 2° to 4° closed the same cells, and 1° made
 jvrc1's (45°, 160 N) cell worse (docs/reproduction.md §8)."""
 
+POSTURE_REFERENCES = ("nominal", "command")
+"""``posture_integral_reference`` values: the posture the integral law drives the action joints to.
+"nominal" (the default): ``q_nom``, so that any constant offset, a load's or the policy's own, is
+taken out. "command": the policy's commanded posture ``q_nom + action_scale * a``, so that the law
+takes out the joints' yield under a load while a lean the policy holds stays (issue 19: under
+heavy loads the policies without the law hold the COM about 45 mm behind the support centre, and
+the "nominal" law takes that lean out; docs/learning.md)."""
+
 
 
 @dataclass(frozen=True)
@@ -73,6 +81,7 @@ class EnvConfig:
     action_filter_hz: float | None = None
     set_point_rate: float | None = None
     posture_integral: float | None = None
+    posture_integral_reference: str = "nominal"
     action_groups: tuple[str, ...] = ("legs", "torso")
     compliant_groups: tuple[str, ...] | None = None
     gain_rule: str = "dynamics"
@@ -129,6 +138,15 @@ class EnvConfig:
             k_i = checks.positive("posture_integral", self.posture_integral)
             if not k_i <= self.policy_hz:
                 raise ValueError(f"posture_integral must be in (0, policy_hz = {self.policy_hz}] 1/s, got {k_i}")
+        if self.posture_integral_reference not in POSTURE_REFERENCES:
+            raise ValueError(f"posture_integral_reference must be one of {POSTURE_REFERENCES}, "
+                             f"got {self.posture_integral_reference!r}")
+        if self.posture_integral_reference == "command" and (self.posture_integral is None
+                                                             or self.set_point_rate is not None):
+            raise ValueError("posture_integral_reference='command' needs posture_integral and no set_point_rate "
+                             "(the commanded posture is q_nom + action_scale * a, which a rate action does not "
+                             f"have), got posture_integral={self.posture_integral}, "
+                             f"set_point_rate={self.set_point_rate}")
         if not self.action_groups:
             raise ValueError("action_groups must name at least one joint group, got ()")
         if self.gain_rule not in GAIN_RULES:

@@ -155,6 +155,7 @@ class StepArrays(NamedTuple):
     # set-point rate actions (set_point_rate)
     rate_step: float            # rad per unit action per env step (0: the action is the offset itself)
     integral_step: float        # posture_integral * dt: offset per rad of action-joint error and step (0: none)
+    integral_command: bool      # the law's error is q - (q_nom + action_scale * filtered) (else q - q_nom)
     offset: np.ndarray          # (n_a,) the integrated set-point offsets, rad
     set_point_at: int           # where offset / action_scale sits in obs (-1: not observed)
     gear: np.ndarray            # (n,) the motors' gears (tau = gear * actuator force)
@@ -238,7 +239,9 @@ def command(w, a):  # pragma: no cover - compiled
     ``offset = clip(offset + rate_step * filtered - integral_step * (q - q_nom), ±action_scale)``
     (``q``: the action joint's angle now, rad) move with ``set_point_rate`` (``rate_step > 0``:
     ``q_des = q_nom + offset``) or ``posture_integral`` (``integral_step > 0``; without a rate:
-    ``q_des = q_nom + offset + action_scale * filtered``); ``kpq = kp q_des`` and
+    ``q_des = q_nom + offset + action_scale * filtered``; with ``integral_command`` the law's error is
+    taken from the commanded posture instead, ``q - (q_nom + action_scale * filtered)``, so that the
+    offsets converge to the joints' yield and ``q`` to the command); ``kpq = kp q_des`` and
     ``ctrl = kpq + tau_gc`` (N·m: the affine actuators' input, ``gains.configure_actuators``)."""
     w.prev_action[:] = w.action
     for i in range(a.shape[0]):
@@ -249,7 +252,10 @@ def command(w, a):  # pragma: no cover - compiled
             w.filtered[i] = w.action[i]
         j = w.act_idx[i]
         if w.rate_step > 0.0 or w.integral_step > 0.0:    # the integrated offsets move
-            step = w.rate_step * w.filtered[i] - w.integral_step * (w.qpos[w.qpos_act[i]] - w.q_nom_act[i])
+            err = w.qpos[w.qpos_act[i]] - w.q_nom_act[i]
+            if w.integral_command:
+                err -= w.action_scale * w.filtered[i]
+            step = w.rate_step * w.filtered[i] - w.integral_step * err
             w.offset[i] = min(max(w.offset[i] + step, -w.action_scale), w.action_scale)
         if w.rate_step > 0.0:                    # set_point_rate: the action moves the offset
             w.q_des[j] = w.q_nom[j] + w.offset[i]
