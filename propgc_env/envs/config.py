@@ -58,8 +58,8 @@ POSTURE_REFERENCES = ("nominal", "command")
 "nominal" (the default): ``q_nom``, so that any constant offset, a load's or the policy's own, is
 taken out. "command": the policy's commanded posture ``q_nom + action_scale * a``, so that the law
 takes out the joints' yield under a load while a lean the policy holds stays (issue 19: under
-heavy loads the policies without the law hold the COM about 45 mm behind the support centre, and
-the "nominal" law takes that lean out; docs/learning.md)."""
+heavy loads one no-law policy held the COM 45 mm behind the support centre where the "nominal"
+law's held 25 mm; README, "Why the law raises hard's falls")."""
 
 
 
