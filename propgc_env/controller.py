@@ -317,7 +317,7 @@ class Backbone:
             return self._tau_gc
         head, args = self.kernel_args(data)
         self._faults.draw(self._rng)
-        self._M = update_kernel(*head, *args)
+        self._M = update_kernel(head, args)
         if not math.isfinite(self._M):
             raise ValueError(NOT_FINITE)
         return self._tau_gc
@@ -329,7 +329,7 @@ class Backbone:
 
     def kernel_args(self, data: mujoco.MjData) -> tuple[TickSettings, TickArrays]:
         """``(head, args)``: :func:`update_kernel`'s arguments for ``data`` (an ``MjData`` of this
-        backbone's robot, checked), so that ``update_kernel(*head, *args)`` is one compiled tick
+        backbone's robot, checked), so that ``update_kernel(head, args)`` is one compiled tick
         of :meth:`update` after :meth:`FaultChain.draw` (a compiled env step calls it so:
         :mod:`propgc_env.envs.step_kernel`). ``head`` holds the settings read now (estimator,
         blend weight, ``mass_scale``, limits, band coefficients) and the contact and band-hold
@@ -680,14 +680,10 @@ def _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, 
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, torque_limit, max_force, state,
-                   implausible, band, a_h, a_l, hold_cos, band_hold, body_mass, below, joint_subtree, joint_sensor,
-                   compensated, xmat, base, site_xmat, sensordata, site, force_adr, torque_adr, xanchor, xaxis,
-                   joint_ids, xipos, site_xpos, gravity, kinds, rows, params, ring, offset, capacity, count,
-                   normals, uniforms, F_raw, T_raw, F, T, last_F, last_T, on_force, off_force, F_w, T_w,
-                   tau_new, tau_gc, primed, band_prev, band_h, band_y, D_F, D_T,
-                   sole_body):  # pragma: no cover - compiled
-    """:meth:`Backbone.update` on MuJoCo's arrays: read the sensors (``F_raw``, ``T_raw``, base
+def update_kernel(settings, arrays):  # pragma: no cover - compiled
+    """:meth:`Backbone.update` on MuJoCo's arrays, ``settings`` a :class:`TickSettings` and
+    ``arrays`` a :class:`TickArrays` (two arguments, not their ~60 fields: numba passes each
+    field of an argument list on every call): read the sensors (``F_raw``, ``T_raw``, base
     frame), apply the compiled fault chain (into ``F``, ``T``), hold the last finite reading per
     sensor (``last_F``, ``last_T``), flag the implausible limbs (``implausible``), the contact
     rule (``state``, flagged limbs in contact), then the wrenches of
@@ -697,6 +693,12 @@ def update_kernel(proportional, weight, mass_scale, min_ratio, force_limit, torq
     hold of the limbs whose sole body ``sole_body`` tilts below ``hold_cos`` into ``band_hold``); then
     the gravity torque into ``tau_new``, copied to ``tau_gc`` if finite. Returns the supported
     mass, NaN (``tau_gc`` kept; the band's state not advanced) if not finite."""
+    (proportional, weight, mass_scale, min_ratio, force_limit, torque_limit, max_force, state, implausible, band, a_h,
+     a_l, hold_cos, band_hold) = settings
+    (body_mass, below, joint_subtree, joint_sensor, compensated, xmat, base, site_xmat, sensordata, site, force_adr,
+     torque_adr, xanchor, xaxis, joint_ids, xipos, site_xpos, gravity, kinds, rows, params, ring, offset, capacity,
+     count, normals, uniforms, F_raw, T_raw, F, T, last_F, last_T, on_force, off_force, F_w, T_w, tau_new, tau_gc,
+     primed, band_prev, band_h, band_y, D_F, D_T, sole_body) = arrays
     R_base = xmat[base].reshape(3, 3)
     sensor_wrenches_kernel(site_xmat, sensordata, site, force_adr, torque_adr, R_base, F_raw, T_raw)
     F[:] = F_raw

@@ -177,7 +177,9 @@ def test_the_tick_arguments_are_named_as_the_kernel_names_them():
     import inspect
 
     from propgc_env.controller import TickArrays, TickSettings, update_kernel
-    assert TickSettings._fields + TickArrays._fields == tuple(inspect.signature(update_kernel.py_func).parameters)
+    assert tuple(inspect.signature(update_kernel.py_func).parameters) == ("settings", "arrays")
+    fields = TickSettings._fields + TickArrays._fields                  # unpacked first, in this order
+    assert update_kernel.py_func.__code__.co_varnames[2:2 + len(fields)] == fields
     env = hb.HumanoidBalanceEnv()
     env.reset(seed=0)
     head, args = env.backbone.kernel_args(env.data)

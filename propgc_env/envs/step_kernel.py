@@ -216,14 +216,18 @@ def env_step_worlds(mj_step, worlds, actions, ids, status):  # pragma: no cover 
 @njit(cache=True, error_model="numpy", nogil=True)
 def env_step(mj_step, w, a):  # pragma: no cover - compiled
     """One env step of the world ``w`` (:class:`StepArrays`) with the finite action ``a``; returns
-    :data:`OK` or :data:`TICK_FAILED`."""
+    :data:`OK` or :data:`TICK_FAILED`. The per-tick parts take ``w``'s arrays, not ``w``: numba
+    counts a reference on each of its arrays where a function takes it (~1.5 us a call, measured)."""
     command(w, a)
     for k in range(w.ticks):
-        if k and not tick(w, k - 1):
+        if k and not tick(w.bb_head, w.bb_args, w.normals_ticks[k - 1], w.uniforms_ticks[k - 1], w.out, w.qpos,
+                          w.clock, w.kpq, w.tau_gc, w.ctrl):
             return TICK_FAILED
-        advance(mj_step, w, w.substeps)
+        physics_steps(mj_step, w.mj, w.substeps, w.clock, w.event_steps, w.dist_bodies, w.event_force,
+                      w.event_load, w.event_push, w.xfrc_applied, w.load_now, w.push_now)
     after_physics(w)
-    if not tick(w, w.ticks - 1):
+    if not tick(w.bb_head, w.bb_args, w.normals_ticks[w.ticks - 1], w.uniforms_ticks[w.ticks - 1], w.out, w.qpos,
+                w.clock, w.kpq, w.tau_gc, w.ctrl):
         return TICK_FAILED
     end_step(w)
     return OK
@@ -263,78 +267,81 @@ def command(w, a):  # pragma: no cover - compiled
 
 
 @njit(cache=True, error_model="numpy", nogil=True, inline="always")
-def tick(w, t):  # pragma: no cover - compiled
-    """One backbone tick with the step's ``t``-th random numbers, its ``tau_gc`` held in
-    ``ctrl``. A tick whose estimate is not finite keeps the last ``tau_gc``: on a diverged state
-    (non-finite ``qpos``, or a divergence already seen) it marks the episode diverged; on a
-    finite one it returns False (the env raises)."""
-    h, a = w.bb_head, w.bb_args                   # controller.TickSettings, TickArrays
-    if a.normals.shape[0]:
-        a.normals[:] = w.normals_ticks[t]
-    if a.uniforms.shape[0]:
-        a.uniforms[:] = w.uniforms_ticks[t]
-    M = update_kernel(h.proportional, h.weight, h.mass_scale, h.min_ratio, h.force_limit, h.torque_limit, h.max_force,
-                      h.state, h.implausible, h.band, h.a_h, h.a_l, h.hold_cos, h.band_hold, a.body_mass, a.below,
-                      a.joint_subtree, a.joint_sensor, a.compensated, a.xmat, a.base, a.site_xmat, a.sensordata,
-                      a.site, a.force_adr, a.torque_adr, a.xanchor, a.xaxis, a.joint_ids, a.xipos, a.site_xpos,
-                      a.gravity, a.kinds, a.rows, a.params, a.ring, a.offset, a.capacity, a.count, a.normals,
-                      a.uniforms, a.F_raw, a.T_raw, a.F, a.T, a.last_F, a.last_T, a.on_force, a.off_force, a.F_w,
-                      a.T_w, a.tau_new, a.tau_gc, a.primed, a.band_prev, a.band_h, a.band_y, a.D_F, a.D_T, a.sole_body)
-    w.out[SUPPORTED] = M
+def tick(head, args, normals, uniforms, out, qpos, clock, kpq, tau_gc, ctrl):  # pragma: no cover - compiled
+    """One backbone tick (:func:`controller.update_kernel` of ``head``, ``args``: the world's
+    ``bb_head``, ``bb_args``) with the tick's random numbers ``normals``, ``uniforms`` (a row of
+    ``normals_ticks``, ``uniforms_ticks``), its ``tau_gc`` held in ``ctrl = kpq + tau_gc``
+    (N·m), the supported mass into ``out``. A tick whose estimate is not finite keeps the last
+    ``tau_gc``: on a diverged state (non-finite ``qpos``, or a divergence already seen in
+    ``clock``) it marks the episode diverged; on a finite one it returns False (the env raises)."""
+    if args.normals.shape[0]:
+        args.normals[:] = normals
+    if args.uniforms.shape[0]:
+        args.uniforms[:] = uniforms
+    M = update_kernel(head, args)                  # controller.TickSettings, TickArrays
+    out[SUPPORTED] = M
     if not math.isfinite(M):
         finite = True
-        for v in w.qpos:
+        for v in qpos:
             finite = finite and math.isfinite(v)
-        if finite and not w.clock[DIVERGED]:
+        if finite and not clock[DIVERGED]:
             return False
-        w.clock[DIVERGED] = 1
-    for i in range(w.kpq.shape[0]):
-        w.ctrl[i] = w.kpq[i] + w.tau_gc[i]
+        clock[DIVERGED] = 1
+    for i in range(kpq.shape[0]):
+        ctrl[i] = kpq[i] + tau_gc[i]
     return True
 
 
 @njit(cache=True, error_model="numpy", nogil=True, inline="always")
 def advance(mj_step, w, n):  # pragma: no cover - compiled
-    """``n`` physics steps of the world (``mj_step``: :data:`propgc_env.sim.MJ_STEP`), the loads
-    and pushes changing at their steps (:func:`apply_events`)."""
-    c, events = w.clock, w.event_steps
+    """``n`` physics steps of the world ``w`` (:func:`physics_steps`)."""
+    physics_steps(mj_step, w.mj, n, w.clock, w.event_steps, w.dist_bodies, w.event_force, w.event_load,
+                  w.event_push, w.xfrc_applied, w.load_now, w.push_now)
+
+
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
+def physics_steps(mj_step, mj, n, clock, event_steps, dist_bodies, event_force, event_load, event_push,
+                  xfrc_applied, load_now, push_now):  # pragma: no cover - compiled
+    """``n`` physics steps of the world of ``mj`` (``mj_step``: :data:`propgc_env.sim.MJ_STEP`; the
+    arrays of :class:`StepArrays`), the loads and pushes changing at their steps (:func:`apply_events`)."""
     while n > 0:
-        if c[EVENT_I] < events.shape[0] and c[STEP_I] >= events[c[EVENT_I]]:
-            apply_events(w)
-        nxt = events[c[EVENT_I]] if c[EVENT_I] < events.shape[0] else _NEVER
-        s = min(n, nxt - c[STEP_I])
+        if clock[EVENT_I] < event_steps.shape[0] and clock[STEP_I] >= event_steps[clock[EVENT_I]]:
+            apply_events(clock, event_steps, dist_bodies, event_force, event_load, event_push, xfrc_applied,
+                         load_now, push_now)
+        nxt = event_steps[clock[EVENT_I]] if clock[EVENT_I] < event_steps.shape[0] else _NEVER
+        s = min(n, nxt - clock[STEP_I])
         for _ in range(s):
-            mj_step(w.mj[0], w.mj[1])
-        c[STEP_I] += s
+            mj_step(mj[0], mj[1])
+        clock[STEP_I] += s
         n -= s
 
 
 @njit(cache=True, error_model="numpy", nogil=True, inline="always")
-def apply_events(w):  # pragma: no cover - compiled
+def apply_events(clock, event_steps, dist_bodies, event_force, event_load, event_push, xfrc_applied, load_now,
+                 push_now):  # pragma: no cover - compiled
     """Pass the events at or before the current physics step and write what then acts: the
     disturbed bodies' ``xfrc_applied`` (force at the COM, world frame; torque zero), the hung
-    loads and the total push (table row = events passed)."""
-    c = w.clock
-    while c[EVENT_I] < w.event_steps.shape[0] and w.event_steps[c[EVENT_I]] <= c[STEP_I]:
-        c[EVENT_I] += 1
-    if not w.dist_bodies.shape[0]:
+    loads and the total push (table row = events passed; the arrays of :class:`StepArrays`)."""
+    while clock[EVENT_I] < event_steps.shape[0] and event_steps[clock[EVENT_I]] <= clock[STEP_I]:
+        clock[EVENT_I] += 1
+    if not dist_bodies.shape[0]:
         return
-    row = c[EVENT_I]
-    w.load_now[:] = w.event_load[row]
-    w.push_now[:] = w.event_push[row]
-    for b in range(w.dist_bodies.shape[0]):
+    row = clock[EVENT_I]
+    load_now[:] = event_load[row]
+    push_now[:] = event_push[row]
+    for b in range(dist_bodies.shape[0]):
         for k in range(3):
-            w.xfrc_applied[w.dist_bodies[b], k] = w.event_force[row, b, k]
-            w.xfrc_applied[w.dist_bodies[b], 3 + k] = 0.0
+            xfrc_applied[dist_bodies[b], k] = event_force[row, b, k]
+            xfrc_applied[dist_bodies[b], 3 + k] = 0.0
 
 
 @njit(cache=True, error_model="numpy", nogil=True, inline="always")
-def divergence_count(w):  # pragma: no cover - compiled
+def divergence_count(warnings, divergence_ids):  # pragma: no cover - compiled
     """How many times MuJoCo warned of a non-finite or huge ``qpos``, ``qvel`` or ``qacc`` in
-    this data's life."""
+    this data's life (``warnings``: ``MjData.warning.number``)."""
     total = 0
-    for i in w.divergence_ids:
-        total += w.warnings[i]
+    for i in divergence_ids:
+        total += warnings[i]
     return total
 
 
@@ -343,7 +350,7 @@ def after_physics(w):  # pragma: no cover - compiled
     """Count the step; a new bad-state warning since reset marks the episode diverged (MuJoCo
     reset the data to the default pose and carried on)."""
     w.clock[STEPS] += 1
-    if divergence_count(w) > w.clock[DIVERGENCE_SEEN]:
+    if divergence_count(w.warnings, w.divergence_ids) > w.clock[DIVERGENCE_SEEN]:
         w.clock[DIVERGED] = 1
 
 
@@ -352,7 +359,7 @@ def end_step(w):  # pragma: no cover - compiled
     """After the step's last tick: the true contacts and sole centres, the reward terms and
     their sum, the step's contacts and soles kept for the next, the termination and truncation,
     the observation and ``info``'s terms."""
-    feet(w)
+    feet(w.F_raw, w.xmat, w.base, w.gravity, w.weight, w.contact, w.xpos, w.sole_body, w.sole_center, w.sole)
     reward_terms(w.qpos, w.qpos_act, w.q_nom_act, w.xmat, w.torso, w.subtree_com[0, :2], w.sole, w.sole_body,
                  w.contact, w.sole_prev, w.contact_prev, w.dt, w.actuator_force, w.torque_scale, w.action,
                  w.prev_action, w.reward_weights, w.posture_sigma, w.terms)
@@ -362,12 +369,17 @@ def end_step(w):  # pragma: no cover - compiled
     w.out[REWARD] = reward
     w.contact_prev[:] = w.contact
     w.sole_prev[:] = w.sole
-    info_terms(w)
-    write_info(w)
+    info_terms(w.qpos, w.qvel, w.base_qadr, w.q_des, w.kp, w.kd, w.qpos_ids, w.dof_ids, w.qpos_act, w.q_nom_act, w.out,
+               w.tau_imp)
+    write_info(w.tau_gc, w.actuator_force, w.gear, w.contact_state, w.implausible, w.info_tau_gc, w.info_tau_motor,
+               w.info_in_contact, w.info_implausible)
     terminated = w.clock[DIVERGED] == 1 or w.out[HEIGHT] < w.fall_height * w.base_z0 or w.out[TILT] > w.fall_tilt
     w.out[TERMINATED] = 1.0 if terminated else 0.0
     w.out[TRUNCATED] = 1.0 if w.clock[STEPS] >= w.max_steps and not terminated else 0.0
-    observe(w)
+    observe(w.filtered_at, w.filtered, w.obs, w.set_point_at, w.offset, w.action_scale, w.qpos, w.qvel, w.qpos_ids,
+            w.dof_ids, w.q_nom, w.xmat, w.base, w.gravity, w.gyro_src, w.gyro_idx, w.sensordata, w.acc_idx,
+            w.held_F, w.held_T, w.weight, w.tau_gc, w.inv_limit, w.action, w.noise_std, w.noise, w.privileged,
+            w.load_at, w.load_now, w.load_scale, w.push_at, w.push_now, w.push_scale)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -375,76 +387,89 @@ def begin_episode(w):  # pragma: no cover - compiled
     """What reset leaves after its backbone tick, in one call (the noise drawn): the loads and
     pushes at t = 0 (visible in the first info), the feet now and as the first step's previous
     ones, the observation and ``info``'s terms."""
-    apply_events(w)
-    feet(w)
+    apply_events(w.clock, w.event_steps, w.dist_bodies, w.event_force, w.event_load, w.event_push, w.xfrc_applied,
+                 w.load_now, w.push_now)
+    feet(w.F_raw, w.xmat, w.base, w.gravity, w.weight, w.contact, w.xpos, w.sole_body, w.sole_center, w.sole)
     w.contact_prev[:] = w.contact
     w.sole_prev[:] = w.sole
-    observe(w)
-    info_terms(w)
-    write_info(w)
+    observe(w.filtered_at, w.filtered, w.obs, w.set_point_at, w.offset, w.action_scale, w.qpos, w.qvel, w.qpos_ids,
+            w.dof_ids, w.q_nom, w.xmat, w.base, w.gravity, w.gyro_src, w.gyro_idx, w.sensordata, w.acc_idx,
+            w.held_F, w.held_T, w.weight, w.tau_gc, w.inv_limit, w.action, w.noise_std, w.noise, w.privileged,
+            w.load_at, w.load_now, w.load_scale, w.push_at, w.push_now, w.push_scale)
+    info_terms(w.qpos, w.qvel, w.base_qadr, w.q_des, w.kp, w.kd, w.qpos_ids, w.dof_ids, w.qpos_act, w.q_nom_act, w.out,
+               w.tau_imp)
+    write_info(w.tau_gc, w.actuator_force, w.gear, w.contact_state, w.implausible, w.info_tau_gc, w.info_tau_motor,
+               w.info_in_contact, w.info_implausible)
 
 
 @njit(cache=True, error_model="numpy", nogil=True, inline="always")
-def feet(w):  # pragma: no cover - compiled
-    """The true contact state and the sole centres now (``contact``, ``sole``)."""
-    true_contact(w.F_raw, w.xmat, w.base, w.gravity, w.weight, w.contact)
-    sole_centres(w.xpos, w.xmat, w.sole_body, w.sole_center, w.sole)
+def feet(F_raw, xmat, base, gravity, weight, contact, xpos, sole_body, sole_center, sole):  # pragma: no cover
+    """The true contact state and the sole centres now (``contact``, ``sole``; the arrays of
+    :class:`StepArrays`)."""
+    true_contact(F_raw, xmat, base, gravity, weight, contact)
+    sole_centres(xpos, xmat, sole_body, sole_center, sole)
 
 
-@njit(cache=True, error_model="numpy", nogil=True, inline="always")
-def observe(w):  # pragma: no cover - compiled
+@njit(cache=True, error_model="numpy", nogil=True)
+def observe(filtered_at, filtered, obs, set_point_at, offset, action_scale, qpos, qvel, qpos_ids, dof_ids, q_nom,
+            xmat, base, gravity, gyro_src, gyro_idx, sensordata, acc_idx, held_F, held_T, weight, tau_gc, inv_limit,
+            action, noise_std, noise, privileged, load_at, load_now, load_scale, push_at, push_now,
+            push_scale):  # pragma: no cover - compiled
     """The observation into ``obs`` (the step's noise drawn), and the privileged load and push
-    now (the episode's constants are written at reset)."""
-    if w.filtered_at >= 0:                        # written first: the kernel's last pass clips it
-        for i in range(w.filtered.shape[0]):
-            w.obs[w.filtered_at + i] = w.filtered[i]
-    if w.set_point_at >= 0:
-        for i in range(w.offset.shape[0]):
-            w.obs[w.set_point_at + i] = w.offset[i] / w.action_scale
-    observation(w.qpos, w.qvel, w.qpos_ids, w.dof_ids, w.q_nom, w.xmat, w.base, w.gravity, w.gyro_src,
-                w.gyro_idx, w.sensordata, w.acc_idx, w.held_F, w.held_T, w.weight, w.tau_gc, w.inv_limit,
-                w.action, w.noise_std, w.noise, w.obs)
-    if w.privileged.shape[0]:
-        p = w.privileged
+    now (the episode's constants are written at reset); the arrays of :class:`StepArrays`."""
+    if filtered_at >= 0:                        # written first: the kernel's last pass clips it
+        for i in range(filtered.shape[0]):
+            obs[filtered_at + i] = filtered[i]
+    if set_point_at >= 0:
+        for i in range(offset.shape[0]):
+            obs[set_point_at + i] = offset[i] / action_scale
+    observation(qpos, qvel, qpos_ids, dof_ids, q_nom, xmat, base, gravity, gyro_src,
+                gyro_idx, sensordata, acc_idx, held_F, held_T, weight, tau_gc, inv_limit,
+                action, noise_std, noise, obs)
+    if privileged.shape[0]:
+        p = privileged
         for k in range(4):
-            p[w.load_at + k] = w.load_now[k] / w.load_scale
+            p[load_at + k] = load_now[k] / load_scale
         for k in range(3):
-            p[w.push_at + k] = w.push_now[k] / w.push_scale
-        for k in range(w.push_at + 3):
+            p[push_at + k] = push_now[k] / push_scale
+        for k in range(push_at + 3):
             p[k] = min(max(p[k], -OBS_CLIP), OBS_CLIP)
 
 
 @njit(cache=True, error_model="numpy", nogil=True, inline="always")
-def info_terms(w):  # pragma: no cover - compiled
+def info_terms(qpos, qvel, base_qadr, q_des, kp, kd, qpos_ids, dof_ids, qpos_act, q_nom_act, out,
+               tau_imp):  # pragma: no cover - compiled
     """``info``'s computed entries into ``out`` and ``tau_imp``: the base height and tilt
     (``acos R[2, 2]`` of the base quaternion), the impedance torque ``kp (q_des - q) - kd qd``
     (N·m, ``impedance_unchecked``'s operations) and the RMS set-point error of the action joints
-    (numpy's summation, :func:`numpy_sum`)."""
-    q0 = w.base_qadr
-    w.out[HEIGHT] = w.qpos[q0 + 2]
-    qw, x, y, z = w.qpos[q0 + 3], w.qpos[q0 + 4], w.qpos[q0 + 5], w.qpos[q0 + 6]
+    (numpy's summation, :func:`numpy_sum`); the arrays of :class:`StepArrays`."""
+    q0 = base_qadr
+    out[HEIGHT] = qpos[q0 + 2]
+    qw, x, y, z = qpos[q0 + 3], qpos[q0 + 4], qpos[q0 + 5], qpos[q0 + 6]
     n2 = qw * qw + x * x + y * y + z * z
     cos_tilt = 1.0 - 2.0 * (x * x + y * y) / n2 if n2 > 0 else -1.0
-    w.out[TILT] = math.acos(min(1.0, max(-1.0, cos_tilt)))
-    for i in range(w.kp.shape[0]):
-        e = (w.q_des[i] - w.qpos[w.qpos_ids[i]]) * w.kp[i]
-        w.tau_imp[i] = e + w.kd[i] * (0.0 - w.qvel[w.dof_ids[i]])
-    sq = np.empty(w.qpos_act.shape[0])
+    out[TILT] = math.acos(min(1.0, max(-1.0, cos_tilt)))
+    for i in range(kp.shape[0]):
+        e = (q_des[i] - qpos[qpos_ids[i]]) * kp[i]
+        tau_imp[i] = e + kd[i] * (0.0 - qvel[dof_ids[i]])
+    sq = np.empty(qpos_act.shape[0])
     for i in range(sq.shape[0]):
-        err = w.qpos[w.qpos_act[i]] - w.q_nom_act[i]
+        err = qpos[qpos_act[i]] - q_nom_act[i]
         sq[i] = err * err
-    w.out[POSTURE_ERROR] = math.sqrt(numpy_sum(sq) / sq.shape[0])
+    out[POSTURE_ERROR] = math.sqrt(numpy_sum(sq) / sq.shape[0])
 
 
 @njit(cache=True, error_model="numpy", nogil=True, inline="always")
-def write_info(w):  # pragma: no cover - compiled
+def write_info(tau_gc, actuator_force, gear, contact_state, implausible, info_tau_gc, info_tau_motor,
+               info_in_contact, info_implausible):  # pragma: no cover - compiled
     """``info``'s copies of the backbone's buffers (``tau_gc``, contact rule, implausible flags)
-    and the motor torque ``gear * actuator_force`` (N·m), as they are now."""
-    w.info_tau_gc[:] = w.tau_gc
-    for i in range(w.gear.shape[0]):
-        w.info_tau_motor[i] = w.actuator_force[i] * w.gear[i]
-    w.info_in_contact[:] = w.contact_state
-    w.info_implausible[:] = w.implausible
+    and the motor torque ``gear * actuator_force`` (N·m), as they are now (the arrays of
+    :class:`StepArrays`)."""
+    info_tau_gc[:] = tau_gc
+    for i in range(gear.shape[0]):
+        info_tau_motor[i] = actuator_force[i] * gear[i]
+    info_in_contact[:] = contact_state
+    info_implausible[:] = implausible
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
