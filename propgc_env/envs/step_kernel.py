@@ -218,14 +218,16 @@ def env_step(mj_step, w, a):  # pragma: no cover - compiled
     """One env step of the world ``w`` (:class:`StepArrays`) with the finite action ``a``; returns
     :data:`OK` or :data:`TICK_FAILED`. The per-tick parts take ``w``'s arrays, not ``w``: numba
     counts a reference on each of its arrays where a function takes it (~1.5 us a call, measured)."""
-    command(w, a)
+    set_points(a, w.prev_action, w.action, w.alpha, w.filtered, w.act_idx, w.rate_step, w.integral_step, w.qpos,
+               w.qpos_act, w.q_nom_act, w.offset, w.action_scale, w.q_des, w.q_nom, w.kp, w.kpq, w.ctrl,
+               w.tau_gc)
     for k in range(w.ticks):
         if k and not tick(w.bb_head, w.bb_args, w.normals_ticks[k - 1], w.uniforms_ticks[k - 1], w.out, w.qpos,
                           w.clock, w.kpq, w.tau_gc, w.ctrl):
             return TICK_FAILED
         physics_steps(mj_step, w.mj, w.substeps, w.clock, w.event_steps, w.dist_bodies, w.event_force,
                       w.event_load, w.event_push, w.xfrc_applied, w.load_now, w.push_now)
-    after_physics(w)
+    count_step(w.clock, w.warnings, w.divergence_ids)
     if not tick(w.bb_head, w.bb_args, w.normals_ticks[w.ticks - 1], w.uniforms_ticks[w.ticks - 1], w.out, w.qpos,
                 w.clock, w.kpq, w.tau_gc, w.ctrl):
         return TICK_FAILED
@@ -235,6 +237,15 @@ def env_step(mj_step, w, a):  # pragma: no cover - compiled
 
 @njit(cache=True, error_model="numpy", nogil=True, inline="always")
 def command(w, a):  # pragma: no cover - compiled
+    """:func:`set_points` of the world ``w`` (:class:`StepArrays`) with the finite action ``a``."""
+    set_points(a, w.prev_action, w.action, w.alpha, w.filtered, w.act_idx, w.rate_step, w.integral_step, w.qpos,
+               w.qpos_act, w.q_nom_act, w.offset, w.action_scale, w.q_des, w.q_nom, w.kp, w.kpq, w.ctrl,
+               w.tau_gc)
+
+
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
+def set_points(a, prev_action, action, alpha, filtered, act_idx, rate_step, integral_step, qpos, qpos_act,
+               q_nom_act, offset, action_scale, q_des, q_nom, kp, kpq, ctrl, tau_gc):  # pragma: no cover - compiled
     """The step's set points and motor command from the finite action ``a`` (n_a,):
     ``action = clip(a, -1, 1)`` (the old one into ``prev_action``); with the action filter
     (``alpha < 1``) ``filtered += alpha (action - filtered)``, else ``filtered = action``; the
@@ -243,27 +254,28 @@ def command(w, a):  # pragma: no cover - compiled
     (``q``: the action joint's angle now, rad) move with ``set_point_rate`` (``rate_step > 0``:
     ``q_des = q_nom + offset``) or ``posture_integral`` (``integral_step > 0``; without a rate:
     ``q_des = q_nom + offset + action_scale * filtered``); ``kpq = kp q_des`` and
-    ``ctrl = kpq + tau_gc`` (N·m: the affine actuators' input, ``gains.configure_actuators``)."""
-    w.prev_action[:] = w.action
+    ``ctrl = kpq + tau_gc`` (N·m: the affine actuators' input, ``gains.configure_actuators``); the arrays
+    of :class:`StepArrays`."""
+    prev_action[:] = action
     for i in range(a.shape[0]):
-        w.action[i] = min(max(a[i], -1.0), 1.0)
-        if w.alpha < 1.0:
-            w.filtered[i] += w.alpha * (w.action[i] - w.filtered[i])
+        action[i] = min(max(a[i], -1.0), 1.0)
+        if alpha < 1.0:
+            filtered[i] += alpha * (action[i] - filtered[i])
         else:
-            w.filtered[i] = w.action[i]
-        j = w.act_idx[i]
-        if w.rate_step > 0.0 or w.integral_step > 0.0:    # the integrated offsets move
-            step = w.rate_step * w.filtered[i] - w.integral_step * (w.qpos[w.qpos_act[i]] - w.q_nom_act[i])
-            w.offset[i] = min(max(w.offset[i] + step, -w.action_scale), w.action_scale)
-        if w.rate_step > 0.0:                    # set_point_rate: the action moves the offset
-            w.q_des[j] = w.q_nom[j] + w.offset[i]
-        elif w.integral_step > 0.0:              # the law's offset, the action's on top
-            w.q_des[j] = w.q_nom[j] + w.offset[i] + w.action_scale * w.filtered[i]
+            filtered[i] = action[i]
+        j = act_idx[i]
+        if rate_step > 0.0 or integral_step > 0.0:    # the integrated offsets move
+            step = rate_step * filtered[i] - integral_step * (qpos[qpos_act[i]] - q_nom_act[i])
+            offset[i] = min(max(offset[i] + step, -action_scale), action_scale)
+        if rate_step > 0.0:                    # set_point_rate: the action moves the offset
+            q_des[j] = q_nom[j] + offset[i]
+        elif integral_step > 0.0:              # the law's offset, the action's on top
+            q_des[j] = q_nom[j] + offset[i] + action_scale * filtered[i]
         else:
-            w.q_des[j] = w.q_nom[j] + w.action_scale * w.filtered[i]
-    for i in range(w.kp.shape[0]):
-        w.kpq[i] = w.kp[i] * w.q_des[i]
-        w.ctrl[i] = w.kpq[i] + w.tau_gc[i]
+            q_des[j] = q_nom[j] + action_scale * filtered[i]
+    for i in range(kp.shape[0]):
+        kpq[i] = kp[i] * q_des[i]
+        ctrl[i] = kpq[i] + tau_gc[i]
 
 
 @njit(cache=True, error_model="numpy", nogil=True, inline="always")
@@ -347,11 +359,17 @@ def divergence_count(warnings, divergence_ids):  # pragma: no cover - compiled
 
 @njit(cache=True, error_model="numpy", nogil=True, inline="always")
 def after_physics(w):  # pragma: no cover - compiled
-    """Count the step; a new bad-state warning since reset marks the episode diverged (MuJoCo
-    reset the data to the default pose and carried on)."""
-    w.clock[STEPS] += 1
-    if divergence_count(w.warnings, w.divergence_ids) > w.clock[DIVERGENCE_SEEN]:
-        w.clock[DIVERGED] = 1
+    """:func:`count_step` of the world ``w`` (:class:`StepArrays`)."""
+    count_step(w.clock, w.warnings, w.divergence_ids)
+
+
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
+def count_step(clock, warnings, divergence_ids):  # pragma: no cover - compiled
+    """Count the step in ``clock``; a new bad-state warning since reset marks the episode diverged
+    (MuJoCo reset the data to the default pose and carried on)."""
+    clock[STEPS] += 1
+    if divergence_count(warnings, divergence_ids) > clock[DIVERGENCE_SEEN]:
+        clock[DIVERGED] = 1
 
 
 @njit(cache=True, error_model="numpy", nogil=True, inline="always")
