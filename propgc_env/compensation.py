@@ -139,24 +139,33 @@ def gravity_torque(mm: MassModel, anchors: np.ndarray, axes: np.ndarray, body_co
     in_contact = checks.mask(in_contact, m, optional=False)
     out = np.empty(n) if out is None else checks.out_buffer("out", out, (n,))
     gravity_torque_kernel(mm.body_mass, mm.joint_subtree, mm.joint_sensor, mm.below, mm.compensated,
-                    *args, in_contact, gravity, out)
+                    *args, in_contact, gravity, out, *gravity_torque_work(n, m, len(mm.body_mass)))
     return out
+
+
+def gravity_torque_work(n: int, m: int, nb: int) -> tuple[np.ndarray, ...]:
+    """Fresh scratch of :func:`gravity_torque_kernel` for ``n`` joints, ``m`` sensors and ``nb``
+    bodies: ``(mc, below_m, below_mc, moment)``."""
+    return np.empty((nb, 3)), np.empty(m), np.empty((m, 3)), np.empty((m, 3))
 
 
 @njit(cache=True, error_model="numpy")
 def gravity_torque_kernel(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
-                    body_com, sensor_pos, F, T, in_contact, g, out):  # pragma: no cover - compiled
+                    body_com, sensor_pos, F, T, in_contact, g, out, mc, below_m, below_mc,
+                    wrench_moment):  # pragma: no cover - compiled
+    """:func:`gravity_torque` for checked inputs into ``out``, with the scratch ``mc`` (nb, 3), kg m,
+    ``below_m`` (m,), kg, ``below_mc`` (m, 3), kg m, and ``wrench_moment`` (m, 3), N·m
+    (:func:`gravity_torque_work`; overwritten: the kernel allocates nothing)."""
     n, m = joint_sensor.shape
     nb = body_mass.shape[0]
     # Moments of the gravity of all bodies and of the sensor wrenches about the origin, and
     # the part of each that lies below an in-contact sensor.
-    mc = np.empty((nb, 3))                         # m_b * c_b
-    for b in range(nb):
+    for b in range(nb):                            # mc: m_b * c_b
         for k in range(3):
             mc[b, k] = body_mass[b] * body_com[b, k]
-    below_m = np.zeros(m)
-    below_mc = np.zeros((m, 3))
-    wrench_moment = np.zeros((m, 3))               # s_j x F_j + T_j
+    below_m[:] = 0.0
+    below_mc[:] = 0.0
+    wrench_moment[:] = 0.0                         # s_j x F_j + T_j
     for j in range(m):
         if in_contact[j]:
             for b in range(nb):

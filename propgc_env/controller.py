@@ -73,10 +73,47 @@ class TickSettings(NamedTuple):
     band_hold: np.ndarray       # (m,) bool, the limbs whose band is held
 
 
+class TickWork(NamedTuple):
+    """The tick's scratch buffers (:func:`update_kernel` writes each before it reads it, so that a
+    tick allocates nothing): ``g_base`` (3,) gravity in the base frame, m/s²; ``anchors``,
+    ``axes`` (n, 3) and ``sensor_pos`` (m, 3) the joints' and sensors' world frames, m; ``com``
+    (3,) the supported part's COM, world, m; ``r`` (m, 3) COM to sensor, base frame, m;
+    ``F_use``, ``T_use`` the held readings with the implausible ones replaced and ``F_b``,
+    ``T_b`` an estimate, (m, 3) base frame, N and N·m; ``band_x`` (m, 6) the band's input;
+    ``sole_up`` (m,) the soles' world-z components; and :func:`compensation.gravity_torque_kernel`'s
+    (``mc`` (nb, 3), ``below_m`` (m,), ``below_mc``, ``moment`` (m, 3))."""
+
+    g_base: np.ndarray
+    anchors: np.ndarray
+    axes: np.ndarray
+    sensor_pos: np.ndarray
+    com: np.ndarray
+    r: np.ndarray
+    F_use: np.ndarray
+    T_use: np.ndarray
+    F_b: np.ndarray
+    T_b: np.ndarray
+    band_x: np.ndarray
+    sole_up: np.ndarray
+    mc: np.ndarray
+    below_m: np.ndarray
+    below_mc: np.ndarray
+    moment: np.ndarray
+
+
+def tick_work(m: int, n: int, nb: int) -> TickWork:
+    """Fresh :class:`TickWork` for ``m`` sensors, ``n`` joints and ``nb`` bodies."""
+    return TickWork(np.empty(3), np.empty((n, 3)), np.empty((n, 3)), np.empty((m, 3)), np.empty(3),
+                    np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3)),
+                    np.empty((m, 6)), np.empty(m), np.empty((nb, 3)), np.empty(m), np.empty((m, 3)),
+                    np.empty((m, 3)))
+
+
 class TickArrays(NamedTuple):
     """The other arguments of :func:`update_kernel`: the mass model, the robot's indices, the
     ``MjData`` arrays read (views), the compiled fault chain (:class:`ChainProgram`'s fields) and
-    the backbone's buffers (base frame unless named: ``F_w``, ``T_w`` world, ``tau_*`` N·m)."""
+    the backbone's buffers (base frame unless named: ``F_w``, ``T_w`` world, ``tau_*`` N·m) and
+    the tick's scratch (:class:`TickWork`)."""
 
     body_mass: np.ndarray
     below: np.ndarray
@@ -124,6 +161,7 @@ class TickArrays(NamedTuple):
     D_F: np.ndarray
     D_T: np.ndarray
     sole_body: np.ndarray
+    work: TickWork
 
 
 @dataclass
@@ -404,7 +442,7 @@ class Backbone:
             *self._faults.program(len(idx.site)), self._F_raw, self._T_raw, self._F_work, self._T_work,
             self._last_F, self._last_T, c.on_force, c.off_force, self._F_w, self._T_w, self._tau_new,
             self._tau_gc, self._band_primed, self._band_prev, self._band_h, self._band_y, self._D_F, self._D_T,
-            self.idx.sole_body)
+            self.idx.sole_body, tick_work(len(idx.site), len(idx.joint_ids), len(mm.body_mass)))
         self._bound = (data, self._faults, args)
 
     def _hold_cos(self) -> float:
@@ -563,8 +601,10 @@ def _sensor_based_tau_gc(proportional, weight, body_mass, below, joint_subtree, 
     supported mass used (times ``mass_scale`` for the proportional ones)."""
     M = _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, T_s, in_contact, implausible,
                                body_com, sensor_pos, gravity, mass_scale, min_ratio, F_w, T_w)
+    m, nb = F_s.shape[0], body_mass.shape[0]
     gravity_torque_kernel(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
-                    body_com, sensor_pos, F_w, T_w, in_contact, gravity, tau_gc)
+                    body_com, sensor_pos, F_w, T_w, in_contact, gravity, tau_gc, np.empty((nb, 3)), np.empty(m),
+                    np.empty((m, 3)), np.empty((m, 3)))
     return M
 
 
@@ -631,10 +671,22 @@ def _hold_last_finite(F, T, last_F, last_T):  # pragma: no cover - compiled
 @njit(cache=True, error_model="numpy")
 def _substitute_implausible(F_s, T_s, implausible, mass, g_base, r, in_contact):  # pragma: no cover
     """``(F_use, T_use)``: the base-frame readings with each ``implausible`` limb's replaced by
-    the model's lever-rule wrench (:func:`estimation.model_only` with ``mass``, the base-frame
-    gravity ``g_base`` and ``r_j = s_j - c``); new arrays, the inputs untouched. The one copy of
+    the model's lever-rule wrench (:func:`_substitute_implausible_into`); new arrays, the inputs
+    untouched."""
+    F_use, T_use = np.empty_like(F_s), np.empty_like(T_s)
+    _substitute_implausible_into(F_s, T_s, implausible, mass, g_base, r, in_contact, F_use, T_use)
+    return F_use, T_use
+
+
+@njit(cache=True, error_model="numpy")
+def _substitute_implausible_into(F_s, T_s, implausible, mass, g_base, r, in_contact, F_use,
+                                 T_use):  # pragma: no cover - compiled
+    """The base-frame readings ``F_s``, ``T_s`` into ``F_use``, ``T_use`` (m, 3), each
+    ``implausible`` limb's replaced by the model's lever-rule wrench (:func:`estimation.model_only`
+    with ``mass``, kg, the base-frame gravity ``g_base`` and ``r_j = s_j - c``, m). The one copy of
     this step for the compiled tick and :meth:`Backbone.estimate`."""
-    F_use, T_use = F_s.copy(), T_s.copy()
+    F_use[:] = F_s
+    T_use[:] = T_s
     if implausible.any():
         m = F_s.shape[0]
         F_m, T_m = np.empty((m, 3)), np.empty((m, 3))
@@ -642,7 +694,6 @@ def _substitute_implausible(F_s, T_s, implausible, mass, g_base, r, in_contact):
         for j in range(m):
             if implausible[j]:
                 F_use[j], T_use[j] = F_m[j], T_m[j]
-    return F_use, T_use
 
 
 @njit(cache=True, error_model="numpy")
@@ -650,22 +701,48 @@ def _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, 
                            body_com, sensor_pos, gravity, mass_scale, min_ratio, F_w, T_w):  # pragma: no cover
     """The contact wrenches of the direct (``proportional`` False) or proportional estimators
     (the kernels of :func:`estimation.proportional_blend`, ``weight`` 1: plain proportional),
-    world frame, into ``F_w``, ``T_w``. The readings of the ``implausible`` limbs are replaced
-    by the model's lever-rule wrench (:func:`estimation.model_only`) first. Returns the
-    supported mass (times ``mass_scale`` for the proportional ones)."""
+    world frame, into ``F_w``, ``T_w``: :func:`_supported_part` then :func:`_estimate_world`.
+    Returns the supported mass (times ``mass_scale`` for the proportional ones)."""
     m = F_s.shape[0]
-    com = np.empty(3)
-    M = supported_mass_and_com_kernel(body_mass, below, in_contact, body_com, com)
-    g_base = to_base(R_base, gravity, np.empty(3))
-    r, d = np.empty((m, 3)), np.empty(3)
-    for j in range(m):                             # r_j = s_j - c, base frame
-        for k in range(3):
-            d[k] = sensor_pos[j, k] - com[k]
-        to_base(R_base, d, r[j])
-    F_use, T_use = _substitute_implausible(F_s, T_s, implausible, M * mass_scale, g_base, r, in_contact)
-    F_b, T_b = np.empty((m, 3)), np.empty((m, 3))
+    com, g_base, r = np.empty(3), np.empty(3), np.empty((m, 3))
+    F_use, T_use, F_b, T_b = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3))
+    M = _supported_part(body_mass, below, R_base, F_s, T_s, in_contact, implausible, body_com, sensor_pos, gravity,
+                        mass_scale, com, g_base, r, F_use, T_use)
     if proportional:
         M *= mass_scale
+    _estimate_world(proportional, weight, M, R_base, F_use, T_use, in_contact, g_base, r, min_ratio, F_b, T_b,
+                    F_w, T_w)
+    return M
+
+
+@njit(cache=True, error_model="numpy")
+def _supported_part(body_mass, below, R_base, F_s, T_s, in_contact, implausible, body_com, sensor_pos, gravity,
+                    mass_scale, com, g_base, r, F_use, T_use):  # pragma: no cover - compiled
+    """What the sensor-based estimates share, into the buffers: the supported part's COM ``com``
+    (3,) (world, m), the gravity ``g_base`` (3,) (base frame, m/s²), ``r_j = s_j - c`` (m, 3)
+    (base frame, m), and the readings ``F_s``, ``T_s`` with the ``implausible`` limbs' replaced
+    by the model's lever-rule wrench for the mass ``M * mass_scale`` (``F_use``, ``T_use``, base
+    frame, :func:`_substitute_implausible_into`). Returns the supported mass ``M``, kg."""
+    M = supported_mass_and_com_kernel(body_mass, below, in_contact, body_com, com)
+    to_base(R_base, gravity, g_base)
+    for j in range(F_s.shape[0]):                  # r_j = R_base^T (s_j - c), frames.to_base's operations
+        d0, d1, d2 = sensor_pos[j, 0] - com[0], sensor_pos[j, 1] - com[1], sensor_pos[j, 2] - com[2]
+        for k in range(3):
+            r[j, k] = R_base[0, k] * d0 + R_base[1, k] * d1 + R_base[2, k] * d2
+    _substitute_implausible_into(F_s, T_s, implausible, M * mass_scale, g_base, r, in_contact, F_use, T_use)
+    return M
+
+
+@njit(cache=True, error_model="numpy")
+def _estimate_world(proportional, weight, M, R_base, F_use, T_use, in_contact, g_base, r, min_ratio, F_b, T_b, F_w,
+                    T_w):  # pragma: no cover - compiled
+    """From :func:`_supported_part`'s results: the direct estimate (``proportional`` False: the
+    readings ``F_use``, ``T_use`` of the limbs in contact) or the proportional one
+    (:func:`estimation.proportional_blend`'s kernel with the supported mass ``M``, kg, and
+    ``weight``; 1: plain proportional), base frame into ``F_b``, ``T_b``, then world frame
+    (``R_base`` base) into ``F_w``, ``T_w``, all (m, 3)."""
+    m = F_use.shape[0]
+    if proportional:
         proportional_blend_kernel(F_use, T_use, M, g_base, r, in_contact, min_ratio, weight, F_b, T_b)
     else:
         for j in range(m):
@@ -676,7 +753,6 @@ def _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, 
         for k in range(3):
             F_w[j, k] = R_base[k, 0] * F_b[j, 0] + R_base[k, 1] * F_b[j, 1] + R_base[k, 2] * F_b[j, 2]
             T_w[j, k] = R_base[k, 0] * T_b[j, 0] + R_base[k, 1] * T_b[j, 1] + R_base[k, 2] * T_b[j, 2]
-    return M
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -686,19 +762,22 @@ def update_kernel(settings, arrays):  # pragma: no cover - compiled
     field of an argument list on every call): read the sensors (``F_raw``, ``T_raw``, base
     frame), apply the compiled fault chain (into ``F``, ``T``), hold the last finite reading per
     sensor (``last_F``, ``last_T``), flag the implausible limbs (``implausible``), the contact
-    rule (``state``, flagged limbs in contact), then the wrenches of
-    :func:`_sensor_based_wrenches` (into ``F_w``, ``T_w``); with ``band``, the direct band
+    rule (``state``, flagged limbs in contact), then the wrenches of :func:`_supported_part` and
+    :func:`_estimate_world` (into ``F_w``, ``T_w``); with ``band``, the direct band
     (:meth:`Backbone.apply_direct_band`: the direct wrenches into ``D_F``, ``D_T``, the filter
     state ``primed``, ``band_prev``, ``band_h``, ``band_y``, coefficients ``a_h``, ``a_l``, the
     hold of the limbs whose sole body ``sole_body`` tilts below ``hold_cos`` into ``band_hold``); then
     the gravity torque into ``tau_new``, copied to ``tau_gc`` if finite. Returns the supported
-    mass, NaN (``tau_gc`` kept; the band's state not advanced) if not finite."""
+    mass, NaN (``tau_gc`` kept; the band's state not advanced) if not finite. Allocates nothing
+    (its scratch: ``arrays.work``, :class:`TickWork`) unless a reading is implausible."""
     (proportional, weight, mass_scale, min_ratio, force_limit, torque_limit, max_force, state, implausible, band, a_h,
      a_l, hold_cos, band_hold) = settings
     (body_mass, below, joint_subtree, joint_sensor, compensated, xmat, base, site_xmat, sensordata, site, force_adr,
      torque_adr, xanchor, xaxis, joint_ids, xipos, site_xpos, gravity, kinds, rows, params, ring, offset, capacity,
      count, normals, uniforms, F_raw, T_raw, F, T, last_F, last_T, on_force, off_force, F_w, T_w, tau_new, tau_gc,
-     primed, band_prev, band_h, band_y, D_F, D_T, sole_body) = arrays
+     primed, band_prev, band_h, band_y, D_F, D_T, sole_body, work) = arrays
+    (g_base, anchors, axes, sensor_pos, com, r, F_use, T_use, F_b, T_b, band_x, sole_up, mc, below_m, below_mc,
+     moment) = work
     R_base = xmat[base].reshape(3, 3)
     sensor_wrenches_kernel(site_xmat, sensordata, site, force_adr, torque_adr, R_base, F_raw, T_raw)
     F[:] = F_raw
@@ -706,12 +785,11 @@ def update_kernel(settings, arrays):  # pragma: no cover - compiled
     apply_faults_kernel(kinds, rows, params, ring, offset, capacity, count, normals, uniforms, F, T)
     m, n = F.shape[0], joint_ids.shape[0]
     _hold_last_finite(F, T, last_F, last_T)
-    g_base = to_base(R_base, gravity, np.empty(3))
+    to_base(R_base, gravity, g_base)
     implausible_kernel(last_F, last_T, max_force, force_limit, torque_limit, implausible)
     contact_update_kernel(last_F, g_base, state, on_force, off_force)
     for j in range(m):
         state[j] = state[j] or implausible[j]
-    anchors, axes, sensor_pos = np.empty((n, 3)), np.empty((n, 3)), np.empty((m, 3))
     for i in range(n):
         for k in range(3):
             anchors[i, k] = xanchor[joint_ids[i], k]
@@ -719,25 +797,25 @@ def update_kernel(settings, arrays):  # pragma: no cover - compiled
     for j in range(m):
         for k in range(3):
             sensor_pos[j, k] = site_xpos[site[j], k]
-    M = _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, last_F, last_T, state, implausible,
-                               xipos, sensor_pos, gravity, mass_scale, min_ratio, F_w, T_w)
-    if band:                                       # Backbone.apply_direct_band
-        _sensor_based_wrenches(False, 1.0, body_mass, below, R_base, last_F, last_T, state, implausible,
-                               xipos, sensor_pos, gravity, mass_scale, min_ratio, D_F, D_T)
-        x = np.empty((m, 6))
-        if not _band_input(D_F, D_T, F_w, T_w, state, M, gravity, x):
+    M = _supported_part(body_mass, below, R_base, last_F, last_T, state, implausible, xipos, sensor_pos, gravity,
+                        mass_scale, com, g_base, r, F_use, T_use)
+    if proportional:
+        M *= mass_scale
+    _estimate_world(proportional, weight, M, R_base, F_use, T_use, state, g_base, r, min_ratio, F_b, T_b, F_w, T_w)
+    if band:                                       # Backbone.apply_direct_band, on the same supported part
+        _estimate_world(False, 1.0, M, R_base, F_use, T_use, state, g_base, r, min_ratio, F_b, T_b, D_F, D_T)
+        if not _band_input(D_F, D_T, F_w, T_w, state, M, gravity, band_x):
             return np.nan
-        up = np.empty(m)
         for j in range(m):
-            up[j] = xmat[sole_body[j], 8]
-        _sole_hold(up, hold_cos, state, band_hold)
-        _band_advance(x, primed, band_prev, band_h, band_y, a_h, a_l, band_hold)
+            sole_up[j] = xmat[sole_body[j], 8]
+        _sole_hold(sole_up, hold_cos, state, band_hold)
+        _band_advance(band_x, primed, band_prev, band_h, band_y, a_h, a_l, band_hold)
         for j in range(m):
             for k in range(3):
                 F_w[j, k] += band_y[j, k]
                 T_w[j, k] += band_y[j, 3 + k]
     gravity_torque_kernel(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
-                    xipos, sensor_pos, F_w, T_w, state, gravity, tau_new)
+                    xipos, sensor_pos, F_w, T_w, state, gravity, tau_new, mc, below_m, below_mc, moment)
     for i in range(n):
         if not math.isfinite(tau_new[i]):
             return np.nan
