@@ -39,6 +39,8 @@ class MassModel:
             joint body's subtree, the joint's own body included, and the joint is not below it).
         below: (m, nb) bool, body b is below sensor j (in the sensor body's subtree).
         compensated: (n,) bool, False for joints below a sensor.
+        subtree_ptr, subtree_idx: ``joint_subtree`` as index lists (derived): joint i's distal
+            bodies are ``subtree_idx[subtree_ptr[i]:subtree_ptr[i + 1]]``, in increasing order.
     """
 
     body_mass: np.ndarray
@@ -64,6 +66,9 @@ class MassModel:
             object.__setattr__(self, name, np.ascontiguousarray(getattr(self, name), dtype=np.bool_))
         object.__setattr__(self, "body_mass", np.ascontiguousarray(self.body_mass, dtype=float))
         object.__setattr__(self, "below_mass", self.below @ self.body_mass)   # (m,) kg
+        sizes = self.joint_subtree.sum(axis=1)
+        object.__setattr__(self, "subtree_ptr", np.concatenate(([0], np.cumsum(sizes))).astype(np.int64))
+        object.__setattr__(self, "subtree_idx", np.nonzero(self.joint_subtree)[1].astype(np.int64))
 
     @property
     def total_mass(self) -> float:
@@ -138,7 +143,7 @@ def gravity_torque(mm: MassModel, anchors: np.ndarray, axes: np.ndarray, body_co
     gravity = checks.array(gravity, (3,), "gravity", checks.GRAVITY)
     in_contact = checks.mask(in_contact, m, optional=False)
     out = np.empty(n) if out is None else checks.out_buffer("out", out, (n,))
-    gravity_torque_kernel(mm.body_mass, mm.joint_subtree, mm.joint_sensor, mm.below, mm.compensated,
+    gravity_torque_kernel(mm.body_mass, mm.subtree_ptr, mm.subtree_idx, mm.joint_sensor, mm.below, mm.compensated,
                     *args, in_contact, gravity, out, *gravity_torque_work(n, m, len(mm.body_mass)))
     return out
 
@@ -150,10 +155,11 @@ def gravity_torque_work(n: int, m: int, nb: int) -> tuple[np.ndarray, ...]:
 
 
 @njit(cache=True, error_model="numpy")
-def gravity_torque_kernel(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
+def gravity_torque_kernel(body_mass, subtree_ptr, subtree_idx, joint_sensor, below, compensated, anchors, axes,
                     body_com, sensor_pos, F, T, in_contact, g, out, mc, below_m, below_mc,
                     wrench_moment):  # pragma: no cover - compiled
-    """:func:`gravity_torque` for checked inputs into ``out``, with the scratch ``mc`` (nb, 3), kg m,
+    """:func:`gravity_torque` for checked inputs into ``out`` (each joint's distal bodies from
+    :class:`MassModel`'s ``subtree_ptr``, ``subtree_idx``, in increasing order), with the scratch ``mc`` (nb, 3), kg m,
     ``below_m`` (m,), kg, ``below_mc`` (m, 3), kg m, and ``wrench_moment`` (m, 3), N·m
     (:func:`gravity_torque_work`; overwritten: the kernel allocates nothing)."""
     n, m = joint_sensor.shape
@@ -185,12 +191,12 @@ def gravity_torque_kernel(body_mass, joint_subtree, joint_sensor, below, compens
         # F_sum, M_sum: the in-contact sensor wrenches distal of joint i
         m_above = 0.0
         c0 = c1 = c2 = 0.0
-        for b in range(nb):
-            if joint_subtree[i, b]:
-                m_above += body_mass[b]
-                c0 += mc[b, 0]
-                c1 += mc[b, 1]
-                c2 += mc[b, 2]
+        for p in range(subtree_ptr[i], subtree_ptr[i + 1]):
+            b = subtree_idx[p]
+            m_above += body_mass[b]
+            c0 += mc[b, 0]
+            c1 += mc[b, 1]
+            c2 += mc[b, 2]
         f0 = f1 = f2 = n0 = n1 = n2 = 0.0
         for j in range(m):
             if in_contact[j] and joint_sensor[i, j]:

@@ -117,7 +117,8 @@ class TickArrays(NamedTuple):
 
     body_mass: np.ndarray
     below: np.ndarray
-    joint_subtree: np.ndarray
+    subtree_ptr: np.ndarray
+    subtree_idx: np.ndarray
     joint_sensor: np.ndarray
     compensated: np.ndarray
     xmat: np.ndarray
@@ -436,9 +437,9 @@ class Backbone:
         check_data(data, idx=self.idx)                  # the kernel does not bound-check
         idx, c, mm = self.idx, self.contacts, self.mm
         args = TickArrays(
-            mm.body_mass, mm.below, mm.joint_subtree, mm.joint_sensor, mm.compensated, data.xmat, idx.base_body,
-            data.site_xmat, data.sensordata, idx.site, idx.force_adr, idx.torque_adr, data.xanchor, data.xaxis,
-            idx.joint_ids, data.xipos, data.site_xpos, self.robot.model.opt.gravity,
+            mm.body_mass, mm.below, mm.subtree_ptr, mm.subtree_idx, mm.joint_sensor, mm.compensated, data.xmat,
+            idx.base_body, data.site_xmat, data.sensordata, idx.site, idx.force_adr, idx.torque_adr, data.xanchor,
+            data.xaxis, idx.joint_ids, data.xipos, data.site_xpos, self.robot.model.opt.gravity,
             *self._faults.program(len(idx.site)), self._F_raw, self._T_raw, self._F_work, self._T_work,
             self._last_F, self._last_T, c.on_force, c.off_force, self._F_w, self._T_w, self._tau_new,
             self._tau_gc, self._band_primed, self._band_prev, self._band_h, self._band_y, self._D_F, self._D_T,
@@ -547,8 +548,8 @@ class Backbone:
             F_w, T_w, tau_gc = np.empty((m, 3)), np.empty((m, 3)), np.empty(len(readout.q))
             mm = self.mm
             M = _sensor_based_tau_gc(
-                name != "direct", self._weight(name), mm.body_mass, mm.below, mm.joint_subtree, mm.joint_sensor,
-                mm.compensated, readout.R_base, F_s, T_s, in_contact, flags, readout.anchors, readout.axes,
+                name != "direct", self._weight(name), mm.body_mass, mm.below, mm.subtree_ptr, mm.subtree_idx,
+                mm.joint_sensor, mm.compensated, readout.R_base, F_s, T_s, in_contact, flags, readout.anchors, readout.axes,
                 readout.body_com, readout.sensor_pos, readout.gravity,
                 checks.non_negative("mass_scale", self.mass_scale), self.min_ratio,
                 F_w, T_w, tau_gc)
@@ -592,7 +593,7 @@ class Backbone:
 
 
 @njit(cache=True, error_model="numpy")
-def _sensor_based_tau_gc(proportional, weight, body_mass, below, joint_subtree, joint_sensor, compensated,
+def _sensor_based_tau_gc(proportional, weight, body_mass, below, subtree_ptr, subtree_idx, joint_sensor, compensated,
                          R_base, F_s, T_s, in_contact, implausible, anchors, axes, body_com, sensor_pos, gravity,
                          mass_scale, min_ratio, F_w, T_w, tau_gc):  # pragma: no cover - compiled
     """:meth:`Backbone.estimate` for the direct and proportional estimators in one compiled call:
@@ -602,7 +603,7 @@ def _sensor_based_tau_gc(proportional, weight, body_mass, below, joint_subtree, 
     M = _sensor_based_wrenches(proportional, weight, body_mass, below, R_base, F_s, T_s, in_contact, implausible,
                                body_com, sensor_pos, gravity, mass_scale, min_ratio, F_w, T_w)
     m, nb = F_s.shape[0], body_mass.shape[0]
-    gravity_torque_kernel(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
+    gravity_torque_kernel(body_mass, subtree_ptr, subtree_idx, joint_sensor, below, compensated, anchors, axes,
                     body_com, sensor_pos, F_w, T_w, in_contact, gravity, tau_gc, np.empty((nb, 3)), np.empty(m),
                     np.empty((m, 3)), np.empty((m, 3)))
     return M
@@ -772,10 +773,10 @@ def update_kernel(settings, arrays):  # pragma: no cover - compiled
     (its scratch: ``arrays.work``, :class:`TickWork`) unless a reading is implausible."""
     (proportional, weight, mass_scale, min_ratio, force_limit, torque_limit, max_force, state, implausible, band, a_h,
      a_l, hold_cos, band_hold) = settings
-    (body_mass, below, joint_subtree, joint_sensor, compensated, xmat, base, site_xmat, sensordata, site, force_adr,
-     torque_adr, xanchor, xaxis, joint_ids, xipos, site_xpos, gravity, kinds, rows, params, ring, offset, capacity,
-     count, normals, uniforms, F_raw, T_raw, F, T, last_F, last_T, on_force, off_force, F_w, T_w, tau_new, tau_gc,
-     primed, band_prev, band_h, band_y, D_F, D_T, sole_body, work) = arrays
+    (body_mass, below, subtree_ptr, subtree_idx, joint_sensor, compensated, xmat, base, site_xmat, sensordata, site,
+     force_adr, torque_adr, xanchor, xaxis, joint_ids, xipos, site_xpos, gravity, kinds, rows, params, ring, offset,
+     capacity, count, normals, uniforms, F_raw, T_raw, F, T, last_F, last_T, on_force, off_force, F_w, T_w, tau_new,
+     tau_gc, primed, band_prev, band_h, band_y, D_F, D_T, sole_body, work) = arrays
     (g_base, anchors, axes, sensor_pos, com, r, F_use, T_use, F_b, T_b, band_x, sole_up, mc, below_m, below_mc,
      moment) = work
     R_base = xmat[base].reshape(3, 3)
@@ -814,7 +815,7 @@ def update_kernel(settings, arrays):  # pragma: no cover - compiled
             for k in range(3):
                 F_w[j, k] += band_y[j, k]
                 T_w[j, k] += band_y[j, 3 + k]
-    gravity_torque_kernel(body_mass, joint_subtree, joint_sensor, below, compensated, anchors, axes,
+    gravity_torque_kernel(body_mass, subtree_ptr, subtree_idx, joint_sensor, below, compensated, anchors, axes,
                     xipos, sensor_pos, F_w, T_w, state, gravity, tau_new, mc, below_m, below_mc, moment)
     for i in range(n):
         if not math.isfinite(tau_new[i]):
