@@ -144,13 +144,14 @@ def gravity_torque(mm: MassModel, anchors: np.ndarray, axes: np.ndarray, body_co
     in_contact = checks.mask(in_contact, m, optional=False)
     out = np.empty(n) if out is None else checks.out_buffer("out", out, (n,))
     gravity_torque_kernel(mm.body_mass, mm.subtree_ptr, mm.subtree_idx, mm.joint_sensor, mm.below, mm.compensated,
-                    *args, in_contact, gravity, out, *gravity_torque_work(n, m, len(mm.body_mass)))
+                    *args, in_contact, gravity, out, *gravity_torque_work(m, len(mm.body_mass)))
     return out
 
 
-def gravity_torque_work(n: int, m: int, nb: int) -> tuple[np.ndarray, ...]:
-    """Fresh scratch of :func:`gravity_torque_kernel` for ``n`` joints, ``m`` sensors and ``nb``
-    bodies: ``(mc, below_m, below_mc, moment)``."""
+@njit(cache=True, error_model="numpy")
+def gravity_torque_work(m, nb):  # pragma: no cover - compiled
+    """Fresh scratch of :func:`gravity_torque_kernel` for ``m`` sensors and ``nb`` bodies:
+    ``(mc, below_m, below_mc, moment)`` (the one place their shapes are written)."""
     return np.empty((nb, 3)), np.empty(m), np.empty((m, 3)), np.empty((m, 3))
 
 

@@ -26,8 +26,8 @@ import numpy as np
 from numba import njit
 
 from . import checks, estimation
-from .compensation import (MassModel, gravity_torque_kernel, supported_mass_and_com_kernel, gravity_torque,
-                           supported_mass_and_com)
+from .compensation import (MassModel, gravity_torque, gravity_torque_kernel, gravity_torque_work,
+                           supported_mass_and_com, supported_mass_and_com_kernel)
 from .contacts import DEFAULT_OVERLOAD, ContactDetector, contact_update_kernel, implausible_kernel, sensor_limits
 from .estimation import MIN_RATIO_FLOOR, model_only_kernel, proportional_blend_kernel
 from .faults import Fault, FaultChain, apply_faults_kernel
@@ -105,8 +105,7 @@ def tick_work(m: int, n: int, nb: int) -> TickWork:
     """Fresh :class:`TickWork` for ``m`` sensors, ``n`` joints and ``nb`` bodies."""
     return TickWork(np.empty(3), np.empty((n, 3)), np.empty((n, 3)), np.empty((m, 3)), np.empty(3),
                     np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3)),
-                    np.empty((m, 6)), np.empty(m), np.empty((nb, 3)), np.empty(m), np.empty((m, 3)),
-                    np.empty((m, 3)))
+                    np.empty((m, 6)), np.empty(m), *gravity_torque_work(m, nb))
 
 
 class TickArrays(NamedTuple):
@@ -604,8 +603,7 @@ def _sensor_based_tau_gc(proportional, weight, body_mass, below, subtree_ptr, su
                                body_com, sensor_pos, gravity, mass_scale, min_ratio, F_w, T_w)
     m, nb = F_s.shape[0], body_mass.shape[0]
     gravity_torque_kernel(body_mass, subtree_ptr, subtree_idx, joint_sensor, below, compensated, anchors, axes,
-                    body_com, sensor_pos, F_w, T_w, in_contact, gravity, tau_gc, np.empty((nb, 3)), np.empty(m),
-                    np.empty((m, 3)), np.empty((m, 3)))
+                    body_com, sensor_pos, F_w, T_w, in_contact, gravity, tau_gc, *gravity_torque_work(m, nb))
     return M
 
 
