@@ -30,7 +30,7 @@ from .compensation import (MassModel, gravity_torque, gravity_torque_kernel, gra
                            supported_mass_and_com, supported_mass_and_com_kernel)
 from .contacts import DEFAULT_OVERLOAD, ContactDetector, contact_update_kernel, implausible_kernel, sensor_limits
 from .estimation import MIN_RATIO_FLOOR, model_only_kernel, proportional_blend_kernel
-from .faults import Fault, FaultChain, apply_faults_kernel
+from .faults import Fault, FaultChain, apply_faults_kernel, draw_kernel
 from .filters import band_pass_step, band_pass_coefficients
 from .frames import to_base, up_load
 from .impedance import impedance_torque
@@ -111,8 +111,11 @@ def tick_work(m: int, n: int, nb: int) -> TickWork:
 class TickArrays(NamedTuple):
     """The other arguments of :func:`update_kernel`: the mass model, the robot's indices, the
     ``MjData`` arrays read (views), the compiled fault chain (:class:`ChainProgram`'s fields) and
-    the backbone's buffers (base frame unless named: ``F_w``, ``T_w`` world, ``tau_*`` N·m) and
-    the tick's scratch (:class:`TickWork`)."""
+    the backbone's buffers (base frame unless named: ``F_w``, ``T_w`` world, ``tau_*`` N·m;
+    ``supported`` (1,), kg, the supported mass, which the callers of :func:`update_kernel` write
+    from its return) and the tick's scratch (:class:`TickWork`). The backbone's generator is
+    :func:`update_kernel`'s own argument: a ``numpy.random.Generator`` inside the tuple would
+    make numba type the whole tuple in Python at every call from Python (milliseconds)."""
 
     body_mass: np.ndarray
     below: np.ndarray
@@ -154,6 +157,7 @@ class TickArrays(NamedTuple):
     T_w: np.ndarray
     tau_new: np.ndarray
     tau_gc: np.ndarray
+    supported: np.ndarray
     primed: np.ndarray
     band_prev: np.ndarray
     band_h: np.ndarray
@@ -280,7 +284,7 @@ class Backbone:
         self._F_work, self._T_work = np.zeros((m, 3)), np.zeros((m, 3))
         self._F_w, self._T_w, self._tau_gc = np.zeros((m, 3)), np.zeros((m, 3)), np.zeros(n)
         self._tau_new = np.zeros(n)
-        self._M = 0.0
+        self._M = np.zeros(1)                     # the supported mass, kg: the compiled env step writes it
         # The direct band's state (world frame, per limb: force then torque) and coefficients.
         self._band_coef = (band_pass_coefficients(*self.direct_band_hz, rate_hz) if self.direct_band_hz
                            else (0.0, 0.0))
@@ -310,9 +314,12 @@ class Backbone:
     def reset(self, rng: np.random.Generator, data: mujoco.MjData | None = None) -> None:
         """Start an episode: resample fault randomness, clear buffers; with ``data``, initialise
         the contact state and the held reading from the current (un-faulted) sensors."""
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(f"rng must be a numpy.random.Generator (np.random.default_rng), got {type(rng).__name__}")
         self._rng = rng
         self.faults.reset(rng)
         self.mass_scale = 1.0
+        self._M[0] = 0.0
         self._tau_gc[:] = 0.0
         self._last_F[:] = 0.0
         self._last_T[:] = 0.0
@@ -351,37 +358,36 @@ class Backbone:
                      soles=self.estimator == "optimisation" or self.band_hold_tilt is not None)
             self._F_raw[:], self._T_raw[:] = r.F_s, r.T_s
             est = self.apply_direct_band(r, self.estimate(r, *self.sense(r)))
-            self._F_w[:], self._T_w[:], self._tau_gc[:], self._M = est.F, est.T, est.tau_gc, est.supported_mass
+            self._F_w[:], self._T_w[:], self._tau_gc[:] = est.F, est.T, est.tau_gc
+            self._M[0] = est.supported_mass
             return self._tau_gc
         head, args = self.kernel_args(data)
-        self._faults.draw(self._rng)
-        self._M = update_kernel(head, args)
-        if not math.isfinite(self._M):
+        self._M[0] = update_kernel(head, args, self._rng)
+        if not math.isfinite(self._M[0]):
             raise ValueError(NOT_FINITE)
         return self._tau_gc
 
-    def draw_ticks(self, normals: np.ndarray, uniforms: np.ndarray) -> None:
-        """The fault chain's random numbers of ``len(normals)`` successive ticks, from the
-        backbone's stream (:meth:`FaultChain.draw_ticks`): what :meth:`update` would draw."""
-        self._faults.draw_ticks(self._rng, normals, uniforms)
-
     def kernel_args(self, data: mujoco.MjData) -> tuple[TickSettings, TickArrays]:
         """``(head, args)``: :func:`update_kernel`'s arguments for ``data`` (an ``MjData`` of this
-        backbone's robot, checked), so that ``update_kernel(head, args)`` is one compiled tick
-        of :meth:`update` after :meth:`FaultChain.draw` (a compiled env step calls it so:
-        :mod:`propgc_env.envs.step_kernel`). ``head`` holds the settings read now (estimator,
-        blend weight, ``mass_scale``, limits, band coefficients) and the contact and band-hold
-        buffers; ``args`` the arrays bound to ``data`` and to the current fault chain (rebound
-        when either changes). Both are the same objects from call to call until a setting, the
-        fault chain or ``data`` changes (a compiled step compares them by identity). Only for the
-        compiled estimators (``ValueError`` otherwise)."""
+        backbone's robot, checked), so that ``update_kernel(head, args, backbone.rng)`` is one
+        compiled tick of :meth:`update`, its random numbers
+        drawn inside from :attr:`rng` (a compiled env step calls it so:
+        :mod:`propgc_env.envs.step_kernel`). ``head`` holds the settings read now (estimator, blend
+        weight, ``mass_scale``, limits, band coefficients) and the contact and band-hold buffers;
+        ``args`` the arrays bound to ``data`` and to the current fault chain (rebound when either
+        changes). Both are the same objects from call to call until a setting, the fault chain or
+        ``data`` changes (a compiled step compares them by identity). Only for the compiled
+        estimators (``ValueError`` otherwise)."""
         if self.estimator not in COMPILED_ESTIMATORS:
             raise ValueError(f"the {self.estimator!r} estimator has no compiled tick")
-        if data is not self._bound[0] or self._faults is not self._bound[1]:
+        bound = self._bound
+        if data is not bound[0] or self._faults is not bound[1]:
             self._bind(data)
-        settings = (self.mass_scale, self.min_ratio, self.blend_weight, self.force_limit, self.torque_limit)
         cached, head = self._head
-        if len(cached) != len(settings) or any(a is not b for a, b in zip(cached, settings)):
+        if not (cached and cached[0] is self.mass_scale and cached[1] is self.min_ratio   # called per env step:
+                and cached[2] is self.blend_weight and cached[3] is self.force_limit     # identity checks only
+                and cached[4] is self.torque_limit):
+            settings = (self.mass_scale, self.min_ratio, self.blend_weight, self.force_limit, self.torque_limit)
             head = TickSettings(
                 self.estimator != "direct", float(self._weight(self.estimator)),
                 float(checks.non_negative("mass_scale", self.mass_scale)), float(self.min_ratio),
@@ -392,15 +398,15 @@ class Backbone:
         return head, self._bound[2]
 
     @property
+    def rng(self) -> np.random.Generator:
+        """The generator of the fault chain's random numbers (:meth:`reset`'s; a fresh one before)."""
+        return self._rng
+
+    @property
     def supported_mass(self) -> float:
         """The supported mass of the last update, kg (times ``mass_scale`` for the proportional
         estimators; 0 after :meth:`reset`)."""
-        return self._M
-
-    @supported_mass.setter
-    def supported_mass(self, value: float) -> None:
-        """Set by a compiled env step that ran :func:`update_kernel` itself."""
-        self._M = float(value)
+        return float(self._M[0])
 
     @property
     def tau_gc(self) -> np.ndarray:
@@ -441,7 +447,7 @@ class Backbone:
             data.xaxis, idx.joint_ids, data.xipos, data.site_xpos, self.robot.model.opt.gravity,
             *self._faults.program(len(idx.site)), self._F_raw, self._T_raw, self._F_work, self._T_work,
             self._last_F, self._last_T, c.on_force, c.off_force, self._F_w, self._T_w, self._tau_new,
-            self._tau_gc, self._band_primed, self._band_prev, self._band_h, self._band_y, self._D_F, self._D_T,
+            self._tau_gc, self._M, self._band_primed, self._band_prev, self._band_h, self._band_y, self._D_F, self._D_T,
             self.idx.sole_body, tick_work(len(idx.site), len(idx.joint_ids), len(mm.body_mass)))
         self._bound = (data, self._faults, args)
 
@@ -459,7 +465,7 @@ class Backbone:
     def latest(self) -> Estimate:
         """The estimate of the last :meth:`update`, as copies (readings: faulted and held, base frame)."""
         return Estimate(self._F_w.copy(), self._T_w.copy(), self.contacts.state.copy(), self._tau_gc.copy(),
-                        self._last_F.copy(), self._last_T.copy(), self._M)
+                        self._last_F.copy(), self._last_T.copy(), float(self._M[0]))
 
     def apply_direct_band(self, readout: Readout, est: Estimate) -> Estimate:
         """``est`` with the direct band applied (``direct_band_hz``; ``est`` itself when off),
@@ -755,11 +761,12 @@ def _estimate_world(proportional, weight, M, R_base, F_use, T_use, in_contact, g
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def update_kernel(settings, arrays):  # pragma: no cover - compiled
+def update_kernel(settings, arrays, rng):  # pragma: no cover - compiled
     """:meth:`Backbone.update` on MuJoCo's arrays, ``settings`` a :class:`TickSettings` and
     ``arrays`` a :class:`TickArrays` (two arguments, not their ~60 fields: numba passes each
-    field of an argument list on every call): read the sensors (``F_raw``, ``T_raw``, base
-    frame), apply the compiled fault chain (into ``F``, ``T``), hold the last finite reading per
+    field of an argument list on every call): draw the fault chain's random numbers from the
+    backbone's ``numpy.random.Generator`` ``rng`` (:func:`~propgc_env.faults.draw_kernel`), read the sensors
+    (``F_raw``, ``T_raw``, base frame), apply the compiled fault chain (into ``F``, ``T``), hold the last finite reading per
     sensor (``last_F``, ``last_T``), flag the implausible limbs (``implausible``), the contact
     rule (``state``, flagged limbs in contact), then the wrenches of :func:`_supported_part` and
     :func:`_estimate_world` (into ``F_w``, ``T_w``); with ``band``, the direct band
@@ -773,10 +780,11 @@ def update_kernel(settings, arrays):  # pragma: no cover - compiled
      a_l, hold_cos, band_hold) = settings
     (body_mass, below, subtree_ptr, subtree_idx, joint_sensor, compensated, xmat, base, site_xmat, sensordata, site,
      force_adr, torque_adr, xanchor, xaxis, joint_ids, xipos, site_xpos, gravity, kinds, rows, params, ring, offset,
-     capacity, count, normals, uniforms, F_raw, T_raw, F, T, last_F, last_T, on_force, off_force, F_w, T_w, tau_new,
-     tau_gc, primed, band_prev, band_h, band_y, D_F, D_T, sole_body, work) = arrays
+     capacity, count, normals, uniforms, F_raw, T_raw, F, T, last_F, last_T, on_force, off_force, F_w, T_w,
+     tau_new, tau_gc, supported, primed, band_prev, band_h, band_y, D_F, D_T, sole_body, work) = arrays
     (g_base, anchors, axes, sensor_pos, com, r, F_use, T_use, F_b, T_b, band_x, sole_up, mc, below_m, below_mc,
      moment) = work
+    draw_kernel(rng, normals, uniforms)
     R_base = xmat[base].reshape(3, 3)
     sensor_wrenches_kernel(site_xmat, sensordata, site, force_adr, torque_adr, R_base, F_raw, T_raw)
     F[:] = F_raw

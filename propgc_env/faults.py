@@ -395,7 +395,8 @@ class FaultChain(Fault):
 
     def draw(self, rng: np.random.Generator) -> None:
         """Draw the random numbers of one sample into the compiled program's buffers (after
-        :meth:`program`)."""
+        :meth:`program`): its normals, then its uniforms. A compiled tick draws the same numbers
+        from the same stream positions with :func:`draw_kernel`."""
         if self._program is None:
             raise RuntimeError("FaultChain.draw before FaultChain.program(m): nothing compiled yet")
         normals, uniforms = self._program.normals, self._program.uniforms
@@ -403,28 +404,6 @@ class FaultChain(Fault):
             rng.standard_normal(out=normals)
         if uniforms.size:
             rng.random(out=uniforms)
-
-    def draw_ticks(self, rng: np.random.Generator, normals: np.ndarray, uniforms: np.ndarray) -> None:
-        """The random numbers of ``len(normals)`` successive samples at once, row ``t`` holding
-        sample ``t``'s (``normals`` ``(k, n_normals)``, ``uniforms`` ``(k, n_uniforms)``, C order,
-        the program's sizes): the same numbers, from the same stream positions, as ``k`` calls
-        of :meth:`draw` (one fill when the chain draws one kind only)."""
-        prog = self._program
-        if prog is None:
-            raise RuntimeError("FaultChain.draw_ticks before FaultChain.program(m): nothing compiled yet")
-        if normals.shape[1:] != prog.normals.shape or uniforms.shape[1:] != prog.uniforms.shape \
-                or len(normals) != len(uniforms):
-            raise ValueError(f"normals and uniforms must have shapes (k, {prog.normals.size}) and "
-                             f"(k, {prog.uniforms.size}), got {normals.shape} and {uniforms.shape}")
-        if not uniforms.size:
-            if normals.size:
-                rng.standard_normal(out=normals)
-        elif not normals.size:
-            rng.random(out=uniforms)
-        else:                                    # draw's order: a sample's normals, then its uniforms
-            for n_t, u_t in zip(normals, uniforms):
-                rng.standard_normal(out=n_t)
-                rng.random(out=u_t)
 
     def apply(self, F, T, rng):
         F = np.array(F, dtype=float)
@@ -435,6 +414,18 @@ class FaultChain(Fault):
         self.draw(rng)
         apply_faults_kernel(*prog, F, T)
         return F, T
+
+
+@njit(cache=True, nogil=True, inline="always")
+def draw_kernel(rng, normals, uniforms):  # pragma: no cover - compiled
+    """:meth:`FaultChain.draw` inside a kernel: ``normals`` then ``uniforms`` (a
+    :class:`ChainProgram`'s buffers) filled from the ``numpy.random.Generator`` ``rng``, the same
+    numbers from the same stream positions as numpy's fills (numba runs numpy's algorithms on the
+    generator's own bit generator, whose state it advances; tested)."""
+    for i in range(normals.shape[0]):
+        normals[i] = rng.standard_normal()
+    for i in range(uniforms.shape[0]):
+        uniforms[i] = rng.random()
 
 
 # C901 waived (noqa below): a numba kernel, one pass over the compiled chain; a helper per kind would cost calls and clarity.

@@ -75,19 +75,22 @@ def test_the_compiled_step_is_the_python_ticks_step_to_the_bit(kwargs, monkeypat
     assert compiled.unwrapped.backbone.supported_mass == python.unwrapped.backbone.supported_mass
 
 
-def test_draw_ticks_gives_the_numbers_of_successive_draws():
+def test_compiled_draws_are_numpys_numbers_from_the_same_stream():
+    """The kernels draw a tick's fault numbers (draw_kernel) and the observation noise with numba's
+    Generator: the same numbers as FaultChain.draw's numpy fills, from the same stream positions,
+    the generator's state advanced alike (so whatever draws next, in Python or compiled, agrees)."""
+    from propgc_env.faults import draw_kernel
     chain = FaultChain([GaussianNoise(force_std=1.0, torque_std=0.1), Dropout(probability=0.3),
                         UniformNoise(force_pp=2.0, torque_pp=0.2)])
     prog = chain.program(2)
     assert prog.normals.size and prog.uniforms.size           # both kinds: the interleaved order
     rng_a, rng_b = np.random.default_rng(9), np.random.default_rng(9)
-    normals, uniforms = np.zeros((4,) + prog.normals.shape), np.zeros((4,) + prog.uniforms.shape)
-    chain.draw_ticks(rng_a, normals, uniforms)
-    for t in range(4):
+    normals, uniforms = np.zeros_like(prog.normals), np.zeros_like(prog.uniforms)
+    for _ in range(4):
+        draw_kernel(rng_a, normals, uniforms)
         chain.draw(rng_b)
-        assert np.array_equal(normals[t], prog.normals) and np.array_equal(uniforms[t], prog.uniforms)
-    with pytest.raises(ValueError, match="shapes"):
-        chain.draw_ticks(rng_a, np.zeros((4, 1)), uniforms)
+        assert np.array_equal(normals, prog.normals) and np.array_equal(uniforms, prog.uniforms)
+    assert rng_a.bit_generator.state == rng_b.bit_generator.state
 
 
 def test_numpy_sum_is_numpys_sum_to_the_bit():
@@ -177,9 +180,9 @@ def test_the_tick_arguments_are_named_as_the_kernel_names_them():
     import inspect
 
     from propgc_env.controller import TickArrays, TickSettings, update_kernel
-    assert tuple(inspect.signature(update_kernel.py_func).parameters) == ("settings", "arrays")
+    assert tuple(inspect.signature(update_kernel.py_func).parameters) == ("settings", "arrays", "rng")
     fields = TickSettings._fields + TickArrays._fields                  # unpacked first, in this order
-    assert update_kernel.py_func.__code__.co_varnames[2:2 + len(fields)] == fields
+    assert update_kernel.py_func.__code__.co_varnames[3:3 + len(fields)] == fields
     env = hb.HumanoidBalanceEnv()
     env.reset(seed=0)
     head, args = env.backbone.kernel_args(env.data)

@@ -95,7 +95,6 @@ class EpisodeState:
     fault_names: tuple[str, ...] = ()       # info["faults"]
     disturbances: tuple | None = None       # the loads and pushes table (_setup_disturbances)
     arrays: Any = None                      # step_kernel.StepArrays, the compiled step's views
-    draws: tuple | None = None              # (ticks, ...) the fault chain's random numbers of a step
     q_des: np.ndarray | None = None         # (n,) set points, rad
     kpq: np.ndarray | None = None           # (n,) kp q_des, N·m
     action: np.ndarray | None = None        # (n_a,) the last clipped action; prev_action the one before
@@ -571,8 +570,6 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         ep.kpq = self.kp * ep.q_des
         ep.action, ep.prev_action, ep.filtered = np.zeros(n_a), np.zeros(n_a), np.zeros(n_a)
         ep.offset = np.zeros(n_a)
-        ticks = self.rates.ticks_per_step
-        ep.draws = (np.zeros((ticks, 0)), np.zeros((ticks, 0)))   # sized to the fault chain by _step_arrays
         ep.sole, ep.sole_prev = np.zeros((m_s, 3)), np.zeros((m_s, 3))
         ep.contact_prev = np.zeros(m_s, dtype=bool)
         b = self._buf
@@ -693,13 +690,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         if not np.isfinite(a).all():
             raise ValueError("action must be finite")
         if self.compiled_ticks:
-            w = self.step_arrays()
+            w = self.step_world()
             if self._buf.world is None:               # the one-world typed list: a cheaper call than w itself
                 self._buf.world = sk.Worlds([w])
             self._buf.world.bind(0, w)
-            self.draw_step()
             sk.env_step_worlds(sim.MJ_STEP, self._buf.world.list, a.reshape(1, -1), self._buf.world_ids, self._buf.status)
-            self.backbone.supported_mass = self._buf.out[sk.SUPPORTED]
             if self._buf.status[0] != sk.OK:
                 raise ValueError(NOT_FINITE)
         else:
@@ -714,12 +709,6 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             self._draw_noise()
             sk.end_step(w)
         return self.step_result()
-
-    def draw_step(self) -> None:
-        """Draw a compiled step's random numbers (the fault chain's per tick, the observation
-        noise), as the uncompiled step draws them."""
-        self.backbone.draw_ticks(*self._ep.draws)
-        self._draw_noise()
 
     @property
     def compiled_ticks(self) -> bool:
@@ -738,6 +727,11 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         if head is not w.bb_head or args is not w.bb_args:
             w = self._ep.arrays = self._step_arrays()
         return w
+
+    def step_world(self) -> sk.World:
+        """The compiled step's world for the next step (:class:`step_kernel.Worlds`):
+        :meth:`step_arrays`, the backbone's generator and the observation noise's."""
+        return self.step_arrays(), self.backbone.rng, self._ep.noise_rng
 
     def step_result(self):
         """``step``'s return after a step ran (compiled or not): the observation, the reward,
@@ -838,9 +832,6 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         d, m, idx, bd, bb, cfg = self.data, self.model, self._const.idx, self._const.bodies, self.backbone, self.config
         if self.compiled_ticks:
             head, args = bb.kernel_args(d)
-            ticks = self.rates.ticks_per_step
-            if self._ep.draws[0].shape[1:] != args.normals.shape or self._ep.draws[1].shape[1:] != args.uniforms.shape:
-                self._ep.draws = (np.zeros((ticks,) + args.normals.shape), np.zeros((ticks,) + args.uniforms.shape))
         else:                                     # ticks in Python (``step``): no kernel arguments
             head, args = (), ()
         events, force, load, push, bodies = self._ep.disturbances
@@ -852,7 +843,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             self.rates.substeps_per_tick, self.max_episode_steps,
             self._const.act_idx, self._const.q_nom, self.kp, self.kd, self._ep.action, self._ep.prev_action, self._ep.filtered,
             self._ep.q_des, self._ep.kpq, d.ctrl, float(cfg.action_scale), float(self._const.filter_alpha),
-            head, args, self._buf.tau_gc, *self._ep.draws,
+            head, args, self._buf.tau_gc,
             d.warning.number, self._const.divergence_ids,
             events, force, load, push, bodies, d.xfrc_applied, self._buf.load_now, self._buf.push_now,
             d.qpos, d.qvel, d.xmat, d.xpos, d.subtree_com, d.actuator_force, d.sensordata, m.opt.gravity,

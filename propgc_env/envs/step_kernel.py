@@ -17,9 +17,11 @@ One env step (:func:`env_step`), in the order :meth:`HumanoidBalanceEnv.step` do
 4. the true contacts and sole centres, the reward terms, the termination, the observation and
    ``info``'s torques and posture error.
 
-The random numbers are drawn before the call, by the env, from the same streams in the same
-order as the uncompiled path (:meth:`propgc_env.faults.FaultChain.draw_ticks`, the observation
-noise), so a compiled step is the same numbers as the Python one (tested to the bit).
+The random numbers are drawn inside the call, from the same ``numpy.random.Generator`` objects
+in the same order as the uncompiled path (each tick's fault numbers from the backbone's
+generator, :func:`propgc_env.faults.draw_kernel`; the observation noise from the episode's):
+numba runs numpy's algorithms on the generators' own bit generators, so a compiled step is the
+same numbers as the Python one (tested to the bit), and no Python runs per world and step.
 
 ``clock`` and ``out`` hold a world's counters and scalar results (indices below).
 """
@@ -82,12 +84,10 @@ class StepArrays(NamedTuple):
     ctrl: np.ndarray            # MjData.ctrl
     action_scale: float         # rad per unit action
     alpha: float                # the action filter's coefficient (1: none)
-    # the backbone's tick (Backbone.kernel_args) and its random numbers
+    # the backbone's tick (Backbone.kernel_args; its generator is beside these arrays: Worlds)
     bb_head: TickSettings       # Backbone.kernel_args
     bb_args: TickArrays
     tau_gc: np.ndarray          # (n,) N·m, the backbone's buffer
-    normals_ticks: np.ndarray   # (T, bb_args.normals.size): the fault program's random numbers per tick
-    uniforms_ticks: np.ndarray  # (T, bb_args.uniforms.size)
     # divergence
     warnings: np.ndarray        # MjData.warning.number, int32
     divergence_ids: np.ndarray  # the bad qpos / qvel / qacc warnings
@@ -167,43 +167,53 @@ class StepArrays(NamedTuple):
     info_implausible: np.ndarray
 
 
+World = tuple
+"""A world of :class:`Worlds`: ``(StepArrays, the backbone's Generator, the observation noise's
+Generator)``."""
+
+
 class Worlds:
-    """The worlds' :class:`StepArrays` in the typed list :func:`env_step_worlds` steps (:attr:`list`),
-    kept current by :meth:`bind`."""
+    """The worlds in the typed list :func:`env_step_worlds` steps (:attr:`list`), kept current by
+    :meth:`bind`: per world a :class:`World`, its :class:`StepArrays` and its two
+    ``numpy.random.Generator`` objects (the backbone's, for the fault chain's numbers, and the
+    episode's observation noise's). The generators are not fields of :class:`StepArrays`: numba
+    would then type the whole tuple in Python at every call from Python (milliseconds a reset)."""
 
-    def __init__(self, arrays: list[StepArrays]):
-        self.list = world_list(arrays[0])
-        for w in arrays[1:]:
-            append_world(self.list, w)
-        self._bound = list(arrays)
+    def __init__(self, worlds: list[World]):
+        self.list = world_list(*worlds[0])
+        for w in worlds[1:]:
+            append_world(self.list, *w)
+        self._bound = list(worlds)
 
-    def bind(self, i: int, w: StepArrays) -> None:
-        """World ``i``'s arrays are ``w`` from now on (the list is written only when they changed:
-        a reset, or a backbone setting changed)."""
-        if w is not self._bound[i]:
-            set_world(self.list, i, w)
+    def bind(self, i: int, w: World) -> None:
+        """World ``i`` is ``w`` from now on (the list is written only when one of its parts
+        changed: a reset, or a backbone setting changed)."""
+        old = self._bound[i]
+        if w[0] is not old[0] or w[1] is not old[1] or w[2] is not old[2]:
+            set_world(self.list, i, *w)
             self._bound[i] = w
 
 
 @njit(cache=True)
-def world_list(first):  # pragma: no cover - compiled
-    """A typed list holding the :class:`StepArrays` ``first`` (made in a cached kernel, so that
-    numba compiles the list's operations for this item type once, not in every process)."""
+def world_list(w, fault_rng, noise_rng):  # pragma: no cover - compiled
+    """A typed list holding the world ``(w, fault_rng, noise_rng)`` (:class:`Worlds`; made in a
+    cached kernel, so that numba compiles the list's operations for this item type once, not in
+    every process)."""
     worlds = List()
-    worlds.append(first)
+    worlds.append((w, fault_rng, noise_rng))
     return worlds
 
 
 @njit(cache=True)
-def append_world(worlds, w):  # pragma: no cover - compiled
-    """Append ``w`` to the typed list ``worlds`` (:func:`world_list`)."""
-    worlds.append(w)
+def append_world(worlds, w, fault_rng, noise_rng):  # pragma: no cover - compiled
+    """Append the world ``(w, fault_rng, noise_rng)`` to the typed list ``worlds`` (:func:`world_list`)."""
+    worlds.append((w, fault_rng, noise_rng))
 
 
 @njit(cache=True)
-def set_world(worlds, i, w):  # pragma: no cover - compiled
-    """``worlds[i] = w`` in the typed list ``worlds`` (:func:`world_list`)."""
-    worlds[i] = w
+def set_world(worlds, i, w, fault_rng, noise_rng):  # pragma: no cover - compiled
+    """``worlds[i] = (w, fault_rng, noise_rng)`` in the typed list ``worlds`` (:func:`world_list`)."""
+    worlds[i] = (w, fault_rng, noise_rng)
 
 
 @njit(cache=True, nogil=True)
@@ -211,27 +221,30 @@ def env_step_worlds(mj_step, worlds, actions, ids, status):  # pragma: no cover 
     """:func:`env_step` of the worlds ``ids`` (int64) of the typed list ``worlds`` with their rows
     of ``actions`` ((N, n_a), finite: checked by the caller), their statuses into ``status`` (N,)."""
     for i in ids:
-        status[i] = env_step(mj_step, worlds[i], actions[i])
+        w, fault_rng, noise_rng = worlds[i]
+        status[i] = env_step(mj_step, w, fault_rng, noise_rng, actions[i])
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def env_step(mj_step, w, a):  # pragma: no cover - compiled
-    """One env step of the world ``w`` (:class:`StepArrays`) with the finite action ``a``; returns
+def env_step(mj_step, w, fault_rng, noise_rng, a):  # pragma: no cover - compiled
+    """One env step of the world ``w`` (:class:`StepArrays`) with the finite action ``a``, the
+    fault chain's numbers drawn from ``fault_rng`` (the backbone's generator) and the observation
+    noise from ``noise_rng``; returns
     :data:`OK` or :data:`TICK_FAILED`. The per-tick parts take ``w``'s arrays, not ``w``: numba
     counts a reference on each of its arrays where a function takes it (~1.5 us a call, measured)."""
     set_points(a, w.prev_action, w.action, w.alpha, w.filtered, w.act_idx, w.rate_step, w.integral_step,
                w.integral_command, w.qpos, w.qpos_act, w.q_nom_act, w.offset, w.action_scale, w.q_des, w.q_nom,
                w.kp, w.kpq, w.ctrl, w.tau_gc)
     for k in range(w.ticks):
-        if k and not tick(w.bb_head, w.bb_args, w.normals_ticks[k - 1], w.uniforms_ticks[k - 1], w.out, w.qpos,
-                          w.clock, w.kpq, w.tau_gc, w.ctrl):
+        if k and not tick(w.bb_head, w.bb_args, fault_rng, w.out, w.qpos, w.clock, w.kpq, w.tau_gc, w.ctrl):
             return TICK_FAILED
         physics_steps(mj_step, w.mj, w.substeps, w.clock, w.event_steps, w.dist_bodies, w.event_force,
                       w.event_load, w.event_push, w.xfrc_applied, w.load_now, w.push_now)
     count_step(w.clock, w.warnings, w.divergence_ids)
-    if not tick(w.bb_head, w.bb_args, w.normals_ticks[w.ticks - 1], w.uniforms_ticks[w.ticks - 1], w.out, w.qpos,
-                w.clock, w.kpq, w.tau_gc, w.ctrl):
+    if not tick(w.bb_head, w.bb_args, fault_rng, w.out, w.qpos, w.clock, w.kpq, w.tau_gc, w.ctrl):
         return TICK_FAILED
+    for i in range(w.noise.shape[0]):            # the observation noise (the uncompiled step's _draw_noise)
+        w.noise[i] = noise_rng.standard_normal()
     end_step(w)
     return OK
 
@@ -286,19 +299,16 @@ def set_points(a, prev_action, action, alpha, filtered, act_idx, rate_step, inte
 
 
 @njit(cache=True, error_model="numpy", nogil=True, inline="always")
-def tick(head, args, normals, uniforms, out, qpos, clock, kpq, tau_gc, ctrl):  # pragma: no cover - compiled
-    """One backbone tick (:func:`controller.update_kernel` of ``head``, ``args``: the world's
-    ``bb_head``, ``bb_args``) with the tick's random numbers ``normals``, ``uniforms`` (a row of
-    ``normals_ticks``, ``uniforms_ticks``), its ``tau_gc`` held in ``ctrl = kpq + tau_gc``
-    (N·m), the supported mass into ``out``. A tick whose estimate is not finite keeps the last
+def tick(head, args, rng, out, qpos, clock, kpq, tau_gc, ctrl):  # pragma: no cover - compiled
+    """One backbone tick (:func:`controller.update_kernel` of ``head``, ``args``, ``rng``: the
+    world's ``bb_head``, ``bb_args`` and backbone generator; it draws the tick's random numbers), its ``tau_gc`` held in
+    ``ctrl = kpq + tau_gc`` (N·m), the supported mass into ``out`` and the backbone's
+    ``args.supported``. A tick whose estimate is not finite keeps the last
     ``tau_gc``: on a diverged state (non-finite ``qpos``, or a divergence already seen in
     ``clock``) it marks the episode diverged; on a finite one it returns False (the env raises)."""
-    if args.normals.shape[0]:
-        args.normals[:] = normals
-    if args.uniforms.shape[0]:
-        args.uniforms[:] = uniforms
-    M = update_kernel(head, args)                  # controller.TickSettings, TickArrays
+    M = update_kernel(head, args, rng)             # controller.TickSettings, TickArrays, Generator
     out[SUPPORTED] = M
+    args.supported[0] = M
     if not math.isfinite(M):
         finite = True
         for v in qpos:

@@ -229,19 +229,17 @@ class HumanoidBalanceVectorEnv(VectorEnv):
             np.logical_or(self._terminations, self._truncations, out=self._autoreset)
 
     def _step_compiled(self, a: np.ndarray, ids: np.ndarray, world_infos: bool) -> None:
-        """One compiled env step of the worlds ``ids``: each world's random numbers drawn and its
-        arrays checked current (Python, per world), then ``step_kernel.env_step_worlds`` over
+        """One compiled env step of the worlds ``ids``: each world's arrays checked current
+        (Python, per world: identity checks), then ``step_kernel.env_step_worlds`` over
         contiguous shares of ``ids``, one call per thread with the GIL released; the rewards and
         ends read from the batch rows (the observations are there already), and with
         ``world_infos`` each world's info dict."""
         if not len(ids):
             return
         if self._worlds is None:
-            self._worlds = sk.Worlds([env.step_arrays() for env in self.envs])
+            self._worlds = sk.Worlds([env.step_world() for env in self.envs])
         for i in ids:
-            env = self.envs[i]
-            self._worlds.bind(i, env.step_arrays())
-            env.draw_step()
+            self._worlds.bind(i, self.envs[i].step_world())
         shares = [share for share in np.array_split(ids.astype(np.int64), min(self.num_threads, len(ids))) if len(share)]
         worlds, status = self._worlds.list, self._status
 
@@ -256,8 +254,6 @@ class HumanoidBalanceVectorEnv(VectorEnv):
             for h in helpers:
                 h.result()
         out = self._batch["out"]
-        for i in ids:
-            self.envs[i].backbone.supported_mass = out[i, sk.SUPPORTED]
         failed = ids[status[ids] != sk.OK]
         if len(failed):
             raise ValueError(f"world {failed[0]}: {NOT_FINITE}")
