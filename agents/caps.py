@@ -6,16 +6,27 @@ before SB3 clips it to the action box; in the policy's action units):
 
 - temporal, weight ``lambda_T``: ``mean ||mu(s_t) - mu(s_{t+1})||^2`` over pairs of consecutive
   rollout observations of the same env inside one episode;
-- spatial, weight ``lambda_S``: ``mean ||mu(s) - mu(s~)||^2``, ``s~ = s + N(0, sigma_S^2 I)``.
+- spatial, weight ``lambda_S``: ``mean ||mu(s) - mu(s~)||^2``, ``s~ = s + N(0, sigma_S^2 I)``;
+
+and two more, not CAPS's, on the same mean: the residual's own size, weight ``lambda_M``
+(``residual_magnitude``): ``mean ||mu(s)||^2``, and its bias, weight ``lambda_B``
+(``residual_bias``): ``||mean mu(s)||^2``, the square of the minibatch's mean action (a constant
+offset pays it in full; a response whose sign follows the state mostly averages out). A residual
+that the env cancels in steady state (HumanoidBalance's integral posture law,
+``posture_integral``, drives the joints back to ``q_nom`` whatever constant offset the policy
+holds) has a null direction that no reward term pins: a trained policy holds an arbitrary
+constant offset there (0.15-0.17 action units RMS under calm suites, issue 19), which costs
+posture error while the law takes it out after every reset and change. These terms price that
+drift; both are zero for the zero residual.
 
 ``||.||^2`` sums over the action's dimensions; the means run over a minibatch's samples. The paper
 writes the distances unsquared; squared, each term is smooth at zero. The observations are the ones
 the policy sees, as stored in the rollout buffer: with VecNormalize, ``s`` and ``sigma_S`` are in
 normalised units (running std 1).
 
-:class:`CapsPPO` mirrors ``stable_baselines3.PPO.train`` of SB3 2.9.2
-(``stable_baselines3/ppo/ppo.py``); the lines it adds are marked ``# CAPS``. With both weights zero
-its update is PPO's, bit for bit (``tests/test_caps.py``). Box observations and Box actions only.
+Squared action units all four. :class:`CapsPPO` mirrors ``stable_baselines3.PPO.train`` of SB3 2.9.2
+(``stable_baselines3/ppo/ppo.py``); the lines it adds are marked ``# CAPS``. With every weight
+zero its update is PPO's, bit for bit (``tests/test_caps.py``). Box observations and Box actions only.
 """
 
 from __future__ import annotations
@@ -89,35 +100,40 @@ def action_mean(policy: ActorCriticPolicy, obs: th.Tensor) -> th.Tensor:
 
 
 def caps_terms(policy: ActorCriticPolicy, obs: th.Tensor, has_next: th.Tensor, next_obs: th.Tensor,
-               sigma: float) -> tuple[th.Tensor, th.Tensor | None]:
-    """The unweighted CAPS terms of a minibatch, differentiable in the policy's parameters.
+               sigma: float) -> tuple[th.Tensor, th.Tensor | None, th.Tensor, th.Tensor]:
+    """The unweighted terms of a minibatch (module docstring), differentiable in the policy's parameters.
 
     ``obs``: ``(B, *obs_shape)``; ``has_next``: ``(M,)`` rows of ``obs`` with a successor
     ``next_obs`` ``(M, *obs_shape)``; ``sigma``: ``sigma_S`` in observation units. Returns the
-    temporal term (0 when ``M == 0``) and the spatial term (None when ``sigma == 0``), each a
-    scalar in squared action units. One forward pass over all the observations involved.
+    temporal term (0 when ``M == 0``), the spatial term (None when ``sigma == 0``), the
+    magnitude term ``mean ||mu(s)||^2`` and the bias term ``||mean mu(s)||^2`` (over ``obs``),
+    each a scalar in squared action units. One forward pass over all the observations involved.
     """
     perturbed = [obs + sigma * th.randn_like(obs)] if sigma > 0 else []
     mu = action_mean(policy, th.cat([obs, next_obs, *perturbed]))
     mu_s, mu_next, mu_perturbed = th.split(mu, [len(obs), len(next_obs), len(mu) - len(obs) - len(next_obs)])
     temporal = (mu_s[has_next] - mu_next).square().sum(dim=1).mean() if len(has_next) else mu.new_zeros(())
     spatial = (mu_s - mu_perturbed).square().sum(dim=1).mean() if sigma > 0 else None
-    return temporal, spatial
+    return temporal, spatial, mu_s.square().sum(dim=1).mean(), mu_s.mean(dim=0).square().sum()
 
 
 class CapsPPO(PPO):
     """``stable_baselines3.PPO`` with the CAPS terms added to its loss (module docstring).
 
-    ``caps_temporal`` (``lambda_T``) and ``caps_spatial`` (``lambda_S``) weight the terms, ``caps_sigma``
-    is ``sigma_S`` (observation units, as the policy sees them); all >= 0, and ``caps_spatial > 0``
+    ``caps_temporal`` (``lambda_T``), ``caps_spatial`` (``lambda_S``), ``residual_magnitude``
+    (``lambda_M``) and ``residual_bias`` (``lambda_B``) weight the terms, ``caps_sigma`` is
+    ``sigma_S`` (observation units, as the policy sees them); all >= 0, and ``caps_spatial > 0``
     needs ``caps_sigma > 0``. Logged each update, unweighted, averaged over its minibatches:
-    ``train/caps_temporal`` and, when ``caps_sigma > 0``, ``train/caps_spatial``. The other
-    arguments are PPO's; the rollout buffer is a :class:`CapsRolloutBuffer`.
+    ``train/caps_temporal``, ``train/residual_magnitude``, ``train/residual_bias`` and, when
+    ``caps_sigma > 0``, ``train/caps_spatial``. The other arguments are PPO's; the rollout
+    buffer is a :class:`CapsRolloutBuffer`.
     """
 
     def __init__(self, policy: str | type[ActorCriticPolicy], env: Any, caps_temporal: float = 0.0,
-                 caps_spatial: float = 0.0, caps_sigma: float = 0.0, **kwargs: Any):
-        for name, value in (("caps_temporal", caps_temporal), ("caps_spatial", caps_spatial), ("caps_sigma", caps_sigma)):
+                 caps_spatial: float = 0.0, caps_sigma: float = 0.0, residual_magnitude: float = 0.0,
+                 residual_bias: float = 0.0, **kwargs: Any):
+        for name, value in (("caps_temporal", caps_temporal), ("caps_spatial", caps_spatial), ("caps_sigma", caps_sigma),
+                            ("residual_magnitude", residual_magnitude), ("residual_bias", residual_bias)):
             if not (np.isfinite(value) and value >= 0):
                 raise ValueError(f"CapsPPO: {name} must be finite and >= 0, got {value}")
         if caps_spatial > 0 and caps_sigma == 0:
@@ -125,6 +141,7 @@ class CapsPPO(PPO):
         if kwargs.get("rollout_buffer_class") not in (None, CapsRolloutBuffer):
             raise ValueError("CapsPPO: rollout_buffer_class must be CapsRolloutBuffer (its samples carry the successors)")
         self.caps_temporal, self.caps_spatial, self.caps_sigma = caps_temporal, caps_spatial, caps_sigma
+        self.residual_magnitude, self.residual_bias = residual_magnitude, residual_bias
         super().__init__(policy, env, **{**kwargs, "rollout_buffer_class": CapsRolloutBuffer})
 
     def _setup_model(self) -> None:
@@ -142,14 +159,21 @@ class CapsPPO(PPO):
         return [*super()._excluded_save_params(), "rollout_buffer_class"]
 
     def _add_caps(self, loss: th.Tensor, rollout_data: CapsRolloutSamples, caps_temporal: list[float],
-                  caps_spatial: list[float]) -> th.Tensor:
-        """The CAPS lines of :meth:`train`: ``loss`` plus the weighted CAPS terms of a minibatch (their unweighted
-        values appended to ``caps_temporal`` and ``caps_spatial``)."""
-        temporal, spatial = caps_terms(self.policy, rollout_data.observations, rollout_data.has_next,  # CAPS
-                                       rollout_data.next_observations, self.caps_sigma)
+                  caps_spatial: list[float], magnitude: list[float], bias: list[float]) -> th.Tensor:
+        """The CAPS lines of :meth:`train`: ``loss`` plus the weighted terms of a minibatch (their unweighted
+        values appended to ``caps_temporal``, ``caps_spatial``, ``magnitude`` and ``bias``)."""
+        temporal, spatial, size, offset = caps_terms(self.policy, rollout_data.observations,  # CAPS
+                                                     rollout_data.has_next, rollout_data.next_observations,
+                                                     self.caps_sigma)
         caps_temporal.append(temporal.item())  # CAPS
+        magnitude.append(size.item())  # CAPS
+        bias.append(offset.item())  # CAPS
         if self.caps_temporal > 0:  # CAPS
             loss = loss + self.caps_temporal * temporal  # CAPS
+        if self.residual_magnitude > 0:  # CAPS
+            loss = loss + self.residual_magnitude * size  # CAPS
+        if self.residual_bias > 0:  # CAPS
+            loss = loss + self.residual_bias * offset  # CAPS
         if spatial is not None:  # CAPS
             caps_spatial.append(spatial.item())  # CAPS
             if self.caps_spatial > 0:  # CAPS
@@ -171,7 +195,7 @@ class CapsPPO(PPO):
         entropy_losses = []
         pg_losses, value_losses = [], []
         clip_fractions = []
-        caps_temporal, caps_spatial = [], []  # CAPS
+        caps_temporal, caps_spatial, magnitude, bias = [], [], [], []  # CAPS
 
         continue_training = True
         # train for n_epochs epochs
@@ -226,7 +250,7 @@ class CapsPPO(PPO):
 
                 loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
 
-                loss = self._add_caps(loss, rollout_data, caps_temporal, caps_spatial)  # CAPS
+                loss = self._add_caps(loss, rollout_data, caps_temporal, caps_spatial, magnitude, bias)  # CAPS
 
                 # Calculate approximate form of reverse KL Divergence for early stopping
                 # see issue #417: https://github.com/DLR-RM/stable-baselines3/issues/417
@@ -265,6 +289,8 @@ class CapsPPO(PPO):
         self.logger.record("train/loss", loss.item())
         self.logger.record("train/explained_variance", explained_var)
         self.logger.record("train/caps_temporal", np.mean(caps_temporal))  # CAPS
+        self.logger.record("train/residual_magnitude", np.mean(magnitude))  # CAPS
+        self.logger.record("train/residual_bias", np.mean(bias))  # CAPS
         if caps_spatial:  # CAPS
             self.logger.record("train/caps_spatial", np.mean(caps_spatial))  # CAPS
         if hasattr(self.policy, "log_std"):

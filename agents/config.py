@@ -154,6 +154,7 @@ RANGES: dict[str, tuple[Callable[[float], bool], str]] = {
     "ent_coef": _NON_NEGATIVE, "vf_coef": _NON_NEGATIVE,
     "normalize.clip_obs": _POSITIVE, "normalize.clip_reward": _POSITIVE,
     "caps_temporal": _NON_NEGATIVE, "caps_spatial": _NON_NEGATIVE, "caps_sigma": _NON_NEGATIVE,
+    "residual_magnitude": _NON_NEGATIVE, "residual_bias": _NON_NEGATIVE,
 }
 """Allowed range of each numeric field (by :meth:`TrainConfig.scalar_fields` name): a predicate and
 its wording for the error. A number outside this table only has to be finite."""
@@ -200,6 +201,13 @@ class TrainConfig:
     caps_sigma: float = 0.0
     """CAPS spatial noise ``sigma_S``, in the units of the observation the policy sees (with
     ``normalize.norm_obs``: running std 1)."""
+    residual_magnitude: float = 0.0
+    """Weight ``lambda_M`` of the residual's size (PPO only; 0: off): adds ``lambda_M * mean
+    ||mu(s)||^2`` to the policy loss (:mod:`agents.caps`: the constant offset that an env's
+    integral posture law cancels is otherwise unpriced)."""
+    residual_bias: float = 0.0
+    """Weight ``lambda_B`` of the residual's bias (PPO only; 0: off): adds ``lambda_B * ||mean
+    mu(s)||^2``, the square of each minibatch's mean action, to the policy loss (:mod:`agents.caps`)."""
 
     # ---- construction -------------------------------------------------------------------------
     @classmethod
@@ -255,7 +263,8 @@ class TrainConfig:
     def scalar_fields(self) -> dict[str, Any]:
         """The run-level numbers, the hyperparameters and the ``normalize.*`` settings, by field name."""
         fields: dict[str, Any] = {"n_envs": self.n_envs, "n_timesteps": self.n_timesteps, "caps_temporal": self.caps_temporal,
-                                  "caps_spatial": self.caps_spatial, "caps_sigma": self.caps_sigma}
+                                  "caps_spatial": self.caps_spatial, "caps_sigma": self.caps_sigma,
+                                  "residual_magnitude": self.residual_magnitude, "residual_bias": self.residual_bias}
         fields.update(dataclasses.asdict(self.hyperparams))
         if self.normalize is not None:
             fields.update({f"normalize.{k}": v for k, v in dataclasses.asdict(self.normalize).items()})
@@ -278,10 +287,14 @@ class TrainConfig:
         return kwargs
 
     def caps_kwargs(self) -> dict[str, float]:
-        """``CapsPPO``'s CAPS arguments (:mod:`agents.caps`) when either CAPS weight is > 0, else ``{}``."""
-        if self.caps_temporal == 0 and self.caps_spatial == 0:
+        """``CapsPPO``'s arguments (:mod:`agents.caps`) when a CAPS weight, ``residual_magnitude`` or
+        ``residual_bias`` is > 0, else ``{}`` (the last two in it only when > 0)."""
+        residual = {k: v for k, v in (("residual_magnitude", self.residual_magnitude),
+                                      ("residual_bias", self.residual_bias)) if v > 0}
+        if self.caps_temporal == 0 and self.caps_spatial == 0 and not residual:
             return {}
-        return {"caps_temporal": self.caps_temporal, "caps_spatial": self.caps_spatial, "caps_sigma": self.caps_sigma}
+        return {"caps_temporal": self.caps_temporal, "caps_spatial": self.caps_spatial, "caps_sigma": self.caps_sigma,
+                **residual}
 
     def to_entry(self) -> dict[str, Any]:
         """The flat YAML entry this config was (or could have been) read from."""
@@ -295,7 +308,7 @@ class TrainConfig:
         }
         if self.zero_init_head:                    # written only when set: older run files stay as they were
             entry["zero_init_head"] = True
-        for name in ("caps_temporal", "caps_spatial", "caps_sigma"):  # the same: written only when set
+        for name in ("caps_temporal", "caps_spatial", "caps_sigma", "residual_magnitude", "residual_bias"):  # only when set
             if getattr(self, name) != 0:
                 entry[name] = getattr(self, name)
         entry.update(dataclasses.asdict(self.hyperparams))

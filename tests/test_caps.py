@@ -71,7 +71,11 @@ def test_the_terms_are_zero_for_a_constant_policy_and_positive_for_a_chattering_
     obs = torch.cat([a, b] * 16)  # the observation flips every step, and the mean with it
     has_next, nxt = torch.arange(31), obs[1:]
     chattering = policy()
-    temporal, spatial = caps_terms(chattering, obs, has_next, nxt, sigma=0.5)
+    temporal, spatial, size, bias = caps_terms(chattering, obs, has_next, nxt, sigma=0.5)
+    mu = action_mean(chattering, obs)
+    assert size.item() == pytest.approx(mu.square().sum(dim=1).mean().item(), rel=1e-6) and size.item() > 1e-3
+    half = (action_mean(chattering, a) + action_mean(chattering, b)) / 2          # the mean over the batch
+    assert bias.item() == pytest.approx(half.square().sum().item(), rel=1e-5) and bias.item() < size.item()
     jump = (action_mean(chattering, a) - action_mean(chattering, b)).square().sum()
     assert jump.item() > 0.1
     assert temporal.item() == pytest.approx(jump.item(), rel=1e-6) and spatial.item() > 1e-3
@@ -79,14 +83,19 @@ def test_the_terms_are_zero_for_a_constant_policy_and_positive_for_a_chattering_
     with torch.no_grad():
         constant.action_net.weight.zero_()
         constant.action_net.bias.fill_(0.3)
-    temporal, spatial = caps_terms(constant, obs, has_next, nxt, sigma=0.5)
+    temporal, spatial, size, bias = caps_terms(constant, obs, has_next, nxt, sigma=0.5)
     assert (temporal.item(), spatial.item()) == (0.0, 0.0)
+    assert size.item() == pytest.approx(2 * 0.3 ** 2, rel=1e-6)       # a constant residual still has a size,
+    assert bias.item() == pytest.approx(size.item(), rel=1e-6)        # and all of it is bias
     np.testing.assert_allclose(action_mean(constant, obs).detach().numpy(), 0.3)
+    with torch.no_grad():
+        constant.action_net.bias.zero_()
+    assert caps_terms(constant, obs, has_next, nxt, sigma=0.5)[2:] == (0.0, 0.0)   # the zero residual: none
 
 
 def test_no_successor_gives_a_zero_temporal_term_and_no_noise_no_spatial_term():
     obs = torch.ones(4, 3)
-    temporal, spatial = caps_terms(policy(), obs, torch.zeros(0, dtype=torch.long), obs[:0], sigma=0.0)
+    temporal, spatial, _, _ = caps_terms(policy(), obs, torch.zeros(0, dtype=torch.long), obs[:0], sigma=0.0)
     assert temporal.item() == 0.0 and spatial is None
 
 
@@ -97,16 +106,16 @@ def test_a_gradient_step_on_the_terms_lowers_them():
     pi = policy()
     optimiser = torch.optim.SGD(pi.parameters(), lr=1e-3)
 
-    def terms() -> tuple[torch.Tensor, torch.Tensor]:
+    def terms() -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
         torch.manual_seed(7)  # the same spatial noise before and after the step
         return caps_terms(pi, obs, has_next, nxt, sigma=0.3)
 
-    temporal, spatial = terms()
+    before = terms()
     optimiser.zero_grad()
-    (temporal + spatial).backward()
+    sum(before).backward()
     optimiser.step()
-    after_t, after_s = terms()
-    assert after_t.item() < temporal.item() and after_s.item() < spatial.item()
+    after = terms()
+    assert all(x.item() < y.item() for x, y in zip(after, before)), (after, before)
 
 
 def pendulum(n_envs: int = 2) -> DummyVecEnv:
@@ -133,6 +142,10 @@ def test_capsppo_refuses_bad_weights_and_dict_observations():
         CapsPPO("MlpPolicy", pendulum(1), caps_temporal=-0.1)
     with pytest.raises(ValueError, match="caps_spatial > 0 needs caps_sigma > 0"):
         CapsPPO("MlpPolicy", pendulum(1), caps_spatial=0.1)
+    with pytest.raises(ValueError, match="residual_magnitude must be finite and >= 0"):
+        CapsPPO("MlpPolicy", pendulum(1), residual_magnitude=-1.0)
+    with pytest.raises(ValueError, match="residual_bias must be finite and >= 0"):
+        CapsPPO("MlpPolicy", pendulum(1), residual_bias=float("nan"))
 
     class DictObs(gym.Env):
         observation_space = spaces.Dict({"policy": OBS})
@@ -148,19 +161,21 @@ def test_a_short_caps_run_logs_both_terms_and_saves_a_model_ppo_can_load(tmp_pat
     config = tmp_path / "ppo.yml"
     config.write_text("Pendulum-v1:\n  n_envs: 2\n  n_timesteps: 256\n  policy_kwargs: {net_arch: [32, 32]}\n"
                       "  n_steps: 64\n  batch_size: 64\n  n_epochs: 2\n"
-                      "  caps_temporal: 0.5\n  caps_spatial: 0.2\n  caps_sigma: 0.1\n")
+                      "  caps_temporal: 0.5\n  caps_spatial: 0.2\n  caps_sigma: 0.1\n"
+                      "  residual_magnitude: 0.3\n  residual_bias: 0.4\n")
     out = train(Args(algo="ppo", env_id="Pendulum-v1", config=str(config), seed=0, out=str(tmp_path / "run"), vec="dummy",
                      eval_freq=0, final_eval_episodes=0, checkpoint_freq=0, progress_bar=False, verbose=0))
     events = EventAccumulator(str(out / "tb"))
     events.Reload()
-    for tag in ("train/caps_temporal", "train/caps_spatial"):
+    for tag in ("train/caps_temporal", "train/caps_spatial", "train/residual_magnitude", "train/residual_bias"):
         values = [e.value for e in events.Scalars(tag)]
         # 2 rollouts of 128: SB3 writes the first update's records with the second rollout's
         assert len(values) == 1 and np.isfinite(values[0]) and values[0] > 0, (tag, values)
     assert load_train_config(out / "config.yml", "Pendulum-v1", "ppo").caps_kwargs() == {
-        "caps_temporal": 0.5, "caps_spatial": 0.2, "caps_sigma": 0.1}
+        "caps_temporal": 0.5, "caps_spatial": 0.2, "caps_sigma": 0.1, "residual_magnitude": 0.3, "residual_bias": 0.4}
     resumed = load_model(out / "model.zip", "ppo", cls=CapsPPO)  # how --resume loads a checkpoint
-    assert (resumed.caps_temporal, resumed.caps_spatial, resumed.caps_sigma) == (0.5, 0.2, 0.1)
+    assert (resumed.caps_temporal, resumed.caps_spatial, resumed.caps_sigma, resumed.residual_magnitude,
+            resumed.residual_bias) == (0.5, 0.2, 0.1, 0.3, 0.4)
     assert isinstance(resumed.rollout_buffer, CapsRolloutBuffer)
     plain = load_model(out / "model.zip", "ppo")  # how agents.evaluate loads it
     assert type(plain) is PPO and type(plain.rollout_buffer).__name__ == "RolloutBuffer"
@@ -181,6 +196,8 @@ def entry(tmp_path, lines: str, algo: str = "ppo"):
     ("caps_temporal: big", "field 'caps_temporal' must be a finite number, got 'big'"),
     ("caps_temporl: 0.1", "unknown field 'caps_temporl'.*did you mean 'caps_temporal'"),
     ("caps_spatial: 0.1", "field 'caps_sigma' must be > 0 when caps_spatial > 0"),
+    ("residual_magnitude: -0.5", "field 'residual_magnitude' must be >= 0"),
+    ("residual_bias: -1", "field 'residual_bias' must be >= 0"),
 ])
 def test_a_bad_caps_field_is_an_error_naming_it(tmp_path, line, message):
     with pytest.raises(ValueError, match=message):
@@ -190,6 +207,8 @@ def test_a_bad_caps_field_is_an_error_naming_it(tmp_path, line, message):
 def test_caps_with_sac_is_an_error_naming_the_field(tmp_path):
     with pytest.raises(ValueError, match="field 'caps_temporal' \\(CAPS\\) applies to ppo only, not sac"):
         entry(tmp_path, "  caps_temporal: 0.1\n", algo="sac")
+    with pytest.raises(ValueError, match="field 'residual_bias' \\(CAPS\\) applies to ppo only, not sac"):
+        entry(tmp_path, "  residual_bias: 0.1\n", algo="sac")
 
 
 def test_caps_is_off_in_the_shipped_entries_and_the_commented_example_loads(tmp_path):

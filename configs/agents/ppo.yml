@@ -1,11 +1,11 @@
 # PPO hyperparameters, rl-baselines3-zoo style: one entry per Gymnasium env id.
 # Run-level fields (agents.config.TrainConfig): n_envs, n_timesteps, policy, normalize, zero_init_head,
-# caps_temporal, caps_spatial, caps_sigma, policy_kwargs, env_kwargs; every other field is a
+# caps_temporal, caps_spatial, caps_sigma, residual_magnitude, policy_kwargs, env_kwargs; every other field is a
 # stable_baselines3.PPO argument (agents.config.PPOHyperparams). Unknown fields are an error.
 # Written to the zoo's conventions too, so that rl-baselines3-zoo reads this file as it is
 # (python -m rl_zoo3.train --algo ppo --env propgc_env/HumanoidBalance-v4 --gym-packages propgc_env
 # -conf configs/agents/ppo.yml): floats with a dot (3.0e-4; YAML 1.1 reads 3e-4 as a string),
-# policy_kwargs as the zoo's Python string, no field the zoo does not know (zero_init_head and caps_*
+# policy_kwargs as the zoo's Python string, no field the zoo does not know (zero_init_head, caps_* and residual_magnitude
 # go through agents.train --overrides).
 #   python -m agents.train --algo ppo --env-id propgc_env/HumanoidBalance-v4
 
@@ -43,6 +43,8 @@ propgc_env/HumanoidBalance-v4:
   # caps_temporal: 0.1           # lambda_T x mean ||mu(s_t) - mu(s_t+1)||^2, summed over the action dims
   # caps_spatial: 0.1            # lambda_S x mean ||mu(s) - mu(s + N(0, caps_sigma^2))||^2
   # caps_sigma: 0.05             # sigma_S in VecNormalize's units: 0.05 of each observation's running std
+  # residual_magnitude: 0.1     # lambda_M x mean ||mu(s)||^2: the residual's size (an offset the
+  #                              # integral posture law cancels is otherwise unpriced)
 
 # v3: v2 with the blend's direct band (issue 16).
 propgc_env/HumanoidBalance-v3:
