@@ -370,10 +370,10 @@ class Backbone:
     def kernel_args(self, data: mujoco.MjData) -> tuple[TickSettings, TickArrays]:
         """``(head, args)``: :func:`update_kernel`'s arguments for ``data`` (an ``MjData`` of this
         backbone's robot, checked), so that ``update_kernel(head, args, backbone.rng)`` is one
-        compiled tick of :meth:`update`, its random numbers
-        drawn inside from :attr:`rng` (a compiled env step calls it so:
-        :mod:`propgc_env.envs.step_kernel`). ``head`` holds the settings read now (estimator, blend
-        weight, ``mass_scale``, limits, band coefficients) and the contact and band-hold buffers;
+        compiled tick of :meth:`update`, its random numbers drawn inside from :attr:`rng` (a
+        compiled env step calls it so: :mod:`propgc_env.envs.step_kernel`). ``head`` holds the
+        settings read now (estimator, blend weight, ``mass_scale``, limits, band coefficients) and
+        the contact and band-hold buffers;
         ``args`` the arrays bound to ``data`` and to the current fault chain (rebound when either
         changes). Both are the same objects from call to call until a setting, the fault chain or
         ``data`` changes (a compiled step compares them by identity). Only for the compiled
