@@ -323,3 +323,42 @@ def test_posture_integral_reference_is_checked_naming_it(kwargs):
     from propgc_env.envs.config import EnvConfig
     with pytest.raises(ValueError, match="posture_integral_reference"):
         EnvConfig(**kwargs)
+
+
+def test_a_bumpless_law_start_keeps_a_constant_action_off_the_joints_in_every_episode():
+    """``posture_integral_start="action"``: the law's offsets start at ``-action_scale a_0``, so that
+    under a constant action ``q_des = q_nom + offset + action_scale a`` is the zero action's at every
+    step (no clipping binds) and the robot moves exactly as under the zero action, episode after
+    episode; with the "zero" start the same action moves it."""
+    n_steps, bias = 60, 0.3
+
+    def run(a_value, **kw):
+        env = hb.HumanoidBalanceEnv(scenario={}, reset_noise_scale=0.0, posture_integral=2.5, **kw)
+        q = []
+        for seed in (0, 1):
+            env.reset(seed=seed)
+            a = np.full(env.action_space.shape[0], a_value)
+            for _ in range(n_steps):
+                _, _, term, _, _ = env.step(a)
+                assert not term
+                q.append(env.data.qpos.copy())
+        return env, np.array(q)
+
+    env, zero = run(0.0)
+    _, bumpless = run(bias, posture_integral_start="action")
+    _, plain = run(bias)
+    act = env._const.qpos_act
+    np.testing.assert_allclose(bumpless, zero, rtol=0.0, atol=1e-9)
+    assert np.abs(plain[:, act] - zero[:, act]).max() > 0.01      # the "zero" start lets the offset act
+
+
+@pytest.mark.parametrize("kwargs", [
+    dict(posture_integral=2.5, posture_integral_start="first"),
+    dict(posture_integral_start="action"),
+    dict(posture_integral=2.5, set_point_rate=0.5, posture_integral_start="action"),
+    dict(posture_integral=2.5, posture_integral_reference="command", posture_integral_start="action"),
+])
+def test_posture_integral_start_is_checked_naming_it(kwargs):
+    from propgc_env.envs.config import EnvConfig
+    with pytest.raises(ValueError, match="posture_integral_start"):
+        EnvConfig(**kwargs)

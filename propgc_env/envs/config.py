@@ -61,6 +61,16 @@ takes out the joints' yield under a load while a lean the policy holds stays (is
 heavy loads one no-law policy held the COM 45 mm behind the support centre where the "nominal"
 law's held 25 mm; README, "Why the law raises hard's falls")."""
 
+POSTURE_STARTS = ("zero", "action")
+"""``posture_integral_start`` values: where the integral law's offsets start each episode. "zero"
+(the default): at zero, so that a policy's constant offset ``action_scale * a`` acts from the first
+step and the law takes it out at its own rate ``posture_integral`` (time constant ``1 / k``): a
+start-up transient of the offset's size. "action": at ``-action_scale * a_0``, the first step's
+action, so that the first set points are the zero action's and the law integrates from there (a
+bumpless start, as an integrator is initialised when a controller is switched in): a constant
+offset of the policy's never reaches the joints (issue 19: that transient was most of the calm
+suites' posture error, docs/selection/validation/)."""
+
 
 
 @dataclass(frozen=True)
@@ -82,6 +92,7 @@ class EnvConfig:
     set_point_rate: float | None = None
     posture_integral: float | None = None
     posture_integral_reference: str = "nominal"
+    posture_integral_start: str = "zero"
     action_groups: tuple[str, ...] = ("legs", "torso")
     compliant_groups: tuple[str, ...] | None = None
     gain_rule: str = "dynamics"
@@ -147,6 +158,17 @@ class EnvConfig:
                              "(the commanded posture is q_nom + action_scale * a, which a rate action does not "
                              f"have), got posture_integral={self.posture_integral}, "
                              f"set_point_rate={self.set_point_rate}")
+        if self.posture_integral_start not in POSTURE_STARTS:
+            raise ValueError(f"posture_integral_start must be one of {POSTURE_STARTS}, "
+                             f"got {self.posture_integral_start!r}")
+        if self.posture_integral_start == "action" and (self.posture_integral is None
+                                                        or self.set_point_rate is not None
+                                                        or self.posture_integral_reference != "nominal"):
+            raise ValueError("posture_integral_start='action' needs posture_integral, no set_point_rate (a rate "
+                             "action starts from zero offsets already) and posture_integral_reference='nominal' "
+                             "(the 'command' law keeps the policy's offset, which this start would take out), got "
+                             f"posture_integral={self.posture_integral}, set_point_rate={self.set_point_rate}, "
+                             f"posture_integral_reference={self.posture_integral_reference!r}")
         if not self.action_groups:
             raise ValueError("action_groups must name at least one joint group, got ()")
         if self.gain_rule not in GAIN_RULES:

@@ -83,6 +83,7 @@ class ModelConstants:
     rate_step: float = 0.0                  # set_point_rate * dt, rad per unit action and step
     integral_step: float = 0.0              # posture_integral * dt, offset per rad of error and step
     integral_command: bool = False          # the law's reference is the commanded posture (else q_nom)
+    integral_start: bool = False            # the law's offsets start at minus the first action's (else 0)
 
 
 @dataclass(eq=False, slots=True)
@@ -305,6 +306,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `set_point_rate` | **float / None** | `None` | rad/s per unit action, `0 < r <= 100`: the action is the set points' *rate*: each step the action joints' offsets from the nominal posture move by `set_point_rate * dt * a` (after the action filter, if any), clipped to ±`action_scale`, so that a zero action holds the offsets (observed: `set_point`); None: the action is the offset itself (`action_scale * a`) |
     | `posture_integral` | **float / None** | `None` | 1/s, `0 < k <= policy_hz`: an integral posture law built into the action, the residual's starting point (issue 19): each step the integrated offsets move by `-posture_integral * dt * (q - q_nom)` on the action joints (the true joint angles before the step, rad; with `set_point_rate`, besides the action's rate), clipped to ±`action_scale` (observed: `set_point`). Without `set_point_rate` the action's offset `action_scale * a` adds to them, so that any constant error, a load's or the policy's own bias, is taken out with a time constant of `1 / k` s; None: no law |
     | `posture_integral_reference` | **str** | `"nominal"` | the posture `posture_integral` drives the action joints to: `"nominal"`, `q_nom` (any constant offset is taken out, the policy's own included); `"command"`, the commanded `q_nom + action_scale * a` (the law's error is `q - q_nom - action_scale * a`: it takes out the joints' yield under a load and keeps a lean the policy holds); `"command"` needs `posture_integral` and no `set_point_rate` |
+    | `posture_integral_start` | **str** | `"zero"` | where `posture_integral`'s offsets start each episode: `"zero"`; `"action"`, at `-action_scale * a_0` (the first step's action after the filter), so that the first set points are the zero action's and a constant offset of the policy's never reaches the joints (a bumpless start; `config.POSTURE_STARTS`); `"action"` needs `posture_integral`, no `set_point_rate` and the `"nominal"` reference |
     | `action_groups` | **tuple[str]** | `("legs", "torso")` | joint groups the policy drives (add `"arms"` for the arms); a bare string is an error |
     | `compliant_groups` | **tuple[str] / None** | `None` | groups under impedance (None: the action groups); the others keep the stiff gains |
     | `gain_rule` | **str** | v4-v1: `"dynamics"`; v0: `"ratios"` | compliant gains from the robot's dynamics, or `"ratios"` of its stiff gains (see Gains) |
@@ -381,6 +383,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         set_point_rate: float | None = None,
         posture_integral: float | None = None,
         posture_integral_reference: str = "nominal",
+        posture_integral_start: str = "zero",
         action_groups: tuple[str, ...] = ("legs", "torso"),
         compliant_groups: tuple[str, ...] | None = None,
         gain_rule: str = "dynamics",
@@ -563,6 +566,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         c.rate_step = 0.0 if rate is None else rate * self.dt        # rad per unit action and env step
         c.integral_step = 0.0 if k_i is None else k_i * self.dt      # rad of offset per rad of error and step
         c.integral_command = self.config.posture_integral_reference == "command"
+        c.integral_start = self.config.posture_integral_start == "action"
         self._closed = False
         ep = self._ep                             # reset sets the rest (episode None: not reset yet)
         ep.noise_rng = np.random.default_rng(0)
@@ -855,7 +859,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             self._const.inv_limit, self._const.noise_std, self._buf.noise, self._buf.obs,
             s["filtered_action"].start if "filtered_action" in s else -1, priv,
             self._const.priv_slices["load_mass"].start, self._const.priv_slices["push_force"].start, LOAD_SCALE, PUSH_SCALE,
-            self._buf.tau_imp, self._const.rate_step, self._const.integral_step, self._const.integral_command, self._ep.offset, s["set_point"].start if "set_point" in s else -1,
+            self._buf.tau_imp, self._const.rate_step, self._const.integral_step, self._const.integral_command, self._const.integral_start, self._ep.offset, s["set_point"].start if "set_point" in s else -1,
             idx.gear, bb.contacts.state, bb.implausible, self._buf.rows["tau_gc"],
             self._buf.rows["tau_motor"], self._buf.rows["in_contact"], self._buf.rows["implausible"])
 

@@ -156,6 +156,7 @@ class StepArrays(NamedTuple):
     rate_step: float            # rad per unit action per env step (0: the action is the offset itself)
     integral_step: float        # posture_integral * dt: offset per rad of action-joint error and step (0: none)
     integral_command: bool      # the law's error is q - (q_nom + action_scale * filtered) (else q - q_nom)
+    integral_start: bool        # the offsets start at -action_scale * the first step's filtered action (else 0)
     offset: np.ndarray          # (n_a,) the integrated set-point offsets, rad
     set_point_at: int           # where offset / action_scale sits in obs (-1: not observed)
     gear: np.ndarray            # (n,) the motors' gears (tau = gear * actuator force)
@@ -232,9 +233,7 @@ def env_step(mj_step, w, fault_rng, noise_rng, a):  # pragma: no cover - compile
     noise from ``noise_rng``; returns
     :data:`OK` or :data:`TICK_FAILED`. The per-tick parts take ``w``'s arrays, not ``w``: numba
     counts a reference on each of its arrays where a function takes it (~1.5 us a call, measured)."""
-    set_points(a, w.prev_action, w.action, w.alpha, w.filtered, w.act_idx, w.rate_step, w.integral_step,
-               w.integral_command, w.qpos, w.qpos_act, w.q_nom_act, w.offset, w.action_scale, w.q_des, w.q_nom,
-               w.kp, w.kpq, w.ctrl, w.tau_gc)
+    command(w, a)
     for k in range(w.ticks):
         if k and not tick(w.bb_head, w.bb_args, fault_rng, w.out, w.qpos, w.clock, w.kpq, w.tau_gc, w.ctrl):
             return TICK_FAILED
@@ -253,13 +252,13 @@ def env_step(mj_step, w, fault_rng, noise_rng, a):  # pragma: no cover - compile
 def command(w, a):  # pragma: no cover - compiled
     """:func:`set_points` of the world ``w`` (:class:`StepArrays`) with the finite action ``a``."""
     set_points(a, w.prev_action, w.action, w.alpha, w.filtered, w.act_idx, w.rate_step, w.integral_step,
-               w.integral_command, w.qpos, w.qpos_act, w.q_nom_act, w.offset, w.action_scale, w.q_des, w.q_nom,
-               w.kp, w.kpq, w.ctrl, w.tau_gc)
+               w.integral_command, w.integral_start and w.clock[STEPS] == 0, w.qpos, w.qpos_act, w.q_nom_act,
+               w.offset, w.action_scale, w.q_des, w.q_nom, w.kp, w.kpq, w.ctrl, w.tau_gc)
 
 
 @njit(cache=True, error_model="numpy", nogil=True, inline="always")
 def set_points(a, prev_action, action, alpha, filtered, act_idx, rate_step, integral_step, integral_command,
-               qpos, qpos_act, q_nom_act, offset, action_scale, q_des, q_nom, kp, kpq, ctrl,
+               absorb, qpos, qpos_act, q_nom_act, offset, action_scale, q_des, q_nom, kp, kpq, ctrl,
                tau_gc):  # pragma: no cover - compiled
     """The step's set points and motor command from the finite action ``a`` (n_a,):
     ``action = clip(a, -1, 1)`` (the old one into ``prev_action``); with the action filter
@@ -270,7 +269,10 @@ def set_points(a, prev_action, action, alpha, filtered, act_idx, rate_step, inte
     ``q_des = q_nom + offset``) or ``posture_integral`` (``integral_step > 0``; without a rate:
     ``q_des = q_nom + offset + action_scale * filtered``; with ``integral_command`` the law's error is
     taken from the commanded posture instead, ``q - (q_nom + action_scale * filtered)``, so that the
-    offsets converge to the joints' yield and ``q`` to the command); ``kpq = kp q_des`` and
+    offsets converge to the joints' yield and ``q`` to the command); with ``absorb`` (the first step of
+    an episode under ``posture_integral_start="action"``) the offsets first take ``-action_scale *
+    filtered``, so that the law starts from the first action (a bumpless start: that step's set
+    points are the zero action's); ``kpq = kp q_des`` and
     ``ctrl = kpq + tau_gc`` (N·m: the affine actuators' input, ``gains.configure_actuators``); the arrays
     of :class:`StepArrays`."""
     prev_action[:] = action
@@ -281,6 +283,8 @@ def set_points(a, prev_action, action, alpha, filtered, act_idx, rate_step, inte
         else:
             filtered[i] = action[i]
         j = act_idx[i]
+        if absorb:                                     # the law starts where the first action is
+            offset[i] = min(max(-action_scale * filtered[i], -action_scale), action_scale)
         if rate_step > 0.0 or integral_step > 0.0:    # the integrated offsets move
             err = qpos[qpos_act[i]] - q_nom_act[i]
             if integral_command:
