@@ -80,13 +80,20 @@ def rotation_onto_e_hat(phi: np.ndarray) -> np.ndarray:
 
 @njit(cache=True, error_model="numpy")
 def _rotation_onto_e_hat(phi, R):  # pragma: no cover - compiled
-    x, y, z = phi[0], phi[1], phi[2]
-    norm = math.sqrt(x * x + y * y + z * z)
+    """:func:`_rotation_entries` of ``phi`` (3,) into the (3, 3) ``R``."""
+    e = _rotation_entries(phi[0], phi[1], phi[2])
     for a in range(3):
         for b in range(3):
-            R[a, b] = 1.0 if a == b else 0.0
+            R[a, b] = e[3 * a + b]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _rotation_entries(x, y, z):  # pragma: no cover - compiled
+    """:func:`rotation_onto_e_hat` of ``phi = (x, y, z)`` as a 9-tuple, row-major (no array:
+    the per-tick estimators call it twice a tick)."""
+    norm = math.sqrt(x * x + y * y + z * z)
     if not norm > 1e-12:
-        return
+        return (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
     e = 1.0 / math.sqrt(3.0)
     # k = (phi / |phi|) x e_hat = sin(theta) * axis;  c = cos(theta)
     kx, ky, kz = (y - z) * e / norm, (z - x) * e / norm, (x - y) * e / norm
@@ -94,19 +101,13 @@ def _rotation_onto_e_hat(phi, R):  # pragma: no cover - compiled
     s2 = kx * kx + ky * ky + kz * kz
     if s2 < 1e-24:
         if c < 0.0:   # antiparallel: half-turn about n = [1, -1, 0]/sqrt(2), R = 2 n n^T - I
-            R[0, 0], R[0, 1], R[1, 0], R[1, 1], R[2, 2] = 0.0, -1.0, -1.0, 0.0, -1.0
-        return
+            return (0.0, -1.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0)
+        return (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
     # Rodrigues with the unnormalised axis k: R = I + [k]x + [k]x^2 (1 - c) / s^2
     f = (1.0 - c) / s2
-    R[0, 0] = 1.0 - f * (ky * ky + kz * kz)
-    R[1, 1] = 1.0 - f * (kx * kx + kz * kz)
-    R[2, 2] = 1.0 - f * (kx * kx + ky * ky)
-    R[0, 1] = -kz + f * kx * ky
-    R[1, 0] = kz + f * kx * ky
-    R[0, 2] = ky + f * kx * kz
-    R[2, 0] = -ky + f * kx * kz
-    R[1, 2] = -kx + f * ky * kz
-    R[2, 1] = kx + f * ky * kz
+    return (1.0 - f * (ky * ky + kz * kz), -kz + f * kx * ky, ky + f * kx * kz,
+            kz + f * kx * ky, 1.0 - f * (kx * kx + kz * kz), -kx + f * ky * kz,
+            -ky + f * kx * kz, kx + f * ky * kz, 1.0 - f * (kx * kx + ky * ky))
 
 
 def load_shares(F_s: np.ndarray, gravity: np.ndarray, in_contact: np.ndarray) -> np.ndarray:
@@ -124,80 +125,128 @@ def load_shares(F_s: np.ndarray, gravity: np.ndarray, in_contact: np.ndarray) ->
 
 @njit(cache=True, error_model="numpy")
 def _load_shares(F_s, gravity, mask, w):  # pragma: no cover - compiled
+    """:func:`load_shares` into ``w`` (m,)."""
+    total, n = _load_sums(F_s, gravity, mask)
+    for j in range(F_s.shape[0]):
+        w[j] = _load_share(F_s, gravity, mask, j, total, n)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _load_sums(F_s, gravity, mask):  # pragma: no cover - compiled
+    """``(total, n)``: the summed up-loads ``max(F_j . up, 0)`` of the limbs in contact, and their number."""
     total, n = 0.0, 0
     for j in range(F_s.shape[0]):
-        load = up_load(F_s[j], gravity)
-        w[j] = max(load, 0.0) if mask[j] else 0.0
-        total += w[j]
+        total += max(up_load(F_s[j], gravity), 0.0) if mask[j] else 0.0
         n += mask[j]
-    for j in range(F_s.shape[0]):
-        if total > 0.0:
-            w[j] /= total
-        else:
-            w[j] = (1.0 / n) if (mask[j] and n > 0) else 0.0
+    return total, n
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _load_share(F_s, gravity, mask, j, total, n):  # pragma: no cover - compiled
+    """Limb ``j``'s :func:`load_shares` entry, from :func:`_load_sums`' ``total`` and ``n``."""
+    w = max(up_load(F_s[j], gravity), 0.0) if mask[j] else 0.0
+    if total > 0.0:
+        return w / total
+    return (1.0 / n) if (mask[j] and n > 0) else 0.0
 
 
 @njit(cache=True, error_model="numpy")
-def _proportional_split(W_s, total, shares, mask, min_ratio, out):  # pragma: no cover - compiled
-    """Split the resultant ``total`` (3,) over the limbs in proportion to the readings ``W_s``.
+def _proportional_split(W_s, total, F_load, gravity, mask, min_ratio, out):  # pragma: no cover - compiled
+    """Split the resultant ``total`` (a 3-tuple) over the limbs in proportion to the readings ``W_s``.
 
     Eq. 6: rotate the readings by R (Eqs. 16-17) so their sum lies along e_hat. Eq. 7:
     ``alpha_jk = W_jk / sum_j |W_jk|``. Eq. 9: ``W_tot_k = total_k / |sum_j alpha_jk|``.
     Eq. 10: ``W_j = R^T (alpha_j * W_tot)``. Writes (m, 3) into ``out``.
 
     Fallback: ``d_k = sum_j alpha_jk`` (Eq. 9's denominator; > 0 after the rotation unless the
-    readings sum to zero). Where ``d_k < min_ratio`` the axis blends linearly towards the
-    ``shares`` split, reaching it at ``d_k <= 0``. Both parts sum to ``total_k``, so the balance
-    holds exactly and ``|W_jk| <= |total_k| (1 + 1/min_ratio)``: never a division by ~0.
+    readings sum to zero). Where ``d_k < min_ratio`` the axis blends linearly towards the split by
+    the load shares of the force readings ``F_load`` (:func:`load_shares`), reaching it at
+    ``d_k <= 0``. Both parts sum to ``total_k``, so the balance holds exactly and
+    ``|W_jk| <= |total_k| (1 + 1/min_ratio)``: never a division by ~0. Allocates nothing (it runs
+    twice a tick): the rotated readings are recomputed where they are needed.
     """
     m = W_s.shape[0]
-    phi = np.zeros(3)
+    p0, p1, p2 = 0.0, 0.0, 0.0                       # phi: the readings' sum
     for j in range(m):
         if mask[j]:
-            for k in range(3):
-                phi[k] += W_s[j, k]
-    R = np.empty((3, 3))
-    _rotation_onto_e_hat(phi, R)
-    W_rot = np.zeros((m, 3))                          # R W_j
-    total_rot = np.zeros(3)                           # R total
-    for a in range(3):
-        for b in range(3):
-            total_rot[a] += R[a, b] * total[b]
-            for j in range(m):
-                if mask[j]:
-                    W_rot[j, a] += R[a, b] * W_s[j, b]
-    split = np.empty((m, 3))
-    for k in range(3):
-        abs_sum = 0.0
-        for j in range(m):
-            abs_sum += abs(W_rot[j, k])
-        d = 0.0
-        if abs_sum > 0.0:
-            for j in range(m):
-                d += W_rot[j, k] / abs_sum
-        lam = min(max(d / min_ratio, 0.0), 1.0)
-        for j in range(m):
-            alpha = W_rot[j, k] / abs_sum if abs_sum > 0.0 else 0.0
-            prop = alpha / d if lam > 0.0 else 0.0
-            split[j, k] = (lam * prop + (1.0 - lam) * shares[j]) * total_rot[k]
-    for j in range(m):                                # R^T split_j
-        for b in range(3):
-            out[j, b] = R[0, b] * split[j, 0] + R[1, b] * split[j, 1] + R[2, b] * split[j, 2]
+            p0 += W_s[j, 0]
+            p1 += W_s[j, 1]
+            p2 += W_s[j, 2]
+    R = _rotation_entries(p0, p1, p2)
+    t0, t1, t2 = _rotated(R, total[0], total[1], total[2])     # R total
+    a0 = _axis_ratios(R, W_s, mask, 0, min_ratio)
+    a1 = _axis_ratios(R, W_s, mask, 1, min_ratio)
+    a2 = _axis_ratios(R, W_s, mask, 2, min_ratio)
+    load_total, n = _load_sums(F_load, gravity, mask)
+    for j in range(m):
+        share = _load_share(F_load, gravity, mask, j, load_total, n)
+        s0 = _split_entry(R, W_s, mask, j, 0, a0, share, t0)
+        s1 = _split_entry(R, W_s, mask, j, 1, a1, share, t1)
+        s2 = _split_entry(R, W_s, mask, j, 2, a2, share, t2)
+        for b in range(3):                         # R^T split_j
+            out[j, b] = R[b] * s0 + R[3 + b] * s1 + R[6 + b] * s2
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _rotated(R, x, y, z):  # pragma: no cover - compiled
+    """``R (x, y, z)`` for the row-major 9-tuple ``R``, each entry summed from 0 in axis order."""
+    r0, r1, r2 = 0.0, 0.0, 0.0
+    r0 += R[0] * x
+    r0 += R[1] * y
+    r0 += R[2] * z
+    r1 += R[3] * x
+    r1 += R[4] * y
+    r1 += R[5] * z
+    r2 += R[6] * x
+    r2 += R[7] * y
+    r2 += R[8] * z
+    return r0, r1, r2
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _rotated_reading(R, W_s, mask, j, k):  # pragma: no cover - compiled
+    """Entry ``k`` of ``R W_j`` (0 for a limb not in contact)."""
+    if not mask[j]:
+        return 0.0
+    return _rotated(R, W_s[j, 0], W_s[j, 1], W_s[j, 2])[k]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _axis_ratios(R, W_s, mask, k, min_ratio):  # pragma: no cover - compiled
+    """``(sum_j |W_jk|, d_k, lambda_k)`` of the rotated readings' axis ``k``
+    (:func:`_proportional_split`)."""
+    abs_sum = 0.0
+    for j in range(W_s.shape[0]):
+        abs_sum += abs(_rotated_reading(R, W_s, mask, j, k))
+    d = 0.0
+    if abs_sum > 0.0:
+        for j in range(W_s.shape[0]):
+            d += _rotated_reading(R, W_s, mask, j, k) / abs_sum
+    return abs_sum, d, min(max(d / min_ratio, 0.0), 1.0)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _split_entry(R, W_s, mask, j, k, ratios, share, total_k):  # pragma: no cover - compiled
+    """Limb ``j``'s part of the rotated resultant's axis ``k`` (:func:`_proportional_split`;
+    ``ratios`` from :func:`_axis_ratios`)."""
+    abs_sum, d, lam = ratios
+    w = _rotated_reading(R, W_s, mask, j, k)
+    alpha = w / abs_sum if abs_sum > 0.0 else 0.0
+    prop = alpha / d if lam > 0.0 else 0.0
+    return (lam * prop + (1.0 - lam) * share) * total_k
 
 
 @njit(cache=True, error_model="numpy")
 def _proportional(F_s, T_s, mass, gravity, r, mask, min_ratio, F_p, T_p):  # pragma: no cover
     """Eqs. 6-14 for finite inputs, writing (m, 3) ``F_p`` and ``T_p`` (see :func:`proportional`)."""
-    m = F_s.shape[0]
-    shares = np.empty(m)
-    _load_shares(F_s, gravity, mask, shares)
-    _proportional_split(F_s, -mass * gravity, shares, mask, min_ratio, F_p)
-    T_diff = np.zeros(3)                                  # Eq. 12: -sum_j r_j x F_j^p
-    for j in range(m):
-        T_diff[0] -= r[j, 1] * F_p[j, 2] - r[j, 2] * F_p[j, 1]
-        T_diff[1] -= r[j, 2] * F_p[j, 0] - r[j, 0] * F_p[j, 2]
-        T_diff[2] -= r[j, 0] * F_p[j, 1] - r[j, 1] * F_p[j, 0]
-    _proportional_split(T_s, T_diff, shares, mask, min_ratio, T_p)
+    total = (-mass * gravity[0], -mass * gravity[1], -mass * gravity[2])     # Eq. 8: -M g
+    _proportional_split(F_s, total, F_s, gravity, mask, min_ratio, F_p)
+    d0, d1, d2 = 0.0, 0.0, 0.0                            # Eq. 12: -sum_j r_j x F_j^p
+    for j in range(F_s.shape[0]):
+        d0 -= r[j, 1] * F_p[j, 2] - r[j, 2] * F_p[j, 1]
+        d1 -= r[j, 2] * F_p[j, 0] - r[j, 0] * F_p[j, 2]
+        d2 -= r[j, 0] * F_p[j, 1] - r[j, 1] * F_p[j, 0]
+    _proportional_split(T_s, (d0, d1, d2), F_s, gravity, mask, min_ratio, T_p)
 
 
 def proportional(F_s: np.ndarray, T_s: np.ndarray, supported_mass: float, gravity: np.ndarray,
@@ -287,16 +336,28 @@ def proportional_blend(F_s: np.ndarray, T_s: np.ndarray, supported_mass: float, 
 
 @njit(cache=True, error_model="numpy")
 def proportional_blend_kernel(F_s, T_s, mass, gravity, r, mask, min_ratio, weight, F, T):  # pragma: no cover
-    """:func:`proportional_blend` for finite inputs, into (m, 3) ``F``, ``T``."""
+    """:func:`proportional_blend` for finite inputs, into (m, 3) ``F``, ``T`` (allocating nothing
+    for up to two limbs in contact: :func:`_lever_pair`)."""
     _proportional(F_s, T_s, mass, gravity, r, mask, min_ratio, F, T)
     if weight >= 1.0:
         return
-    F_m, T_m = np.empty_like(F), np.empty_like(T)
-    model_only_kernel(mass, gravity, r, mask, F_m, T_m)
+    k, j1, j2, w1, w2, n0, n1, n2 = _lever_pair(mass, gravity, r, mask)
+    if k > 2:                                      # three or more limbs: the SVD path's arrays
+        F_m, T_m = np.empty_like(F), np.empty_like(T)
+        model_only_kernel(mass, gravity, r, mask, F_m, T_m)
+        for j in range(F.shape[0]):
+            for a in range(3):
+                F[j, a] = weight * F[j, a] + (1.0 - weight) * F_m[j, a]
+                T[j, a] = weight * T[j, a] + (1.0 - weight) * T_m[j, a]
+        return
     for j in range(F.shape[0]):
-        for k in range(3):
-            F[j, k] = weight * F[j, k] + (1.0 - weight) * F_m[j, k]
-            T[j, k] = weight * T[j, k] + (1.0 - weight) * T_m[j, k]
+        on = k > 0 and (j == j1 or j == j2)
+        w = w1 if j == j1 else w2
+        for a in range(3):
+            f_m = -w * mass * gravity[a] if on else 0.0
+            t_m = -w * (n0 if a == 0 else n1 if a == 1 else n2) if on else 0.0
+            F[j, a] = weight * F[j, a] + (1.0 - weight) * f_m
+            T[j, a] = weight * T[j, a] + (1.0 - weight) * t_m
 
 
 def model_only(supported_mass: float, gravity: np.ndarray, com_to_sensor: np.ndarray,
@@ -337,20 +398,24 @@ def model_only_kernel(mass, gravity, r, mask, F, T):  # pragma: no cover - compi
     (zero where not in contact; all zero when no limb is, or gravity is zero)."""
     F[:] = 0.0
     T[:] = 0.0
-    idx = np.flatnonzero(mask)
-    k = idx.shape[0]
-    gn = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
-    if k == 0 or gn == 0.0:
+    k, j1, j2, w1, w2, n0, n1, n2 = _lever_pair(mass, gravity, r, mask)
+    if k == 0:
         return
+    if k <= 2:
+        for j, w in ((j1, w1), (j2, w2)):
+            if j >= 0:
+                for a in range(3):
+                    F[j, a] = -w * mass * gravity[a]
+                T[j, 0], T[j, 1], T[j, 2] = -w * n0, -w * n1, -w * n2
+        return
+    idx = np.flatnonzero(mask)                     # three or more limbs: the least squares by SVD
+    gn = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
     up = -gravity / gn
     A = np.zeros((4, k))
     for c in range(k):
-        rj = r[idx[c]]
-        h = rj[0] * up[0] + rj[1] * up[1] + rj[2] * up[2]
         A[0, c] = 1.0
-        for a in range(3):
-            A[1 + a, c] = rj[a] - h * up[a]
-    w = _lever_shares(A)
+        A[1, c], A[2, c], A[3, c] = _horizontal(r, idx[c], up[0], up[1], up[2])
+    w = np.linalg.pinv(A) @ np.array([1.0, 0.0, 0.0, 0.0])
     total = 0.0
     for c in range(k):
         w[c] = max(w[c], 0.0)
@@ -371,31 +436,92 @@ def model_only_kernel(mass, gravity, r, mask, F, T):  # pragma: no cover - compi
 
 
 @njit(cache=True, error_model="numpy")
+def _lever_pair(mass, gravity, r, mask):  # pragma: no cover - compiled
+    """The lever rule of :func:`model_only_kernel` for up to two limbs in contact, in scalars:
+    ``(k, j1, j2, w1, w2, n0, n1, n2)``: ``k`` limbs in contact (0 also when gravity is zero),
+    for ``k <= 2`` their indices ``j1``, ``j2`` (-1: none), their vertical load shares ``w``
+    (:func:`_lever_shares`, clipped at 0 and renormalised) and the moment ``n = sum_k r_k x F_k``
+    of ``F_k = -w_k M g``, N·m; for ``k > 2`` only ``k`` (the caller takes the SVD path)."""
+    k, j1, j2 = 0, -1, -1
+    for j in range(mask.shape[0]):
+        if mask[j]:
+            if k == 0:
+                j1 = j
+            elif k == 1:
+                j2 = j
+            k += 1
+    gn = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
+    if k == 0 or gn == 0.0:
+        return 0, -1, -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    if k > 2:
+        return k, -1, -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    u0, u1, u2 = -gravity[0] / gn, -gravity[1] / gn, -gravity[2] / gn
+    a0, a1, a2 = _horizontal(r, j1, u0, u1, u2)
+    if k == 1:
+        w1, w2 = _lever_one(a0, a1, a2), 0.0
+    else:
+        b0, b1, b2 = _horizontal(r, j2, u0, u1, u2)
+        w1, w2 = _lever_two(a0, a1, a2, b0, b1, b2)
+    w1 = max(w1, 0.0)
+    w2 = max(w2, 0.0)
+    total = w1 + w2 if k == 2 else w1
+    w1 = w1 / total if total > 0.0 else 1.0 / k
+    w2 = (w2 / total if total > 0.0 else 1.0 / k) if k == 2 else 0.0
+    n0, n1, n2 = 0.0, 0.0, 0.0
+    for j, w in ((j1, w1), (j2, w2)):
+        if j >= 0:
+            f0, f1, f2 = -w * mass * gravity[0], -w * mass * gravity[1], -w * mass * gravity[2]
+            n0 += r[j, 1] * f2 - r[j, 2] * f1
+            n1 += r[j, 2] * f0 - r[j, 0] * f2
+            n2 += r[j, 0] * f1 - r[j, 1] * f0
+    return k, j1, j2, w1, w2, n0, n1, n2
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _horizontal(r, j, u0, u1, u2):  # pragma: no cover - compiled
+    """``p_j = r_j - (r_j . up) up``: limb ``j``'s offset from the COM across ``up``, m."""
+    h = r[j, 0] * u0 + r[j, 1] * u1 + r[j, 2] * u2
+    return r[j, 0] - h * u0, r[j, 1] - h * u1, r[j, 2] - h * u2
+
+
+@njit(cache=True, error_model="numpy")
 def _lever_shares(A):  # pragma: no cover - compiled
     """``pinv(A) @ [1, 0, 0, 0]`` for the (4, k) system of :func:`model_only_kernel` (row 0 ones, rows
-    1-3 the sensors' horizontal offsets ``p_j`` from the COM). One limb: ``1 / (1 + |p|^2)``.
-    Two limbs in closed form (the env's case, no SVD): with ``d = p1 - p2``, the normal
-    equations give ``(-p2.d, p1.d) / det``, ``det = |d|^2 + |p1 x p2|^2`` (written so that
-    nothing cancels); when ``A`` is rank 1 by pinv's own test (``det <= 1e-30 trace(A^T A)^2``:
-    coincident sensors) pinv's minimum-norm ``1 / (2 + |p1|^2 + |p2|^2)`` each. Three or more:
-    the SVD."""
+    1-3 the sensors' horizontal offsets ``p_j`` from the COM): :func:`_lever_one`,
+    :func:`_lever_two`, or for three or more limbs the SVD."""
     k = A.shape[1]
     if k == 1:
-        return np.array([1.0 / (1.0 + A[1, 0] ** 2 + A[2, 0] ** 2 + A[3, 0] ** 2)])
+        return np.array([_lever_one(A[1, 0], A[2, 0], A[3, 0])])
     if k == 2:
-        d0, d1, d2 = A[1, 0] - A[1, 1], A[2, 0] - A[2, 1], A[3, 0] - A[3, 1]
-        x0 = A[2, 0] * A[3, 1] - A[3, 0] * A[2, 1]                  # p1 x p2
-        x1 = A[3, 0] * A[1, 1] - A[1, 0] * A[3, 1]
-        x2 = A[1, 0] * A[2, 1] - A[2, 0] * A[1, 1]
-        det = d0 * d0 + d1 * d1 + d2 * d2 + x0 * x0 + x1 * x1 + x2 * x2
-        a = A[1, 0] ** 2 + A[2, 0] ** 2 + A[3, 0] ** 2
-        c = A[1, 1] ** 2 + A[2, 1] ** 2 + A[3, 1] ** 2
-        if det <= 1e-30 * (2.0 + a + c) ** 2:
-            return np.full(2, 1.0 / (2.0 + a + c))
-        w1 = -(A[1, 1] * d0 + A[2, 1] * d1 + A[3, 1] * d2) / det
-        w2 = (A[1, 0] * d0 + A[2, 0] * d1 + A[3, 0] * d2) / det
+        w1, w2 = _lever_two(A[1, 0], A[2, 0], A[3, 0], A[1, 1], A[2, 1], A[3, 1])
         return np.array([w1, w2])
     return np.linalg.pinv(A) @ np.array([1.0, 0.0, 0.0, 0.0])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _lever_one(p0, p1, p2):  # pragma: no cover - compiled
+    """One limb's least-squares share, ``1 / (1 + |p|^2)`` (pinv of the (4, 1) system)."""
+    return 1.0 / (1.0 + p0 ** 2 + p1 ** 2 + p2 ** 2)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _lever_two(a0, a1, a2, b0, b1, b2):  # pragma: no cover - compiled
+    """Two limbs' least-squares shares in closed form (the env's case, no SVD), offsets ``p1 = a``,
+    ``p2 = b``: with ``d = p1 - p2`` the normal equations give ``(-p2.d, p1.d) / det``, ``det =
+    |d|^2 + |p1 x p2|^2`` (written so that nothing cancels); when the system is rank 1 by pinv's own
+    test (``det <= 1e-30 trace(A^T A)^2``: coincident sensors) pinv's minimum-norm ``1 / (2 +
+    |p1|^2 + |p2|^2)`` each."""
+    d0, d1, d2 = a0 - b0, a1 - b1, a2 - b2
+    x0 = a1 * b2 - a2 * b1                                    # p1 x p2
+    x1 = a2 * b0 - a0 * b2
+    x2 = a0 * b1 - a1 * b0
+    det = d0 * d0 + d1 * d1 + d2 * d2 + x0 * x0 + x1 * x1 + x2 * x2
+    a = a0 ** 2 + a1 ** 2 + a2 ** 2
+    c = b0 ** 2 + b1 ** 2 + b2 ** 2
+    if det <= 1e-30 * (2.0 + a + c) ** 2:
+        v = 1.0 / (2.0 + a + c)
+        return v, v
+    return -(b0 * d0 + b1 * d1 + b2 * d2) / det, (a0 * d0 + a1 * d1 + a2 * d2) / det
 
 
 def startup_mass_scale(t: float, t_start: float, t_end: float, initial: float = 0.4,

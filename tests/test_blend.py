@@ -45,3 +45,21 @@ def test_blend_rejects_a_weight_outside_0_1(w):
     F_s, T_s = balanced_readings(np.random.default_rng(4))
     with pytest.raises(ValueError, match="weight"):
         est.proportional_blend(F_s, T_s, M, G, R_FEET, weight=w)
+
+
+def test_the_blend_is_its_two_parts_mixed_for_any_number_of_limbs_in_contact():
+    """``weight * proportional + (1 - weight) * model_only`` to the last bit, on one to four limbs
+    with any of them out of contact: the compiled blend's allocation-free two-limb path (issue 18)
+    and its SVD path for three or more."""
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        m = int(rng.integers(1, 5))
+        F_s = rng.normal(0.0, 60.0, (m, 3)) + np.array([0.0, 0.0, 200.0])
+        T_s = rng.normal(0.0, 8.0, (m, 3))
+        r = rng.normal(0.0, 0.2, (m, 3)) + np.array([0.0, 0.0, -0.7])
+        mask = rng.random(m) < 0.75
+        w = float(rng.uniform())
+        F, T = est.proportional_blend(F_s, T_s, M, G, r, mask, weight=w)
+        F_p, T_p = est.proportional(F_s, T_s, M, G, r, mask)
+        F_m, T_m = est.model_only(M, G, r, mask)
+        assert np.array_equal(F, w * F_p + (1.0 - w) * F_m) and np.array_equal(T, w * T_p + (1.0 - w) * T_m)
