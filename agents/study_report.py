@@ -349,13 +349,19 @@ def _progress(run_dir: Path) -> dict[str, np.ndarray]:
     return {k: np.asarray(v) for k, v in cols.items()}
 
 
-def update_health(results: list[dict[str, Any]], runs_dir: Path) -> str:
+def update_health(results: list[dict[str, Any]], runs_dir: Path | Sequence[Path]) -> str:
     """Per backbone (all seeds' updates together): approx_kl and clip fraction, median and the
-    share of updates under the targets; and the training throughput."""
+    share of updates under the targets; and the training throughput. Each trial's run folder is
+    the first ``runs_dir / name`` that exists (``runs_dir`` one folder or several)."""
+    dirs = [Path(runs_dir)] if isinstance(runs_dir, (str, Path)) else [Path(d) for d in runs_dir]
+
+    def run_of(name: str) -> Path:
+        return next((d / name for d in dirs if (d / name).is_dir()), dirs[0] / name)
+
     lines = [f"| backbone | updates | approx_kl median | share < {KL_TARGET:g} | clip fraction median | "
              f"share < {CLIP_TARGET:g} | training steps/s (per trial) |", "| --- | --- | --- | --- | --- | --- | --- |"]
     for b in _backbones(results):
-        logs = [_progress(runs_dir / r["name"]) for r in results if r["backbone"] == b]
+        logs = [_progress(run_of(r["name"])) for r in results if r["backbone"] == b]
         kl = np.concatenate([g["train/approx_kl"] for g in logs])
         clip = np.concatenate([g["train/clip_fraction"] for g in logs])
         fps = [r["steps_per_s"] for r in results if r["backbone"] == b and r.get("steps_per_s")]
@@ -368,12 +374,14 @@ def update_health(results: list[dict[str, Any]], runs_dir: Path) -> str:
     return "\n".join(lines)
 
 
-def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Path | None = None,
-                 capture: Sequence[float] | None = None) -> Path:
+def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Path | Sequence[Path] | None = None,
+                 capture: Sequence[float] | None = None, reproduce: str | None = None) -> Path:
     """Write the markdown report and its figures (beside it, named after its stem); returns the
-    path. ``runs_dir``: the study's trial run folders (OUT/runs), for the PPO update statistics
-    (left out when None or for another algorithm). ``capture``: per episode of the targets' suite,
-    its strongest push's capture ratio (the falls-against-the-bound section; left out when None)."""
+    path. ``runs_dir``: the study's trial run folders (OUT/runs; several for combined studies),
+    for the PPO update statistics (left out when None or for another algorithm). ``capture``: per
+    episode of the targets' suite, its strongest push's capture ratio (the falls-against-the-bound
+    section; left out when None). ``reproduce``: the command that wrote it, when it is not
+    ``agents.study`` on one study file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     suites = list(study.suites)
@@ -393,7 +401,8 @@ def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Pat
         f"Each policy and each backbone alone (zero action{baseline}) is scored on {study.episodes} deterministic episodes "
         f"per suite, episode i of every cell reset with seed {study.eval_seed} + i. Mean ± s.e. over seeds. "
         f"{wall_text}Commits: {', '.join(commits)}.",
-        "", "Reproduce: `python -m agents.study <study file>` (configs/studies/); the trials run on Ray Tune.", "",
+        "", f"Reproduce: `{reproduce}` (from the studies' folders)." if reproduce else
+        "Reproduce: `python -m agents.study <study file>` (configs/studies/); the trials run on Ray Tune.", "",
         "## Results", "", table(results, suites), "",
         "The last column counts, per seed, the episodes in which the policy fell and the backbone alone did not.", "",
         "## Learning curves", "",

@@ -71,6 +71,66 @@ def test_smoke_study_trains_scores_paired_and_writes_the_report(tmp_path):
     # A second start in the same folder is refused, naming --resume.
     again = subprocess.run(study_cmd(out), cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=60)
     assert again.returncode == 2 and "not empty; give --resume" in again.stderr
+    # The study split by backbone into two folders and combined again gives the same results table.
+    halves = split_by_backbone(out, tmp_path)
+    combined = tmp_path / "combined.md"
+    proc = subprocess.run([sys.executable, "-m", "agents.study_combine", *map(str, halves), "--report", str(combined)],
+                          cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert _results_table(combined) == _results_table(out / "learning.md")
+    assert "agents.study_combine" in combined.read_text()
+
+
+def split_by_backbone(out: Path, tmp_path: Path) -> list[Path]:
+    """The study folder ``out`` as one folder per backbone (study.yml with that backbone alone, its
+    trials' scores and run folders), as two studies that differ only in their backbones would be."""
+    import shutil
+
+    import yaml
+
+    study = yaml.safe_load((out / "study.yml").read_text())
+    folders = []
+    for b in study["backbones"]:
+        part = tmp_path / f"part_{b}"
+        (part / "scores").mkdir(parents=True)
+        (part / "runs").mkdir()
+        (part / "study.yml").write_text(yaml.safe_dump({**study, "name": f"{study['name']}_{b}", "backbones": [b]}))
+        for s in study["seeds"]:
+            shutil.copy(out / "scores" / f"{b}_s{s}.json", part / "scores")
+            (part / "runs" / f"{b}_s{s}").symlink_to(out / "runs" / f"{b}_s{s}")
+        folders.append(part)
+    return folders
+
+
+def _results_table(report: Path) -> str:
+    text = report.read_text()
+    return text[text.index("## Results"):text.index("## Learning curves")]
+
+
+def _study_folder(root: Path, **changes) -> Path:
+    import yaml
+
+    study = {**yaml.safe_load(SMOKE.read_text()), **changes}
+    root.mkdir(parents=True)
+    (root / "study.yml").write_text(yaml.safe_dump(study))
+    return root
+
+
+@pytest.mark.parametrize("second, what", [
+    (dict(backbones=["none"], seeds=[1]), "seeds"),
+    (dict(backbones=["none"], episodes=3), "episodes"),
+    (dict(backbones=["proportional_blend"]), "more than one study"),
+    (None, "not a study folder"),
+])
+def test_combined_studies_may_differ_only_in_their_backbones(tmp_path, second, what):
+    from agents.study_combine import combine
+
+    first = _study_folder(tmp_path / "a", backbones=["proportional_blend"])
+    other = tmp_path / "b" if second is None else _study_folder(tmp_path / "b", **second)
+    with pytest.raises(ValueError, match=what):
+        combine([first, other])
+    with pytest.raises(ValueError, match="no scores"):          # a study whose trials have not finished
+        combine([first, _study_folder(tmp_path / "c", backbones=["none"])])
 
 
 @pytest.mark.slow
