@@ -350,12 +350,10 @@ def proportional_blend_kernel(F_s, T_s, mass, gravity, r, mask, min_ratio, weigh
                 F[j, a] = weight * F[j, a] + (1.0 - weight) * F_m[j, a]
                 T[j, a] = weight * T[j, a] + (1.0 - weight) * T_m[j, a]
         return
+    lever = (k, j1, j2, w1, w2, n0, n1, n2)
     for j in range(F.shape[0]):
-        on = k > 0 and (j == j1 or j == j2)
-        w = w1 if j == j1 else w2
         for a in range(3):
-            f_m = -w * mass * gravity[a] if on else 0.0
-            t_m = -w * (n0 if a == 0 else n1 if a == 1 else n2) if on else 0.0
+            f_m, t_m = _lever_wrench(lever, j, a, mass, gravity)
             F[j, a] = weight * F[j, a] + (1.0 - weight) * f_m
             T[j, a] = weight * T[j, a] + (1.0 - weight) * t_m
 
@@ -398,15 +396,14 @@ def model_only_kernel(mass, gravity, r, mask, F, T):  # pragma: no cover - compi
     (zero where not in contact; all zero when no limb is, or gravity is zero)."""
     F[:] = 0.0
     T[:] = 0.0
-    k, j1, j2, w1, w2, n0, n1, n2 = _lever_pair(mass, gravity, r, mask)
+    lever = _lever_pair(mass, gravity, r, mask)
+    k = lever[0]
     if k == 0:
         return
     if k <= 2:
-        for j, w in ((j1, w1), (j2, w2)):
-            if j >= 0:
-                for a in range(3):
-                    F[j, a] = -w * mass * gravity[a]
-                T[j, 0], T[j, 1], T[j, 2] = -w * n0, -w * n1, -w * n2
+        for j in range(F.shape[0]):
+            for a in range(3):
+                F[j, a], T[j, a] = _lever_wrench(lever, j, a, mass, gravity)
         return
     idx = np.flatnonzero(mask)                     # three or more limbs: the least squares by SVD
     gn = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
@@ -415,7 +412,7 @@ def model_only_kernel(mass, gravity, r, mask, F, T):  # pragma: no cover - compi
     for c in range(k):
         A[0, c] = 1.0
         A[1, c], A[2, c], A[3, c] = _horizontal(r, idx[c], up[0], up[1], up[2])
-    w = np.linalg.pinv(A) @ np.array([1.0, 0.0, 0.0, 0.0])
+    w = _lever_shares(A)
     total = 0.0
     for c in range(k):
         w[c] = max(w[c], 0.0)
@@ -475,6 +472,18 @@ def _lever_pair(mass, gravity, r, mask):  # pragma: no cover - compiled
             n1 += r[j, 2] * f0 - r[j, 0] * f2
             n2 += r[j, 0] * f1 - r[j, 1] * f0
     return k, j1, j2, w1, w2, n0, n1, n2
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _lever_wrench(lever, j, a, mass, gravity):  # pragma: no cover - compiled
+    """``(F_ja, T_ja)``: axis ``a`` of limb ``j``'s lever-rule wrench, ``F_j = -w_j M g`` and ``T_j =
+    -w_j n``, from :func:`_lever_pair`'s ``lever`` (up to two limbs in contact); zero for a limb
+    out of contact."""
+    k, j1, j2, w1, w2, n0, n1, n2 = lever
+    if k == 0 or (j != j1 and j != j2):
+        return 0.0, 0.0
+    w = w1 if j == j1 else w2
+    return -w * mass * gravity[a], -w * (n0 if a == 0 else n1 if a == 1 else n2)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
