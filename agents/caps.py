@@ -19,12 +19,18 @@ constant offset there (0.15-0.17 action units RMS under calm suites, issue 19), 
 posture error while the law takes it out after every reset and change. These terms price that
 drift; both are zero for the zero residual.
 
-``||.||^2`` sums over the action's dimensions; the means run over a minibatch's samples. The paper
-writes the distances unsquared; squared, each term is smooth at zero. The observations are the ones
-the policy sees, as stored in the rollout buffer: with VecNormalize, ``s`` and ``sigma_S`` are in
-normalised units (running std 1).
+``||.||^2`` sums over the action's dimensions; the means run over a minibatch's samples. The
+observations are the ones the policy sees, as stored in the rollout buffer: with VecNormalize,
+``s`` and ``sigma_S`` are in normalised units (running std 1).
 
-Squared action units all four. :class:`CapsPPO` mirrors ``stable_baselines3.PPO.train`` of SB3 2.9.2
+The form of the four distances, ``caps_norm``: ``"squared"`` (the default, ``||x||^2``, squared
+action units) or ``"norm"``, the paper's unsquared distance (action units), smoothed at zero as
+``sqrt(||x||^2 + eps^2) - eps`` (:data:`NORM_EPS`; still exactly zero at zero). The two differ in
+how they price small against large: a squared term is scale-free (halve every action and every
+term falls by 4, so the *share* of the motion that is step-to-step jitter is whatever the reward
+leaves it), while a norm's gradient keeps its full size down to ``eps``, so it drives a small
+jitter or a small calm offset to zero (as an L1 penalty does) and charges a large reactive move
+only in proportion to it. :class:`CapsPPO` mirrors ``stable_baselines3.PPO.train`` of SB3 2.9.2
 (``stable_baselines3/ppo/ppo.py``); the lines it adds are marked ``# CAPS``. With every weight
 zero its update is PPO's, bit for bit (``tests/test_caps.py``). Box observations and Box actions only.
 """
@@ -42,6 +48,8 @@ from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.utils import explained_variance
 from torch.nn import functional as F
+
+from agents.config import CAPS_NORMS
 
 
 class CapsRolloutSamples(NamedTuple):
@@ -94,27 +102,45 @@ class CapsRolloutBuffer(RolloutBuffer):
                                   self.to_torch(self.observations[successor[has_next]]))
 
 
+NORM_EPS = 1e-3
+"""Where the ``"norm"`` form's smoothing takes over (action units): below it the distance is
+quadratic, ``||x||^2 / (2 eps)``; the policy's smallest step-to-step moves worth pricing are
+about 10 x larger (a chatter of 0.01 action units per entry)."""
+
+
+def distance(x: th.Tensor, norm: str) -> th.Tensor:
+    """Per row of ``x`` ``(batch, n)``: ``||x||^2`` (``"squared"``) or ``sqrt(||x||^2 + eps^2) - eps``
+    (``"norm"``); both zero exactly where the row is zero, and differentiable there."""
+    square = x.square().sum(dim=-1)
+    if norm == "squared":
+        return square
+    if norm == "norm":
+        return (square + NORM_EPS ** 2).sqrt() - NORM_EPS
+    raise ValueError(f"caps_norm must be one of {CAPS_NORMS}, got {norm!r}")
+
+
 def action_mean(policy: ActorCriticPolicy, obs: th.Tensor) -> th.Tensor:
     """``mu(s)``: the policy's deterministic action, ``(batch, action_dim)``, before clipping."""
     return policy.get_distribution(obs).mode()
 
 
 def caps_terms(policy: ActorCriticPolicy, obs: th.Tensor, has_next: th.Tensor, next_obs: th.Tensor,
-               sigma: float) -> tuple[th.Tensor, th.Tensor | None, th.Tensor, th.Tensor]:
+               sigma: float, norm: str = "squared") -> tuple[th.Tensor, th.Tensor | None, th.Tensor, th.Tensor]:
     """The unweighted terms of a minibatch (module docstring), differentiable in the policy's parameters.
 
     ``obs``: ``(B, *obs_shape)``; ``has_next``: ``(M,)`` rows of ``obs`` with a successor
-    ``next_obs`` ``(M, *obs_shape)``; ``sigma``: ``sigma_S`` in observation units. Returns the
-    temporal term (0 when ``M == 0``), the spatial term (None when ``sigma == 0``), the
-    magnitude term ``mean ||mu(s)||^2`` and the bias term ``||mean mu(s)||^2`` (over ``obs``),
-    each a scalar in squared action units. One forward pass over all the observations involved.
+    ``next_obs`` ``(M, *obs_shape)``; ``sigma``: ``sigma_S`` in observation units; ``norm``: the
+    distances' form (:func:`distance`). Returns the temporal term (0 when ``M == 0``), the
+    spatial term (None when ``sigma == 0``), the magnitude term ``mean d(mu(s))`` and the bias term
+    ``d(mean mu(s))`` (over ``obs``), each a scalar in squared action units (``"squared"``: ``d =
+    ||.||^2``) or action units (``"norm"``). One forward pass over all the observations involved.
     """
     perturbed = [obs + sigma * th.randn_like(obs)] if sigma > 0 else []
     mu = action_mean(policy, th.cat([obs, next_obs, *perturbed]))
     mu_s, mu_next, mu_perturbed = th.split(mu, [len(obs), len(next_obs), len(mu) - len(obs) - len(next_obs)])
-    temporal = (mu_s[has_next] - mu_next).square().sum(dim=1).mean() if len(has_next) else mu.new_zeros(())
-    spatial = (mu_s - mu_perturbed).square().sum(dim=1).mean() if sigma > 0 else None
-    return temporal, spatial, mu_s.square().sum(dim=1).mean(), mu_s.mean(dim=0).square().sum()
+    temporal = distance(mu_s[has_next] - mu_next, norm).mean() if len(has_next) else mu.new_zeros(())
+    spatial = distance(mu_s - mu_perturbed, norm).mean() if sigma > 0 else None
+    return temporal, spatial, distance(mu_s, norm).mean(), distance(mu_s.mean(dim=0), norm)
 
 
 class CapsPPO(PPO):
@@ -125,23 +151,26 @@ class CapsPPO(PPO):
     ``sigma_S`` (observation units, as the policy sees them); all >= 0, and ``caps_spatial > 0``
     needs ``caps_sigma > 0``. Logged each update, unweighted, averaged over its minibatches:
     ``train/caps_temporal``, ``train/residual_magnitude``, ``train/residual_bias`` and, when
-    ``caps_sigma > 0``, ``train/caps_spatial``. The other arguments are PPO's; the rollout
-    buffer is a :class:`CapsRolloutBuffer`.
+    ``caps_sigma > 0``, ``train/caps_spatial``. ``caps_norm`` is the form of all four terms
+    (:data:`CAPS_NORMS`). The other arguments are PPO's; the rollout buffer is a
+    :class:`CapsRolloutBuffer`.
     """
 
     def __init__(self, policy: str | type[ActorCriticPolicy], env: Any, caps_temporal: float = 0.0,
                  caps_spatial: float = 0.0, caps_sigma: float = 0.0, residual_magnitude: float = 0.0,
-                 residual_bias: float = 0.0, **kwargs: Any):
+                 residual_bias: float = 0.0, caps_norm: str = "squared", **kwargs: Any):
         for name, value in (("caps_temporal", caps_temporal), ("caps_spatial", caps_spatial), ("caps_sigma", caps_sigma),
                             ("residual_magnitude", residual_magnitude), ("residual_bias", residual_bias)):
             if not (np.isfinite(value) and value >= 0):
                 raise ValueError(f"CapsPPO: {name} must be finite and >= 0, got {value}")
         if caps_spatial > 0 and caps_sigma == 0:
             raise ValueError("CapsPPO: caps_spatial > 0 needs caps_sigma > 0 (the spatial term is zero without noise)")
+        if caps_norm not in CAPS_NORMS:
+            raise ValueError(f"CapsPPO: caps_norm must be one of {CAPS_NORMS}, got {caps_norm!r}")
         if kwargs.get("rollout_buffer_class") not in (None, CapsRolloutBuffer):
             raise ValueError("CapsPPO: rollout_buffer_class must be CapsRolloutBuffer (its samples carry the successors)")
         self.caps_temporal, self.caps_spatial, self.caps_sigma = caps_temporal, caps_spatial, caps_sigma
-        self.residual_magnitude, self.residual_bias = residual_magnitude, residual_bias
+        self.residual_magnitude, self.residual_bias, self.caps_norm = residual_magnitude, residual_bias, caps_norm
         super().__init__(policy, env, **{**kwargs, "rollout_buffer_class": CapsRolloutBuffer})
 
     def _setup_model(self) -> None:
@@ -164,7 +193,7 @@ class CapsPPO(PPO):
         values appended to ``caps_temporal``, ``caps_spatial``, ``magnitude`` and ``bias``)."""
         temporal, spatial, size, offset = caps_terms(self.policy, rollout_data.observations,  # CAPS
                                                      rollout_data.has_next, rollout_data.next_observations,
-                                                     self.caps_sigma)
+                                                     self.caps_sigma, self.caps_norm)
         caps_temporal.append(temporal.item())  # CAPS
         magnitude.append(size.item())  # CAPS
         bias.append(offset.item())  # CAPS

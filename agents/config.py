@@ -159,6 +159,9 @@ RANGES: dict[str, tuple[Callable[[float], bool], str]] = {
 """Allowed range of each numeric field (by :meth:`TrainConfig.scalar_fields` name): a predicate and
 its wording for the error. A number outside this table only has to be finite."""
 
+CAPS_NORMS = ("squared", "norm")
+"""The forms of the CAPS terms' distances (``caps_norm``; :mod:`agents.caps`)."""
+
 _STRING_FORMS = {"learning_rate": "a number or 'lin_<number>'", "ent_coef": "a number, 'auto' or 'auto_<number>'",
                  "target_entropy": "a number or 'auto'"}
 """The string values each ``float | str`` field accepts, worded for the error."""
@@ -208,6 +211,10 @@ class TrainConfig:
     residual_bias: float = 0.0
     """Weight ``lambda_B`` of the residual's bias (PPO only; 0: off): adds ``lambda_B * ||mean
     mu(s)||^2``, the square of each minibatch's mean action, to the policy loss (:mod:`agents.caps`)."""
+    caps_norm: str = "squared"
+    """The form of the four terms above (:data:`CAPS_NORMS`): ``"squared"`` (``||x||^2``,
+    the weights per squared action unit) or ``"norm"`` (the CAPS paper's unsquared ``||x||``,
+    smoothed at zero; the weights per action unit). Only with a term on."""
 
     # ---- construction -------------------------------------------------------------------------
     @classmethod
@@ -251,11 +258,16 @@ class TrainConfig:
                     raise ValueError(f"{where}: field {name!r} must be {text}, got {value}")
         caps = self.caps_kwargs()
         if caps and self.algo != "ppo":
-            name = next(k for k, v in caps.items() if v > 0)
+            name = next(k for k, v in caps.items() if not isinstance(v, str) and v > 0)
             raise ValueError(f"{where}: field {name!r} (CAPS) applies to ppo only, not {self.algo}")
         if self.caps_spatial > 0 and self.caps_sigma == 0:
             raise ValueError(f"{where}: field 'caps_sigma' must be > 0 when caps_spatial > 0 "
                              f"(without noise the spatial term is 0)")
+        if self.caps_norm not in CAPS_NORMS:
+            raise ValueError(f"{where}: field 'caps_norm' must be one of {CAPS_NORMS}, got {self.caps_norm!r}")
+        if self.caps_norm != "squared" and not caps:
+            raise ValueError(f"{where}: field 'caps_norm' is {self.caps_norm!r} but no CAPS term is on "
+                             f"(caps_temporal, caps_spatial, residual_magnitude or residual_bias)")
         act = self.policy_kwargs.get("activation_fn")
         if act is not None and (not isinstance(act, str) or act.lower() not in ACTIVATIONS):
             raise ValueError(f"{where}: field 'policy_kwargs.activation_fn' must be one of {tuple(ACTIVATIONS)}, got {act!r}")
@@ -288,13 +300,15 @@ class TrainConfig:
 
     def caps_kwargs(self) -> dict[str, float]:
         """``CapsPPO``'s arguments (:mod:`agents.caps`) when a CAPS weight, ``residual_magnitude`` or
-        ``residual_bias`` is > 0, else ``{}`` (the last two in it only when > 0)."""
+        ``residual_bias`` is > 0, else ``{}`` (the last two in it only when > 0, ``caps_norm`` only
+        when not ``"squared"``)."""
         residual = {k: v for k, v in (("residual_magnitude", self.residual_magnitude),
                                       ("residual_bias", self.residual_bias)) if v > 0}
         if self.caps_temporal == 0 and self.caps_spatial == 0 and not residual:
             return {}
+        form = {"caps_norm": self.caps_norm} if self.caps_norm != "squared" else {}
         return {"caps_temporal": self.caps_temporal, "caps_spatial": self.caps_spatial, "caps_sigma": self.caps_sigma,
-                **residual}
+                **residual, **form}
 
     def to_entry(self) -> dict[str, Any]:
         """The flat YAML entry this config was (or could have been) read from."""
@@ -311,6 +325,8 @@ class TrainConfig:
         for name in ("caps_temporal", "caps_spatial", "caps_sigma", "residual_magnitude", "residual_bias"):  # only when set
             if getattr(self, name) != 0:
                 entry[name] = getattr(self, name)
+        if self.caps_norm != "squared":
+            entry["caps_norm"] = self.caps_norm
         entry.update(dataclasses.asdict(self.hyperparams))
         return entry
 

@@ -17,7 +17,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from agents.caps import CapsPPO, CapsRolloutBuffer, action_mean, caps_terms, successor_index
+from agents.caps import NORM_EPS, CapsPPO, CapsRolloutBuffer, action_mean, caps_terms, distance, successor_index
 from agents.config import config_path, load_agent_file, load_train_config
 from agents.runs import load_model
 from agents.train import Args, train
@@ -93,13 +93,49 @@ def test_the_terms_are_zero_for_a_constant_policy_and_positive_for_a_chattering_
     assert caps_terms(constant, obs, has_next, nxt, sigma=0.5)[2:] == (0.0, 0.0)   # the zero residual: none
 
 
+def test_the_norm_form_is_zero_for_a_constant_policy_and_the_unsquared_distance_of_a_chattering_one():
+    a, b = torch.tensor([[1.0, -2.0, 0.5]]), torch.tensor([[-1.0, 2.0, 0.0]])
+    obs = torch.cat([a, b] * 16)
+    has_next, nxt = torch.arange(31), obs[1:]
+    chattering = policy()
+    temporal, spatial, size, bias = caps_terms(chattering, obs, has_next, nxt, sigma=0.5, norm="norm")
+    jump = (action_mean(chattering, a) - action_mean(chattering, b)).norm()
+    assert temporal.item() == pytest.approx(jump.item() - NORM_EPS, rel=1e-5) and spatial.item() > 1e-3
+    mu = action_mean(chattering, obs)
+    assert size.item() == pytest.approx(mu.norm(dim=1).mean().item() - NORM_EPS, rel=1e-4)
+    constant = policy()
+    with torch.no_grad():
+        constant.action_net.weight.zero_()
+        constant.action_net.bias.fill_(0.3)
+    temporal, spatial, size, bias = caps_terms(constant, obs, has_next, nxt, sigma=0.5, norm="norm")
+    assert (temporal.item(), spatial.item()) == (0.0, 0.0)
+    assert size.item() == pytest.approx(0.3 * 2 ** 0.5 - NORM_EPS, rel=1e-5) and bias.item() == pytest.approx(size.item())
+
+
+def test_the_norm_form_prices_a_small_move_more_and_a_large_one_less_than_the_square_at_their_crossing():
+    """Scale-free against not: halving a squared term's argument quarters it; the norm only halves
+    it. So with the two weighted to cost the same at a move of size c (the norm's weight 2c per
+    squared weight 1, equal gradients there), below c the norm's gradient is the larger."""
+    for size in (0.01, 0.05):
+        x = torch.tensor([[size, 0.0]], requires_grad=True)
+        (2 * 0.2 * distance(x, "norm")).sum().backward()
+        g_norm = x.grad.norm().item()
+        x.grad = None
+        distance(x, "squared").sum().backward()
+        assert g_norm > 2 * x.grad.norm().item()
+    assert distance(torch.zeros(1, 3), "norm").item() == 0.0
+    with pytest.raises(ValueError, match="caps_norm must be one of"):
+        distance(torch.zeros(1, 3), "l1")
+
+
 def test_no_successor_gives_a_zero_temporal_term_and_no_noise_no_spatial_term():
     obs = torch.ones(4, 3)
     temporal, spatial, _, _ = caps_terms(policy(), obs, torch.zeros(0, dtype=torch.long), obs[:0], sigma=0.0)
     assert temporal.item() == 0.0 and spatial is None
 
 
-def test_a_gradient_step_on_the_terms_lowers_them():
+@pytest.mark.parametrize("norm", ["squared", "norm"])
+def test_a_gradient_step_on_the_terms_lowers_them(norm):
     rng = np.random.default_rng(1)
     obs = torch.as_tensor(rng.normal(size=(64, 3)), dtype=torch.float32)
     has_next, nxt = torch.arange(63), obs[1:]
@@ -108,7 +144,7 @@ def test_a_gradient_step_on_the_terms_lowers_them():
 
     def terms() -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
         torch.manual_seed(7)  # the same spatial noise before and after the step
-        return caps_terms(pi, obs, has_next, nxt, sigma=0.3)
+        return caps_terms(pi, obs, has_next, nxt, sigma=0.3, norm=norm)
 
     before = terms()
     optimiser.zero_grad()
@@ -146,6 +182,8 @@ def test_capsppo_refuses_bad_weights_and_dict_observations():
         CapsPPO("MlpPolicy", pendulum(1), residual_magnitude=-1.0)
     with pytest.raises(ValueError, match="residual_bias must be finite and >= 0"):
         CapsPPO("MlpPolicy", pendulum(1), residual_bias=float("nan"))
+    with pytest.raises(ValueError, match="caps_norm must be one of"):
+        CapsPPO("MlpPolicy", pendulum(1), caps_temporal=0.1, caps_norm="l1")
 
     class DictObs(gym.Env):
         observation_space = spaces.Dict({"policy": OBS})
@@ -162,7 +200,7 @@ def test_a_short_caps_run_logs_both_terms_and_saves_a_model_ppo_can_load(tmp_pat
     config.write_text("Pendulum-v1:\n  n_envs: 2\n  n_timesteps: 256\n  policy_kwargs: {net_arch: [32, 32]}\n"
                       "  n_steps: 64\n  batch_size: 64\n  n_epochs: 2\n"
                       "  caps_temporal: 0.5\n  caps_spatial: 0.2\n  caps_sigma: 0.1\n"
-                      "  residual_magnitude: 0.3\n  residual_bias: 0.4\n")
+                      "  residual_magnitude: 0.3\n  residual_bias: 0.4\n  caps_norm: norm\n")
     out = train(Args(algo="ppo", env_id="Pendulum-v1", config=str(config), seed=0, out=str(tmp_path / "run"), vec="dummy",
                      eval_freq=0, final_eval_episodes=0, checkpoint_freq=0, progress_bar=False, verbose=0))
     events = EventAccumulator(str(out / "tb"))
@@ -172,10 +210,11 @@ def test_a_short_caps_run_logs_both_terms_and_saves_a_model_ppo_can_load(tmp_pat
         # 2 rollouts of 128: SB3 writes the first update's records with the second rollout's
         assert len(values) == 1 and np.isfinite(values[0]) and values[0] > 0, (tag, values)
     assert load_train_config(out / "config.yml", "Pendulum-v1", "ppo").caps_kwargs() == {
-        "caps_temporal": 0.5, "caps_spatial": 0.2, "caps_sigma": 0.1, "residual_magnitude": 0.3, "residual_bias": 0.4}
+        "caps_temporal": 0.5, "caps_spatial": 0.2, "caps_sigma": 0.1, "residual_magnitude": 0.3, "residual_bias": 0.4,
+        "caps_norm": "norm"}
     resumed = load_model(out / "model.zip", "ppo", cls=CapsPPO)  # how --resume loads a checkpoint
     assert (resumed.caps_temporal, resumed.caps_spatial, resumed.caps_sigma, resumed.residual_magnitude,
-            resumed.residual_bias) == (0.5, 0.2, 0.1, 0.3, 0.4)
+            resumed.residual_bias, resumed.caps_norm) == (0.5, 0.2, 0.1, 0.3, 0.4, "norm")
     assert isinstance(resumed.rollout_buffer, CapsRolloutBuffer)
     plain = load_model(out / "model.zip", "ppo")  # how agents.evaluate loads it
     assert type(plain) is PPO and type(plain.rollout_buffer).__name__ == "RolloutBuffer"
@@ -198,6 +237,8 @@ def entry(tmp_path, lines: str, algo: str = "ppo"):
     ("caps_spatial: 0.1", "field 'caps_sigma' must be > 0 when caps_spatial > 0"),
     ("residual_magnitude: -0.5", "field 'residual_magnitude' must be >= 0"),
     ("residual_bias: -1", "field 'residual_bias' must be >= 0"),
+    ("caps_temporal: 0.1\n  caps_norm: l1", "field 'caps_norm' must be one of \\('squared', 'norm'\\), got 'l1'"),
+    ("caps_norm: norm", "field 'caps_norm' is 'norm' but no CAPS term is on"),
 ])
 def test_a_bad_caps_field_is_an_error_naming_it(tmp_path, line, message):
     with pytest.raises(ValueError, match=message):
@@ -217,7 +258,7 @@ def test_caps_is_off_in_the_shipped_entries_and_the_commented_example_loads(tmp_
             assert config.caps_kwargs() == {} and not any(k.startswith("caps_") for k in config.to_entry())
     text = config_path("ppo").read_text()
     example = re.sub(r"^  # (caps_\w+:)", r"  \1", text, flags=re.M)
-    assert example.count("\n  caps_") == 3
+    assert example.count("\n  caps_") == 4
     (tmp_path / "ppo.yml").write_text(example)
     config = load_agent_file(tmp_path / "ppo.yml")["propgc_env/HumanoidBalance-v4"]
     assert config.caps_kwargs() == {"caps_temporal": 0.1, "caps_spatial": 0.1, "caps_sigma": 0.05}

@@ -45,6 +45,8 @@ propgc_env/HumanoidBalance-v4:
   # caps_sigma: 0.05             # sigma_S in VecNormalize's units: 0.05 of each observation's running std
   # residual_magnitude: 0.1     # lambda_M x mean ||mu(s)||^2: the residual's size (an offset the
   #                              # integral posture law cancels is otherwise unpriced)
+  # caps_norm: squared          # the terms' form: squared ||x||^2, or norm ||x|| (the CAPS paper's;
+  #                              # its weights per action unit, not per squared unit)
 
 # v3: v2 with the blend's direct band (issue 16).
 propgc_env/HumanoidBalance-v3:
