@@ -352,6 +352,60 @@ def test_a_bumpless_law_start_keeps_a_constant_action_off_the_joints_in_every_ep
     assert np.abs(plain[:, act] - zero[:, act]).max() > 0.01      # the "zero" start lets the offset act
 
 
+def test_a_bumpless_start_window_takes_up_every_change_of_the_action_inside_it():
+    """``posture_integral_start_s``: inside the window the law's offsets take up each change of the
+    action, so that an action that ramps up over the window's steps and then holds moves the robot
+    exactly as the zero action does; absorbing the first step only (``0.0``) lets the ramp act."""
+    n_steps, bias, window = 60, 0.3, 0.1
+
+    def run(**kw):
+        env = hb.HumanoidBalanceEnv(scenario={}, reset_noise_scale=0.0, posture_integral=2.5, **kw)
+        steps_in = round(window * env.config.policy_hz)
+        env.reset(seed=0)
+        q = []
+        for t in range(n_steps):
+            ramp = bias * min(1.0, (t + 1) / steps_in) if kw else 0.0
+            env.step(np.full(env.action_space.shape[0], ramp))
+            q.append(env.data.qpos.copy())
+        return env, np.array(q)
+
+    env, zero = run()
+    _, windowed = run(posture_integral_start="action", posture_integral_start_s=window)
+    _, first = run(posture_integral_start="action", posture_integral_start_s=0.0)
+    act = env._const.qpos_act
+    np.testing.assert_allclose(windowed, zero, rtol=0.0, atol=1e-9)
+    assert np.abs(first[:, act] - zero[:, act]).max() > 0.01
+
+
+def test_observe_set_point_false_leaves_the_law_state_out_of_the_observation():
+    seen = hb.HumanoidBalanceEnv(scenario={}, posture_integral=2.5)     # no observation noise to draw
+    hidden = hb.HumanoidBalanceEnv(scenario={}, posture_integral=2.5, observe_set_point=False)
+    n_a = seen.action_space.shape[0]
+    assert "set_point" in seen.observation_structure and "set_point" not in hidden.observation_structure
+    assert hidden.observation_space.shape[0] == seen.observation_space.shape[0] - n_a
+    o_seen, _ = seen.reset(seed=3)
+    o_hidden, _ = hidden.reset(seed=3)
+    a = np.full(n_a, 0.2)
+    for _ in range(5):                                # the same motion; only the observation differs
+        o_seen, *_ = seen.step(a)
+        o_hidden, *_ = hidden.step(a)
+    np.testing.assert_array_equal(seen.data.qpos, hidden.data.qpos)
+    sl = seen._const.obs_slices["set_point"]
+    np.testing.assert_array_equal(np.delete(o_seen, np.arange(sl.start, sl.stop)), o_hidden)
+
+
+@pytest.mark.parametrize("kwargs", [
+    dict(posture_integral=2.5, posture_integral_start_s=0.1),
+    dict(posture_integral=2.5, posture_integral_start="action", posture_integral_start_s=-0.1),
+    dict(posture_integral=2.5, observe_set_point="no"),
+])
+def test_the_start_window_and_observe_set_point_are_checked_naming_them(kwargs):
+    from propgc_env.envs.config import EnvConfig
+    name = next(k for k in kwargs if k != "posture_integral")
+    with pytest.raises(ValueError, match=name):
+        EnvConfig(**kwargs)
+
+
 @pytest.mark.parametrize("kwargs", [
     dict(posture_integral=2.5, posture_integral_start="first"),
     dict(posture_integral_start="action"),

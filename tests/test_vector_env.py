@@ -111,10 +111,12 @@ def _check_equivalent(kwargs: dict, n: int, seed: int, steps: int, mode: Autores
 CASES = ([{"scenario": _early(name)} for name in available_scenarios()]
          + [{"scenario": _early("hard"), "backbone": b} for b in ESTIMATORS if b != "proportional_blend"]
          + [{"scenario": _early("hard"), "privileged_obs": True, "diagnostics": True}]
-         + [{"scenario": _early("hard"), "posture_integral": 2.5, "posture_integral_start": "action"}])
+         + [{"scenario": _early("hard"), "posture_integral": 2.5, "posture_integral_start": "action"},
+            {"scenario": _early("hard"), "posture_integral": 2.5, "posture_integral_start": "action",
+             "posture_integral_start_s": 0.1, "observe_set_point": False}])
 IDS = ([f"scenario={name}" for name in available_scenarios()]
        + [f"backbone={b}" for b in ESTIMATORS if b != "proportional_blend"] + ["privileged+diagnostics",
-                                                                              "bumpless-law"])
+                                                                              "bumpless-law", "bumpless-window-hidden"])
 
 
 @pytest.mark.kernels

@@ -93,6 +93,8 @@ class EnvConfig:
     posture_integral: float | None = None
     posture_integral_reference: str = "nominal"
     posture_integral_start: str = "zero"
+    posture_integral_start_s: float = 0.0
+    observe_set_point: bool = True
     action_groups: tuple[str, ...] = ("legs", "torso")
     compliant_groups: tuple[str, ...] | None = None
     gain_rule: str = "dynamics"
@@ -169,6 +171,13 @@ class EnvConfig:
                              "(the 'command' law keeps the policy's offset, which this start would take out), got "
                              f"posture_integral={self.posture_integral}, set_point_rate={self.set_point_rate}, "
                              f"posture_integral_reference={self.posture_integral_reference!r}")
+        checks.non_negative("posture_integral_start_s", self.posture_integral_start_s)
+        if self.posture_integral_start_s > 0 and self.posture_integral_start != "action":
+            raise ValueError("posture_integral_start_s > 0 needs posture_integral_start='action' (it is how long "
+                             f"the law's offsets follow the action), got posture_integral_start_s="
+                             f"{self.posture_integral_start_s}, posture_integral_start={self.posture_integral_start!r}")
+        if not isinstance(self.observe_set_point, bool):
+            raise ValueError(f"observe_set_point must be True or False, got {self.observe_set_point!r}")
         if not self.action_groups:
             raise ValueError("action_groups must name at least one joint group, got ()")
         if self.gain_rule not in GAIN_RULES:

@@ -83,7 +83,7 @@ class ModelConstants:
     rate_step: float = 0.0                  # set_point_rate * dt, rad per unit action and step
     integral_step: float = 0.0              # posture_integral * dt, offset per rad of error and step
     integral_command: bool = False          # the law's reference is the commanded posture (else q_nom)
-    integral_start: bool = False            # the law's offsets start at minus the first action's (else 0)
+    integral_start: int = 0                 # steps from reset whose law offsets start at minus the action's (0: none)
 
 
 @dataclass(eq=False, slots=True)
@@ -224,7 +224,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `tau_gc` | n | the backbone's gravity compensation torque, held now | / torque limit |
     | `prev_action` | n_a | the previous action | 1 |
     | `filtered_action` | n_a | only with `action_filter_hz`: the filter's state, the set-point offsets applied / `action_scale` | 1 |
-    | `set_point` | n_a | only with `set_point_rate` or `posture_integral`: the integrated set-point offsets / `action_scale` | 1 |
+    | `set_point` | n_a | only with `set_point_rate` or `posture_integral` (and `observe_set_point`): the integrated set-point offsets / `action_scale` | 1 |
 
     Observation noise (scenario `obs_noise`) is added to `joint_pos`, `joint_vel`, `gravity`,
     `gyro` and `accelerometer`; the sensor faults act on `force`/`torque` and the backbone alike.
@@ -307,6 +307,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `posture_integral` | **float / None** | `None` | 1/s, `0 < k <= policy_hz`: an integral posture law built into the action, the residual's starting point (issue 19): each step the integrated offsets move by `-posture_integral * dt * (q - q_nom)` on the action joints (the true joint angles before the step, rad; with `set_point_rate`, besides the action's rate), clipped to ±`action_scale` (observed: `set_point`). Without `set_point_rate` the action's offset `action_scale * a` adds to them, so that any constant error, a load's or the policy's own bias, is taken out with a time constant of `1 / k` s; None: no law |
     | `posture_integral_reference` | **str** | `"nominal"` | the posture `posture_integral` drives the action joints to: `"nominal"`, `q_nom` (any constant offset is taken out, the policy's own included); `"command"`, the commanded `q_nom + action_scale * a` (the law's error is `q - q_nom - action_scale * a`: it takes out the joints' yield under a load and keeps a lean the policy holds); `"command"` needs `posture_integral` and no `set_point_rate` |
     | `posture_integral_start` | **str** | `"zero"` | where `posture_integral`'s offsets start each episode: `"zero"`; `"action"`, at `-action_scale * a_0` (the first step's action after the filter), so that the first set points are the zero action's and a constant offset of the policy's never reaches the joints (a bumpless start; `config.POSTURE_STARTS`); `"action"` needs `posture_integral`, no `set_point_rate` and the `"nominal"` reference |
+    | `posture_integral_start_s` | **float** | `0.0` | s, `>= 0`, only with `posture_integral_start="action"`: the offsets also take up each change of the action (`-action_scale` times it) on every step of the episode's first `posture_integral_start_s` seconds, so that the set points stay the zero action's until the policy's start-up reaction (its first steps' answer to the reset's observation, e.g. `prev_action` = 0) has passed; 0: the first step only |
+    | `observe_set_point` | **bool** | `True` | with `set_point_rate` or `posture_integral`: the offsets are in the observation (`set_point`); False leaves them out, so that the policy does not answer the law's own state (issue 19: through it the policy's calm offset builds up over the law's first seconds) |
     | `action_groups` | **tuple[str]** | `("legs", "torso")` | joint groups the policy drives (add `"arms"` for the arms); a bare string is an error |
     | `compliant_groups` | **tuple[str] / None** | `None` | groups under impedance (None: the action groups); the others keep the stiff gains |
     | `gain_rule` | **str** | v4-v1: `"dynamics"`; v0: `"ratios"` | compliant gains from the robot's dynamics, or `"ratios"` of its stiff gains (see Gains) |
@@ -384,6 +386,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         posture_integral: float | None = None,
         posture_integral_reference: str = "nominal",
         posture_integral_start: str = "zero",
+        posture_integral_start_s: float = 0.0,
+        observe_set_point: bool = True,
         action_groups: tuple[str, ...] = ("legs", "torso"),
         compliant_groups: tuple[str, ...] | None = None,
         gain_rule: str = "dynamics",
@@ -519,7 +523,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
                                       "tau_gc": n, "prev_action": n_a}
         if self.config.action_filter_hz is not None:      # the filter's state: the set points applied
             self.observation_structure["filtered_action"] = n_a
-        if self.config.set_point_rate is not None or self.config.posture_integral is not None:
+        if self.config.observe_set_point and (self.config.set_point_rate is not None
+                                              or self.config.posture_integral is not None):
             self.observation_structure["set_point"] = n_a     # the integrated set-point offsets
         self._const.obs_slices = structure_slices(self.observation_structure)
         self.privileged_structure = {"load_mass": 4, "push_force": 3, "mass_error": self.model.nbody - 1,
@@ -566,7 +571,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         c.rate_step = 0.0 if rate is None else rate * self.dt        # rad per unit action and env step
         c.integral_step = 0.0 if k_i is None else k_i * self.dt      # rad of offset per rad of error and step
         c.integral_command = self.config.posture_integral_reference == "command"
-        c.integral_start = self.config.posture_integral_start == "action"
+        c.integral_start = (max(1, math.ceil(self.config.posture_integral_start_s * self.config.policy_hz - 1e-9))
+                            if self.config.posture_integral_start == "action" else 0)
         self._closed = False
         ep = self._ep                             # reset sets the rest (episode None: not reset yet)
         ep.noise_rng = np.random.default_rng(0)

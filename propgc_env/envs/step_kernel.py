@@ -156,7 +156,7 @@ class StepArrays(NamedTuple):
     rate_step: float            # rad per unit action per env step (0: the action is the offset itself)
     integral_step: float        # posture_integral * dt: offset per rad of action-joint error and step (0: none)
     integral_command: bool      # the law's error is q - (q_nom + action_scale * filtered) (else q - q_nom)
-    integral_start: bool        # the offsets start at -action_scale * the first step's filtered action (else 0)
+    integral_start: int         # steps from each reset whose offsets take -action_scale * the filtered action first (0: none)
     offset: np.ndarray          # (n_a,) the integrated set-point offsets, rad
     set_point_at: int           # where offset / action_scale sits in obs (-1: not observed)
     gear: np.ndarray            # (n,) the motors' gears (tau = gear * actuator force)
@@ -252,7 +252,7 @@ def env_step(mj_step, w, fault_rng, noise_rng, a):  # pragma: no cover - compile
 def command(w, a):  # pragma: no cover - compiled
     """:func:`set_points` of the world ``w`` (:class:`StepArrays`) with the finite action ``a``."""
     set_points(a, w.prev_action, w.action, w.alpha, w.filtered, w.act_idx, w.rate_step, w.integral_step,
-               w.integral_command, w.integral_start and w.clock[STEPS] == 0, w.qpos, w.qpos_act, w.q_nom_act,
+               w.integral_command, w.clock[STEPS] < w.integral_start, w.qpos, w.qpos_act, w.q_nom_act,
                w.offset, w.action_scale, w.q_des, w.q_nom, w.kp, w.kpq, w.ctrl, w.tau_gc)
 
 
@@ -270,21 +270,25 @@ def set_points(a, prev_action, action, alpha, filtered, act_idx, rate_step, inte
     ``q_des = q_nom + offset + action_scale * filtered``; with ``integral_command`` the law's error is
     taken from the commanded posture instead, ``q - (q_nom + action_scale * filtered)``, so that the
     offsets converge to the joints' yield and ``q`` to the command); with ``absorb`` (the first step of
-    an episode under ``posture_integral_start="action"``) the offsets first take ``-action_scale *
-    filtered``, so that the law starts from the first action (a bumpless start: that step's set
-    points are the zero action's); ``kpq = kp q_des`` and
+    an episode under ``posture_integral_start="action"``, and those of its first
+    ``posture_integral_start_s``) the offsets first take up the step's change of the filtered
+    action, ``-action_scale * (filtered - filtered before)`` (from the reset's zero: at the first
+    step ``-action_scale * filtered``), so that the law starts from the action (a bumpless start:
+    the set points are the zero action's, ``q_nom`` plus the law's own integral, as long as no
+    clipping binds); ``kpq = kp q_des`` and
     ``ctrl = kpq + tau_gc`` (N·m: the affine actuators' input, ``gains.configure_actuators``); the arrays
     of :class:`StepArrays`."""
     prev_action[:] = action
     for i in range(a.shape[0]):
         action[i] = min(max(a[i], -1.0), 1.0)
+        before = filtered[i]
         if alpha < 1.0:
             filtered[i] += alpha * (action[i] - filtered[i])
         else:
             filtered[i] = action[i]
         j = act_idx[i]
-        if absorb:                                     # the law starts where the first action is
-            offset[i] = min(max(-action_scale * filtered[i], -action_scale), action_scale)
+        if absorb:                                     # the law takes up the action's change
+            offset[i] = min(max(offset[i] - action_scale * (filtered[i] - before), -action_scale), action_scale)
         if rate_step > 0.0 or integral_step > 0.0:    # the integrated offsets move
             err = qpos[qpos_act[i]] - q_nom_act[i]
             if integral_command:
