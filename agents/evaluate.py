@@ -26,8 +26,9 @@ policy's gain over it is what learning added.
 Per arm the summary holds the return, the falls, the posture RMS (``posture_rms``, rad, where
 the env reports ``info["posture_error"]``) and the action's smoothness, measured on the actions
 the env received (clipped into the box), per episode then averaged (:mod:`agents.smoothness`):
-``chatter``, the mean ``|a_t - a_{t-1}|`` (action units), and ``high_freq_power``, the share
-of the action power above 5 Hz at the policy rate ``1 / env.dt``. ``gain`` holds their
+``chatter``, the mean ``|a_t - a_{t-1}|`` (action units), ``high_freq_power``, the share
+of the action power above 5 Hz at the policy rate ``1 / env.dt``, and ``high_freq_rms``, the RMS
+of the actions' part above 5 Hz (action units: the size of that motion). ``gain`` holds their
 differences, policy minus baseline, and ``posture_rms_ratio``.
 """
 
@@ -64,7 +65,7 @@ from agents.runs import (
     load_run_config,
     read_json,
 )
-from agents.smoothness import HIGH_FREQ_HZ, chatter, high_freq_power
+from agents.smoothness import HIGH_FREQ_HZ, chatter, high_freq_power, high_freq_rms
 
 Policy = Callable[[np.ndarray], np.ndarray]
 """Batched observation ``(n_envs, *obs_shape)`` -> batched action ``(n_envs, *act_shape)``."""
@@ -187,6 +188,9 @@ class EpisodeStats:
     high_freq_power: list[float] = field(default_factory=list)
     """Per-episode fraction of those actions' power above 5 Hz (:func:`agents.smoothness.high_freq_power`;
     NaN for an episode of fewer than 4 steps)."""
+    high_freq_rms: list[float] = field(default_factory=list)
+    """Per-episode RMS of those actions' part above 5 Hz (action units, :func:`agents.smoothness.high_freq_rms`;
+    NaN for an episode of fewer than 4 steps)."""
 
     def summary(self) -> dict[str, Any]:
         r = np.asarray(self.returns, dtype=float)
@@ -207,9 +211,10 @@ class EpisodeStats:
             out["posture_rms"] = float(np.mean(self.posture_rms))
         if self.chatter:
             out["chatter"] = float(np.mean(self.chatter))
-            hf = np.asarray(self.high_freq_power, dtype=float)
-            # the mean over the episodes long enough for a spectrum (NaN if none is)
-            out["high_freq_power"] = float(hf[~np.isnan(hf)].mean()) if (~np.isnan(hf)).any() else float("nan")
+            for key in ("high_freq_power", "high_freq_rms"):
+                hf = np.asarray(getattr(self, key), dtype=float)
+                # the mean over the episodes long enough for a spectrum (NaN if none is)
+                out[key] = float(hf[~np.isnan(hf)].mean()) if (~np.isnan(hf)).any() else float("nan")
         return out
 
 
@@ -258,6 +263,8 @@ def run_episodes(venv, policy: Policy, episodes: int, seed: int, frames: list[np
                     stats.chatter.append(chatter(np.asarray(actions)))
                     stats.high_freq_power.append(high_freq_power(np.asarray(actions), rate_hz)
                                                  if rate_hz > 0 else float("nan"))
+                    stats.high_freq_rms.append(high_freq_rms(np.asarray(actions), rate_hz)
+                                               if rate_hz > 0 else float("nan"))
                 break
             if record:
                 frames.append(venv.get_images()[0])
@@ -291,7 +298,7 @@ def compare(policy: dict[str, Any], baseline: dict[str, Any]) -> dict[str, Any]:
         "fall_rate": policy["fall_rate"] - baseline["fall_rate"],
         "mean_length": policy["mean_length"] - baseline["mean_length"],
     }
-    for key in ("posture_rms", "chatter", "high_freq_power"):
+    for key in ("posture_rms", "chatter", "high_freq_power", "high_freq_rms"):
         if key in policy and key in baseline:
             out[key] = float(policy[key] - baseline[key])
     if "posture_rms" in out:
@@ -426,7 +433,8 @@ def evaluate_suite(run_dir: str | Path, variants: dict[str, dict[str, Any]], epi
 
 
 SMOOTHNESS = (("posture_rms", "posture RMS (rad)", "{:.4f}"), ("chatter", "chatter", "{:.3f}"),
-              ("high_freq_power", f"power > {HIGH_FREQ_HZ:g} Hz", "{:.0%}"))
+              ("high_freq_power", f"power > {HIGH_FREQ_HZ:g} Hz", "{:.0%}"),
+              ("high_freq_rms", f"RMS > {HIGH_FREQ_HZ:g} Hz", "{:.4f}"))
 """Per-arm summary keys shown after the returns and falls: (key, label, format)."""
 
 

@@ -4,7 +4,7 @@
 step (a 1-D array is one action entry). Both measures are in the action's own units, before
 the env scales them (a HumanoidBalance set point moves ``action_scale`` times the action, rad).
 :mod:`agents.evaluate` and :mod:`agents.chatter` report them; issue 19's targets are a chatter
-<= 0.03 and < 20 % of the action power above 5 Hz.
+<= 0.03 and < 20 % of the action power above 5 Hz; :func:`high_freq_rms` gives that motion's size.
 """
 
 from __future__ import annotations
@@ -30,6 +30,24 @@ def chatter(actions: np.ndarray) -> float:
     return float(np.abs(np.diff(a, axis=0)).mean()) if len(a) > 1 else 0.0
 
 
+def _one_sided_power(actions: np.ndarray, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """(per-bin power summed over the entries, bin frequencies in Hz) of the mean-removed actions'
+    one-sided spectrum (the bins between DC and Nyquist counted twice)."""
+    a = _steps(actions)
+    n = len(a)
+    power = np.abs(np.fft.rfft(a - a.mean(axis=0), axis=0)) ** 2
+    weight = np.full(len(power), 2.0)
+    weight[0] = 1.0
+    if n % 2 == 0:
+        weight[-1] = 1.0  # the Nyquist bin has no mirror image
+    return (power * weight[:, None]).sum(axis=1), np.fft.rfftfreq(n, d=1.0 / rate_hz)
+
+
+def _check_rate(rate_hz: float) -> None:
+    if not rate_hz > 0:
+        raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
+
+
 def high_freq_power(actions: np.ndarray, rate_hz: float, cutoff_hz: float = HIGH_FREQ_HZ) -> float:
     """The fraction (0-1) of the actions' power above ``cutoff_hz``, the actions sampled at the
     policy rate ``rate_hz`` (``1 / env.dt``, Hz).
@@ -41,18 +59,29 @@ def high_freq_power(actions: np.ndarray, rate_hz: float, cutoff_hz: float = HIGH
     than :data:`MIN_SPECTRUM_STEPS` steps (a spectrum of 1-3 samples resolves nothing). With
     ``cutoff_hz`` at or above Nyquist (``rate_hz / 2``) it is 0.
     """
-    if not rate_hz > 0:
-        raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
+    _check_rate(rate_hz)
+    a = _steps(actions)
+    if len(a) < MIN_SPECTRUM_STEPS:
+        return float("nan")
+    if not np.ptp(a, axis=0).any():
+        return 0.0  # constant: no power to divide
+    power, freq = _one_sided_power(a, rate_hz)
+    return float(power[freq > cutoff_hz].sum() / power.sum())
+
+
+def high_freq_rms(actions: np.ndarray, rate_hz: float, cutoff_hz: float = HIGH_FREQ_HZ) -> float:
+    """The size of the actions' motion above ``cutoff_hz``: the RMS over the steps and the action
+    entries of their part at frequencies ``> cutoff_hz`` (action units; x ``action_scale`` in rad
+    of set point), by Parseval from the spectrum :func:`high_freq_power` uses. Unlike that
+    share it does not grow when the slow part of the motion shrinks (issue 19: pricing a policy's
+    constant offset raised the share from 6 to 27 % while this fell from 0.012 to 0.009). 0 for
+    a constant signal; NaN for fewer than :data:`MIN_SPECTRUM_STEPS` steps."""
+    _check_rate(rate_hz)
     a = _steps(actions)
     n = len(a)
     if n < MIN_SPECTRUM_STEPS:
         return float("nan")
     if not np.ptp(a, axis=0).any():
-        return 0.0  # constant: no power to divide
-    power = np.abs(np.fft.rfft(a - a.mean(axis=0), axis=0)) ** 2
-    weight = np.full(len(power), 2.0)
-    weight[0] = 1.0
-    if n % 2 == 0:
-        weight[-1] = 1.0  # the Nyquist bin has no mirror image
-    power = (power * weight[:, None]).sum(axis=1)
-    return float(power[np.fft.rfftfreq(n, d=1.0 / rate_hz) > cutoff_hz].sum() / power.sum())
+        return 0.0  # constant: exactly no motion (the mean removed leaves rounding)
+    power, freq = _one_sided_power(a, rate_hz)
+    return float(np.sqrt(power[freq > cutoff_hz].sum() / (n * n * a.shape[1])))

@@ -228,13 +228,13 @@ def learning_curve(study: StudyConfig, run_dir: Path) -> dict[str, list[float]]:
 def suite_scores(study: StudyConfig, run_dir: Path) -> dict[str, dict[str, Any]]:
     """Policy and backbone alone (with ``baseline_env_kwargs``) on every suite (paired episodes): per arm the fall rate, mean
     return, posture RMS (rad), the per-episode falls and the policy's chatter (mean |a_t - a_{t-1}|,
-    action units) and share of action power above 5 Hz (agents.smoothness)."""
+    action units), share of action power above 5 Hz and that motion's RMS (agents.smoothness)."""
     from agents.evaluate import evaluate_suite, suite_variants
 
     variants = {label: {**study.env_kwargs, **v} for label, v in suite_variants(list(study.suites)).items()}
     results, _ = evaluate_suite(run_dir, variants, episodes=study.episodes, seed=study.eval_seed,
                                 baseline_overrides=study.baseline_env_kwargs or None)
-    keep = ("fall_rate", "mean_return", "posture_rms", "falls", "chatter", "high_freq_power")
+    keep = ("fall_rate", "mean_return", "posture_rms", "falls", "chatter", "high_freq_power", "high_freq_rms")
     return {label: {"policy": {k: r["policy"].get(k) for k in keep},
                     "backbone": {k: r["zero_action"].get(k) for k in keep}} for label, r in results.items()}
 

@@ -420,8 +420,8 @@ def test_evaluation_writes_only_to_its_out_folder_never_into_the_run(ppo_run, tm
     assert result["env_kwargs"] == {"g": 9.0} == saved["env_kwargs"]
     assert saved["gain"]["sem_return"] is None  # one episode: no sem, written as null (not NaN)
     for arm in ("policy", "zero_action"):
-        assert {"chatter", "high_freq_power", "fall_rate", "mean_return"} <= set(saved[arm]), arm
-    assert {"chatter", "high_freq_power"} <= set(saved["gain"])
+        assert {"chatter", "high_freq_power", "high_freq_rms", "fall_rate", "mean_return"} <= set(saved[arm]), arm
+    assert {"chatter", "high_freq_power", "high_freq_rms"} <= set(saved["gain"])
     ev.main([str(ppo_run), "--episodes", "1", "--suite", "g=10.0", "g=5.0", "--out", "e2"])
     table = (tmp_path / "e2" / "eval_suite.md").read_text().splitlines()
     assert table[0].startswith("| setting | policy return | zero-action return | gain")
@@ -794,6 +794,25 @@ def test_chatter_and_high_frequency_power_of_known_signals():
     assert high_freq_power(np.sin(2 * np.pi * 4.0 * t), 10.0) == 0.0  # nothing above 5 Hz below a 5 Hz Nyquist
     with pytest.raises(ValueError, match="rate_hz"):
         high_freq_power(constant, 0.0)
+
+
+def test_the_size_of_the_motion_above_5_hz_is_the_rms_of_that_part_whatever_the_slow_part_does():
+    from agents.smoothness import high_freq_power, high_freq_rms
+
+    t = np.arange(250) / 50.0
+    fast = 0.02 * np.sin(2 * np.pi * 10.0 * t)
+    assert high_freq_rms(fast, 50.0) == pytest.approx(0.02 / np.sqrt(2), rel=1e-9)
+    assert high_freq_rms(0.3 * np.sin(2 * np.pi * 1.0 * t), 50.0) == pytest.approx(0.0, abs=1e-12)
+    assert high_freq_rms(np.full((250, 2), 0.3), 50.0) == 0.0
+    for slow in (0.0, 0.05, 0.5):                     # the share falls as the slow part grows; the size does not
+        a = fast + slow * np.sin(2 * np.pi * 0.4 * t)
+        assert high_freq_rms(a, 50.0) == pytest.approx(0.02 / np.sqrt(2), rel=1e-9)
+    assert high_freq_power(fast + 0.5 * np.sin(2 * np.pi * 0.4 * t), 50.0) < 0.01
+    both = np.stack([fast, np.zeros_like(fast)], axis=1)  # the mean over the entries
+    assert high_freq_rms(both, 50.0) == pytest.approx(0.02 / 2, rel=1e-9)
+    assert np.isnan(high_freq_rms(np.array([0.0, 1.0, 0.0]), 50.0))
+    with pytest.raises(ValueError, match="rate_hz"):
+        high_freq_rms(fast, -1.0)
 
 
 def test_evaluate_measures_the_clipped_actions_the_env_received():
