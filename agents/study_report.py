@@ -240,6 +240,9 @@ def smooth_targets(results: list[dict[str, Any]], suites: Sequence[str]) -> str:
     head = ["backbone", "seed", f"chatter, worst suite (<= {t['chatter']:g})",
             f"power above 5 Hz, worst suite (< {t['high_freq_power']:.0%})"]
     have = set(suites)
+    sized = any(r["suites"][s]["policy"].get("high_freq_rms") is not None for r in results for s in suites)
+    if sized:                                    # not a target: the size of that motion (studies since it is scored)
+        head += ["RMS above 5 Hz, worst suite (action units)"]
     head += [f"{s} return / alone's (>= {t['calm_return']:g})" for s in ("default", "faults") if s in have]
     head += [f"{s} posture / alone's (<= {t[s + '_posture']:g}), falls vs alone" for s in ("loads", "faults") if s in have]
     if "hard" in have:
@@ -258,6 +261,9 @@ def smooth_targets(results: list[dict[str, Any]], suites: Sequence[str]) -> str:
             worst = max(values) if values else float("nan")
             met.append(bool(values) and ok(worst))
             cells.append(mark(fmt.format(worst), met[-1]))
+        if sized:
+            size = [sc[s]["policy"].get("high_freq_rms") for s in suites if sc[s]["policy"].get("high_freq_rms") is not None]
+            cells.append(f"{max(size):.4f}" if size else "n/a")
         for s in ("default", "faults"):
             if s in have:
                 ratio = sc[s]["policy"]["mean_return"] / sc[s]["backbone"]["mean_return"]

@@ -269,6 +269,12 @@ def test_the_smoothness_targets_mark_each_criterion_and_skip_unscored_suites():
                                                          "backbone": arm([1, 1, 0, 0], 600.0, 0.01)}}}
     row = smooth_targets([bad], ["default", "loads", "hard"]).splitlines()[-1]
     assert "0.050 no" in row and "30% no" in row and "50% vs 50%, 1 no" in row and row.endswith("| no |")
+    assert "RMS above 5 Hz" not in smooth_targets([good], ["default", "loads", "hard"])   # scores without it
+    sized = {**good, "suites": {s: {**v, "policy": {**v["policy"], "high_freq_rms": 0.01 * (k + 1)}}
+                                for k, (s, v) in enumerate(good["suites"].items())}}
+    text = smooth_targets([sized], ["default", "loads", "hard"])
+    assert "RMS above 5 Hz, worst suite" in text.splitlines()[0] and "| 0.0300 |" in text.splitlines()[-1]
+    assert text.splitlines()[-1].endswith("| yes |")                                      # informative, not a target
 
 
 def test_the_selection_report_of_a_missing_study_file_is_one_line_and_exit_2(tmp_path, capsys):
