@@ -394,6 +394,35 @@ def test_observe_set_point_false_leaves_the_law_state_out_of_the_observation():
     np.testing.assert_array_equal(np.delete(o_seen, np.arange(sl.start, sl.stop)), o_hidden)
 
 
+def test_the_observation_filter_is_the_one_pole_low_pass_of_the_joint_entries_from_the_reset_on():
+    """``obs_filter_hz``: the joint_pos and joint_vel entries are the one-pole filter of the
+    unfiltered env's (the same seed, actions and noise draws: the observation does not act on the
+    physics), started at the reset's; every other entry is the unfiltered one."""
+    from propgc_env.filters import low_pass_alpha
+    raw_env, env = hb.HumanoidBalanceEnv(), hb.HumanoidBalanceEnv(obs_filter_hz=5.0)
+    n = len(env.robot.joints)
+    alpha = low_pass_alpha(5.0, env.config.policy_hz)
+    raw, _ = raw_env.reset(seed=4)
+    obs, _ = env.reset(seed=4)
+    state = raw[:2 * n].astype(float)
+    rng = np.random.default_rng(0)
+    for t in range(40):
+        np.testing.assert_allclose(obs[:2 * n], state.astype(np.float32), rtol=1e-6, atol=1e-9)
+        np.testing.assert_array_equal(obs[2 * n:], raw[2 * n:])
+        a = rng.uniform(-0.3, 0.3, env.action_space.shape)
+        raw, *_ = raw_env.step(a)
+        obs, *_ = env.step(a)
+        state += alpha * (raw[:2 * n].astype(float) - state)
+    assert np.abs(obs[:n] - raw[:n]).max() > 1e-4       # the noise is smoothed, not passed
+
+
+@pytest.mark.parametrize("value", [0.0, -1.0, 25.5])
+def test_obs_filter_hz_is_checked_naming_it(value):
+    from propgc_env.envs.config import EnvConfig
+    with pytest.raises(ValueError, match="obs_filter_hz"):
+        EnvConfig(obs_filter_hz=value)
+
+
 @pytest.mark.parametrize("kwargs", [
     dict(posture_integral=2.5, posture_integral_start_s=0.1),
     dict(posture_integral=2.5, posture_integral_start="action", posture_integral_start_s=-0.1),

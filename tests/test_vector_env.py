@@ -113,10 +113,12 @@ CASES = ([{"scenario": _early(name)} for name in available_scenarios()]
          + [{"scenario": _early("hard"), "privileged_obs": True, "diagnostics": True}]
          + [{"scenario": _early("hard"), "posture_integral": 2.5, "posture_integral_start": "action"},
             {"scenario": _early("hard"), "posture_integral": 2.5, "posture_integral_start": "action",
-             "posture_integral_start_s": 0.1, "observe_set_point": False}])
+             "posture_integral_start_s": 0.1, "observe_set_point": False},
+            {"scenario": _early("hard"), "obs_filter_hz": 5.0, "action_filter_hz": 4.0}])
 IDS = ([f"scenario={name}" for name in available_scenarios()]
        + [f"backbone={b}" for b in ESTIMATORS if b != "proportional_blend"] + ["privileged+diagnostics",
-                                                                              "bumpless-law", "bumpless-window-hidden"])
+                                                                              "bumpless-law", "bumpless-window-hidden",
+                                                                              "filters"])
 
 
 @pytest.mark.kernels

@@ -89,6 +89,7 @@ class EnvConfig:
     policy_hz: int = 50
     action_scale: float = 0.15
     action_filter_hz: float | None = None
+    obs_filter_hz: float | None = None
     set_point_rate: float | None = None
     posture_integral: float | None = None
     posture_integral_reference: str = "nominal"
@@ -143,6 +144,10 @@ class EnvConfig:
             f = checks.positive("action_filter_hz", self.action_filter_hz)
             if not f <= self.policy_hz / 2:
                 raise ValueError(f"action_filter_hz must be in (0, policy_hz / 2 = {self.policy_hz / 2:g}], got {f}")
+        if self.obs_filter_hz is not None:
+            f = checks.positive("obs_filter_hz", self.obs_filter_hz)
+            if not f <= self.policy_hz / 2:
+                raise ValueError(f"obs_filter_hz must be in (0, policy_hz / 2 = {self.policy_hz / 2:g}], got {f}")
         if self.set_point_rate is not None:
             rate = checks.positive("set_point_rate", self.set_point_rate)
             if not rate <= MAX_SET_POINT_RATE:

@@ -80,6 +80,7 @@ class ModelConstants:
     acc_idx: np.ndarray | None = None       # (3,) or (0,)
     divergence_ids: np.ndarray | None = None  # MuJoCo's diverged-state warnings
     filter_alpha: float = 1.0               # the action filter's coefficient (1: none)
+    obs_alpha: float = 1.0                  # the joint observation filter's coefficient (1: none)
     rate_step: float = 0.0                  # set_point_rate * dt, rad per unit action and step
     integral_step: float = 0.0              # posture_integral * dt, offset per rad of error and step
     integral_command: bool = False          # the law's reference is the commanded posture (else q_nom)
@@ -102,6 +103,7 @@ class EpisodeState:
     prev_action: np.ndarray | None = None
     filtered: np.ndarray | None = None      # (n_a,) the action filter's state
     offset: np.ndarray | None = None        # (n_a,) the integrated set-point offsets, rad
+    obs_state: np.ndarray | None = None     # (2n,) the joint observation filter's state (obs units)
     sole: np.ndarray | None = None          # (m, 3) sole centres at the last step, world, m
     sole_prev: np.ndarray | None = None
     contact_prev: np.ndarray | None = None  # (m,) true contact at the step before
@@ -214,7 +216,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
 
     | Part | Size | Content | Scale |
     | --- | --- | --- | --- |
-    | `joint_pos` | n | $q - q_{nom}$, every controlled joint | rad |
+    | `joint_pos` | n | $q - q_{nom}$, every controlled joint (with `obs_filter_hz` this and `joint_vel` low-passed) | rad |
     | `joint_vel` | n | $\dot q$ | x 0.1 (rad/s) |
     | `gravity` | 3 | unit gravity direction in the base frame (from the base orientation) | 1 |
     | `gyro` | 3 | IMU angular velocity (gyro sensor on the base, else the base's) | rad/s |
@@ -303,6 +305,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
     | `policy_hz` | **int** | `50` | policy rate, Hz, 25-50, divides `backbone_hz` |
     | `action_scale` | **float** | `0.15` | set-point offset at a = ±1, rad |
     | `action_filter_hz` | **float / None** | `None` | first-order low-pass of the action at the policy rate, Hz, `0 < f <= policy_hz / 2`: the set points follow `y += alpha (a - y)`, `alpha` such that the gain at `f` is -3 dB exactly (`filters.low_pass_alpha`); its state is observed (`filtered_action`); None: off (`y = a`) |
+    | `obs_filter_hz` | **float / None** | `None` | first-order low-pass of the observed joint angles and velocities (`joint_pos`, `joint_vel`, their noise included) at the policy rate, Hz, `0 < f <= policy_hz / 2`, the same filter as `action_filter_hz`'s, started at each reset's observation; the policy sees the filtered values (they are the filter's state). Issue 19: two thirds of the shipped policy's motion above 5 Hz answered these two channels' noise. None: off |
     | `set_point_rate` | **float / None** | `None` | rad/s per unit action, `0 < r <= 100`: the action is the set points' *rate*: each step the action joints' offsets from the nominal posture move by `set_point_rate * dt * a` (after the action filter, if any), clipped to ±`action_scale`, so that a zero action holds the offsets (observed: `set_point`); None: the action is the offset itself (`action_scale * a`) |
     | `posture_integral` | **float / None** | `None` | 1/s, `0 < k <= policy_hz`: an integral posture law built into the action, the residual's starting point (issue 19): each step the integrated offsets move by `-posture_integral * dt * (q - q_nom)` on the action joints (the true joint angles before the step, rad; with `set_point_rate`, besides the action's rate), clipped to ±`action_scale` (observed: `set_point`). Without `set_point_rate` the action's offset `action_scale * a` adds to them, so that any constant error, a load's or the policy's own bias, is taken out with a time constant of `1 / k` s; None: no law |
     | `posture_integral_reference` | **str** | `"nominal"` | the posture `posture_integral` drives the action joints to: `"nominal"`, `q_nom` (any constant offset is taken out, the policy's own included); `"command"`, the commanded `q_nom + action_scale * a` (the law's error is `q - q_nom - action_scale * a`: it takes out the joints' yield under a load and keeps a lean the policy holds); `"command"` needs `posture_integral` and no `set_point_rate` |
@@ -382,6 +385,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         policy_hz: int = 50,
         action_scale: float = 0.15,
         action_filter_hz: float | None = None,
+        obs_filter_hz: float | None = None,
         set_point_rate: float | None = None,
         posture_integral: float | None = None,
         posture_integral_reference: str = "nominal",
@@ -567,6 +571,8 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         c.divergence_ids = np.array([int(w) for w in _DIVERGENCE_WARNINGS], dtype=np.int64)
         f = self.config.action_filter_hz
         c.filter_alpha = 1.0 if f is None else filters.low_pass_alpha(f, 1.0 / self.dt)
+        f_obs = self.config.obs_filter_hz
+        c.obs_alpha = 1.0 if f_obs is None else filters.low_pass_alpha(f_obs, 1.0 / self.dt)
         rate, k_i = self.config.set_point_rate, self.config.posture_integral
         c.rate_step = 0.0 if rate is None else rate * self.dt        # rad per unit action and env step
         c.integral_step = 0.0 if k_i is None else k_i * self.dt      # rad of offset per rad of error and step
@@ -580,6 +586,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         ep.kpq = self.kp * ep.q_des
         ep.action, ep.prev_action, ep.filtered = np.zeros(n_a), np.zeros(n_a), np.zeros(n_a)
         ep.offset = np.zeros(n_a)
+        ep.obs_state = np.zeros(2 * len(c.q_nom))
         ep.sole, ep.sole_prev = np.zeros((m_s, 3)), np.zeros((m_s, 3))
         ep.contact_prev = np.zeros(m_s, dtype=bool)
         b = self._buf
@@ -863,7 +870,7 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
             int(bd.base_qadr), float(cfg.fall_height_ratio), float(self._const.base_z0), float(cfg.fall_tilt),
             idx.qpos_ids, idx.dof_ids, self._const.gyro_src, self._const.gyro_idx, self._const.acc_idx, held_F, held_T,
             self._const.inv_limit, self._const.noise_std, self._buf.noise, self._buf.obs,
-            s["filtered_action"].start if "filtered_action" in s else -1, priv,
+            s["filtered_action"].start if "filtered_action" in s else -1, float(self._const.obs_alpha), self._ep.obs_state, priv,
             self._const.priv_slices["load_mass"].start, self._const.priv_slices["push_force"].start, LOAD_SCALE, PUSH_SCALE,
             self._buf.tau_imp, self._const.rate_step, self._const.integral_step, self._const.integral_command, self._const.integral_start, self._ep.offset, s["set_point"].start if "set_point" in s else -1,
             idx.gear, bb.contacts.state, bb.implausible, self._buf.rows["tau_gc"],

@@ -145,6 +145,8 @@ class StepArrays(NamedTuple):
     noise: np.ndarray           # the step's standard normals
     obs: np.ndarray             # (n_obs,) float32
     filtered_at: int            # where the filtered action sits in obs (-1: no filter)
+    obs_alpha: float            # the joint-angle and joint-velocity observation filter's coefficient (1: none)
+    obs_state: np.ndarray       # (2n,) its state: the filtered joint_pos, then joint_vel entries (obs units)
     privileged: np.ndarray      # float32, (0,) without privileged observations
     load_at: int                # the privileged load_mass and push_force slices' starts
     push_at: int
@@ -422,7 +424,8 @@ def end_step(w):  # pragma: no cover - compiled
     observe(w.filtered_at, w.filtered, w.obs, w.set_point_at, w.offset, w.action_scale, w.qpos, w.qvel, w.qpos_ids,
             w.dof_ids, w.q_nom, w.xmat, w.base, w.gravity, w.gyro_src, w.gyro_idx, w.sensordata, w.acc_idx,
             w.held_F, w.held_T, w.weight, w.tau_gc, w.inv_limit, w.action, w.noise_std, w.noise, w.privileged,
-            w.load_at, w.load_now, w.load_scale, w.push_at, w.push_now, w.push_scale)
+            w.load_at, w.load_now, w.load_scale, w.push_at, w.push_now, w.push_scale, w.obs_alpha, w.obs_state,
+            False)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -438,7 +441,8 @@ def begin_episode(w):  # pragma: no cover - compiled
     observe(w.filtered_at, w.filtered, w.obs, w.set_point_at, w.offset, w.action_scale, w.qpos, w.qvel, w.qpos_ids,
             w.dof_ids, w.q_nom, w.xmat, w.base, w.gravity, w.gyro_src, w.gyro_idx, w.sensordata, w.acc_idx,
             w.held_F, w.held_T, w.weight, w.tau_gc, w.inv_limit, w.action, w.noise_std, w.noise, w.privileged,
-            w.load_at, w.load_now, w.load_scale, w.push_at, w.push_now, w.push_scale)
+            w.load_at, w.load_now, w.load_scale, w.push_at, w.push_now, w.push_scale, w.obs_alpha, w.obs_state,
+            True)
     info_terms(w.qpos, w.qvel, w.base_qadr, w.q_des, w.kp, w.kd, w.qpos_ids, w.dof_ids, w.qpos_act, w.q_nom_act, w.out,
                w.tau_imp)
     write_info(w.tau_gc, w.actuator_force, w.gear, w.contact_state, w.implausible, w.info_tau_gc, w.info_tau_motor,
@@ -457,9 +461,12 @@ def feet(F_raw, xmat, base, gravity, weight, contact, xpos, sole_body, sole_cent
 def observe(filtered_at, filtered, obs, set_point_at, offset, action_scale, qpos, qvel, qpos_ids, dof_ids, q_nom,
             xmat, base, gravity, gyro_src, gyro_idx, sensordata, acc_idx, held_F, held_T, weight, tau_gc, inv_limit,
             action, noise_std, noise, privileged, load_at, load_now, load_scale, push_at, push_now,
-            push_scale):  # pragma: no cover - compiled
+            push_scale, obs_alpha, obs_state, start):  # pragma: no cover - compiled
     """The observation into ``obs`` (the step's noise drawn), and the privileged load and push
-    now (the episode's constants are written at reset); the arrays of :class:`StepArrays`."""
+    now (the episode's constants are written at reset); the arrays of :class:`StepArrays`. With
+    the observation filter (``obs_alpha < 1``) the joint_pos and joint_vel entries (noise
+    included) pass the one-pole low-pass ``state += obs_alpha (x - state)``, its state taking the
+    reset's observation as it is (``start``)."""
     if filtered_at >= 0:                        # written first: the kernel's last pass clips it
         for i in range(filtered.shape[0]):
             obs[filtered_at + i] = filtered[i]
@@ -469,6 +476,13 @@ def observe(filtered_at, filtered, obs, set_point_at, offset, action_scale, qpos
     observation(qpos, qvel, qpos_ids, dof_ids, q_nom, xmat, base, gravity, gyro_src,
                 gyro_idx, sensordata, acc_idx, held_F, held_T, weight, tau_gc, inv_limit,
                 action, noise_std, noise, obs)
+    if obs_alpha < 1.0:                         # joint_pos, joint_vel: obs[:2n]
+        for i in range(obs_state.shape[0]):
+            if start:
+                obs_state[i] = obs[i]
+            else:
+                obs_state[i] += obs_alpha * (obs[i] - obs_state[i])
+            obs[i] = obs_state[i]
     if privileged.shape[0]:
         p = privileged
         for k in range(4):
