@@ -298,7 +298,7 @@ class TrainConfig:
         kwargs["policy_kwargs"] = resolve_policy_kwargs(self.policy_kwargs)
         return kwargs
 
-    def caps_kwargs(self) -> dict[str, float]:
+    def caps_kwargs(self) -> dict[str, float | str]:
         """``CapsPPO``'s arguments (:mod:`agents.caps`) when a CAPS weight, ``residual_magnitude`` or
         ``residual_bias`` is > 0, else ``{}`` (the last two in it only when > 0, ``caps_norm`` only
         when not ``"squared"``)."""

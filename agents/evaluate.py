@@ -260,11 +260,10 @@ def run_episodes(venv, policy: Policy, episodes: int, seed: int, frames: list[np
                 if steps:
                     stats.posture_rms.append(float(np.sqrt(posture_sq / steps)))
                 if box:
-                    stats.chatter.append(chatter(np.asarray(actions)))
-                    stats.high_freq_power.append(high_freq_power(np.asarray(actions), rate_hz)
-                                                 if rate_hz > 0 else float("nan"))
-                    stats.high_freq_rms.append(high_freq_rms(np.asarray(actions), rate_hz)
-                                               if rate_hz > 0 else float("nan"))
+                    sent = np.asarray(actions)
+                    stats.chatter.append(chatter(sent))
+                    stats.high_freq_power.append(high_freq_power(sent, rate_hz) if rate_hz > 0 else float("nan"))
+                    stats.high_freq_rms.append(high_freq_rms(sent, rate_hz) if rate_hz > 0 else float("nan"))
                 break
             if record:
                 frames.append(venv.get_images()[0])

@@ -30,22 +30,26 @@ def chatter(actions: np.ndarray) -> float:
     return float(np.abs(np.diff(a, axis=0)).mean()) if len(a) > 1 else 0.0
 
 
-def _one_sided_power(actions: np.ndarray, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
-    """(per-bin power summed over the entries, bin frequencies in Hz) of the mean-removed actions'
-    one-sided spectrum (the bins between DC and Nyquist counted twice)."""
+def _power_above(actions: np.ndarray, rate_hz: float, cutoff_hz: float) -> tuple[float, float, int, int] | None:
+    """``(power above cutoff_hz, total power, steps, entries)`` of the mean-removed actions'
+    one-sided spectrum (the bins between DC and Nyquist counted twice, summed over the entries);
+    ``(0, 0, ., .)`` for a constant signal (exactly: the mean removed would leave rounding); None for
+    fewer than :data:`MIN_SPECTRUM_STEPS` steps. ``ValueError`` for a rate that is not > 0."""
+    if not rate_hz > 0:
+        raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
     a = _steps(actions)
     n = len(a)
+    if n < MIN_SPECTRUM_STEPS:
+        return None
+    if not np.ptp(a, axis=0).any():
+        return 0.0, 0.0, n, a.shape[1]
     power = np.abs(np.fft.rfft(a - a.mean(axis=0), axis=0)) ** 2
     weight = np.full(len(power), 2.0)
     weight[0] = 1.0
     if n % 2 == 0:
         weight[-1] = 1.0  # the Nyquist bin has no mirror image
-    return (power * weight[:, None]).sum(axis=1), np.fft.rfftfreq(n, d=1.0 / rate_hz)
-
-
-def _check_rate(rate_hz: float) -> None:
-    if not rate_hz > 0:
-        raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
+    power = (power * weight[:, None]).sum(axis=1)
+    return float(power[np.fft.rfftfreq(n, d=1.0 / rate_hz) > cutoff_hz].sum()), float(power.sum()), n, a.shape[1]
 
 
 def high_freq_power(actions: np.ndarray, rate_hz: float, cutoff_hz: float = HIGH_FREQ_HZ) -> float:
@@ -59,14 +63,11 @@ def high_freq_power(actions: np.ndarray, rate_hz: float, cutoff_hz: float = HIGH
     than :data:`MIN_SPECTRUM_STEPS` steps (a spectrum of 1-3 samples resolves nothing). With
     ``cutoff_hz`` at or above Nyquist (``rate_hz / 2``) it is 0.
     """
-    _check_rate(rate_hz)
-    a = _steps(actions)
-    if len(a) < MIN_SPECTRUM_STEPS:
+    spectrum = _power_above(actions, rate_hz, cutoff_hz)
+    if spectrum is None:
         return float("nan")
-    if not np.ptp(a, axis=0).any():
-        return 0.0  # constant: no power to divide
-    power, freq = _one_sided_power(a, rate_hz)
-    return float(power[freq > cutoff_hz].sum() / power.sum())
+    high, total, _, _ = spectrum
+    return high / total if total else 0.0  # constant: no power to divide
 
 
 def high_freq_rms(actions: np.ndarray, rate_hz: float, cutoff_hz: float = HIGH_FREQ_HZ) -> float:
@@ -76,12 +77,8 @@ def high_freq_rms(actions: np.ndarray, rate_hz: float, cutoff_hz: float = HIGH_F
     share it does not grow when the slow part of the motion shrinks (issue 19: pricing a policy's
     constant offset raised the share from 6 to 27 % while this fell from 0.012 to 0.009). 0 for
     a constant signal; NaN for fewer than :data:`MIN_SPECTRUM_STEPS` steps."""
-    _check_rate(rate_hz)
-    a = _steps(actions)
-    n = len(a)
-    if n < MIN_SPECTRUM_STEPS:
+    spectrum = _power_above(actions, rate_hz, cutoff_hz)
+    if spectrum is None:
         return float("nan")
-    if not np.ptp(a, axis=0).any():
-        return 0.0  # constant: exactly no motion (the mean removed leaves rounding)
-    power, freq = _one_sided_power(a, rate_hz)
-    return float(np.sqrt(power[freq > cutoff_hz].sum() / (n * n * a.shape[1])))
+    high, _, n, entries = spectrum
+    return float(np.sqrt(high / (n * n * entries)))  # Parseval: sum_k |X_k|^2 = n sum_t x_t^2

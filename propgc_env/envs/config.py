@@ -140,14 +140,10 @@ class EnvConfig:
             raise ValueError(f"policy_hz must be in [{lo}, {hi}] and divide backbone_hz={self.backbone_hz}, "
                              f"got {self.policy_hz}")
         checks.positive("action_scale", self.action_scale)
-        if self.action_filter_hz is not None:
-            f = checks.positive("action_filter_hz", self.action_filter_hz)
-            if not f <= self.policy_hz / 2:
-                raise ValueError(f"action_filter_hz must be in (0, policy_hz / 2 = {self.policy_hz / 2:g}], got {f}")
-        if self.obs_filter_hz is not None:
-            f = checks.positive("obs_filter_hz", self.obs_filter_hz)
-            if not f <= self.policy_hz / 2:
-                raise ValueError(f"obs_filter_hz must be in (0, policy_hz / 2 = {self.policy_hz / 2:g}], got {f}")
+        for name in ("action_filter_hz", "obs_filter_hz"):      # one-pole filters at the policy rate
+            cutoff = getattr(self, name)
+            if cutoff is not None and not checks.positive(name, cutoff) <= self.policy_hz / 2:
+                raise ValueError(f"{name} must be in (0, policy_hz / 2 = {self.policy_hz / 2:g}], got {cutoff}")
         if self.set_point_rate is not None:
             rate = checks.positive("set_point_rate", self.set_point_rate)
             if not rate <= MAX_SET_POINT_RATE:
