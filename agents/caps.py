@@ -6,7 +6,11 @@ before SB3 clips it to the action box; in the policy's action units):
 
 - temporal, weight ``lambda_T``: ``mean ||mu(s_t) - mu(s_{t+1})||^2`` over pairs of consecutive
   rollout observations of the same env inside one episode;
-- spatial, weight ``lambda_S``: ``mean ||mu(s) - mu(s~)||^2``, ``s~ = s + N(0, sigma_S^2 I)``;
+- spatial, weight ``lambda_S``: ``mean ||mu(s) - mu(s~)||^2``, ``s~ = s + N(0, diag(sigma_S^2))``,
+  ``sigma_S`` the same on every entry (``caps_sigma``) or, with ``caps_sigma_noise`` = k > 0, per
+  entry ``sqrt(caps_sigma^2 + (k sigma_obs / std)^2)``: ``sigma_obs`` the noise the env's sensors
+  add to that entry (the env's ``observation_noise_std``), ``std`` its running std (VecNormalize;
+  1 without), so that "near s" means within the noise the policy is fed (:func:`spatial_sigma`);
 
 and two more, not CAPS's, on the same mean: the residual's own size, weight ``lambda_M``
 (``residual_magnitude``): ``mean ||mu(s)||^2``, and its bias, weight ``lambda_B``
@@ -124,22 +128,40 @@ def action_mean(policy: ActorCriticPolicy, obs: th.Tensor) -> th.Tensor:
     return policy.get_distribution(obs).mode()
 
 
+def spatial_sigma(caps_sigma: float, noise_scale: float, noise_std: np.ndarray | None,
+                  running_var: np.ndarray | None, epsilon: float = 1e-8) -> float | np.ndarray:
+    """``sigma_S`` of the spatial term, in the units the policy sees (module docstring).
+
+    ``caps_sigma``: the common part; ``noise_scale``: ``caps_sigma_noise`` (k); ``noise_std``:
+    ``(n_obs,)`` the env's sensor noise per entry, observation units (None when ``k == 0``);
+    ``running_var`` / ``epsilon``: VecNormalize's ``obs_rms.var`` and ``epsilon`` (None: the
+    observation is not normalised). Returns ``caps_sigma`` itself when ``k == 0``, else the
+    ``(n_obs,)`` float32 ``sqrt(caps_sigma^2 + (k noise_std / sqrt(running_var + epsilon))^2)``.
+    """
+    if noise_scale == 0:
+        return caps_sigma
+    std = 1.0 if running_var is None else np.sqrt(np.asarray(running_var, dtype=np.float64) + epsilon)
+    return np.sqrt(caps_sigma ** 2 + (noise_scale * np.asarray(noise_std, dtype=np.float64) / std) ** 2).astype(np.float32)
+
+
 def caps_terms(policy: ActorCriticPolicy, obs: th.Tensor, has_next: th.Tensor, next_obs: th.Tensor,
-               sigma: float, norm: str = "squared") -> tuple[th.Tensor, th.Tensor | None, th.Tensor, th.Tensor]:
+               sigma: float | th.Tensor, norm: str = "squared") -> tuple[th.Tensor, th.Tensor | None, th.Tensor, th.Tensor]:
     """The unweighted terms of a minibatch (module docstring), differentiable in the policy's parameters.
 
     ``obs``: ``(B, *obs_shape)``; ``has_next``: ``(M,)`` rows of ``obs`` with a successor
-    ``next_obs`` ``(M, *obs_shape)``; ``sigma``: ``sigma_S`` in observation units; ``norm``: the
-    distances' form (:func:`distance`). Returns the temporal term (0 when ``M == 0``), the
-    spatial term (None when ``sigma == 0``), the magnitude term ``mean d(mu(s))`` and the bias term
+    ``next_obs`` ``(M, *obs_shape)``; ``sigma``: ``sigma_S`` in observation units, a float or a
+    tensor of one per entry (:func:`spatial_sigma`); ``norm``: the distances' form
+    (:func:`distance`). Returns the temporal term (0 when ``M == 0``), the spatial term (None when
+    ``sigma`` is the float 0), the magnitude term ``mean d(mu(s))`` and the bias term
     ``d(mean mu(s))`` (over ``obs``), each a scalar in squared action units (``"squared"``: ``d =
     ||.||^2``) or action units (``"norm"``). One forward pass over all the observations involved.
     """
-    perturbed = [obs + sigma * th.randn_like(obs)] if sigma > 0 else []
+    spatial_on = isinstance(sigma, th.Tensor) or sigma > 0
+    perturbed = [obs + sigma * th.randn_like(obs)] if spatial_on else []
     mu = action_mean(policy, th.cat([obs, next_obs, *perturbed]))
     mu_s, mu_next, mu_perturbed = th.split(mu, [len(obs), len(next_obs), len(mu) - len(obs) - len(next_obs)])
     temporal = distance(mu_s[has_next] - mu_next, norm).mean() if len(has_next) else mu.new_zeros(())
-    spatial = distance(mu_s - mu_perturbed, norm).mean() if sigma > 0 else None
+    spatial = distance(mu_s - mu_perturbed, norm).mean() if spatial_on else None
     return temporal, spatial, distance(mu_s, norm).mean(), distance(mu_s.mean(dim=0), norm)
 
 
@@ -148,30 +170,61 @@ class CapsPPO(PPO):
 
     ``caps_temporal`` (``lambda_T``), ``caps_spatial`` (``lambda_S``), ``residual_magnitude``
     (``lambda_M``) and ``residual_bias`` (``lambda_B``) weight the terms, ``caps_sigma`` is
-    ``sigma_S`` (observation units, as the policy sees them); all >= 0, and ``caps_spatial > 0``
-    needs ``caps_sigma > 0``. Logged each update, unweighted, averaged over its minibatches:
+    ``sigma_S`` (observation units, as the policy sees them) and ``caps_sigma_noise`` its part
+    that follows the env's sensor noise (:func:`spatial_sigma`: the env must have an
+    ``observation_noise_std`` of the observation's shape, read at every update, with VecNormalize's
+    running std of that moment); all >= 0, and ``caps_spatial > 0`` needs ``caps_sigma > 0`` or
+    ``caps_sigma_noise > 0``. Logged each update, unweighted, averaged over its minibatches:
     ``train/caps_temporal``, ``train/residual_magnitude``, ``train/residual_bias`` and, when
-    ``caps_sigma > 0``, ``train/caps_spatial``. ``caps_norm`` is the form of all four terms
+    ``caps_sigma > 0``, ``train/caps_spatial`` (and ``train/caps_sigma``, the mean ``sigma_S`` over
+    the entries, with ``caps_sigma_noise > 0``). ``caps_norm`` is the form of all four terms
     (:data:`CAPS_NORMS`). The other arguments are PPO's; the rollout buffer is a
     :class:`CapsRolloutBuffer`.
     """
 
     def __init__(self, policy: str | type[ActorCriticPolicy], env: Any, caps_temporal: float = 0.0,
                  caps_spatial: float = 0.0, caps_sigma: float = 0.0, residual_magnitude: float = 0.0,
-                 residual_bias: float = 0.0, caps_norm: str = "squared", **kwargs: Any):
+                 residual_bias: float = 0.0, caps_norm: str = "squared", caps_sigma_noise: float = 0.0,
+                 **kwargs: Any):
         for name, value in (("caps_temporal", caps_temporal), ("caps_spatial", caps_spatial), ("caps_sigma", caps_sigma),
-                            ("residual_magnitude", residual_magnitude), ("residual_bias", residual_bias)):
+                            ("residual_magnitude", residual_magnitude), ("residual_bias", residual_bias),
+                            ("caps_sigma_noise", caps_sigma_noise)):
             if not (np.isfinite(value) and value >= 0):
                 raise ValueError(f"CapsPPO: {name} must be finite and >= 0, got {value}")
-        if caps_spatial > 0 and caps_sigma == 0:
-            raise ValueError("CapsPPO: caps_spatial > 0 needs caps_sigma > 0 (the spatial term is zero without noise)")
+        if caps_spatial > 0 and caps_sigma == 0 and caps_sigma_noise == 0:
+            raise ValueError("CapsPPO: caps_spatial > 0 needs caps_sigma > 0 or caps_sigma_noise > 0 "
+                             "(the spatial term is zero without noise)")
         if caps_norm not in CAPS_NORMS:
             raise ValueError(f"CapsPPO: caps_norm must be one of {CAPS_NORMS}, got {caps_norm!r}")
         if kwargs.get("rollout_buffer_class") not in (None, CapsRolloutBuffer):
             raise ValueError("CapsPPO: rollout_buffer_class must be CapsRolloutBuffer (its samples carry the successors)")
         self.caps_temporal, self.caps_spatial, self.caps_sigma = caps_temporal, caps_spatial, caps_sigma
         self.residual_magnitude, self.residual_bias, self.caps_norm = residual_magnitude, residual_bias, caps_norm
+        self.caps_sigma_noise = caps_sigma_noise
         super().__init__(policy, env, **{**kwargs, "rollout_buffer_class": CapsRolloutBuffer})
+        if caps_sigma_noise > 0 and self.env is not None:
+            self._spatial_sigma()               # the env's noise checked now, not at the first update
+
+    def _spatial_sigma(self) -> float | th.Tensor:
+        """This update's ``sigma_S`` (:func:`spatial_sigma`): ``caps_sigma`` itself, or with
+        ``caps_sigma_noise`` a tensor of one per observation entry from the env's sensor noise
+        and VecNormalize's running std now."""
+        if self.caps_sigma_noise == 0:
+            return self.caps_sigma
+        where = "CapsPPO: caps_sigma_noise > 0 needs an env with an observation_noise_std"
+        try:
+            noise = np.asarray(self.env.get_attr("observation_noise_std", [0])[0], dtype=np.float64)
+        except AttributeError as e:
+            raise ValueError(f"{where} (the per-entry std of its sensor noise); {e}") from None
+        if noise.shape != self.observation_space.shape or not np.isfinite(noise).all() or (noise < 0).any() \
+                or not noise.any():
+            raise ValueError(f"{where} of the observation's shape {self.observation_space.shape}, finite, >= 0 and "
+                             f"not all zero; got shape {noise.shape}, max {noise.max(initial=0.0)}")
+        normalize = self.get_vec_normalize_env()
+        var, eps = ((normalize.obs_rms.var, normalize.epsilon) if normalize is not None and normalize.norm_obs
+                    else (None, 0.0))
+        sigma = spatial_sigma(self.caps_sigma, self.caps_sigma_noise, noise, var, eps)
+        return th.as_tensor(sigma, device=self.device)
 
     def _setup_model(self) -> None:
         if not isinstance(self.observation_space, spaces.Box):
@@ -185,7 +238,7 @@ class CapsPPO(PPO):
 
     def _excluded_save_params(self) -> list[str]:
         # The zip then loads as a plain PPO (agents.evaluate) without importing this module's buffer.
-        return [*super()._excluded_save_params(), "rollout_buffer_class"]
+        return [*super()._excluded_save_params(), "rollout_buffer_class", "spatial_sigma_now"]
 
     def _add_caps(self, loss: th.Tensor, rollout_data: CapsRolloutSamples, caps_temporal: list[float],
                   caps_spatial: list[float], magnitude: list[float], bias: list[float]) -> th.Tensor:
@@ -193,7 +246,7 @@ class CapsPPO(PPO):
         values appended to ``caps_temporal``, ``caps_spatial``, ``magnitude`` and ``bias``)."""
         temporal, spatial, size, offset = caps_terms(self.policy, rollout_data.observations,  # CAPS
                                                      rollout_data.has_next, rollout_data.next_observations,
-                                                     self.caps_sigma, self.caps_norm)
+                                                     self.spatial_sigma_now, self.caps_norm)
         caps_temporal.append(temporal.item())  # CAPS
         magnitude.append(size.item())  # CAPS
         bias.append(offset.item())  # CAPS
@@ -225,6 +278,7 @@ class CapsPPO(PPO):
         pg_losses, value_losses = [], []
         clip_fractions = []
         caps_temporal, caps_spatial, magnitude, bias = [], [], [], []  # CAPS
+        self.spatial_sigma_now = self._spatial_sigma()  # CAPS
 
         continue_training = True
         # train for n_epochs epochs
@@ -322,6 +376,8 @@ class CapsPPO(PPO):
         self.logger.record("train/residual_bias", np.mean(bias))  # CAPS
         if caps_spatial:  # CAPS
             self.logger.record("train/caps_spatial", np.mean(caps_spatial))  # CAPS
+        if isinstance(self.spatial_sigma_now, th.Tensor):  # CAPS
+            self.logger.record("train/caps_sigma", self.spatial_sigma_now.mean().item())  # CAPS
         if hasattr(self.policy, "log_std"):
             self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
 

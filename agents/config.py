@@ -154,6 +154,7 @@ RANGES: dict[str, tuple[Callable[[float], bool], str]] = {
     "ent_coef": _NON_NEGATIVE, "vf_coef": _NON_NEGATIVE,
     "normalize.clip_obs": _POSITIVE, "normalize.clip_reward": _POSITIVE,
     "caps_temporal": _NON_NEGATIVE, "caps_spatial": _NON_NEGATIVE, "caps_sigma": _NON_NEGATIVE,
+    "caps_sigma_noise": _NON_NEGATIVE,
     "residual_magnitude": _NON_NEGATIVE, "residual_bias": _NON_NEGATIVE,
 }
 """Allowed range of each numeric field (by :meth:`TrainConfig.scalar_fields` name): a predicate and
@@ -200,10 +201,15 @@ class TrainConfig:
     (:mod:`agents.caps`; ``mu``: the deterministic action, in action units)."""
     caps_spatial: float = 0.0
     """CAPS spatial weight ``lambda_S`` (PPO only; 0: off): adds ``lambda_S * mean ||mu(s) -
-    mu(s + N(0, caps_sigma^2))||^2``; needs ``caps_sigma > 0``."""
+    mu(s + N(0, sigma_S^2))||^2``; needs ``caps_sigma > 0`` or ``caps_sigma_noise > 0``."""
     caps_sigma: float = 0.0
     """CAPS spatial noise ``sigma_S``, in the units of the observation the policy sees (with
     ``normalize.norm_obs``: running std 1)."""
+    caps_sigma_noise: float = 0.0
+    """The part of ``sigma_S`` that follows the env's sensor noise (0: off): per observation
+    entry ``sigma_S = sqrt(caps_sigma^2 + (caps_sigma_noise x noise / running std)^2)``, ``noise``
+    the env's ``observation_noise_std`` (:func:`agents.caps.spatial_sigma`); 1 perturbs each entry
+    by the noise its sensor adds."""
     residual_magnitude: float = 0.0
     """Weight ``lambda_M`` of the residual's size (PPO only; 0: off): adds ``lambda_M * mean
     ||mu(s)||^2`` to the policy loss (:mod:`agents.caps`: the constant offset that an env's
@@ -260,9 +266,12 @@ class TrainConfig:
         if caps and self.algo != "ppo":
             name = next(k for k, v in caps.items() if not isinstance(v, str) and v > 0)
             raise ValueError(f"{where}: field {name!r} (CAPS) applies to ppo only, not {self.algo}")
-        if self.caps_spatial > 0 and self.caps_sigma == 0:
-            raise ValueError(f"{where}: field 'caps_sigma' must be > 0 when caps_spatial > 0 "
+        if self.caps_spatial > 0 and self.caps_sigma == 0 and self.caps_sigma_noise == 0:
+            raise ValueError(f"{where}: field 'caps_sigma' (or 'caps_sigma_noise') must be > 0 when caps_spatial > 0 "
                              f"(without noise the spatial term is 0)")
+        if self.caps_sigma_noise > 0 and self.caps_spatial == 0:
+            raise ValueError(f"{where}: field 'caps_sigma_noise' is {self.caps_sigma_noise} but caps_spatial is 0 "
+                             f"(it shapes the spatial term's noise)")
         if self.caps_norm not in CAPS_NORMS:
             raise ValueError(f"{where}: field 'caps_norm' must be one of {CAPS_NORMS}, got {self.caps_norm!r}")
         if self.caps_norm != "squared" and not caps:
@@ -276,7 +285,8 @@ class TrainConfig:
         """The run-level numbers, the hyperparameters and the ``normalize.*`` settings, by field name."""
         fields: dict[str, Any] = {"n_envs": self.n_envs, "n_timesteps": self.n_timesteps, "caps_temporal": self.caps_temporal,
                                   "caps_spatial": self.caps_spatial, "caps_sigma": self.caps_sigma,
-                                  "residual_magnitude": self.residual_magnitude, "residual_bias": self.residual_bias}
+                                  "caps_sigma_noise": self.caps_sigma_noise, "residual_magnitude": self.residual_magnitude,
+                                  "residual_bias": self.residual_bias}
         fields.update(dataclasses.asdict(self.hyperparams))
         if self.normalize is not None:
             fields.update({f"normalize.{k}": v for k, v in dataclasses.asdict(self.normalize).items()})
@@ -300,15 +310,16 @@ class TrainConfig:
 
     def caps_kwargs(self) -> dict[str, float | str]:
         """``CapsPPO``'s arguments (:mod:`agents.caps`) when a CAPS weight, ``residual_magnitude`` or
-        ``residual_bias`` is > 0, else ``{}`` (the last two in it only when > 0, ``caps_norm`` only
-        when not ``"squared"``)."""
+        ``residual_bias`` is > 0, else ``{}`` (the last two and ``caps_sigma_noise`` in it only when
+        > 0, ``caps_norm`` only when not ``"squared"``)."""
         residual = {k: v for k, v in (("residual_magnitude", self.residual_magnitude),
                                       ("residual_bias", self.residual_bias)) if v > 0}
         if self.caps_temporal == 0 and self.caps_spatial == 0 and not residual:
             return {}
         form = {"caps_norm": self.caps_norm} if self.caps_norm != "squared" else {}
+        shaped = {"caps_sigma_noise": self.caps_sigma_noise} if self.caps_sigma_noise > 0 else {}
         return {"caps_temporal": self.caps_temporal, "caps_spatial": self.caps_spatial, "caps_sigma": self.caps_sigma,
-                **residual, **form}
+                **shaped, **residual, **form}
 
     def to_entry(self) -> dict[str, Any]:
         """The flat YAML entry this config was (or could have been) read from."""
@@ -322,7 +333,8 @@ class TrainConfig:
         }
         if self.zero_init_head:                    # written only when set: older run files stay as they were
             entry["zero_init_head"] = True
-        for name in ("caps_temporal", "caps_spatial", "caps_sigma", "residual_magnitude", "residual_bias"):  # only when set
+        for name in ("caps_temporal", "caps_spatial", "caps_sigma", "caps_sigma_noise", "residual_magnitude",
+                     "residual_bias"):  # only when set
             if getattr(self, name) != 0:
                 entry[name] = getattr(self, name)
         if self.caps_norm != "squared":

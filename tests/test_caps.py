@@ -15,9 +15,10 @@ import torch
 from gymnasium import spaces
 from stable_baselines3 import PPO
 from stable_baselines3.common.policies import ActorCriticPolicy
-from stable_baselines3.common.vec_env import DummyVecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-from agents.caps import NORM_EPS, CapsPPO, CapsRolloutBuffer, action_mean, caps_terms, distance, successor_index
+from agents.caps import (NORM_EPS, CapsPPO, CapsRolloutBuffer, action_mean, caps_terms, distance, spatial_sigma,
+                         successor_index)
 from agents.config import config_path, load_agent_file, load_train_config
 from agents.runs import load_model
 from agents.train import Args, train
@@ -234,7 +235,9 @@ def entry(tmp_path, lines: str, algo: str = "ppo"):
     ("caps_temporal: .nan", "field 'caps_temporal' must be a finite number, got nan"),
     ("caps_temporal: big", "field 'caps_temporal' must be a finite number, got 'big'"),
     ("caps_temporl: 0.1", "unknown field 'caps_temporl'.*did you mean 'caps_temporal'"),
-    ("caps_spatial: 0.1", "field 'caps_sigma' must be > 0 when caps_spatial > 0"),
+    ("caps_spatial: 0.1", "field 'caps_sigma' \\(or 'caps_sigma_noise'\\) must be > 0 when caps_spatial > 0"),
+    ("caps_spatial: 0.1\n  caps_sigma_noise: -1.0", "field 'caps_sigma_noise' must be >= 0"),
+    ("caps_temporal: 0.1\n  caps_sigma_noise: 1.0", "field 'caps_sigma_noise' is 1.0 but caps_spatial is 0"),
     ("residual_magnitude: -0.5", "field 'residual_magnitude' must be >= 0"),
     ("residual_bias: -1", "field 'residual_bias' must be >= 0"),
     ("caps_temporal: 0.1\n  caps_norm: l1", "field 'caps_norm' must be one of \\('squared', 'norm'\\), got 'l1'"),
@@ -264,3 +267,59 @@ def test_caps_is_off_in_the_shipped_entries_and_the_commented_example_loads(tmp_
     assert config.caps_kwargs() == {"caps_temporal": 0.1, "caps_spatial": 0.1, "caps_sigma": 0.05}
     assert config.to_entry()["caps_sigma"] == 0.05
 
+
+
+# ---- the spatial noise shaped by the env's sensor noise (caps_sigma_noise) ---------------------
+NOISE = np.array([0.2, 0.0, 0.05])
+"""The toy env's sensor noise per observation entry, observation units."""
+
+
+class NoisySensors(gym.Env):
+    """Random observations; ``observation_noise_std`` as HumanoidBalance's."""
+
+    observation_space, action_space = OBS, ACT
+    observation_noise_std = NOISE
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return self.np_random.normal(0, [1.0, 3.0, 0.5]).astype(np.float32), {}
+
+    def step(self, action):
+        return self.np_random.normal(0, [1.0, 3.0, 0.5]).astype(np.float32), 0.0, False, False, {}
+
+
+def test_spatial_sigma_is_the_common_part_and_the_noise_over_the_running_std_in_quadrature():
+    assert spatial_sigma(0.1, 0.0, None, None) == 0.1                   # off: the float itself
+    var = np.array([4.0, 1.0, 0.01])
+    sigma = spatial_sigma(0.1, 2.0, NOISE, var, 1e-8)
+    np.testing.assert_allclose(sigma, np.sqrt(0.1 ** 2 + (2.0 * NOISE / np.sqrt(var + 1e-8)) ** 2), rtol=1e-6)
+    np.testing.assert_allclose(sigma, [np.hypot(0.1, 0.2), 0.1, np.hypot(0.1, 1.0)], rtol=1e-6)
+    np.testing.assert_allclose(spatial_sigma(0.0, 1.0, NOISE, None), NOISE, rtol=1e-6)  # unnormalised: obs units
+
+
+def test_capsppo_perturbs_each_entry_by_its_sensor_noise_over_vecnormalize_running_std(tmp_path):
+    env = VecNormalize(DummyVecEnv([NoisySensors] * 2), norm_reward=False)
+    model = CapsPPO("MlpPolicy", env, caps_spatial=1.0, caps_sigma=0.05, caps_sigma_noise=1.0, n_steps=64,
+                    batch_size=64, n_epochs=1, seed=0, policy_kwargs={"net_arch": [16]})
+    model.learn(256)
+    var = env.obs_rms.var
+    assert var[1] > 4.0                                                 # the running std has moved from 1
+    np.testing.assert_allclose(model.spatial_sigma_now.numpy(), spatial_sigma(0.05, 1.0, NOISE, var, env.epsilon),
+                               rtol=1e-6)
+    model.save(tmp_path / "model.zip")
+    resumed = load_model(tmp_path / "model.zip", "ppo", cls=CapsPPO)
+    assert resumed.caps_sigma_noise == 1.0 and not hasattr(resumed, "spatial_sigma_now")
+
+
+def test_caps_sigma_noise_needs_an_env_that_states_its_sensor_noise():
+    with pytest.raises(ValueError, match="caps_sigma_noise > 0 needs an env with an observation_noise_std"):
+        CapsPPO("MlpPolicy", pendulum(1), caps_spatial=1.0, caps_sigma_noise=1.0)
+
+    class Silent(NoisySensors):
+        observation_noise_std = np.zeros(3)
+
+    with pytest.raises(ValueError, match="not all zero"):
+        CapsPPO("MlpPolicy", DummyVecEnv([Silent]), caps_spatial=1.0, caps_sigma_noise=1.0)
+    with pytest.raises(ValueError, match="caps_sigma_noise must be finite and >= 0"):
+        CapsPPO("MlpPolicy", DummyVecEnv([NoisySensors]), caps_spatial=1.0, caps_sigma_noise=-1.0)
+    CapsPPO("MlpPolicy", DummyVecEnv([NoisySensors]), caps_spatial=1.0, caps_sigma_noise=1.0)   # no caps_sigma needed

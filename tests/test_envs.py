@@ -569,3 +569,31 @@ def test_complex_boolean_masked_or_text_actions_are_refused(bad, match):
     with pytest.raises(ValueError, match=re.escape(match)):
         env.step(bad(env.action_space.shape[0]))
     env.step(np.zeros(env.action_space.shape[0], dtype=np.int64))     # integers are real numbers
+
+
+def test_observation_noise_std_is_the_std_of_the_noise_the_observation_carries():
+    """What agents.caps's noise-shaped spatial term reads: per entry, the std of the noise the
+    scenario adds (against the same episode without it), zero where none is added."""
+    quiet = {**EVERY_FAULT, "name": "no_obs_noise", "obs_noise": {}}
+    noisy, clean = HumanoidBalanceEnv(scenario=EVERY_FAULT), HumanoidBalanceEnv(scenario=quiet)
+    std = noisy.observation_noise_std
+    assert std.shape == noisy.observation_space.shape and not clean.observation_noise_std.any()
+    s = noisy.observation_structure
+    from propgc_env.envs.observation import STANDARD_GRAVITY, VEL_SCALE
+    expected = {"joint_pos": 0.01, "joint_vel": 0.1 * VEL_SCALE, "gravity": 0.02, "gyro": 0.05,
+                "accelerometer": 0.3 / STANDARD_GRAVITY}
+    start = 0
+    for name, size in s.items():                      # joint_vel in VEL_SCALE units, accelerometer in g
+        np.testing.assert_allclose(std[start:start + size], expected.get(name, 0.0), rtol=1e-12, err_msg=name)
+        start += size
+    diffs = []
+    for env in (noisy, clean):
+        obs, _ = env.reset(seed=3)
+        rows = [obs]
+        for _ in range(40):
+            rows.append(env.step(np.zeros(env.action_space.shape, np.float32))[0])
+        diffs.append(np.array(rows))
+    d = diffs[0] - diffs[1]
+    np.testing.assert_array_equal(d[:, std == 0], 0.0)
+    z = d[:, std > 0] / std[std > 0]
+    assert abs(z.std() - 1.0) < 0.05 and abs(z.mean()) < 0.05

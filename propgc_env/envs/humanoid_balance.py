@@ -482,6 +482,14 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         return self._ep.fault_names
 
     @property
+    def observation_noise_std(self) -> np.ndarray:
+        """(n_obs,) the standard deviation of the noise the scenario's ``obs_noise`` adds to each
+        entry of the policy's observation, in observation units (``joint_vel`` x ``VEL_SCALE``,
+        ``accelerometer`` in g), zero where none is added (every entry zero: no noise). A copy."""
+        noise = self._const.noise_std
+        return noise.copy() if noise.size else np.zeros(sum(self.observation_structure.values()))
+
+    @property
     def backbone_hz(self) -> int:
         return self.config.backbone_hz
 
