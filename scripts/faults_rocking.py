@@ -1,0 +1,91 @@
+"""Which episodes of a suite rock from foot to foot: the hip-roll gravity torque's swing per episode.
+
+    python scripts/faults_rocking.py RUN [RUN ...] [--law-of RUN] [--suite faults] [--episodes 50]
+        [--seed 20000] [--threshold 10]
+
+Under biased or misaligned foot sensors the stance can fall into a 1-3 Hz cycle from foot to foot
+(README, "Where `faults`' posture error is"); the backbone's hip-roll ``tau_gc`` then swings by
+tens of N·m. For each policy run folder (its own env kwargs, deterministic actions, VecNormalize
+statistics frozen), and with ``--law-of RUN`` for the zero action in that run's env (the built-in
+posture law alone), this plays episodes ``seed + i`` of ``--suite`` and prints, per arm, the
+episodes whose larger hip-roll ``tau_gc`` std after the first 2 s exceeds ``--threshold`` N·m,
+their stds, and the median over all episodes.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+import propgc_env  # noqa: F401  (registers the env ids)
+from agents.runs import load_model, load_run_config, load_vecnormalize
+
+SETTLE_S = 2.0
+"""Left out of each episode's swing (s): the start-up."""
+
+
+def hip_roll_swing(run: Path, suite: str, episodes: int, seed: int, zero_action: bool) -> np.ndarray:
+    """(episodes,) the larger of the two hip-roll joints' ``info["tau_gc"]`` std after
+    :data:`SETTLE_S`, N·m, with ``run``'s policy (or the zero action) in ``run``'s env on ``suite``."""
+    config = load_run_config(run)
+    kwargs = {**config.env_kwargs, "scenario": suite}
+    env = gym.make(config.env_id, **kwargs)
+    u = env.unwrapped
+    names = [u.model.joint(int(j)).name for j in u.backbone.idx.joint_ids]
+    hips = [i for i, name in enumerate(names) if name.endswith("HIP_R")]
+    if len(hips) != 2:
+        raise SystemExit(f"{config.env_id}: expected two *HIP_R joints, found {[names[i] for i in hips]}")
+    if not zero_action:
+        model = load_model(run / "model.zip", "ppo")
+        norm = None
+        if (run / "vecnormalize.pkl").exists():
+            norm = load_vecnormalize(run / "vecnormalize.pkl", DummyVecEnv([lambda: gym.make(config.env_id, **kwargs)]))
+            norm.training = False
+    settle = round(SETTLE_S * u.policy_hz)
+    swing = np.zeros(episodes)
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed + i)
+        taus = []
+        while True:
+            if zero_action:
+                a = np.zeros(env.action_space.shape, env.action_space.dtype)
+            else:
+                a = model.predict(norm.normalize_obs(obs[None]) if norm else obs[None], deterministic=True)[0][0]
+            obs, _, terminated, truncated, info = env.step(a)
+            taus.append(info["tau_gc"][hips])
+            if terminated or truncated:
+                break
+        swing[i] = np.array(taus)[settle:].std(axis=0).max() if len(taus) > settle + 1 else np.nan
+    env.close()
+    return swing
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("runs", nargs="*", type=Path, help="policy run folders (model.zip, config.yml, ...)")
+    p.add_argument("--law-of", type=Path, help="also the zero action in this run's env")
+    p.add_argument("--suite", default="faults")
+    p.add_argument("--episodes", type=int, default=50)
+    p.add_argument("--seed", type=int, default=20000)
+    p.add_argument("--threshold", type=float, default=10.0, help="N·m: an episode rocks above it")
+    args = p.parse_args()
+    torch.set_num_threads(1)
+    arms = ([("zero action, " + str(args.law_of), args.law_of, True)] if args.law_of else []) + \
+        [(str(r), r, False) for r in args.runs]
+    if not arms:
+        raise SystemExit("give at least one run folder or --law-of")
+    for label, run, zero in arms:
+        swing = hip_roll_swing(run, args.suite, args.episodes, args.seed, zero)
+        rocking = np.flatnonzero(swing > args.threshold)
+        print(f"{label}\n  rocking ({len(rocking)} of {args.episodes}): episodes {rocking.tolist()}, "
+              f"hip-roll tau_gc std {np.round(swing[rocking], 1).tolist()} N·m; median over all "
+              f"{np.nanmedian(swing):.2f} N·m")
+
+
+if __name__ == "__main__":
+    main()
