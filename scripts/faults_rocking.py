@@ -9,7 +9,9 @@ tens of N·m. For each policy run folder (its own env kwargs, deterministic acti
 statistics frozen), and with ``--law-of RUN`` for the zero action in that run's env (the built-in
 posture law alone), this plays episodes ``seed + i`` of ``--suite`` and prints, per arm, the
 episodes whose larger hip-roll ``tau_gc`` std after the first 2 s exceeds ``--threshold`` N·m,
-their stds, and the median over all episodes.
+their stds, and the median over all episodes; then where the arm's posture error lies: the RMS of
+``info["posture_error"]`` (rad, the action joints' set-point error) over the rocking and the other
+episodes, in the first 2 s and after.
 """
 
 from __future__ import annotations
@@ -29,9 +31,10 @@ SETTLE_S = 2.0
 """Left out of each episode's swing (s): the start-up."""
 
 
-def hip_roll_swing(run: Path, suite: str, episodes: int, seed: int, zero_action: bool) -> np.ndarray:
-    """(episodes,) the larger of the two hip-roll joints' ``info["tau_gc"]`` std after
-    :data:`SETTLE_S`, N·m, with ``run``'s policy (or the zero action) in ``run``'s env on ``suite``."""
+def hip_roll_swing(run: Path, suite: str, episodes: int, seed: int, zero_action: bool) -> tuple[np.ndarray, np.ndarray]:
+    """``(swing, posture)``: (episodes,) the larger of the two hip-roll joints' ``info["tau_gc"]``
+    std after :data:`SETTLE_S`, N·m, and (episodes, 2) the mean square of ``info["posture_error"]``
+    (rad²) before and after it, with ``run``'s policy (or the zero action) in ``run``'s env on ``suite``."""
     config = load_run_config(run)
     kwargs = {**config.env_kwargs, "scenario": suite}
     env = gym.make(config.env_id, **kwargs)
@@ -47,10 +50,10 @@ def hip_roll_swing(run: Path, suite: str, episodes: int, seed: int, zero_action:
             norm = load_vecnormalize(run / "vecnormalize.pkl", DummyVecEnv([lambda: gym.make(config.env_id, **kwargs)]))
             norm.training = False
     settle = round(SETTLE_S * u.policy_hz)
-    swing = np.zeros(episodes)
+    swing, posture = np.zeros(episodes), np.zeros((episodes, 2))
     for i in range(episodes):
         obs, _ = env.reset(seed=seed + i)
-        taus = []
+        taus, errors = [], []
         while True:
             if zero_action:
                 a = np.zeros(env.action_space.shape, env.action_space.dtype)
@@ -58,11 +61,14 @@ def hip_roll_swing(run: Path, suite: str, episodes: int, seed: int, zero_action:
                 a = model.predict(norm.normalize_obs(obs[None]) if norm else obs[None], deterministic=True)[0][0]
             obs, _, terminated, truncated, info = env.step(a)
             taus.append(info["tau_gc"][hips])
+            errors.append(info["posture_error"])
             if terminated or truncated:
                 break
         swing[i] = np.array(taus)[settle:].std(axis=0).max() if len(taus) > settle + 1 else np.nan
+        sq = np.square(errors)
+        posture[i] = sq[:settle].mean(), sq[settle:].mean() if len(sq) > settle else np.nan
     env.close()
-    return swing
+    return swing, posture
 
 
 def main() -> None:
@@ -80,11 +86,16 @@ def main() -> None:
     if not arms:
         raise SystemExit("give at least one run folder or --law-of")
     for label, run, zero in arms:
-        swing = hip_roll_swing(run, args.suite, args.episodes, args.seed, zero)
-        rocking = np.flatnonzero(swing > args.threshold)
+        swing, posture = hip_roll_swing(run, args.suite, args.episodes, args.seed, zero)
+        rocks = swing > args.threshold
+        rocking = np.flatnonzero(rocks)
         print(f"{label}\n  rocking ({len(rocking)} of {args.episodes}): episodes {rocking.tolist()}, "
               f"hip-roll tau_gc std {np.round(swing[rocking], 1).tolist()} N·m; median over all "
               f"{np.nanmedian(swing):.2f} N·m")
+        for name, rows in (("rocking", rocks), ("the others", ~rocks)):
+            if rows.any():
+                first, after = np.sqrt(np.nanmean(posture[rows], axis=0)) * 1e3
+                print(f"  posture RMS, {name}: {first:.2f} mrad in the first {SETTLE_S:.0f} s, {after:.2f} after")
 
 
 if __name__ == "__main__":
