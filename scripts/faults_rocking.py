@@ -19,13 +19,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 import torch
-from stable_baselines3.common.vec_env import DummyVecEnv
 
-import propgc_env  # noqa: F401  (registers the env ids)
-from agents.runs import load_model, load_run_config, load_vecnormalize
+from agents.evaluate import load_run, make_eval_env, zero_policy
+from propgc_env.cli import positive_int
 
 SETTLE_S = 2.0
 """Left out of each episode's swing (s): the start-up."""
@@ -34,40 +32,36 @@ SETTLE_S = 2.0
 def hip_roll_swing(run: Path, suite: str, episodes: int, seed: int, zero_action: bool) -> tuple[np.ndarray, np.ndarray]:
     """``(swing, posture)``: (episodes,) the larger of the two hip-roll joints' ``info["tau_gc"]``
     std after :data:`SETTLE_S`, N·m, and (episodes, 2) the mean square of ``info["posture_error"]``
-    (rad²) before and after it, with ``run``'s policy (or the zero action) in ``run``'s env on ``suite``."""
-    config = load_run_config(run)
-    kwargs = {**config.env_kwargs, "scenario": suite}
-    env = gym.make(config.env_id, **kwargs)
-    u = env.unwrapped
-    names = [u.model.joint(int(j)).name for j in u.backbone.idx.joint_ids]
-    hips = [i for i, name in enumerate(names) if name.endswith("HIP_R")]
-    if len(hips) != 2:
-        raise SystemExit(f"{config.env_id}: expected two *HIP_R joints, found {[names[i] for i in hips]}")
-    if not zero_action:
-        model = load_model(run / "model.zip", "ppo")
-        norm = None
-        if (run / "vecnormalize.pkl").exists():
-            norm = load_vecnormalize(run / "vecnormalize.pkl", DummyVecEnv([lambda: gym.make(config.env_id, **kwargs)]))
-            norm.training = False
-    settle = round(SETTLE_S * u.policy_hz)
-    swing, posture = np.zeros(episodes), np.zeros((episodes, 2))
-    for i in range(episodes):
-        obs, _ = env.reset(seed=seed + i)
-        taus, errors = [], []
-        while True:
-            if zero_action:
-                a = np.zeros(env.action_space.shape, env.action_space.dtype)
-            else:
-                a = model.predict(norm.normalize_obs(obs[None]) if norm else obs[None], deterministic=True)[0][0]
-            obs, _, terminated, truncated, info = env.step(a)
-            taus.append(info["tau_gc"][hips])
-            errors.append(info["posture_error"])
-            if terminated or truncated:
-                break
-        swing[i] = np.array(taus)[settle:].std(axis=0).max() if len(taus) > settle + 1 else np.nan
-        sq = np.square(errors)
-        posture[i] = sq[:settle].mean(), sq[settle:].mean() if len(sq) > settle else np.nan
-    env.close()
+    (rad²) before and after it, with ``run``'s policy (or the zero action) in ``run``'s env on
+    ``suite`` (the run loaded, its env built and normalised as ``agents.evaluate`` does it)."""
+    loaded = load_run(run)
+    config = loaded.config.replace(env_kwargs={**loaded.config.env_kwargs, "scenario": suite})
+    venv = make_eval_env(config, None if zero_action else loaded.files)
+    try:
+        u = venv.get_attr("unwrapped")[0]
+        names = [u.model.joint(int(j)).name for j in u.backbone.idx.joint_ids]
+        hips = [i for i, name in enumerate(names) if name.endswith("HIP_R")]
+        if len(hips) != 2:
+            raise SystemExit(f"{config.env_id}: expected two *HIP_R joints, found {[names[i] for i in hips]}")
+        policy = (zero_policy(venv.action_space) if zero_action
+                  else lambda obs: loaded.model.predict(obs, deterministic=True)[0])
+        settle = round(SETTLE_S * u.policy_hz)
+        swing, posture = np.zeros(episodes), np.zeros((episodes, 2))
+        for i in range(episodes):
+            venv.seed(seed + i)
+            obs = venv.reset()
+            taus, errors = [], []
+            while True:
+                obs, _, dones, infos = venv.step(policy(obs))
+                taus.append(infos[0]["tau_gc"][hips])
+                errors.append(infos[0]["posture_error"])
+                if dones[0]:
+                    break
+            swing[i] = np.array(taus)[settle:].std(axis=0).max() if len(taus) > settle + 1 else np.nan
+            sq = np.square(errors)
+            posture[i] = sq[:settle].mean(), sq[settle:].mean() if len(sq) > settle else np.nan
+    finally:
+        venv.close()
     return swing, posture
 
 
@@ -76,7 +70,7 @@ def main() -> None:
     p.add_argument("runs", nargs="*", type=Path, help="policy run folders (model.zip, config.yml, ...)")
     p.add_argument("--law-of", type=Path, help="also the zero action in this run's env")
     p.add_argument("--suite", default="faults")
-    p.add_argument("--episodes", type=int, default=50)
+    p.add_argument("--episodes", type=positive_int, default=50)
     p.add_argument("--seed", type=int, default=20000)
     p.add_argument("--threshold", type=float, default=10.0, help="N·m: an episode rocks above it")
     args = p.parse_args()
