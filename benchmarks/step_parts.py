@@ -32,7 +32,7 @@ from numba import njit
 
 import propgc_env  # noqa: F401  (registers the env ids)
 from propgc_env import sim
-from propgc_env.cli import positive_int
+from propgc_env.cli import positive_float, positive_int
 from propgc_env.envs import HUMANOID_BALANCE_ID
 from propgc_env.envs import step_kernel as sk
 
@@ -78,7 +78,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--env-id", default=HUMANOID_BALANCE_ID)
     p.add_argument("--worlds", type=positive_int, default=32)
-    p.add_argument("--seconds", type=float, default=8.0, help="wall time of the timed rounds")
+    p.add_argument("--seconds", type=positive_float, default=8.0, help="wall time of the timed rounds")
     p.add_argument("--actions", choices=("zero", "random"), default="zero")
     args = p.parse_args()
     n = args.worlds
