@@ -32,8 +32,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from agents.episodes import fell
-from agents.evaluate import load_run, make_eval_env, zero_policy
+from agents.evaluate import load_run, make_eval_env, run_episodes, zero_policy
 from propgc_env.cli import positive_int
 
 ALONE = {"posture_integral": None, "posture_integral_start": "zero", "posture_integral_start_s": 0.0}
@@ -48,22 +47,11 @@ def _env(loaded, suite: str, alone: bool, policy: bool):
     return make_eval_env(loaded.config.replace(env_kwargs=kwargs), loaded.files if policy else None)
 
 
-def _play(venv, seed: int, act) -> tuple[bool, int, float]:
-    """One episode seeded ``seed``, ``act(obs)`` the actions: ``(fell, steps, mean square of
-    info["posture_error"], rad²)``."""
-    venv.seed(seed)
-    obs, steps, sq = venv.reset(), 0, 0.0
-    while True:
-        obs, _, dones, infos = venv.step(act(obs))
-        steps, sq = steps + 1, sq + infos[0]["posture_error"] ** 2
-        if dones[0]:
-            return fell(infos[0]), steps, sq / steps
-
-
 class PythonLaw:
     """The env's posture law as an action for the env without it (module docstring), with the
-    joints in ``without`` left out and held after ``hold_after`` steps. Call :meth:`start` after
-    each reset; :attr:`applied` holds the offsets applied at each step (rad)."""
+    joints in ``without`` left out and held after ``hold_after`` steps. Its state starts again with
+    each episode (a new ``env.episode`` draw); :attr:`offset` is the offset now (after the hold,
+    the held one) and :attr:`applied` the episode's offsets applied at each step (rad)."""
 
     def __init__(self, loaded, u, venv, without=(), hold_after: int = FOREVER):
         k = loaded.config.env_kwargs.get("posture_integral")
@@ -76,13 +64,11 @@ class PythonLaw:
         self.u, self.dtype, self.names = u, venv.action_space.dtype, names
         self.step_gain, self.scale = float(k) * u.dt, u.action_scale
         self.mask = np.array([n not in without for n in names])
-        self.hold_after = hold_after
-        self.start()
-
-    def start(self) -> None:
-        self.offset, self.applied = np.zeros(len(self.names)), []
+        self.hold_after, self.episode = hold_after, None
 
     def __call__(self, obs):
+        if self.u.episode is not self.episode:       # the first step after a reset
+            self.episode, self.offset, self.applied = self.u.episode, np.zeros(len(self.names)), []
         if len(self.applied) < self.hold_after:
             err = self.u.data.qpos[self.u._const.qpos_act] - self.u._const.q_nom_act
             self.offset = np.clip(self.offset - self.step_gain * err * self.mask, -self.scale, self.scale)
@@ -93,7 +79,7 @@ class PythonLaw:
 def outcomes(loaded, suite: str, episodes: int, seed: int, arm: str, without=()) -> tuple[np.ndarray, float]:
     """``(falls (episodes,) bool, posture RMS over all steps, rad)`` of episodes ``seed + i``
     under ``arm``: "alone", "law", "policy" or "law without" (:class:`PythonLaw` without the
-    joints ``without``)."""
+    joints ``without``), played by :func:`agents.evaluate.run_episodes`."""
     venv = _env(loaded, suite, alone=arm in ("alone", "law without"), policy=arm == "policy")
     try:
         if arm == "policy":
@@ -102,14 +88,11 @@ def outcomes(loaded, suite: str, episodes: int, seed: int, arm: str, without=())
             act = PythonLaw(loaded, venv.get_attr("unwrapped")[0], venv, without)
         else:
             act = zero_policy(venv.action_space)
-        falls, steps, sq = np.zeros(episodes, dtype=bool), np.zeros(episodes), np.zeros(episodes)
-        for i in range(episodes):
-            if isinstance(act, PythonLaw):
-                act.start()
-            falls[i], steps[i], sq[i] = _play(venv, seed + i, act)
+        stats = run_episodes(venv, act, episodes, seed)
     finally:
         venv.close()
-    return falls, float(np.sqrt(np.sum(sq * steps) / np.sum(steps)))
+    steps, rms = np.asarray(stats.lengths), np.asarray(stats.posture_rms)
+    return np.asarray(stats.falls), float(np.sqrt(np.sum(rms ** 2 * steps) / np.sum(steps)))
 
 
 def held_law(loaded, suite: str, seed: int, hold_after: int) -> tuple[int | None, PythonLaw]:
@@ -118,10 +101,10 @@ def held_law(loaded, suite: str, seed: int, hold_after: int) -> tuple[int | None
     venv = _env(loaded, suite, alone=True, policy=False)
     try:
         law = PythonLaw(loaded, venv.get_attr("unwrapped")[0], venv, hold_after=hold_after)
-        fall, steps, _ = _play(venv, seed, law)
+        stats = run_episodes(venv, law, 1, seed)
     finally:
         venv.close()
-    return (steps if fall else None), law
+    return (stats.lengths[0] if stats.falls[0] else None), law
 
 
 def law_check(loaded, suite: str, seed: int) -> tuple[int | None, int | None, float]:
@@ -131,17 +114,16 @@ def law_check(loaded, suite: str, seed: int) -> tuple[int | None, int | None, fl
     here, law = held_law(loaded, suite, seed, FOREVER)
     venv = _env(loaded, suite, alone=False, policy=False)
     try:
-        u, act, applied = venv.get_attr("unwrapped")[0], zero_policy(venv.action_space), []
-        venv.seed(seed)
-        obs = venv.reset()
-        while True:
-            obs, _, dones, infos = venv.step(act(obs))
-            if dones[0]:                             # the reset after it has zeroed the offsets
-                env = len(applied) + 1 if fell(infos[0]) else None
-                break
-            applied.append(u._ep.offset.copy())
+        u, zero, seen = venv.get_attr("unwrapped")[0], zero_policy(venv.action_space), []
+
+        def act(obs):                                # the env's offsets as the previous step left them
+            seen.append(u._ep.offset.copy())
+            return zero(obs)
+
+        stats = run_episodes(venv, act, 1, seed)
     finally:
         venv.close()
+    env, applied = (stats.lengths[0] if stats.falls[0] else None), seen[1:]   # seen[0]: the reset's
     n = min(len(applied), len(law.applied))
     return here, env, float(np.abs(np.array(applied[:n]) - np.array(law.applied[:n])).max())
 
@@ -158,23 +140,32 @@ def main() -> None:
     p.add_argument("--episode", type=int, help="one episode's seed: the hold sweep")
     p.add_argument("--hold-after", type=int, nargs="+", default=[], help="env steps before the law is held")
     args = p.parse_args()
-    torch.set_num_threads(1)
-    loaded = load_run(args.run)
+    if args.episode is None and args.hold_after:
+        p.error("--hold-after needs --episode")
     if args.episode is not None:
         if not args.hold_after or min(args.hold_after) < 0:
-            raise SystemExit("--hold-after: give env step counts >= 0")
+            p.error("--episode needs --hold-after with env step counts >= 0")
+        if args.policy or args.law_without:
+            p.error("--policy and --law-without are for the suite form, not with --episode")
+    torch.set_num_threads(1)
+    loaded = load_run(args.run)
+    if loaded.config.env_kwargs.get("posture_integral") is None:
+        raise SystemExit(f"{args.run}: its env has no posture_integral, so the law alone is the backbone alone")
+    if args.episode is not None:
         here, env, diff = law_check(loaded, args.suite, args.episode)
         print(f"episode {args.episode}, {args.suite}: the law here falls at step {here}, the env's at {env}; "
               f"offsets differ by at most {diff:.1e} rad")
         for n in args.hold_after:
             step, law = held_law(loaded, args.suite, args.episode, n)
-            held = law.applied[min(n, len(law.applied)) - 1] if n else law.applied[0]
+            held = law.offset
             top = np.argsort(-np.abs(held))[:3]
             print(f"  held after {n} steps: {'falls at step ' + str(step) if step else 'stands'}; largest "
                   f"offsets " + ", ".join(f"{law.names[i]} {1e3 * held[i]:+.1f}" for i in top) + " mrad")
         return
     arms = ["alone", "law"] + (["policy"] if args.policy else []) + (["law without"] if args.law_without else [])
-    results = {arm: outcomes(loaded, args.suite, args.episodes, args.seed, arm, args.law_without) for arm in arms}
+    # "law without" first: a joint name it does not know is an error before the other arms' episodes
+    results = {arm: outcomes(loaded, args.suite, args.episodes, args.seed, arm, args.law_without)
+               for arm in sorted(arms, key=lambda arm: arm != "law without")}
     falls = {arm: f for arm, (f, _) in results.items()}
     print(f"{args.suite}, episodes {args.seed}-{args.seed + args.episodes - 1}:")
     for arm in arms:
