@@ -25,7 +25,7 @@ import numpy as np
 import torch
 
 from agents.evaluate import load_run, make_eval_env, zero_policy
-from propgc_env.cli import positive_int
+from propgc_env.cli import positive_float, positive_int
 
 SETTLE_S = 2.0
 """Left out of each episode's swing (s): the start-up."""
@@ -86,12 +86,12 @@ def main() -> None:
     p.add_argument("--suite", default="faults")
     p.add_argument("--episodes", type=positive_int, default=50)
     p.add_argument("--seed", type=int, default=20000)
-    p.add_argument("--threshold", type=float, default=10.0, help="N·m: an episode rocks above it")
+    p.add_argument("--threshold", type=positive_float, default=10.0, help="N·m: an episode rocks above it")
     p.add_argument("--worst", type=int, default=0, metavar="K",
                    help="also the K episodes that carry the most posture error after the first 2 s")
     args = p.parse_args()
     if args.worst < 0:
-        raise SystemExit(f"--worst must be >= 0, got {args.worst}")
+        p.error(f"--worst must be >= 0, got {args.worst}")
     torch.set_num_threads(1)
     arms = ([("zero action, " + str(args.law_of), args.law_of, True)] if args.law_of else []) + \
         [(str(r), r, False) for r in args.runs]
