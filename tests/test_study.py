@@ -6,6 +6,7 @@ files name the field."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -13,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytest.importorskip("ray.tune")
@@ -79,6 +81,7 @@ def test_smoke_study_trains_scores_paired_and_writes_the_report(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert _results_table(combined) == _results_table(out / "learning.md")
     assert "agents.study_combine" in combined.read_text()
+    check_validation(out, halves, tmp_path)
 
 
 def split_by_backbone(out: Path, tmp_path: Path) -> list[Path]:
@@ -283,3 +286,90 @@ def test_the_selection_report_of_a_missing_study_file_is_one_line_and_exit_2(tmp
         selection_main([str(tmp_path / "nope.yml")])
     err = capsys.readouterr().err.strip()
     assert info.value.code == 2 and err.startswith("agents.selection: error:") and "\n" not in err
+
+
+# ---- agents.validation --------------------------------------------------------------------------
+def _val_trial(arm: str, seed: int, ratio: float):
+    from agents.validation import Trial
+    return Trial(arm, "s", f"b_s{seed}", seed, ratio, 0.5, 0.6, 0.01, 0.2, 0.005, 1.01)
+
+
+def test_validation_ranks_arms_by_mean_ratio_and_ties_within_two_standard_errors_of_the_difference():
+    from agents.validation import Arm, ranking
+
+    a = Arm("a", tuple(_val_trial("a", s, r) for s, r in enumerate([0.50, 0.52, 0.54])))   # 0.52 +- 0.0115
+    b = Arm("b", tuple(_val_trial("b", s, r) for s, r in enumerate([0.53, 0.54, 0.55])))   # 0.54 +- 0.0058
+    c = Arm("c", tuple(_val_trial("c", s, r) for s, r in enumerate([0.60, 0.61, 0.62])))
+    one = Arm("one", (_val_trial("one", 0, 0.55),))
+    rows = ranking([c, b, one, a])
+    assert [r[0].label for r in rows] == ["a", "b", "one", "c"]
+    (_, d0, se0, t0), (_, d1, se1, t1), (_, _, _, t2), (_, d3, se3, t3) = rows
+    assert (d0, se0, t0) == (0.0, 0.0, True)
+    assert d1 == pytest.approx(0.02) and se1 == pytest.approx(np.hypot(0.02 / np.sqrt(3), 0.01 / np.sqrt(3)))
+    assert t1 is True and d1 <= 2 * se1                 # 0.02 apart, s.e. of the difference 0.0129: tied
+    assert t2 is None                                     # one seed: no s.e., no verdict
+    assert t3 is False and d3 == pytest.approx(0.09)
+
+
+def test_validation_refuses_evaluation_episodes_missing_folders_and_unfinished_studies(tmp_path, capsys):
+    import yaml
+    from agents.validation import main as validation_main, settings
+
+    study = study_from_dict({"name": "x", "backbones": ["none"], "seeds": [0], "n_timesteps": 10,
+                             "episodes": 50, "eval_seed": 20000}, "s.yml")
+    with pytest.raises(ValueError, match="overlap study x's evaluation episodes"):
+        settings(study, None, 30, 20040)
+    assert settings(study, None, 30, 20050)["scenario"] == "train"          # right after the suites: fine
+
+    def fails(*argv: str) -> str:
+        with pytest.raises(SystemExit) as info:
+            validation_main(list(argv))
+        assert info.value.code == 2
+        return capsys.readouterr().err.strip()
+    (tmp_path / "empty").mkdir()
+    assert "not a study folder" in fails(str(tmp_path / "empty"), "--out", str(tmp_path / "v"))
+    (tmp_path / "st").mkdir()
+    (tmp_path / "st" / "study.yml").write_text(yaml.safe_dump({"name": "x", "backbones": ["none"], "seeds": [0],
+                                                               "n_timesteps": 10}))
+    assert "has a final policy" in fails(str(tmp_path / "st"), "--out", str(tmp_path / "v"))
+    err = fails(str(tmp_path / "st"), "--out", str(tmp_path / "st" / "v"))
+    assert "inside the study folder" in err and err.startswith("agents.validation: error:") and "\n" not in err
+    assert "--out is required" in fails(str(tmp_path / "st"))
+    assert "--episodes must be >= 1" in fails(str(tmp_path / "st"), "--out", "v", "--episodes", "0")
+    assert not (tmp_path / "v").exists()
+
+
+def check_validation(out: Path, halves: list[Path], tmp_path: Path) -> None:
+    """agents.validation on the smoke study split by backbone, plus a second study of the blend's
+    recipe under another name (as a study's ``_more`` seeds are): each trial's record is
+    agents.evaluate's result for the same call, a second run reuses it, and the report pools the
+    two blend studies into one arm and keeps the other backbone apart."""
+    import shutil
+
+    import yaml
+    from agents.evaluate import evaluate_run
+    from agents.jsonio import jsonable
+
+    blend = next(h for h in halves if h.name.endswith("proportional_blend"))
+    more = tmp_path / "part_more"
+    shutil.copytree(blend, more, symlinks=True)
+    study = yaml.safe_load((more / "study.yml").read_text())
+    (more / "study.yml").write_text(yaml.safe_dump({**study, "name": "smoke_more"}))
+    val = tmp_path / "validation"
+    cmd = [sys.executable, "-m", "agents.validation", *map(str, halves), str(more), "--out", str(val), "--episodes", "1"]
+    proc = subprocess.run(cmd, cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    record = json.loads((val / "smoke_proportional_blend" / "proportional_blend_s0.json").read_text())
+    direct = evaluate_run(out / "runs" / "proportional_blend_s0", 1, {"scenario": "train"}, zero_action=True, seed=50_000,
+                          vec="batched")
+    for arm in ("policy", "zero_action", "gain"):      # to the bit (JSON keeps a float's digits; NaN is null)
+        assert record["result"][arm] == jsonable(direct[arm]), arm
+    assert record["settings"] == {"scenario": "train", "episodes": 1, "seed": 50_000, "baseline_env_kwargs": {}}
+    stamp = (val / "smoke_proportional_blend" / "proportional_blend_s0.json").stat().st_mtime_ns
+    again = subprocess.run(cmd, cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0 and again.stdout == proc.stdout
+    assert (val / "smoke_proportional_blend" / "proportional_blend_s0.json").stat().st_mtime_ns == stamp
+    report = (val / "README.md").read_text()
+    assert report == proc.stdout
+    assert "| smoke_proportional_blend (+1 more), proportional_blend | 0, 0 |" in report
+    assert "| smoke_none, none | 0 |" in report and "smoke_more/proportional_blend_s0" in report
