@@ -53,7 +53,7 @@ def hip_roll_swing(run: Path, suite: str, episodes: int, seed: int,
             raise SystemExit(f"{config.env_id}: expected two *HIP_R joints, found {[names[i] for i in hips]}")
         policy = (zero_policy(venv.action_space) if zero_action
                   else lambda obs: loaded.model.predict(obs, deterministic=True)[0])
-        qpos_torso = np.array([u._const.qpos_act[i] for i, name in enumerate(u.action_joints)
+        qpos_torso = np.array([u.action_joint_qpos[i] for i, name in enumerate(u.action_joints)
                                if name.startswith(TORSO)], dtype=int)
         settle = round(SETTLE_S * u.policy_hz)
         swing, posture, torso, faults = np.zeros(episodes), np.zeros((episodes, 2)), np.full(episodes, np.nan), []

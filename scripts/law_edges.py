@@ -70,7 +70,7 @@ class PythonLaw:
         if self.u.episode is not self.episode:       # the first step after a reset
             self.episode, self.offset, self.applied = self.u.episode, np.zeros(len(self.names)), []
         if len(self.applied) < self.hold_after:
-            err = self.u.data.qpos[self.u._const.qpos_act] - self.u._const.q_nom_act
+            err = self.u.action_joint_error
             self.offset = np.clip(self.offset - self.step_gain * err * self.mask, -self.scale, self.scale)
         self.applied.append(self.offset.copy())
         return (self.offset / self.scale)[None].astype(self.dtype)
@@ -117,7 +117,7 @@ def law_check(loaded, suite: str, seed: int) -> tuple[int | None, int | None, fl
         u, zero, seen = venv.get_attr("unwrapped")[0], zero_policy(venv.action_space), []
 
         def act(obs):                                # the env's offsets as the previous step left them
-            seen.append(u._ep.offset.copy())
+            seen.append(u.set_point_offsets)
             return zero(obs)
 
         stats = run_episodes(venv, act, 1, seed)

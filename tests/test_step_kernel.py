@@ -267,6 +267,33 @@ def test_posture_integral_alone_adds_the_action_to_the_laws_offsets_and_takes_a_
     assert without > 0.005 and with_law < 0.1 * without       # 3 s at k = 2.5 /s: e^-7.5 of the bias left
 
 
+def test_the_laws_state_is_public_read_only_and_follows_the_law():
+    """``set_point_offsets``, ``action_joint_error`` and ``action_joint_qpos`` (what scripts read
+    of the law): zero offsets after reset and without the law; under it, each zero-action step
+    moves the offsets by ``-k dt`` times the error read before the step; copies, not views."""
+    env = hb.HumanoidBalanceEnv(posture_integral=2.5)
+    env.reset(seed=3)
+    n_a = env.action_space.shape[0]
+    assert env.set_point_offsets.shape == (n_a,) and not env.set_point_offsets.any()
+    assert [env.model.jnt_qposadr[env.model.joint(name).id] for name in env.action_joints] == list(env.action_joint_qpos)
+    for _ in range(20):
+        before, err = env.set_point_offsets, env.action_joint_error
+        np.testing.assert_array_equal(err, env.data.qpos[env.action_joint_qpos] - env._const.q_nom_act)
+        env.step(np.zeros(n_a))
+        np.testing.assert_allclose(env.set_point_offsets, np.clip(before - 2.5 * env.dt * err, -env.action_scale,
+                                                                  env.action_scale), rtol=0.0, atol=1e-15)
+    assert env.set_point_offsets.any()
+    env.set_point_offsets[:] = 1.0                       # a copy: the env's own offsets are untouched
+    env.action_joint_qpos[:] = 0
+    assert not (env.set_point_offsets == 1.0).any() and env.action_joint_qpos.any()
+    env.reset(seed=3)
+    assert not env.set_point_offsets.any()
+    plain = hb.HumanoidBalanceEnv()
+    plain.reset(seed=3)
+    plain.step(np.full(n_a, 0.5))
+    assert not plain.set_point_offsets.any()             # no law, no set_point_rate: no offsets
+
+
 def test_posture_integral_to_the_command_takes_out_the_yield_and_keeps_the_commanded_posture():
     """``posture_integral_reference="command"``: the law's error is ``q - (q_nom + action_scale a)``.
     Under a 6 kg elbow load and a constant crouch-and-lean command (both legs alike, so that double

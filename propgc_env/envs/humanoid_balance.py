@@ -477,6 +477,26 @@ class HumanoidBalanceEnv(gymnasium.Env, EzPickle):
         return self._ep.episode
 
     @property
+    def set_point_offsets(self) -> np.ndarray:
+        """(n_a,) the action joints' set-point offsets that ``posture_integral`` (or
+        ``set_point_rate``) integrates, rad, in :attr:`action_joints`' order, as the last step left
+        them: what the next step adds to the action's own offset. Zero after ``reset`` and always
+        without either keyword. A copy."""
+        return self._ep.offset.copy()
+
+    @property
+    def action_joint_error(self) -> np.ndarray:
+        """(n_a,) the action joints' true angles now minus their nominal posture ``q_nom``, rad, in
+        :attr:`action_joints`' order: the error ``posture_integral``'s law integrates (with the
+        ``"nominal"`` reference). A new array."""
+        return self.data.qpos[self._const.qpos_act] - self._const.q_nom_act
+
+    @property
+    def action_joint_qpos(self) -> np.ndarray:
+        """(n_a,) the ``qpos`` addresses of :attr:`action_joints` in :attr:`data`. A copy."""
+        return self._const.qpos_act.copy()
+
+    @property
     def fault_names(self) -> tuple[str, ...]:
         """This episode's sensor faults, described (``info["faults"]``); () before the first reset."""
         return self._ep.fault_names
