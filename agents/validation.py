@@ -26,7 +26,6 @@ issue's open decision.
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 import math
@@ -136,11 +135,15 @@ def validate_trial(run_dir: Path, record_path: Path, wanted: dict[str, Any]) -> 
 
 def trial_row(arm: str, study: str, name: str, seed: int, result: dict[str, Any]) -> Trial:
     """A :class:`Trial` from an ``agents.evaluate`` result with its zero-action arm; ``ValueError``
-    for a ratio that is not a finite number (a baseline without posture error)."""
+    for a result without that arm or without a finite posture RMS ratio (a baseline without
+    posture error)."""
+    if not all(isinstance(result.get(k), dict) for k in ("policy", "zero_action", "gain")):
+        raise ValueError(f"{study}/{name}: its validation result has no policy, zero_action and gain entries")
     p, z, g = result["policy"], result["zero_action"], result["gain"]
     ratio = g.get("posture_rms_ratio")
     if ratio is None or not math.isfinite(ratio):
         raise ValueError(f"{study}/{name}: no finite posture RMS ratio in its validation result ({ratio!r})")
+
     def num(x: Any) -> float:                   # a record's null (an unmeasured NaN) as NaN
         return math.nan if x is None else float(x)
     return Trial(arm=arm, study=study, name=name, seed=seed, posture_ratio=float(ratio),
@@ -152,15 +155,15 @@ def trial_row(arm: str, study: str, name: str, seed: int, result: dict[str, Any]
 def collect(folders: Sequence[Path], out: Path, scenario: str | None, episodes: int,
             seed: int) -> tuple[list[Arm], list[str]]:
     """Every finished trial of the study ``folders`` scored (or read back) into ``out``, pooled into
-    arms in the order first met; and the trials without a final policy, as ``study/trial``."""
+    arms in the order first met, each labelled by its first study (and how many more) and its
+    backbone; and the trials without a final policy, as ``study/trial``."""
     studies = [(Path(f), read_study(Path(f))) for f in folders]
     names = [s.name for _, s in studies]
     if len(set(names)) != len(names):
         raise ValueError(f"the study folders hold studies of the same name: {names}")
     for _, s in studies:
         settings(s, scenario, episodes, seed)       # every overlap refused before the first episode
-    arms: dict[str, list[Trial]] = {}
-    labels: dict[str, list[str]] = {}
+    scored: dict[str, list[tuple[str, dict[str, Any], dict[str, Any]]]] = {}   # arm key -> (study, cell, result)
     missing = []
     for folder, study in studies:
         wanted = settings(study, scenario, episodes, seed)
@@ -169,22 +172,18 @@ def collect(folders: Sequence[Path], out: Path, scenario: str | None, episodes: 
             if not (run_dir / MODEL).is_file():
                 missing.append(f"{study.name}/{cell['name']}")
                 continue
-            key = recipe_key(study, cell["backbone"])
-            labels.setdefault(key, [])
-            if study.name not in labels[key]:
-                labels[key].append(study.name)
             record = validate_trial(run_dir, out / study.name / f"{cell['name']}.json", wanted)
-            arms.setdefault(key, []).append(trial_row("", study.name, cell["name"], cell["seed"], record["result"]))
-    if not arms:
+            scored.setdefault(recipe_key(study, cell["backbone"]), []).append((study.name, cell, record["result"]))
+    if not scored:
         raise ValueError(f"no trial of {[str(f) for f, _ in studies]} has a final policy ({MODEL}) to validate")
-    result = []
-    for key, trials in arms.items():
-        backbone = json.loads(key)["backbone"]
-        first, more = labels[key][0], len(labels[key]) - 1
-        label = f"{first}{f' (+{more} more)' if more else ''}, {backbone}"
-        result.append(Arm(label, tuple(sorted((dataclasses.replace(t, arm=label) for t in trials),
-                                              key=lambda t: t.seed))))
-    return result, missing
+    arms = []
+    for key, rows in scored.items():
+        studies_of_arm = list(dict.fromkeys(study for study, _, _ in rows))
+        more = len(studies_of_arm) - 1
+        label = f"{studies_of_arm[0]}{f' (+{more} more)' if more else ''}, {json.loads(key)['backbone']}"
+        trials = [trial_row(label, study, cell["name"], cell["seed"], result) for study, cell, result in rows]
+        arms.append(Arm(label, tuple(sorted(trials, key=lambda t: t.seed))))
+    return arms, missing
 
 
 def ranking(arms: Sequence[Arm]) -> list[tuple[Arm, float, float, bool | None]]:

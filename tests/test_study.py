@@ -320,6 +320,11 @@ def test_validation_refuses_evaluation_episodes_missing_folders_and_unfinished_s
     with pytest.raises(ValueError, match="overlap study x's evaluation episodes"):
         settings(study, None, 30, 20040)
     assert settings(study, None, 30, 20050)["scenario"] == "train"          # right after the suites: fine
+    from agents.validation import trial_row
+    with pytest.raises(ValueError, match="no policy, zero_action and gain"):
+        trial_row("a", "x", "none_s0", 0, {"policy": {}})                  # scored without the backbone alone
+    with pytest.raises(ValueError, match="no finite posture RMS ratio"):
+        trial_row("a", "x", "none_s0", 0, {"policy": {}, "zero_action": {}, "gain": {"posture_rms_ratio": None}})
 
     def fails(*argv: str) -> str:
         with pytest.raises(SystemExit) as info:
