@@ -1,17 +1,19 @@
 """Where the built-in posture law changes which episodes fall, and how little it takes.
 
     python scripts/law_edges.py RUN [--suite hard] [--episodes 50] [--seed 20000] [--policy]
-        [--law-without JOINT ...]
+        [--law-without JOINT ...] [--law-gain K ...]
     python scripts/law_edges.py RUN --suite hard --episode 20006 --hold-after 0 97 98 1000
 
 RUN is a policy run folder whose env has ``posture_integral`` (issue 19's recipes). The first form
 plays episodes ``seed + i`` of ``--suite`` under the backbone alone (the run's env without the law,
 :data:`ALONE`) and under the law alone (the zero action in the run's env); with ``--policy`` also
 under the run's policy (deterministic, VecNormalize frozen); with ``--law-without`` also under the
-law computed here with those action joints left out of it (their offsets stay 0). It prints each
+law computed here with those action joints left out of it (their offsets stay 0); with
+``--law-gain`` also under the law alone at each of those ``posture_integral`` gains. It prints each
 arm's falls, the episodes where an arm falls and the backbone alone stands or the other way round
 (for the policy also those where it falls and the law alone stands), and each arm's posture RMS
-(``info["posture_error"]`` over all steps, rad).
+(``info["posture_error"]``, rad: over all steps, and the mean of the episodes' RMS as
+``agents.evaluate`` reports it, with its ratio to the backbone alone's).
 
 The second form plays the one episode seeded ``--episode`` under the backbone alone with the law
 computed here and held (its offsets frozen) after ``--hold-after`` env steps each, and prints, per
@@ -33,7 +35,7 @@ import numpy as np
 import torch
 
 from agents.evaluate import load_run, make_eval_env, run_episodes, zero_policy
-from propgc_env.cli import positive_int
+from propgc_env.cli import positive_float, positive_int
 
 ALONE = {"posture_integral": None, "posture_integral_start": "zero", "posture_integral_start_s": 0.0}
 """The run's env kwargs that leave the backbone alone (no law); the studies' ``baseline_env_kwargs``."""
@@ -42,8 +44,11 @@ FOREVER = 1 << 62
 """A hold after more steps than any episode has: the law never held."""
 
 
-def _env(loaded, suite: str, alone: bool, policy: bool):
-    kwargs = {**loaded.config.env_kwargs, "scenario": suite, **(ALONE if alone else {})}
+def _env(loaded, suite: str, alone: bool, policy: bool, gain: float | None = None):
+    """The run's env on ``suite``: without the law (``alone``), with the run's statistics
+    (``policy``), with the law at ``gain`` (1/s) instead of the run's ``posture_integral``."""
+    kwargs = {**loaded.config.env_kwargs, "scenario": suite, **(ALONE if alone else {}),
+              **({"posture_integral": gain} if gain is not None else {})}
     return make_eval_env(loaded.config.replace(env_kwargs=kwargs), loaded.files if policy else None)
 
 
@@ -76,11 +81,13 @@ class PythonLaw:
         return (self.offset / self.scale)[None].astype(self.dtype)
 
 
-def outcomes(loaded, suite: str, episodes: int, seed: int, arm: str, without=()) -> tuple[np.ndarray, float]:
-    """``(falls (episodes,) bool, posture RMS over all steps, rad)`` of episodes ``seed + i``
-    under ``arm``: "alone", "law", "policy" or "law without" (:class:`PythonLaw` without the
-    joints ``without``), played by :func:`agents.evaluate.run_episodes`."""
-    venv = _env(loaded, suite, alone=arm in ("alone", "law without"), policy=arm == "policy")
+def outcomes(loaded, suite: str, episodes: int, seed: int, arm: str, without=(),
+             gain: float | None = None) -> tuple[np.ndarray, float, float]:
+    """``(falls (episodes,) bool, posture RMS over all steps, the mean of the episodes' posture
+    RMS (agents.evaluate's figure), rad)`` of episodes ``seed + i`` under ``arm``: "alone", "law"
+    (at ``gain`` when given), "policy" or "law without" (:class:`PythonLaw` without the joints
+    ``without``), played by :func:`agents.evaluate.run_episodes`."""
+    venv = _env(loaded, suite, alone=arm in ("alone", "law without"), policy=arm == "policy", gain=gain)
     try:
         if arm == "policy":
             act = lambda obs: loaded.model.predict(obs, deterministic=True)[0]  # noqa: E731
@@ -92,7 +99,7 @@ def outcomes(loaded, suite: str, episodes: int, seed: int, arm: str, without=())
     finally:
         venv.close()
     steps, rms = np.asarray(stats.lengths), np.asarray(stats.posture_rms)
-    return np.asarray(stats.falls), float(np.sqrt(np.sum(rms ** 2 * steps) / np.sum(steps)))
+    return np.asarray(stats.falls), float(np.sqrt(np.sum(rms ** 2 * steps) / np.sum(steps))), float(rms.mean())
 
 
 def held_law(loaded, suite: str, seed: int, hold_after: int) -> tuple[int | None, PythonLaw]:
@@ -137,6 +144,8 @@ def main() -> None:
     p.add_argument("--policy", action="store_true", help="also the run's policy")
     p.add_argument("--law-without", nargs="+", default=[], metavar="JOINT",
                    help="also the law computed here without these action joints")
+    p.add_argument("--law-gain", type=positive_float, nargs="+", default=[], metavar="K",
+                   help="also the law alone at these posture_integral gains (1/s) instead of the run's")
     p.add_argument("--episode", type=int, help="one episode's seed: the hold sweep")
     p.add_argument("--hold-after", type=int, nargs="+", default=[], help="env steps before the law is held")
     args = p.parse_args()
@@ -145,8 +154,8 @@ def main() -> None:
     if args.episode is not None:
         if not args.hold_after or min(args.hold_after) < 0:
             p.error("--episode needs --hold-after with env step counts >= 0")
-        if args.policy or args.law_without:
-            p.error("--policy and --law-without are for the suite form, not with --episode")
+        if args.policy or args.law_without or args.law_gain:
+            p.error("--policy, --law-without and --law-gain are for the suite form, not with --episode")
     torch.set_num_threads(1)
     loaded = load_run(args.run)
     if loaded.config.env_kwargs.get("posture_integral") is None:
@@ -166,11 +175,17 @@ def main() -> None:
     # "law without" first: a joint name it does not know is an error before the other arms' episodes
     results = {arm: outcomes(loaded, args.suite, args.episodes, args.seed, arm, args.law_without)
                for arm in sorted(arms, key=lambda arm: arm != "law without")}
-    falls = {arm: f for arm, (f, _) in results.items()}
-    print(f"{args.suite}, episodes {args.seed}-{args.seed + args.episodes - 1}:")
+    for k in args.law_gain:
+        arms.append(f"law at {k:g} /s")
+        results[arms[-1]] = outcomes(loaded, args.suite, args.episodes, args.seed, "law", gain=k)
+    falls = {arm: f for arm, (f, _, _) in results.items()}
+    print(f"{args.suite}, episodes {args.seed}-{args.seed + args.episodes - 1} (the run's law: "
+          f"{loaded.config.env_kwargs['posture_integral']:g} /s):")
     for arm in arms:
         label = arm + (" " + " ".join(args.law_without) if arm == "law without" else "")
-        line = f"  {label}: falls in {falls[arm].sum()} of {args.episodes}, posture RMS {results[arm][1]:.4f} rad"
+        mean_rms = results[arm][2]
+        line = (f"  {label}: falls in {falls[arm].sum()} of {args.episodes}, posture RMS {results[arm][1]:.4f} rad "
+                f"(episodes' mean {1e3 * mean_rms:.2f} mrad, x{mean_rms / results['alone'][2]:.2f} the backbone alone's)")
         if arm != "alone":
             worse = np.flatnonzero(falls[arm] & ~falls["alone"]) + args.seed
             better = np.flatnonzero(~falls[arm] & falls["alone"]) + args.seed
