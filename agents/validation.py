@@ -102,7 +102,7 @@ def read_study(folder: Path) -> StudyConfig:
 
 def recipe_key(study: StudyConfig, backbone: str) -> str:
     """The arm a study's trials of ``backbone`` belong to (:data:`RECIPE`), as a canonical string."""
-    return json.dumps({**{k: getattr(study, k) for k in RECIPE}, "backbone": backbone}, sort_keys=True, default=list)
+    return json.dumps({**{k: getattr(study, k) for k in RECIPE}, "backbone": backbone}, sort_keys=True)
 
 
 def settings(study: StudyConfig, scenario: str | None, episodes: int, seed: int) -> dict[str, Any]:
@@ -161,18 +161,17 @@ def collect(folders: Sequence[Path], out: Path, scenario: str | None, episodes: 
     names = [s.name for _, s in studies]
     if len(set(names)) != len(names):
         raise ValueError(f"the study folders hold studies of the same name: {names}")
-    for _, s in studies:
-        settings(s, scenario, episodes, seed)       # every overlap refused before the first episode
+    # every study's settings first, so that an overlap is refused before the first episode
+    wanted = [settings(study, scenario, episodes, seed) for _, study in studies]
     scored: dict[str, list[tuple[str, dict[str, Any], dict[str, Any]]]] = {}   # arm key -> (study, cell, result)
     missing = []
-    for folder, study in studies:
-        wanted = settings(study, scenario, episodes, seed)
+    for (folder, study), study_settings in zip(studies, wanted):
         for cell in study.trials():
             run_dir = folder / RUNS_DIR / cell["name"]
             if not (run_dir / MODEL).is_file():
                 missing.append(f"{study.name}/{cell['name']}")
                 continue
-            record = validate_trial(run_dir, out / study.name / f"{cell['name']}.json", wanted)
+            record = validate_trial(run_dir, out / study.name / f"{cell['name']}.json", study_settings)
             scored.setdefault(recipe_key(study, cell["backbone"]), []).append((study.name, cell, record["result"]))
     if not scored:
         raise ValueError(f"no trial of {[str(f) for f, _ in studies]} has a final policy ({MODEL}) to validate")
