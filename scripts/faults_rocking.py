@@ -4,7 +4,7 @@
         [--seed 20000] [--threshold 10] [--worst K]
 
 Under biased or misaligned foot sensors the stance can fall into a 1-3 Hz cycle from foot to foot
-(README, "Where `faults`' posture error is"); the backbone's hip-roll ``tau_gc`` then swings by
+(docs/study_history.md, "Where `faults`' posture error is"); the backbone's hip-roll ``tau_gc`` then swings by
 tens of N·m. For each policy run folder (its own env kwargs, deterministic actions, VecNormalize
 statistics frozen), and with ``--law-of RUN`` for the zero action in that run's env (the built-in
 posture law alone), this plays episodes ``seed + i`` of ``--suite`` and prints, per arm, the

@@ -3,7 +3,7 @@
 # window (posture_integral_start: action, posture_integral_start_s: 0.1: the law takes up each change
 # of the action in each episode's first 5 steps) and the law's state still observed, at the same 1M
 # steps, seeds, suites, paired episodes (seeds 20000 + i) and "backbone alone". Why: of the two
-# couplings behind the calm suites' start-up transient (README, "The start-up transient, traced"),
+# couplings behind the calm suites' start-up transient (docs/study_history.md, "The start-up transient, traced"),
 # the window takes out the reset's (the action's jump at the second step, 0.035 action units),
 # which the first-step bumpless start missed; hiding the law's state as well
 # (converged_integral_residual_mid_hidden.yml) made the policy ring with the law, so this arm keeps

@@ -3,7 +3,7 @@
 # with the spatial term's noise shaped by the sensors' (caps_sigma_noise: 1.0: each observation entry
 # perturbed by sqrt(0.1^2 + (its sensor noise / its running std)^2), agents.caps.spatial_sigma), at the
 # same 1M steps, seeds, suites, paired episodes (seeds 20000 + i) and "backbone alone". Why: two thirds
-# of the shipped policy's motion above 5 Hz answers the joint sensors' noise (README, "What the power
+# of the shipped policy's motion above 5 Hz answers the joint sensors' noise (docs/study_history.md, "What the power
 # above 5 Hz is"), and under `train`'s noise (3 mrad, 0.05 rad/s) that noise is 0.24-0.39 of the joint
 # entries' running std (median; up to 0.99) while the common sigma of 0.1 perturbs them by 0.1: the
 # spatial term never asked the policy to ignore the noise it is fed.

@@ -5,7 +5,7 @@
 # steps, seeds, suites, paired episodes (seeds 20000 + i) and "backbone alone" (the zero action without
 # the law). Its proportional_blend trials are that study's; the four backbones' report together:
 #   python -m agents.study configs/studies/converged_integral_residual_mid_window_noise30_3m_backbones.yml [--resume]
-#   python -m agents.study_report runs/studies/converged_integral_residual_mid_window_noise30_3m \
+#   python -m agents.study_combine runs/studies/converged_integral_residual_mid_window_noise30_3m \
 #       runs/studies/converged_integral_residual_mid_window_noise30_3m_backbones \
 #       --report docs/learning_converged_integral_residual_mid_window_noise30_3m_all.md
 name: converged_integral_residual_mid_window_noise30_3m_backbones

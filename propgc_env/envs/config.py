@@ -59,7 +59,7 @@ POSTURE_REFERENCES = ("nominal", "command")
 taken out. "command": the policy's commanded posture ``q_nom + action_scale * a``, so that the law
 takes out the joints' yield under a load while a lean the policy holds stays (issue 19: under
 heavy loads one no-law policy held the COM 45 mm behind the support centre where the "nominal"
-law's held 25 mm; README, "Why the law raises hard's falls")."""
+law's held 25 mm; docs/study_history.md, "Why the law raises hard's falls")."""
 
 POSTURE_STARTS = ("zero", "action")
 """``posture_integral_start`` values: where the integral law's offsets start each episode. "zero"
