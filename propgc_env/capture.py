@@ -14,6 +14,12 @@ optimistic bound for a standing robot: it treats the push as instantaneous, igno
 rotation a push above the COM adds and the time the centre of pressure takes to reach the
 edge, and credits nothing to a hip strategy (which can add a little). Pure numpy, no MuJoCo;
 the support polygon's points come from :func:`propgc_env.sim.floor_contact_points`.
+
+:func:`load_shift_ratio` is the same kind of figure for a load hung on the robot: how far the
+load moves the combined COM's ground projection, over the distance to the polygon's edge along
+that shift. It is static and rigid (the robot as reset, the load at rest): it leaves out the
+joints' yield under the new weight, which on a compliant robot carries the COM further the same
+way, and the transient of a load hung at once.
 """
 
 from __future__ import annotations
@@ -98,3 +104,36 @@ def capture_ratio(impulse: np.ndarray, mass: float, com: np.ndarray, polygon: np
     d = edge_distance(polygon, c[:2], J)
     offset = speed / np.sqrt(gravity / c[2])
     return float("inf") if d == 0.0 else offset / d
+
+
+def load_shift_ratio(load_mass: float, load_at: np.ndarray, mass: float, com: np.ndarray,
+                     polygon: np.ndarray) -> float:
+    """The static COM shift of a hung load over the distance to the support edge (see the module).
+
+    Args:
+        load_mass: the hung mass, kg (>= 0).
+        load_at: (3,) where its weight acts, world, m (the mean of its bodies' COMs for a load
+            split equally over several bodies).
+        mass: the robot's mass without the load, kg.
+        com: (3,) the robot's COM without the load, world, m.
+        polygon: the support polygon (:func:`support_polygon`).
+
+    Returns:
+        ``|c' - c| / d``: ``c'`` the combined COM's ground projection, ``c`` the robot's, ``d`` the
+        distance from ``c`` to the polygon's edge along ``c' - c``; 0 for no load or a load
+        straight above or below the COM; ``inf`` when ``c`` is already outside the polygon.
+    """
+    a = np.asarray(load_at, dtype=float)
+    c = np.asarray(com, dtype=float)
+    if a.shape != (3,) or not np.isfinite(a).all():
+        raise ValueError(f"load_at must be a finite (3,) array, got {load_at!r}")
+    if c.shape != (3,) or not np.isfinite(c).all():
+        raise ValueError(f"com must be a finite (3,) array, got {com!r}")
+    checks.non_negative("load_mass", load_mass)
+    checks.positive("mass", mass)
+    shift = load_mass * (a[:2] - c[:2]) / (mass + load_mass)
+    size = float(np.hypot(*shift))
+    if size == 0.0:
+        return 0.0
+    d = edge_distance(polygon, c[:2], shift)
+    return float("inf") if d == 0.0 else size / d

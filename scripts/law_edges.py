@@ -1,7 +1,7 @@
 """Where the built-in posture law changes which episodes fall, and how little it takes.
 
     python scripts/law_edges.py RUN [--suite hard] [--episodes 50] [--seed 20000] [--policy]
-        [--law-without JOINT ...] [--law-gain K ...]
+        [--law-without JOINT ...] [--law-gain K ...] [--causes [--push-edge 0.6]]
     python scripts/law_edges.py RUN --suite hard --episode 20006 --hold-after 0 97 98 1000
 
 RUN is a policy run folder whose env has ``posture_integral`` (issue 19's recipes). The first form
@@ -14,6 +14,13 @@ arm's falls, the episodes where an arm falls and the backbone alone stands or th
 (for the policy also those where it falls and the law alone stands), and each arm's posture RMS
 (``info["posture_error"]``, rad: over all steps, and the mean of the episodes' RMS as
 ``agents.evaluate`` reports it, with its ratio to the backbone alone's).
+
+With ``--causes`` it also prints, per episode, its strongest push's capture ratio
+(:func:`propgc_env.experiments.suites.capture_ratios`, 1 at the bound of stopping it without a
+step) and its heaviest load's static COM shift over the distance to the support edge
+(:func:`propgc_env.experiments.suites.load_ratios`), with the arms that fall there, and then each
+arm's falls among the episodes whose push is below ``--push-edge`` of the bound (issue 19's 0.6),
+by bins of the load's ratio.
 
 The second form plays the one episode seeded ``--episode`` under the backbone alone with the law
 computed here and held (its offsets frozen) after ``--hold-after`` env steps each, and prints, per
@@ -36,6 +43,11 @@ import torch
 
 from agents.evaluate import load_run, make_eval_env, run_episodes, zero_policy
 from propgc_env.cli import positive_float, positive_int
+from propgc_env.experiments.suites import capture_ratios, load_ratios
+
+LOAD_BINS = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
+"""Edges of the load-ratio bins ``--causes`` counts falls in (the last bin is open above; a ratio
+of exactly 0 is an episode without a load, its own row)."""
 
 ALONE = {"posture_integral": None, "posture_integral_start": "zero", "posture_integral_start_s": 0.0}
 """The run's env kwargs that leave the backbone alone (no law); the studies' ``baseline_env_kwargs``."""
@@ -148,14 +160,18 @@ def main() -> None:
                    help="also the law alone at these posture_integral gains (1/s) instead of the run's")
     p.add_argument("--episode", type=int, help="one episode's seed: the hold sweep")
     p.add_argument("--hold-after", type=int, nargs="+", default=[], help="env steps before the law is held")
+    p.add_argument("--causes", action="store_true",
+                   help="also each episode's push capture ratio and load shift ratio, and the falls by them")
+    p.add_argument("--push-edge", type=positive_float, default=0.6,
+                   help="with --causes: the push ratio below which an episode counts as within reach (issue 19: 0.6)")
     args = p.parse_args()
     if args.episode is None and args.hold_after:
         p.error("--hold-after needs --episode")
     if args.episode is not None:
         if not args.hold_after or min(args.hold_after) < 0:
             p.error("--episode needs --hold-after with env step counts >= 0")
-        if args.policy or args.law_without or args.law_gain:
-            p.error("--policy, --law-without and --law-gain are for the suite form, not with --episode")
+        if args.policy or args.law_without or args.law_gain or args.causes:
+            p.error("--policy, --law-without, --law-gain and --causes are for the suite form, not with --episode")
     torch.set_num_threads(1)
     loaded = load_run(args.run)
     if loaded.config.env_kwargs.get("posture_integral") is None:
@@ -193,6 +209,35 @@ def main() -> None:
         if arm == "policy":
             line += f"; falls where the law alone stands: {(np.flatnonzero(falls[arm] & ~falls['law']) + args.seed).tolist()}"
         print(line)
+    if args.causes:
+        print_causes(loaded, args.suite, args.episodes, args.seed, args.push_edge, falls, arms)
+
+
+def print_causes(loaded, suite: str, episodes: int, seed: int, push_edge: float, falls: dict[str, np.ndarray],
+                 arms: list[str]) -> None:
+    """The ``--causes`` tables (module docstring): per episode, then the falls of the episodes
+    within reach of the push bound by bins of the load ratio. The ratios are the backbone alone's
+    env's (the run's kwargs without the law: the same draws as every arm's)."""
+    kwargs = {k: v for k, v in {**loaded.config.env_kwargs, **ALONE}.items() if k != "scenario"}
+    push = np.asarray(capture_ratios(suite, episodes, seed, loaded.config.env_id, kwargs))
+    load = np.asarray(load_ratios(suite, episodes, seed, loaded.config.env_id, kwargs))
+    print("\nper episode (push: strongest push / capture bound; load: heaviest load's COM shift / "
+          "distance to the support edge):")
+    print(f"  {'episode':>8s} {'push':>5s} {'load':>5s}  falls")
+    for i in np.argsort(-load, kind="stable"):
+        who = [arm for arm in arms if falls[arm][i]]
+        print(f"  {seed + i:8d} {push[i]:5.2f} {load[i]:5.2f}  {', '.join(who) if who else '-'}")
+    reach = push < push_edge
+    print(f"\nepisodes whose push is below {push_edge:g} of the bound ({reach.sum()} of {episodes}): falls by load ratio")
+    print(f"  {'load ratio':>12s} {'episodes':>8s}  " + "  ".join(f"{arm:>12s}" for arm in arms))
+    edges = [*LOAD_BINS, np.inf]
+    rows = [("no load", load == 0.0)] + [
+        (f"{lo:g}-{hi:g}" if np.isfinite(hi) else f">= {lo:g}", (load > 0.0) & (load >= lo) & (load < hi))
+        for lo, hi in zip(edges, edges[1:])]
+    for label, where in rows:
+        sel = reach & where
+        if sel.any():
+            print(f"  {label:>12s} {sel.sum():8d}  " + "  ".join(f"{falls[arm][sel].sum():12d}" for arm in arms))
 
 
 if __name__ == "__main__":

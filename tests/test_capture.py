@@ -1,7 +1,8 @@
 """The capture-point bound of a push (propgc_env.capture): the linear inverted pendulum's
 numbers on a known polygon, its scaling, bad input; the support polygon of the standing robot;
 and the bound against the simulated robot: pushes well past it fell the backbone alone, pushes
-well inside it do not."""
+well inside it do not. The load's static COM shift (``load_shift_ratio``): the lever rule on a
+known polygon, bad input, and against the simulated robot."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from propgc_env.capture import capture_ratio, edge_distance, support_polygon
+from propgc_env.capture import capture_ratio, edge_distance, load_shift_ratio, support_polygon
 
 SQUARE = support_polygon(np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1], [0.0, 0.0]]))
 G = 9.81
@@ -111,3 +112,61 @@ def test_pushes_far_past_the_bound_fell_the_backbone_and_pushes_well_inside_do_n
             if term or trunc:
                 break
         assert term == fall, (seed, ratios[seed])
+
+
+def test_a_load_shifts_the_com_by_the_lever_rule_over_the_distance_to_the_edge():
+    com = np.array([0.0, 0.0, 0.8])
+    # 10 kg at 0.3 m ahead on a 40 kg robot: the COM moves 10 * 0.3 / 50 = 0.06 m of the 0.1 m margin
+    assert load_shift_ratio(10.0, np.array([0.3, 0.0, 1.0]), 40.0, com, SQUARE) == pytest.approx(0.6)
+    assert load_shift_ratio(10.0, np.array([0.0, -0.3, 1.0]), 40.0, com, SQUARE) == pytest.approx(0.6)
+    # toward a corner the margin is 0.1 sqrt 2
+    at = np.array([0.3, 0.3, 1.0]) / math.sqrt(2)
+    assert load_shift_ratio(10.0, at, 40.0, com, SQUARE) == pytest.approx(0.6 / math.sqrt(2))
+    assert load_shift_ratio(0.0, np.array([0.3, 0.0, 1.0]), 40.0, com, SQUARE) == 0.0
+    assert load_shift_ratio(10.0, np.array([0.0, 0.0, 0.2]), 40.0, com, SQUARE) == 0.0   # straight below
+    outside = np.array([0.2, 0.0, 0.8])
+    assert load_shift_ratio(1.0, np.array([0.5, 0.0, 1.0]), 40.0, outside, SQUARE) == math.inf
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: load_shift_ratio(-1.0, np.zeros(3), 40.0, np.array([0, 0, 0.8]), SQUARE), "load_mass"),
+    (lambda: load_shift_ratio(1.0, np.array([np.nan, 0, 0]), 40.0, np.array([0, 0, 0.8]), SQUARE), "load_at"),
+    (lambda: load_shift_ratio(1.0, np.zeros(3), 0.0, np.array([0, 0, 0.8]), SQUARE), "mass"),
+    (lambda: load_shift_ratio(1.0, np.zeros(3), 40.0, np.zeros(2), SQUARE), "com"),
+])
+def test_bad_load_input_is_a_clear_error(call, name):
+    with pytest.raises(ValueError, match=name):
+        call()
+
+
+@pytest.mark.parametrize("mass, fall", [(2.0, False), (10.0, True)])
+def test_a_load_past_half_the_margin_fells_the_backbone_and_a_light_one_does_not(mass, fall):
+    """One load hung on both hands at 1 s, nothing else: 2 kg shifts the COM by about 0.14 of the
+    margin and the backbone alone stands; 10 kg by about 0.6 and it falls (hung at once on the
+    compliant legs, the yield and the transient carry the COM past the edge: issue 19's within-reach
+    `hard` falls are such loads)."""
+    import gymnasium as gym
+
+    from propgc_env.envs import HUMANOID_BALANCE_ID
+    from propgc_env.experiments.suites import load_ratios
+
+    scenario = {"name": f"hands_{mass:g}", "loads": {"probability": 1.0, "attach": ["hands"], "mass_range": [mass, mass],
+                                                    "n_steps": [1, 1], "t_range": [1.0, 1.0]}}
+    ratios = load_ratios(scenario, 3, seed=0, env_id=HUMANOID_BALANCE_ID)
+    assert (min(ratios) > 0.55) if fall else (max(ratios) < 0.2), ratios
+    env = gym.make(HUMANOID_BALANCE_ID, scenario=scenario, max_episode_seconds=4.0)
+    a = np.zeros(env.action_space.shape, dtype=np.float32)
+    for seed in range(3):
+        env.reset(seed=seed)
+        while True:
+            _, _, term, trunc, _ = env.step(a)
+            if term or trunc:
+                break
+        assert term == fall, (seed, ratios)
+
+
+def test_load_ratios_are_zero_without_a_load():
+    from propgc_env.envs import HUMANOID_BALANCE_ID
+    from propgc_env.experiments.suites import load_ratios
+
+    assert load_ratios({"name": "calm"}, 2, seed=0, env_id=HUMANOID_BALANCE_ID) == [0.0, 0.0]

@@ -8,7 +8,7 @@ every cell is reset with seed ``seed + i``, so every backbone meets the same dra
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Any, Mapping
+from typing import Any, Iterator, Mapping
 
 import numpy as np
 from tqdm import tqdm
@@ -125,17 +125,38 @@ def to_json(cells: list[Cell]) -> list[dict]:
     return [asdict(c) for c in cells]
 
 
-def capture_ratios(suite: str | Mapping[str, Any], episodes: int, seed: int = 0, env_id: str = ENV_ID,
-                   env_kwargs: dict | None = None) -> list[float]:
-    """Per paired episode ``i`` of ``suite`` (a scenario name, path or mapping; reset with
-    ``seed + i``, the draws every arm of a comparison meets): the largest
-    :func:`propgc_env.capture.capture_ratio` of its pushes, 0 without one.
+@dataclass(frozen=True)
+class ResetStance:
+    """One paired episode's robot as reset, with its draw: what the difficulty figures below read.
 
-    Each push is taken alone on the standing robot as reset: its impulse (force x duration,
-    horizontal), the robot's simulated mass (with the episode's mass errors) plus the load hung
-    when the push starts, the COM shifted by that load (hung at the COMs of its bodies, as the
-    env applies it) and the support polygon of the feet's floor contacts at reset.
+    Attributes:
+        data: the env's ``MjData`` just after the reset (read it before the next one).
+        episode: the episode's draw (``HumanoidBalanceEnv.episode``: loads, pushes, faults).
+        polygon: the support polygon of the feet's floor contacts
+            (:func:`propgc_env.capture.support_polygon`).
+        mass: the robot's simulated mass (with the episode's mass errors), kg.
+        com: (3,) its COM, world, m.
+        gravity: |g| of the model, m/s^2.
     """
+
+    data: Any
+    episode: Any
+    polygon: np.ndarray
+    mass: float
+    com: np.ndarray
+    gravity: float
+
+    def load_at(self) -> np.ndarray:
+        """(3,) where the episode's load acts: the mean of its bodies' COMs (the env splits it
+        equally over them), world, m; needs a load."""
+        return self.data.xipos[list(self.episode.loads.bodies)].mean(axis=0)
+
+
+def reset_stances(suite: str | Mapping[str, Any], episodes: int, seed: int = 0, env_id: str = ENV_ID,
+                  env_kwargs: dict | None = None) -> Iterator[ResetStance]:
+    """Episode ``i`` of ``suite`` (a scenario name, path or mapping) reset with ``seed + i`` (the
+    draws every arm of a comparison meets), as :class:`ResetStance`, one after the other on one env;
+    ``episodes`` must be an integer >= 1."""
     from .. import capture, sim
     from ..envs import make_version
 
@@ -143,18 +164,51 @@ def capture_ratios(suite: str | Mapping[str, Any], episodes: int, seed: int = 0,
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
     env = make_version(env_id, scenario=suite, **(env_kwargs or {}))
     u = env.unwrapped
-    g = float(np.linalg.norm(u.model.opt.gravity))
+    try:
+        for i in range(episodes):
+            env.reset(seed=seed + i)
+            m, d = u.model, u.data
+            yield ResetStance(d, u.episode, capture.support_polygon(sim.floor_contact_points(m, d)),
+                              float(m.body_subtreemass[0]), d.subtree_com[0].copy(),
+                              float(np.linalg.norm(m.opt.gravity)))
+    finally:
+        env.close()
+
+
+def capture_ratios(suite: str | Mapping[str, Any], episodes: int, seed: int = 0, env_id: str = ENV_ID,
+                   env_kwargs: dict | None = None) -> list[float]:
+    """Per paired episode of ``suite`` (:func:`reset_stances`): the largest
+    :func:`propgc_env.capture.capture_ratio` of its pushes, 0 without one.
+
+    Each push is taken alone on the standing robot as reset: its impulse (force x duration,
+    horizontal), the robot's simulated mass (with the episode's mass errors) plus the load hung
+    when the push starts, the COM shifted by that load (hung at the COMs of its bodies, as the
+    env applies it) and the support polygon of the feet's floor contacts at reset.
+    """
+    from .. import capture
+
     out = []
-    for i in range(episodes):
-        env.reset(seed=seed + i)
-        m, d, ep = u.model, u.data, u.episode
-        polygon = capture.support_polygon(sim.floor_contact_points(m, d))
-        mass, com = float(m.body_subtreemass[0]), d.subtree_com[0].copy()
+    for st in reset_stances(suite, episodes, seed, env_id, env_kwargs):
         worst = 0.0
-        for p in ep.pushes.pushes:
-            load = ep.loads.mass_at(p.t_start) if ep.loads is not None else 0.0
-            c = com if load == 0.0 else (mass * com + load * d.xipos[list(ep.loads.bodies)].mean(axis=0)) / (mass + load)
-            worst = max(worst, capture.capture_ratio(np.asarray(p.force[:2]) * p.duration, mass + load, c, polygon, g))
+        for p in st.episode.pushes.pushes:
+            load = st.episode.loads.mass_at(p.t_start) if st.episode.loads is not None else 0.0
+            c = st.com if load == 0.0 else (st.mass * st.com + load * st.load_at()) / (st.mass + load)
+            worst = max(worst, capture.capture_ratio(np.asarray(p.force[:2]) * p.duration, st.mass + load, c,
+                                                     st.polygon, st.gravity))
         out.append(worst)
-    env.close()
+    return out
+
+
+def load_ratios(suite: str | Mapping[str, Any], episodes: int, seed: int = 0, env_id: str = ENV_ID,
+                env_kwargs: dict | None = None) -> list[float]:
+    """Per paired episode of ``suite`` (:func:`reset_stances`): the largest
+    :func:`propgc_env.capture.load_shift_ratio` of its load steps (each step's mass, the total hung
+    from then on, at the mean of its bodies' COMs, on the robot as reset), 0 without a load."""
+    from .. import capture
+
+    out = []
+    for st in reset_stances(suite, episodes, seed, env_id, env_kwargs):
+        loads = st.episode.loads
+        out.append(0.0 if loads is None else max(
+            capture.load_shift_ratio(step.mass, st.load_at(), st.mass, st.com, st.polygon) for step in loads.steps))
     return out
