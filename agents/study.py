@@ -358,6 +358,16 @@ def capture_ratios(study: StudyConfig) -> list[float] | None:
     return ratios(suite, study.episodes, study.eval_seed, study.env_id, dict(study.env_kwargs))
 
 
+def load_ratios(study: StudyConfig) -> dict[str, list[float]]:
+    """Per suite of the study that hangs a load in any of its paired episodes: per episode, its
+    heaviest load's static COM shift over the support margin
+    (:func:`propgc_env.experiments.suites.load_ratios`)."""
+    from propgc_env.experiments.suites import load_ratios as ratios
+
+    out = {s: ratios(s, study.episodes, study.eval_seed, study.env_id, dict(study.env_kwargs)) for s in study.suites}
+    return {s: r for s, r in out.items() if any(x > 0.0 for x in r)}
+
+
 def main(argv: list[str] | None = None) -> None:
     from agents.study_report import write_report
 
@@ -372,7 +382,7 @@ def main(argv: list[str] | None = None) -> None:
     t = time.perf_counter()
     results = run_study(study, out, args.address, args.resume)
     report = write_report(study, results, report_path(study, out, args), runs_dir=out / RUNS_DIR,
-                          capture=capture_ratios(study))
+                          capture=capture_ratios(study), loads=load_ratios(study))
     print(f"[study] {len(results)} trials in {time.perf_counter() - t:.0f} s; wrote {report}", flush=True)
 
 

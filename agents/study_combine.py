@@ -21,7 +21,8 @@ from typing import Any
 from propgc_env import yamlfile
 from agents.cli import parse_args
 from agents.runs import read_json
-from agents.study import RUNS_DIR, SCORES_DIR, STUDY_FILE, StudyConfig, capture_ratios, study_from_dict, study_to_dict
+from agents.study import (RUNS_DIR, SCORES_DIR, STUDY_FILE, StudyConfig, capture_ratios, load_ratios, study_from_dict,
+                          study_to_dict)
 
 FREE_FIELDS = ("name", "backbones", "report")
 """The fields in which combined studies may differ."""
@@ -82,6 +83,7 @@ def main(argv: list[str] | None = None) -> None:
         print(f"agents.study_combine: error: {e}", file=sys.stderr)
         sys.exit(2)
     report = write_report(study, results, Path(args.report), runs_dir=runs, capture=capture_ratios(study),
+                          loads=load_ratios(study),
                           reproduce=f"python -m agents.study_combine {' '.join(args.studies)} --report {args.report}")
     print(f"[study_combine] {len(results)} trials of {len(args.studies)} studies; wrote {report}", flush=True)
 

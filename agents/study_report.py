@@ -339,6 +339,37 @@ def plot_capture(results: list[dict[str, Any]], suite: str, ratios: Sequence[flo
     return _save(fig, path)
 
 
+LOAD_EDGE = 0.5
+"""The load ratio (:func:`propgc_env.experiments.suites.load_ratios`) that splits :func:`load_table`'s
+episodes: past it the backbone alone fell in 35 of 35 episodes of `hard` and `loads` (issue 19,
+evaluation and validation seeds), below it in 7 of 92."""
+
+
+def load_table(results: list[dict[str, Any]], suite: str, ratios: Sequence[float]) -> str:
+    """Falls of ``suite``'s episodes split by their heaviest load's static COM shift over the
+    support margin (``ratios``, one per episode: no load, below :data:`LOAD_EDGE`, at or past it),
+    per backbone: the policy's fall rate in each group (mean ± s.e. over seeds) and the backbone
+    alone's."""
+    r = np.asarray(ratios, dtype=float)
+    n = len(results[0]["suites"][suite]["policy"]["falls"])
+    if r.shape != (n,) or not np.isfinite(r).all() or (r < 0).any():
+        raise ValueError(f"ratios: one per episode of {suite!r} ({n}), each finite and >= 0, got {list(ratios)!r}")
+    groups = [("no load", r == 0.0), (f"load below {LOAD_EDGE:g} of the margin", (r > 0.0) & (r < LOAD_EDGE)),
+              (f"load at {LOAD_EDGE:g} of the margin or past it", r >= LOAD_EDGE)]
+    groups = [(label, k) for label, k in groups if k.any()]
+    lines = ["| backbone | " + " | ".join(f"{label} ({int(k.sum())} episodes): policy; alone" for label, k in groups) + " |",
+             "| --- | " + " | ".join("---" for _ in groups) + " |"]
+    for b in _backbones(results):
+        mine = [x for x in results if x["backbone"] == b]
+        cells = []
+        for _, k in groups:
+            pol = mean_se([float(np.mean(np.asarray(x["suites"][suite]["policy"]["falls"], dtype=float)[k])) for x in mine])
+            alone = float(np.mean(np.asarray(mine[0]["suites"][suite]["backbone"]["falls"], dtype=float)[k]))
+            cells.append(f"{_fmt('{:.0%}', *pol)}; {alone:.0%}")
+        lines.append(f"| {b} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def _progress(run_dir: Path) -> dict[str, np.ndarray]:
     """The training log's ``train/approx_kl`` and ``train/clip_fraction`` (one value per update)."""
     import csv
@@ -381,12 +412,15 @@ def update_health(results: list[dict[str, Any]], runs_dir: Path | Sequence[Path]
 
 
 def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Path | Sequence[Path] | None = None,
-                 capture: Sequence[float] | None = None, reproduce: str | None = None) -> Path:
+                 capture: Sequence[float] | None = None, loads: dict[str, Sequence[float]] | None = None,
+                 reproduce: str | None = None) -> Path:
     """Write the markdown report and its figures (beside it, named after its stem); returns the
     path. ``runs_dir``: the study's trial run folders (OUT/runs; several for combined studies),
     for the PPO update statistics (left out when None or for another algorithm). ``capture``: per
     episode of the targets' suite, its strongest push's capture ratio (the falls-against-the-bound
-    section; left out when None). ``reproduce``: the command that wrote it, when it is not
+    section; left out when None). ``loads``: per suite that hangs loads, per episode its heaviest
+    load's ratio to the support margin (the falls-against-the-load section, :func:`load_table`;
+    left out when None or empty). ``reproduce``: the command that wrote it, when it is not
     ``agents.study`` on one study file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -435,6 +469,16 @@ def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Pat
                   "optimistic assumptions: an instantaneous push, the centre of pressure at the edge at once, "
                   "no rotation from the push's height), against the share of trials that fell in that episode:",
                   "", capture_table(results, suite, capture), "", f"![capture]({fig.name})", ""]
+    if loads:
+        lines += ["## Falls against the load's margin", "",
+                  "Each episode's heaviest load step as the static shift it gives the COM's ground projection "
+                  "over the distance to the support edge along it (`propgc_env.capture.load_shift_ratio`: the "
+                  "lever rule on the robot as reset, the load at its bodies' COMs; the compliant joints' yield "
+                  "and the transient of a load hung at once come on top), split at "
+                  f"{LOAD_EDGE:g} (`agents.study_report.LOAD_EDGE`); the policy's fall rate per group, mean ± s.e. "
+                  "over seeds, and the backbone alone's:", ""]
+        for s, ratios in loads.items():
+            lines += [f"`{s}`:", "", load_table(results, s, ratios), ""]
     if runs_dir is not None and study.algo == "ppo":
         lines += ["## PPO updates", "", "From each trial's `progress.csv` (every update of every seed):", "",
                   update_health(results, runs_dir), ""]

@@ -43,6 +43,7 @@ def check_report(out: Path) -> None:
     for b in ("proportional_blend", "none"):
         assert f"| {b} | hard |" in text
     assert "## Conclusion" in text and "plain PD" in text
+    assert "## Falls against the load's margin" in text        # hard's episodes 20000 and 20001 hang loads
     for png in ("learning_curves.png", "learning_hard.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     results = collect(out / "tune")                       # from Tune's files, not from memory
@@ -229,6 +230,28 @@ def test_the_capture_section_bins_episodes_by_their_strongest_push():
             capture_table(results, "hard", bad)
     assert capture_table(results, "hard", [0.0, 0.25, 1.0, float("inf")]).splitlines()[2:] == [
         "| no push | 1 | 0% | 0% |", "| 0.25-0.5 | 1 | 33% | 50% |", "| >= 1 | 2 | 67% | 100% |"]
+
+
+def test_the_load_section_splits_episodes_at_the_margin_per_backbone():
+    """Per backbone and group of episodes (no load, below LOAD_EDGE, at or past it): the policy's
+    fall rate in the group, mean ± s.e. over seeds, and the backbone alone's; groups without an
+    episode are left out; bad ratios name the argument."""
+    from agents.study_report import LOAD_EDGE, load_table
+
+    def trial(backbone, seed, falls, bb_falls):
+        return {"backbone": backbone, "seed": seed, "suites": {"loads": {
+            "policy": {"falls": falls}, "backbone": {"falls": bb_falls}}}}
+
+    results = [trial("direct", 0, [0, 0, 1, 1], [0, 0, 1, 1]), trial("direct", 1, [0, 1, 0, 1], [0, 0, 1, 1]),
+               trial("none", 0, [0, 0, 0, 1], [1, 0, 1, 1])]
+    lines = load_table(results, "loads", [0.0, 0.2, LOAD_EDGE, 0.9]).splitlines()
+    assert lines[0].startswith("| backbone | no load (1 episodes)") and "past it (2 episodes)" in lines[0]
+    assert lines[2:] == ["| direct | 0% ± 0%; 0% | 50% ± 50%; 0% | 75% ± 25%; 100% |",
+                         "| none | 0%; 100% | 0%; 0% | 50%; 100% |"]
+    assert load_table(results, "loads", [0.1, 0.2, 0.3, 0.4]).splitlines()[2] == "| direct | 50% ± 0%; 50% |"
+    for bad in ([0.0], [0.0, 0.1, float("nan"), 0.6], [0.0, -0.1, 0.5, 0.6], [0.0, 0.1, 0.5, float("inf")]):
+        with pytest.raises(ValueError, match="one per episode"):
+            load_table(results, "loads", bad)
 
 
 def test_every_selection_arm_is_a_valid_study_that_differs_only_in_its_arm_lines():
