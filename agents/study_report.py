@@ -226,16 +226,21 @@ def targets(results: list[dict[str, Any]], suite: str = "hard") -> str:
 
 
 SMOOTH_TARGETS = {"chatter": 0.03, "high_freq_power": 0.20, "calm_return": 0.99, "loads_posture": 0.5,
-                  "faults_posture": 0.7, "hard_falls": 0.5}
+                  "faults_posture": 0.7, "hard_falls": 0.5, "reach_push": 0.6, "reach_falls": 0.02}
 """Issue 19's targets: chatter (mean |a_t - a_{t-1}|) at most 0.03 and under 20 % of the action power
 above 5 Hz on every suite; ``default`` and ``faults`` return at least 99 % of the backbone alone's;
 posture RMS at most 0.5 x the backbone alone's on ``loads`` and 0.7 x on ``faults``, with no more
-falls than it on both; on ``hard`` at most half its falls and no episode lost that it survives."""
+falls than it on both; on ``hard`` at most half its falls, no episode lost that it survives, and at
+most 2 % falls among the episodes whose strongest push is below 0.6 of the capture bound."""
 
 
-def smooth_targets(results: list[dict[str, Any]], suites: Sequence[str]) -> str:
+def smooth_targets(results: list[dict[str, Any]], suites: Sequence[str], capture: Sequence[float] | None = None,
+                   hard_loads: Sequence[float] | None = None) -> str:
     """Per trial, issue 19's targets (:data:`SMOOTH_TARGETS`) on the suites the study scored, each
-    figure with whether it is met; criteria on a suite the study did not score are left out."""
+    figure with whether it is met; criteria on a suite the study did not score are left out.
+    ``capture`` (per ``hard`` episode, its strongest push's capture ratio) adds the within-reach
+    criterion; ``hard_loads`` (per ``hard`` episode, its load ratio) adds beside it, as information,
+    the same count without the episodes whose load reaches :data:`LOAD_EDGE` of the margin."""
     t = SMOOTH_TARGETS
     head = ["backbone", "seed", f"chatter, worst suite (<= {t['chatter']:g})",
             f"power above 5 Hz, worst suite (< {t['high_freq_power']:.0%})"]
@@ -245,8 +250,15 @@ def smooth_targets(results: list[dict[str, Any]], suites: Sequence[str]) -> str:
         head += ["RMS above 5 Hz, worst suite (action units)"]
     head += [f"{s} return / alone's (>= {t['calm_return']:g})" for s in ("default", "faults") if s in have]
     head += [f"{s} posture / alone's (<= {t[s + '_posture']:g}), falls vs alone" for s in ("loads", "faults") if s in have]
+    reach = light = None
     if "hard" in have:
         head += [f"hard falls vs alone (<= {t['hard_falls']:g} x), fell where alone stood (0)"]
+        if capture is not None:
+            reach = np.asarray(capture, dtype=float) < t["reach_push"]
+            head += [f"hard falls, push < {t['reach_push']:g} of the bound (<= {t['reach_falls']:.0%})"]
+            if hard_loads is not None:
+                light = reach & (np.asarray(hard_loads, dtype=float) < LOAD_EDGE)
+                head += [f"the same without loads past {LOAD_EDGE:g} of the margin (not a target)"]
     lines = ["| " + " | ".join(head) + " | all met |", "|" + " --- |" * (len(head) + 1)]
 
     def mark(value: str, ok: bool) -> str:
@@ -276,10 +288,9 @@ def smooth_targets(results: list[dict[str, Any]], suites: Sequence[str]) -> str:
                 met.append(ratio <= t[s + "_posture"] and pol["fall_rate"] <= bb["fall_rate"])
                 cells.append(mark(f"x{ratio:.2f}, {pol['fall_rate']:.0%} vs {bb['fall_rate']:.0%}", met[-1]))
         if "hard" in have:
-            pol, bb = sc["hard"]["policy"], sc["hard"]["backbone"]
-            worse = sum(p and not z for p, z in zip(pol["falls"], bb["falls"]))
-            met.append(pol["fall_rate"] <= t["hard_falls"] * bb["fall_rate"] and worse == 0)
-            cells.append(mark(f"{pol['fall_rate']:.0%} vs {bb['fall_rate']:.0%}, {worse}", met[-1]))
+            hard_cells, hard_met = _hard_targets(sc["hard"], reach, light if hard_loads is not None else None)
+            cells += hard_cells
+            met += hard_met
         lines.append("| " + " | ".join(cells) + f" | {'yes' if all(met) else 'no'} |")
     return "\n".join(lines)
 
@@ -337,6 +348,28 @@ def plot_capture(results: list[dict[str, Any]], suite: str, ratios: Sequence[flo
     ax.set_title(f"{suite}: falls per episode against the push's capture ratio")
     ax.legend(fontsize=8)
     return _save(fig, path)
+
+
+def _hard_targets(hard: dict[str, Any], reach: np.ndarray | None, light: np.ndarray | None
+                  ) -> tuple[list[str], list[bool]]:
+    """:func:`smooth_targets`' ``hard`` cells of one trial (its scores ``hard``) and whether each
+    target is met: falls against the backbone alone's; with ``reach`` (bool per episode) the falls
+    among those episodes; with ``light`` the same among those, as information (no target)."""
+    t = SMOOTH_TARGETS
+    pol, bb = hard["policy"], hard["backbone"]
+    worse = sum(p and not z for p, z in zip(pol["falls"], bb["falls"]))
+    met = [pol["fall_rate"] <= t["hard_falls"] * bb["fall_rate"] and worse == 0]
+    cells = [f"{pol['fall_rate']:.0%} vs {bb['fall_rate']:.0%}, {worse} {'yes' if met[-1] else 'no'}"]
+    if reach is not None:
+        falls = np.asarray(pol["falls"], dtype=bool)
+        if reach.shape != falls.shape:
+            raise ValueError(f"capture: one ratio per hard episode ({falls.size}), got {reach.size}")
+        share = falls[reach].mean() if reach.any() else 0.0
+        met.append(bool(share <= t["reach_falls"]))
+        cells.append(f"{falls[reach].sum()} of {reach.sum()} ({share:.0%}) {'yes' if met[-1] else 'no'}")
+        if light is not None:
+            cells.append(f"{falls[light].sum()} of {light.sum()} ({falls[light].mean() if light.any() else 0.0:.0%})")
+    return cells, met
 
 
 LOAD_EDGE = 0.5
@@ -459,7 +492,8 @@ def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Pat
     if any(r["suites"][s]["policy"].get("chatter") is not None for r in results for s in suites):
         lines += ["## Smoothness and posture targets", "", "Per trial, issue 19's targets (each figure with whether "
                   "it is met; chatter is the policy's mean |a_t - a_{t-1}| in action units, agents.smoothness):", "",
-                  smooth_targets(results, suites), ""]
+                  smooth_targets(results, suites, capture if suite == "hard" else None,
+                                 (loads or {}).get("hard") if suite == "hard" else None), ""]
     if suite is not None and capture is not None:
         fig = plot_capture(results, suite, capture, path.with_name(f"{path.stem}_capture.png"))
         lines += ["## Falls against the push capture bound", "",

@@ -301,6 +301,14 @@ def test_the_smoothness_targets_mark_each_criterion_and_skip_unscored_suites():
     text = smooth_targets([sized], ["default", "loads", "hard"])
     assert "RMS above 5 Hz, worst suite" in text.splitlines()[0] and "| 0.0300 |" in text.splitlines()[-1]
     assert text.splitlines()[-1].endswith("| yes |")                                      # informative, not a target
+    # the within-reach criterion: hard's episodes whose push is below 0.6 of the bound (here 1 and 2 of 0-3);
+    # the policy falls in episode 1 of them: 1 of 2, missed; without episode 1's load past the margin: 0 of 1
+    row = smooth_targets([good], ["default", "loads", "hard"], capture=[0.9, 0.3, 0.1, 0.7],
+                         hard_loads=[0.0, 0.55, 0.2, 0.0]).splitlines()
+    assert "push < 0.6 of the bound (<= 2%)" in row[0] and "without loads past 0.5" in row[0]
+    assert "| 1 of 2 (50%) no | 0 of 1 (0%) | no |" in row[-1]
+    with pytest.raises(ValueError, match="one ratio per hard episode"):
+        smooth_targets([good], ["default", "loads", "hard"], capture=[0.1])
 
 
 def test_the_selection_report_of_a_missing_study_file_is_one_line_and_exit_2(tmp_path, capsys):
