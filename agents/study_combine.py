@@ -7,7 +7,9 @@ recipe, extends an earlier one without training its trials again. Each study fol
 ``study.yml`` must equal the first's in every field but ``name``, ``backbones`` and ``report``
 (a ``ValueError`` names the fields that differ), and no backbone may be in two of them. The
 report is :func:`agents.study_report.write_report`'s, from each study's ``scores/`` and
-``runs/``, written atomically to ``--report`` with its figures beside it.
+``runs/``, written atomically to ``--report`` with its figures beside it. ``--partial`` reports
+the trials finished so far (a study still running, or one cut short): the report names the
+trials it leaves out.
 """
 
 from __future__ import annotations
@@ -36,12 +38,17 @@ class Args:
     """Study folders (runs/studies/<name>: study.yml, scores/, runs/), the first one's backbones first."""
     report: str = ""
     """The report to write (markdown; its figures beside it, named after its stem)."""
+    partial: bool = False
+    """Report the trials that have scores and name the others, instead of refusing an unfinished study."""
 
 
-def combine(folders: list[Path]) -> tuple[StudyConfig, list[dict[str, Any]], list[Path]]:
+def combine(folders: list[Path], partial: bool = False) -> tuple[StudyConfig, list[dict[str, Any]], list[Path],
+                                                                list[str]]:
     """The combined study (the first one's, with every study's backbones in order and the name
-    ``A+B``), every trial's scores and the studies' run folders; ``ValueError`` when a folder
-    is not a finished study or the studies differ in more than their backbones."""
+    ``A+B``), every trial's scores, the studies' run folders and the trials left out (``partial``:
+    those without scores yet; else none); ``ValueError`` when a folder is not a study, a study is
+    not finished (without ``partial``; with it, when no trial has scores) or the studies differ in
+    more than their backbones."""
     if len(folders) < 2:
         raise ValueError(f"give at least two study folders, got {len(folders)}")
     studies = []
@@ -60,15 +67,21 @@ def combine(folders: list[Path]) -> tuple[StudyConfig, list[dict[str, Any]], lis
     twice = sorted({b for b in backbones if backbones.count(b) > 1})
     if twice:
         raise ValueError(f"backbones {twice} are in more than one study")
-    results = []
+    results, missing = [], []
     for folder, study in zip(folders, studies):
         for cell in study.trials():
             scores = folder / SCORES_DIR / f"{cell['name']}.json"
-            if not scores.is_file():
-                raise ValueError(f"{folder}: trial {cell['name']} has no scores ({scores}): the study is not finished")
-            results.append(read_json(scores))
+            if scores.is_file():
+                results.append(read_json(scores))
+            elif partial:
+                missing.append(f"{study.name}/{cell['name']}")
+            else:
+                raise ValueError(f"{folder}: trial {cell['name']} has no scores ({scores}): the study is not finished "
+                                 "(--partial reports the finished trials)")
+    if not results:
+        raise ValueError("no trial of these studies has scores yet")
     combined = dataclasses.replace(studies[0], name="+".join(s.name for s in studies), backbones=tuple(backbones))
-    return combined, results, [folder / RUNS_DIR for folder in folders]
+    return combined, results, [folder / RUNS_DIR for folder in folders], missing
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -78,13 +91,14 @@ def main(argv: list[str] | None = None) -> None:
     try:
         if not args.report:
             raise ValueError("--report is required")
-        study, results, runs = combine([Path(s) for s in args.studies])
+        study, results, runs, missing = combine([Path(s) for s in args.studies], args.partial)
     except ValueError as e:
         print(f"agents.study_combine: error: {e}", file=sys.stderr)
         sys.exit(2)
     report = write_report(study, results, Path(args.report), runs_dir=runs, capture=capture_ratios(study),
-                          loads=load_ratios(study),
-                          reproduce=f"python -m agents.study_combine {' '.join(args.studies)} --report {args.report}")
+                          loads=load_ratios(study), missing=missing,
+                          reproduce=f"python -m agents.study_combine {' '.join(args.studies)} --report {args.report}"
+                                    + (" --partial" if args.partial else ""))
     print(f"[study_combine] {len(results)} trials of {len(args.studies)} studies; wrote {report}", flush=True)
 
 

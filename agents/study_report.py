@@ -446,7 +446,7 @@ def update_health(results: list[dict[str, Any]], runs_dir: Path | Sequence[Path]
 
 def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Path | Sequence[Path] | None = None,
                  capture: Sequence[float] | None = None, loads: dict[str, Sequence[float]] | None = None,
-                 reproduce: str | None = None) -> Path:
+                 reproduce: str | None = None, missing: Sequence[str] = ()) -> Path:
     """Write the markdown report and its figures (beside it, named after its stem); returns the
     path. ``runs_dir``: the study's trial run folders (OUT/runs; several for combined studies),
     for the PPO update statistics (left out when None or for another algorithm). ``capture``: per
@@ -454,7 +454,8 @@ def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Pat
     section; left out when None). ``loads``: per suite that hangs loads, per episode its heaviest
     load's ratio to the support margin (the falls-against-the-load section, :func:`load_table`;
     left out when None or empty). ``reproduce``: the command that wrote it, when it is not
-    ``agents.study`` on one study file."""
+    ``agents.study`` on one study file. ``missing``: trials left out because they had not finished
+    (named under the introduction: the report is then an interim one)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     suites = list(study.suites)
@@ -476,6 +477,8 @@ def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Pat
         f"{wall_text}Commits: {', '.join(commits)}.",
         "", f"Reproduce: `{reproduce}` (from the studies' folders)." if reproduce else
         "Reproduce: `python -m agents.study <study file>` (configs/studies/); the trials run on Ray Tune.", "",
+        *([f"**Interim report**: {len(missing)} trials had not finished and are left out: "
+           f"{', '.join(f'`{m}`' for m in missing)}.", ""] if missing else []),
         "## Results", "", table(results, suites), "",
         "The last column counts, per seed, the episodes in which the policy fell and the backbone alone did not.", "",
         "## Learning curves", "",

@@ -82,6 +82,16 @@ def test_smoke_study_trains_scores_paired_and_writes_the_report(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert _results_table(combined) == _results_table(out / "learning.md")
     assert "agents.study_combine" in combined.read_text()
+    # --partial: a trial without scores is left out and named; the rest is reported
+    (halves[1] / "scores" / "none_s0.json").rename(tmp_path / "none_s0.json")
+    interim = tmp_path / "interim.md"
+    proc = subprocess.run([sys.executable, "-m", "agents.study_combine", *map(str, halves), "--report", str(interim),
+                           "--partial"], cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    text = interim.read_text()
+    assert "**Interim report**: 1 trials had not finished" in text and "smoke_none/none_s0" in text
+    assert "| proportional_blend | hard |" in text and "| none | hard |" not in text
+    (tmp_path / "none_s0.json").rename(halves[1] / "scores" / "none_s0.json")
     check_validation(out, halves, tmp_path)
 
 
@@ -135,6 +145,8 @@ def test_combined_studies_may_differ_only_in_their_backbones(tmp_path, second, w
         combine([first, other])
     with pytest.raises(ValueError, match="no scores"):          # a study whose trials have not finished
         combine([first, _study_folder(tmp_path / "c", backbones=["none"])])
+    with pytest.raises(ValueError, match="no trial of these studies has scores"):     # --partial, nothing finished
+        combine([first, _study_folder(tmp_path / "d", backbones=["none"])], partial=True)
 
 
 @pytest.mark.slow
