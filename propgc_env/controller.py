@@ -43,7 +43,7 @@ ESTIMATORS = ("proportional", "proportional_blend", "direct", "model_only", "opt
 gravity compensation at all, impedance only; "proportional_blend": the stabilised backbone,
 :func:`estimation.proportional_blend`)."""
 
-COMPILED_ESTIMATORS = ("proportional", "proportional_blend", "direct")
+COMPILED_ESTIMATORS = ("proportional", "proportional_blend", "direct", "none")
 """The estimators whose whole tick is one compiled call (:meth:`Backbone.update`,
 :meth:`Backbone.kernel_args`): the RL backbones."""
 
@@ -71,6 +71,7 @@ class TickSettings(NamedTuple):
     a_l: float
     hold_cos: float             # cos of the band-hold tilt (-2: never)
     band_hold: np.ndarray       # (m,) bool, the limbs whose band is held
+    compensate: bool            # False for "none": the readings, faults and contact rule run, no wrench, tau_gc 0
 
 
 class TickWork(NamedTuple):
@@ -339,11 +340,11 @@ class Backbone:
         sensors, fault them, hold the last finite reading, update the contact rule, estimate.
 
         The same numbers as :meth:`sense` then :meth:`estimate` on :func:`sim.read` (tested),
-        with the episode state advanced alike. For the proportional and direct estimators the
-        tick is one compiled call (the fault chain's random numbers drawn before it), with no
-        :class:`Readout` built: the env's 200 Hz path. The other estimators go through
-        :meth:`estimate`. With a direct band, :meth:`apply_direct_band` follows (in the compiled
-        call too).
+        with the episode state advanced alike. For the estimators of :data:`COMPILED_ESTIMATORS`
+        (the proportional ones, direct and "none") the tick is one compiled call (the fault chain's
+        random numbers drawn inside it), with no :class:`Readout` built: the env's 200 Hz path.
+        The other estimators go through :meth:`estimate`. With a direct band,
+        :meth:`apply_direct_band` follows (in the compiled call too).
 
         Returns:
             ``tau_gc`` (n,), N·m: :attr:`tau_gc`, the backbone's buffer, overwritten by the next
@@ -393,7 +394,7 @@ class Backbone:
                 float(checks.non_negative("mass_scale", self.mass_scale)), float(self.min_ratio),
                 self.force_limit, self.torque_limit, float(self._max_force), self.contacts.state,
                 self.implausible, self.direct_band_hz is not None, *(float(c) for c in self._band_coef),
-                self._hold_cos(), self._band_hold)
+                self._hold_cos(), self._band_hold, self.estimator != "none")
             self._head = (settings, head)
         return head, self._bound[2]
 
@@ -768,7 +769,9 @@ def update_kernel(settings, arrays, rng):  # pragma: no cover - compiled
     backbone's ``numpy.random.Generator`` ``rng`` (:func:`~propgc_env.faults.draw_kernel`), read the sensors
     (``F_raw``, ``T_raw``, base frame), apply the compiled fault chain (into ``F``, ``T``), hold the last finite reading per
     sensor (``last_F``, ``last_T``), flag the implausible limbs (``implausible``), the contact
-    rule (``state``, flagged limbs in contact), then the wrenches of :func:`_supported_part` and
+    rule (``state``, flagged limbs in contact); for "none" (``settings.compensate`` False) zero
+    wrenches and ``tau_gc`` and a supported mass of 0 there, as :meth:`Backbone.estimate` gives;
+    else the wrenches of :func:`_supported_part` and
     :func:`_estimate_world` (into ``F_w``, ``T_w``); with ``band``, the direct band
     (:meth:`Backbone.apply_direct_band`: the direct wrenches into ``D_F``, ``D_T``, the filter
     state ``primed``, ``band_prev``, ``band_h``, ``band_y``, coefficients ``a_h``, ``a_l``, the
@@ -777,7 +780,7 @@ def update_kernel(settings, arrays, rng):  # pragma: no cover - compiled
     mass, NaN (``tau_gc`` kept; the band's state not advanced) if not finite. Allocates nothing
     (its scratch: ``arrays.work``, :class:`TickWork`) unless a reading is implausible."""
     (proportional, weight, mass_scale, min_ratio, force_limit, torque_limit, max_force, state, implausible, band, a_h,
-     a_l, hold_cos, band_hold) = settings
+     a_l, hold_cos, band_hold, compensate) = settings
     (body_mass, below, subtree_ptr, subtree_idx, joint_sensor, compensated, xmat, base, site_xmat, sensordata, site,
      force_adr, torque_adr, xanchor, xaxis, joint_ids, xipos, site_xpos, gravity, kinds, rows, params, ring, offset,
      capacity, count, normals, uniforms, F_raw, T_raw, F, T, last_F, last_T, on_force, off_force, F_w, T_w,
@@ -797,6 +800,11 @@ def update_kernel(settings, arrays, rng):  # pragma: no cover - compiled
     contact_update_kernel(last_F, g_base, state, on_force, off_force)
     for j in range(m):
         state[j] = state[j] or implausible[j]
+    if not compensate:                             # "none": no wrench, no torque (Backbone.estimate's zeros)
+        F_w[:] = 0.0
+        T_w[:] = 0.0
+        tau_gc[:] = 0.0
+        return 0.0
     for i in range(n):
         for k in range(3):
             anchors[i, k] = xanchor[joint_ids[i], k]

@@ -38,7 +38,7 @@ def standing():
 @pytest.mark.parametrize("estimator, mass_scale, band, hold", [
     ("proportional", 1.0, None, None), ("proportional", 0.7, None, None), ("direct", 1.0, None, None),
     ("proportional_blend", 1.0, (0.25, 30.0), None), ("proportional", 0.7, (1.0, 5.0), None),
-    ("proportional_blend", 1.0, (0.25, 30.0), 3.2e-4)])
+    ("proportional_blend", 1.0, (0.25, 30.0), 3.2e-4), ("none", 1.0, None, None)])
 def test_update_equals_sense_then_estimate_through_every_fault_kind(standing, estimator, mass_scale, band, hold):
     """With a direct band the readable path is sense, estimate, then apply_direct_band. The hold
     case's 3.2e-4 rad is just above the settled soles' tilt (2.9e-4), so the shoves hold it on some ticks only."""

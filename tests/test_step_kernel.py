@@ -51,8 +51,10 @@ def _same(a, b, where: str) -> None:
 
 @pytest.mark.parametrize("kwargs", [{}, {"scenario": "hard"}, {"scenario": "faults", "privileged_obs": True},
                                     {"scenario": "loads", "backbone": "direct"},
-                                    {"scenario": "paper", "backbone": "proportional", "action_filter_hz": 5.0}],
-                         ids=["default", "hard", "faults+privileged", "loads+direct", "paper+proportional+filter"])
+                                    {"scenario": "paper", "backbone": "proportional", "action_filter_hz": 5.0},
+                                    {"scenario": "faults", "backbone": "none"}],
+                         ids=["default", "hard", "faults+privileged", "loads+direct", "paper+proportional+filter",
+                              "faults+none"])
 def test_the_compiled_step_is_the_python_ticks_step_to_the_bit(kwargs, monkeypatch):
     compiled = gym.make(HUMANOID_BALANCE_ID, **kwargs)
     python = gym.make(HUMANOID_BALANCE_ID, **kwargs)

@@ -17,8 +17,8 @@ The worlds write their outputs into rows of the batch's arrays
 (:meth:`HumanoidBalanceEnv.use_output_rows`), so the observations, rewards, terminations and
 ``info`` are read off those arrays. Which thread steps which world does not change any number:
 the worlds share no mutable state. A backbone without a compiled tick (``model_only``,
-``optimisation``, ``none``, or an overridden ``update``) steps each world through its env's own
-``step`` on the threads instead.
+``optimisation``, or an overridden ``update``) steps each world through its env's own ``step`` on
+the threads instead.
 """
 
 from __future__ import annotations
