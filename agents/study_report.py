@@ -83,19 +83,50 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def _curves(results: list[dict[str, Any]], backbone: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """``backbone``'s periodic evaluations: the steps and the fall rates, (seeds, points), cut to
+    the shortest curve; None without one."""
+    curves = [r["curve"] for r in results if r["backbone"] == backbone and r["curve"]["timesteps"]]
+    if not curves:
+        return None
+    n = min(len(c["timesteps"]) for c in curves)
+    return np.asarray(curves[0]["timesteps"][:n]), np.asarray([c["fall_rate"][:n] for c in curves], dtype=float)
+
+
+def curve_flatness(results: list[dict[str, Any]]) -> str:
+    """Per backbone, whether its learning curve is flat over its last quarter (issue 19's budget
+    criterion): the fall rate at the first and the last periodic evaluation of the last quarter of
+    the steps (mean ± s.e. over seeds), their difference, and "flat" when the difference is within
+    twice its s.e. (the s.e. of the per-seed differences; n/a with one seed or fewer than 2 points)."""
+    lines = ["| backbone | seeds | steps | fall rate at the start of the last quarter | at the end | difference | flat |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for b in _backbones(results):
+        got = _curves(results, b)
+        if got is None:
+            continue
+        steps, falls = got
+        first = int(np.searchsorted(steps, 0.75 * steps[-1]))
+        if first >= len(steps) - 1:
+            continue
+        start, end = mean_se(falls[:, first]), mean_se(falls[:, -1])
+        diff = mean_se(falls[:, -1] - falls[:, first])
+        flat = "n/a" if np.isnan(diff[1]) else ("yes" if abs(diff[0]) <= 2 * diff[1] else "no")
+        lines.append(f"| {b} | {len(falls)} | {steps[first]:.0f} to {steps[-1]:.0f} | {_fmt('{:.2f}', *start)} "
+                     f"| {_fmt('{:.2f}', *end)} | {diff[0]:+.2f}{'' if np.isnan(diff[1]) else f' ± {diff[1]:.2f}'} | {flat} |")
+    return "\n".join(lines)
+
+
 def plot_curves(results: list[dict[str, Any]], curve_suite: str, path: Path) -> Path:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     for b in _backbones(results):
-        curves = [r["curve"] for r in results if r["backbone"] == b and r["curve"]["timesteps"]]
-        if not curves:
+        got = _curves(results, b)
+        if got is None:
             continue
-        n = min(len(c["timesteps"]) for c in curves)
-        steps = np.asarray(curves[0]["timesteps"][:n])
-        falls = np.asarray([c["fall_rate"][:n] for c in curves])
+        steps, falls = got
         m = falls.mean(axis=0)
-        se = falls.std(axis=0, ddof=1) / np.sqrt(len(curves)) if len(curves) > 1 else np.zeros(n)
-        ax.plot(steps, m, marker="o", label=f"{b} ({len(curves)} seeds)")
+        se = falls.std(axis=0, ddof=1) / np.sqrt(len(falls)) if len(falls) > 1 else np.zeros(len(steps))
+        ax.plot(steps, m, marker="o", label=f"{b} ({len(falls)} seeds)")
         ax.fill_between(steps, m - se, m + se, alpha=0.2)
     ax.set_xlabel("env steps")
     ax.set_ylabel(f"fall rate on {curve_suite}")
@@ -485,6 +516,8 @@ def write_report(study, results: list[dict[str, Any]], path: Path, runs_dir: Pat
         f"Fall rate of the periodic evaluations ({study.curve_episodes} episodes on `{study.curve_suite}` every "
         f"{study.eval_freq} steps; a fall is an episode shorter than the time limit).", "",
         f"![learning curves]({curves.name})", "",
+        "Flat over the last quarter of the steps (issue 19's budget criterion; the difference within twice "
+        "its s.e. over seeds):", "", curve_flatness(results), "",
         "## Falls per suite", "", *[f"![{s}]({b.name})" for s, b in zip(suites, bars)], "",
         "## Conclusion", "", conclusion(results, suites), "",
     ]

@@ -244,6 +244,20 @@ def test_the_capture_section_bins_episodes_by_their_strongest_push():
         "| no push | 1 | 0% | 0% |", "| 0.25-0.5 | 1 | 33% | 50% |", "| >= 1 | 2 | 67% | 100% |"]
 
 
+def test_the_curve_is_flat_when_its_last_quarter_moves_within_twice_its_standard_error():
+    from agents.study_report import curve_flatness
+
+    def trial(backbone, falls):
+        return {"backbone": backbone, "curve": {"timesteps": [250, 500, 750, 1000], "fall_rate": falls}}
+
+    results = [trial("a", [0.5, 0.3, 0.20, 0.20]), trial("a", [0.5, 0.3, 0.30, 0.20]), trial("a", [0.5, 0.3, 0.25, 0.30]),
+               trial("b", [0.6, 0.5, 0.50, 0.30]), trial("b", [0.6, 0.5, 0.45, 0.25]), trial("c", [0.2, 0.2, 0.2, 0.2])]
+    rows = curve_flatness(results).splitlines()[2:]
+    assert rows[0] == "| a | 3 | 750 to 1000 | 0.25 ± 0.03 | 0.23 ± 0.03 | -0.02 ± 0.04 | yes |"
+    assert rows[1] == "| b | 2 | 750 to 1000 | 0.47 ± 0.02 | 0.28 ± 0.02 | -0.20 ± 0.00 | no |"
+    assert rows[2] == "| c | 1 | 750 to 1000 | 0.20 | 0.20 | +0.00 | n/a |"
+
+
 def test_the_load_section_splits_episodes_at_the_margin_per_backbone():
     """Per backbone and group of episodes (no load, below LOAD_EDGE, at or past it): the policy's
     fall rate in the group, mean ± s.e. over seeds, and the backbone alone's; groups without an
