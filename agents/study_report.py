@@ -97,7 +97,8 @@ def curve_flatness(results: list[dict[str, Any]]) -> str:
     """Per backbone, whether its learning curve is flat over its last quarter (issue 19's budget
     criterion): the fall rate at the first and the last periodic evaluation of the last quarter of
     the steps (mean ± s.e. over seeds), their difference, and "flat" when the difference is within
-    twice its s.e. (the s.e. of the per-seed differences; n/a with one seed or fewer than 2 points)."""
+    twice its s.e. (the s.e. of the per-seed differences; n/a with one seed). A backbone whose last
+    quarter holds fewer than two evaluations is left out."""
     lines = ["| backbone | seeds | steps | fall rate at the start of the last quarter | at the end | difference | flat |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
     for b in _backbones(results):
@@ -285,10 +286,9 @@ def smooth_targets(results: list[dict[str, Any]], suites: Sequence[str], capture
     if "hard" in have:
         head += [f"hard falls vs alone (<= {t['hard_falls']:g} x), fell where alone stood (0)"]
         if capture is not None:
-            reach = np.asarray(capture, dtype=float) < t["reach_push"]
+            reach, light = _reach_masks(capture, hard_loads)
             head += [f"hard falls, push < {t['reach_push']:g} of the bound (<= {t['reach_falls']:.0%})"]
-            if hard_loads is not None:
-                light = reach & (np.asarray(hard_loads, dtype=float) < LOAD_EDGE)
+            if light is not None:
                 head += [f"the same without loads past {LOAD_EDGE:g} of the margin (not a target)"]
     lines = ["| " + " | ".join(head) + " | all met |", "|" + " --- |" * (len(head) + 1)]
 
@@ -319,7 +319,7 @@ def smooth_targets(results: list[dict[str, Any]], suites: Sequence[str], capture
                 met.append(ratio <= t[s + "_posture"] and pol["fall_rate"] <= bb["fall_rate"])
                 cells.append(mark(f"x{ratio:.2f}, {pol['fall_rate']:.0%} vs {bb['fall_rate']:.0%}", met[-1]))
         if "hard" in have:
-            hard_cells, hard_met = _hard_targets(sc["hard"], reach, light if hard_loads is not None else None)
+            hard_cells, hard_met = _hard_targets(sc["hard"], reach, light)
             cells += hard_cells
             met += hard_met
         lines.append("| " + " | ".join(cells) + f" | {'yes' if all(met) else 'no'} |")
@@ -379,6 +379,21 @@ def plot_capture(results: list[dict[str, Any]], suite: str, ratios: Sequence[flo
     ax.set_title(f"{suite}: falls per episode against the push's capture ratio")
     ax.legend(fontsize=8)
     return _save(fig, path)
+
+
+def _reach_masks(capture: Sequence[float], hard_loads: Sequence[float] | None) -> tuple[np.ndarray, np.ndarray | None]:
+    """Per ``hard`` episode, checked: within reach (push ratio below ``SMOOTH_TARGETS["reach_push"]``)
+    and, with ``hard_loads``, within reach with no load at :data:`LOAD_EDGE` of the margin or past it."""
+    push = np.asarray(capture, dtype=float)
+    if push.ndim != 1 or np.isnan(push).any() or (push < 0).any():
+        raise ValueError(f"capture: one ratio per hard episode, each >= 0 (inf allowed), got {list(capture)!r}")
+    reach = push < SMOOTH_TARGETS["reach_push"]
+    if hard_loads is None:
+        return reach, None
+    load = np.asarray(hard_loads, dtype=float)
+    if load.shape != push.shape or not np.isfinite(load).all() or (load < 0).any():
+        raise ValueError(f"hard_loads: one finite ratio >= 0 per hard episode ({push.size}), got {list(hard_loads)!r}")
+    return reach, reach & (load < LOAD_EDGE)
 
 
 def _hard_targets(hard: dict[str, Any], reach: np.ndarray | None, light: np.ndarray | None

@@ -106,6 +106,13 @@ def capture_ratio(impulse: np.ndarray, mass: float, com: np.ndarray, polygon: np
     return float("inf") if d == 0.0 else offset / d
 
 
+def loaded_com(mass: float, com: np.ndarray, load_mass: float, load_at: np.ndarray) -> np.ndarray:
+    """(3,) the COM of a robot of ``mass`` (kg) with COM ``com`` (3,) carrying ``load_mass`` (kg)
+    whose weight acts at ``load_at`` (3,), world, m: the lever rule; ``com`` itself for no load.
+    Arrays as given (the callers check them)."""
+    return com if load_mass == 0.0 else (mass * com + load_mass * load_at) / (mass + load_mass)
+
+
 def load_shift_ratio(load_mass: float, load_at: np.ndarray, mass: float, com: np.ndarray,
                      polygon: np.ndarray) -> float:
     """The static COM shift of a hung load over the distance to the support edge (see the module).
@@ -131,7 +138,7 @@ def load_shift_ratio(load_mass: float, load_at: np.ndarray, mass: float, com: np
         raise ValueError(f"com must be a finite (3,) array, got {com!r}")
     checks.non_negative("load_mass", load_mass)
     checks.positive("mass", mass)
-    shift = load_mass * (a[:2] - c[:2]) / (mass + load_mass)
+    shift = loaded_com(mass, c, load_mass, a)[:2] - c[:2]
     size = float(np.hypot(*shift))
     if size == 0.0:
         return 0.0

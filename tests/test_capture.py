@@ -22,6 +22,27 @@ def lip_impulse(distance: float, mass: float, height: float) -> float:
     return mass * distance * math.sqrt(G / height)
 
 
+def alone_falls(scenario: dict, episodes: int) -> list[bool]:
+    """Whether the backbone alone (zero action) falls within 4 s in episodes 0 .. episodes-1 of
+    ``scenario`` (reset with seeds 0, 1, ...)."""
+    import gymnasium as gym
+
+    from propgc_env.envs import HUMANOID_BALANCE_ID
+
+    env = gym.make(HUMANOID_BALANCE_ID, scenario=scenario, max_episode_seconds=4.0)
+    a = np.zeros(env.action_space.shape, dtype=np.float32)
+    falls = []
+    for seed in range(episodes):
+        env.reset(seed=seed)
+        while True:
+            _, _, term, trunc, _ = env.step(a)
+            if term or trunc:
+                falls.append(bool(term))
+                break
+    env.close()
+    return falls
+
+
 def test_a_push_that_carries_the_capture_point_to_the_edge_has_ratio_one():
     J = lip_impulse(0.1, 40.0, 0.8)
     com = np.array([0.0, 0.0, 0.8])
@@ -93,8 +114,6 @@ def test_pushes_far_past_the_bound_fell_the_backbone_and_pushes_well_inside_do_n
     """One 0.1 s torso push in a random horizontal direction, nothing else: at 45 N the ratio
     is below 0.3 in every direction and the backbone alone stands; at 330 N it is above 1.3 in
     every direction and the robot falls."""
-    import gymnasium as gym
-
     from propgc_env.envs import HUMANOID_BALANCE_ID
     from propgc_env.experiments.suites import capture_ratios
 
@@ -103,15 +122,7 @@ def test_pushes_far_past_the_bound_fell_the_backbone_and_pushes_well_inside_do_n
                                                     "t_range": [1.0, 1.0]}}
     ratios = capture_ratios(scenario, 3, seed=0, env_id=HUMANOID_BALANCE_ID)
     assert (min(ratios) > 1.3) if fall else (max(ratios) < 0.3), ratios
-    env = gym.make(HUMANOID_BALANCE_ID, scenario=scenario, max_episode_seconds=4.0)
-    a = np.zeros(env.action_space.shape, dtype=np.float32)
-    for seed in range(3):
-        env.reset(seed=seed)
-        while True:
-            _, _, term, trunc, _ = env.step(a)
-            if term or trunc:
-                break
-        assert term == fall, (seed, ratios[seed])
+    assert alone_falls(scenario, 3) == [fall] * 3, ratios
 
 
 def test_a_load_shifts_the_com_by_the_lever_rule_over_the_distance_to_the_edge():
@@ -145,8 +156,6 @@ def test_a_load_past_half_the_margin_fells_the_backbone_and_a_light_one_does_not
     margin and the backbone alone stands; 10 kg by about 0.6 and it falls (hung at once on the
     compliant legs, the yield and the transient carry the COM past the edge: issue 19's within-reach
     `hard` falls are such loads)."""
-    import gymnasium as gym
-
     from propgc_env.envs import HUMANOID_BALANCE_ID
     from propgc_env.experiments.suites import load_ratios
 
@@ -154,15 +163,7 @@ def test_a_load_past_half_the_margin_fells_the_backbone_and_a_light_one_does_not
                                                     "n_steps": [1, 1], "t_range": [1.0, 1.0]}}
     ratios = load_ratios(scenario, 3, seed=0, env_id=HUMANOID_BALANCE_ID)
     assert (min(ratios) > 0.55) if fall else (max(ratios) < 0.2), ratios
-    env = gym.make(HUMANOID_BALANCE_ID, scenario=scenario, max_episode_seconds=4.0)
-    a = np.zeros(env.action_space.shape, dtype=np.float32)
-    for seed in range(3):
-        env.reset(seed=seed)
-        while True:
-            _, _, term, trunc, _ = env.step(a)
-            if term or trunc:
-                break
-        assert term == fall, (seed, ratios)
+    assert alone_falls(scenario, 3) == [fall] * 3, ratios
 
 
 def test_load_ratios_are_zero_without_a_load():

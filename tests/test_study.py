@@ -335,6 +335,11 @@ def test_the_smoothness_targets_mark_each_criterion_and_skip_unscored_suites():
     assert "| 1 of 2 (50%) no | 0 of 1 (0%) | no |" in row[-1]
     with pytest.raises(ValueError, match="one ratio per hard episode"):
         smooth_targets([good], ["default", "loads", "hard"], capture=[0.1])
+    with pytest.raises(ValueError, match="capture"):
+        smooth_targets([good], ["default", "loads", "hard"], capture=[0.9, float("nan"), 0.1, 0.7])
+    for bad in ([0.0, 0.55], [0.0, 0.55, float("nan"), 0.0], [0.0, -0.1, 0.2, 0.0]):
+        with pytest.raises(ValueError, match="hard_loads"):
+            smooth_targets([good], ["default", "loads", "hard"], capture=[0.9, 0.3, 0.1, 0.7], hard_loads=bad)
 
 
 def test_the_selection_report_of_a_missing_study_file_is_one_line_and_exit_2(tmp_path, capsys):

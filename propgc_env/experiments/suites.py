@@ -192,7 +192,7 @@ def capture_ratios(suite: str | Mapping[str, Any], episodes: int, seed: int = 0,
         worst = 0.0
         for p in st.episode.pushes.pushes:
             load = st.episode.loads.mass_at(p.t_start) if st.episode.loads is not None else 0.0
-            c = st.com if load == 0.0 else (st.mass * st.com + load * st.load_at()) / (st.mass + load)
+            c = st.com if load == 0.0 else capture.loaded_com(st.mass, st.com, load, st.load_at())
             worst = max(worst, capture.capture_ratio(np.asarray(p.force[:2]) * p.duration, st.mass + load, c,
                                                      st.polygon, st.gravity))
         out.append(worst)
